@@ -1,0 +1,105 @@
+//! `poppet bench`: wall time, events/s and evaluations for the reference cases of the README.
+
+use crate::error::CliResult;
+use clap::Args;
+use poppet::model::{Valve, ValveParams};
+use poppet::sim::{Discard, SimOptions, Simulator, Stop};
+use serde_json::json;
+use std::time::Instant;
+
+/// Flags of `poppet bench`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Repetitions of each case (the fastest is reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeat: u32,
+    /// Print one JSON line per case instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+struct Case {
+    name: &'static str,
+    what: &'static str,
+    q: f64,
+    delta: f64,
+    t_end: f64,
+}
+
+const CASES: &[Case] = &[
+    Case {
+        name: "a",
+        what: "impacting periodic motion",
+        q: 2.0,
+        delta: 10.0,
+        t_end: 2000.0,
+    },
+    Case {
+        name: "b",
+        what: "chatter with sticking",
+        q: 0.1,
+        delta: 20.0,
+        t_end: 2000.0,
+    },
+];
+
+/// Runs the benchmark cases.
+pub fn run(a: &BenchArgs) -> CliResult<()> {
+    if !a.json {
+        println!(
+            "{:<4} {:<28} {:>10} {:>10} {:>9} {:>9} {:>12} {:>12}",
+            "case", "what", "wall_s", "nfev", "impacts", "sticks", "events/s", "impacts/s"
+        );
+    }
+    for c in CASES {
+        let valve = Valve::new(ValveParams {
+            q: c.q,
+            delta: c.delta,
+            ..ValveParams::default()
+        })?;
+        let mut opts = SimOptions::default();
+        opts.stepper.rtol = 1e-10;
+        opts.stepper.atol = 1e-10;
+        opts.maxima = false;
+        let sim = Simulator::new(&valve, opts)?;
+        let y0 = [0.1, 0.0, c.delta];
+        let mut best = f64::INFINITY;
+        let mut stats = None;
+        for _ in 0..a.repeat.max(1) {
+            let start = Instant::now();
+            let s = sim.run(0.0, y0, c.t_end, &mut Discard)?;
+            best = best.min(start.elapsed().as_secs_f64());
+            if let Stop::Failed(e) = &s.stop {
+                return Err(e.clone().into());
+            }
+            stats = Some(s);
+        }
+        let Some(s) = stats else { continue };
+        let events = s.impacts + s.impacts_summed + s.sticks + s.releases + s.grazes;
+        if a.json {
+            println!(
+                "{}",
+                json!({
+                    "case": c.name, "what": c.what, "q": c.q, "delta": c.delta,
+                    "t_end": c.t_end, "rtol": 1e-10, "atol": 1e-10, "wall_s": best,
+                    "nfev": s.nfev, "steps": s.steps, "impacts": s.impacts,
+                    "impacts_summed": s.impacts_summed, "sticks": s.sticks,
+                    "events_per_s": events as f64 / best, "y_end": s.y_end,
+                })
+            );
+        } else {
+            println!(
+                "{:<4} {:<28} {:>10.5} {:>10} {:>9} {:>9} {:>12.0} {:>12.0}",
+                c.name,
+                c.what,
+                best,
+                s.nfev,
+                s.impacts,
+                s.sticks,
+                events as f64 / best,
+                s.impacts as f64 / best
+            );
+        }
+    }
+    Ok(())
+}

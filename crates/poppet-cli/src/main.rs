@@ -1,0 +1,38 @@
+//! The `poppet` command line: a thin shell over the library. It parses flags, runs the
+//! library's analyses and writes their results (CSV, JSON, figures). It holds no numerics.
+
+mod bench;
+mod error;
+mod figures;
+mod output;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+
+/// poppet: dynamics of impacting systems (the pressure relief valve of Hős & Champneys).
+#[derive(Parser, Debug)]
+#[command(name = "poppet", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Simulate the valve: trajectory, events, summary and figures into a folder.
+    Simulate(simulate::SimulateArgs),
+    /// Measure simulation speed on the reference cases (events/s, wall time).
+    Bench(bench::BenchArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Bench(a) => bench::run(&a),
+    };
+    if let Err(e) = result {
+        eprintln!("poppet: error: {e}");
+        std::process::exit(2);
+    }
+}

@@ -1,0 +1,203 @@
+//! Output files of a run: streamed CSV tables written to `*.part` and renamed when complete,
+//! atomic JSON, and a bounded, decimated copy of the trajectory for the figures.
+
+use crate::error::{CliError, CliResult};
+use poppet::sim::{Event, Observer};
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Creates the output folder and checks that it is writable.
+pub fn prepare_dir(dir: &Path) -> CliResult<()> {
+    fs::create_dir_all(dir)
+        .map_err(|e| CliError(format!("cannot create output folder {}: {e}", dir.display())))?;
+    let probe = dir.join(".poppet-write-test");
+    File::create(&probe)
+        .and_then(|mut f| f.write_all(b"ok"))
+        .map_err(|e| CliError(format!("output folder {} is not writable: {e}", dir.display())))?;
+    let _ = fs::remove_file(probe);
+    Ok(())
+}
+
+/// Writes `bytes` to `path` atomically (a temporary file renamed into place).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    let tmp = part_path(path);
+    {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+fn part_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".part");
+    PathBuf::from(s)
+}
+
+/// A CSV table streamed to `NAME.part` and renamed to `NAME` by [`Table::finish`].
+pub struct Table {
+    w: csv::Writer<BufWriter<File>>,
+    path: PathBuf,
+}
+
+impl Table {
+    /// Starts a table with a header row.
+    pub fn create(path: &Path, header: &[&str]) -> CliResult<Self> {
+        let f = File::create(part_path(path))?;
+        let mut w = csv::Writer::from_writer(BufWriter::new(f));
+        w.write_record(header)?;
+        Ok(Table {
+            w,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Writes one row of fields.
+    pub fn row<I, S>(&mut self, fields: I) -> CliResult<()>
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<[u8]>,
+    {
+        self.w.write_record(fields)?;
+        Ok(())
+    }
+
+    /// Flushes and renames the table into place.
+    pub fn finish(mut self) -> CliResult<()> {
+        self.w.flush()?;
+        drop(self.w);
+        fs::rename(part_path(&self.path), &self.path)?;
+        Ok(())
+    }
+}
+
+/// A bounded copy of a series: when full, every other point is dropped and the stride doubles.
+#[derive(Debug, Clone)]
+pub struct Decimated<T> {
+    cap: usize,
+    stride: u64,
+    seen: u64,
+    /// The kept points.
+    pub points: Vec<T>,
+}
+
+impl<T> Decimated<T> {
+    /// An empty series keeping at most `cap` points.
+    pub fn new(cap: usize) -> Self {
+        Decimated {
+            cap: cap.max(2),
+            stride: 1,
+            seen: 0,
+            points: Vec::new(),
+        }
+    }
+
+    /// Offers one point.
+    pub fn push(&mut self, p: T) {
+        if self.seen % self.stride == 0 {
+            if self.points.len() >= self.cap {
+                let mut i = 0;
+                self.points.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                self.stride *= 2;
+                if self.seen % self.stride != 0 {
+                    self.seen += 1;
+                    return;
+                }
+            }
+            self.points.push(p);
+        }
+        self.seen += 1;
+    }
+}
+
+/// Format a float for CSV: shortest representation that round-trips.
+pub fn num(x: f64) -> String {
+    format!("{x:e}")
+}
+
+/// The observer of `poppet simulate`: streams samples and events to CSV and keeps bounded
+/// copies for the figures. The first i/o error is kept and reported after the run.
+pub struct RunWriter<const N: usize> {
+    pub trajectory: Option<Table>,
+    pub events: Table,
+    pub maxima: Table,
+    pub chatter: Table,
+    pub plot_samples: Decimated<(f64, [f64; N])>,
+    pub plot_events: Decimated<(&'static str, f64, [f64; N])>,
+    pub io_error: Option<CliError>,
+}
+
+impl<const N: usize> RunWriter<N> {
+    fn keep(&mut self, r: CliResult<()>) {
+        if let (Err(e), None) = (r, &self.io_error) {
+            self.io_error = Some(e);
+        }
+    }
+
+    /// Finishes every table (renaming them into place).
+    pub fn finish(self) -> CliResult<(Decimated<(f64, [f64; N])>, Decimated<(&'static str, f64, [f64; N])>)> {
+        if let Some(e) = self.io_error {
+            return Err(e);
+        }
+        if let Some(t) = self.trajectory {
+            t.finish()?;
+        }
+        self.events.finish()?;
+        self.maxima.finish()?;
+        self.chatter.finish()?;
+        Ok((self.plot_samples, self.plot_events))
+    }
+}
+
+impl<const N: usize> Observer<N> for RunWriter<N> {
+    fn event(&mut self, e: &Event<N>) {
+        let (t, y) = e.time_state();
+        let row = |kind: &str| {
+            let mut r = vec![kind.to_string(), num(t)];
+            r.extend(y.iter().map(|v| num(*v)));
+            r
+        };
+        let res = match e {
+            Event::Maximum { .. } => self.maxima.row(row("maximum")),
+            Event::Chatter {
+                t_start,
+                t_end,
+                impacts,
+                complete,
+                error,
+                ..
+            } => {
+                let r = self.chatter.row([
+                    num(*t_start),
+                    num(*t_end),
+                    impacts.to_string(),
+                    complete.to_string(),
+                    num(*error),
+                ]);
+                self.keep(r);
+                self.events.row(row(e.kind()))
+            }
+            _ => self.events.row(row(e.kind())),
+        };
+        self.keep(res);
+        if !matches!(e, Event::Maximum { .. }) {
+            self.plot_events.push((e.kind(), t, y));
+        }
+    }
+
+    fn sample(&mut self, t: f64, y: &[f64; N]) {
+        if let Some(tr) = &mut self.trajectory {
+            let mut r = vec![num(t)];
+            r.extend(y.iter().map(|v| num(*v)));
+            let res = tr.row(r);
+            self.keep(res);
+        }
+        self.plot_samples.push((t, *y));
+    }
+}

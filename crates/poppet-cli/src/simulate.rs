@@ -1,0 +1,226 @@
+//! `poppet simulate`: one run of the valve with its data files, summary and figures.
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{prepare_dir, write_atomic, Decimated, RunWriter, Table};
+use clap::Args;
+use poppet::flow::StepperOptions;
+use poppet::model::{ImpactingSystem, Parameters, Valve, ValveParams};
+use poppet::sim::{ChatterMode, RunStats, Sampling, SimOptions, Simulator, Stop};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Flags of `poppet simulate`.
+#[derive(Args, Debug, Clone)]
+pub struct SimulateArgs {
+    /// Pump flow rate q (>= 0).
+    #[arg(long, default_value_t = 2.0)]
+    pub q: f64,
+    /// Spring precompression δ (> 0).
+    #[arg(long, default_value_t = 10.0)]
+    pub delta: f64,
+    /// Damping κ (>= 0).
+    #[arg(long, default_value_t = 1.25)]
+    pub kappa: f64,
+    /// Compressibility β (> 0).
+    #[arg(long, default_value_t = 20.0)]
+    pub beta: f64,
+    /// Restitution coefficient r in [0, 1).
+    #[arg(long, default_value_t = 0.8)]
+    pub r: f64,
+    /// Initial state y1,y2,y3 (default 0.1,0,δ).
+    #[arg(long, value_name = "Y1,Y2,Y3", allow_hyphen_values = true)]
+    pub y0: Option<String>,
+    /// End time.
+    #[arg(long, default_value_t = 100.0)]
+    pub t_end: f64,
+    /// Relative tolerance in (0, 1).
+    #[arg(long, default_value_t = 1e-10)]
+    pub rtol: f64,
+    /// Absolute tolerance in (0, 1).
+    #[arg(long, default_value_t = 1e-10)]
+    pub atol: f64,
+    /// Sample spacing of trajectory.csv (default: every step and both sides of every event).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Largest integrator step.
+    #[arg(long)]
+    pub max_step: Option<f64>,
+    /// Resolve every chatter impact down to the velocity floor instead of summing the sequence.
+    #[arg(long)]
+    pub resolve_chatter: bool,
+    /// Error bound on chatter accumulation times for the chatter map.
+    #[arg(long, default_value_t = 1e-11)]
+    pub chatter_tol: f64,
+    /// Impacts slower than this on a holding seat start sticking.
+    #[arg(long, default_value_t = 1e-9)]
+    pub velocity_floor: f64,
+    /// Stop with an error after this many steps.
+    #[arg(long, default_value_t = 100_000_000)]
+    pub max_steps: u64,
+    /// Stop with an error after this many events.
+    #[arg(long, default_value_t = 100_000_000)]
+    pub max_events: u64,
+    /// Output folder.
+    #[arg(long, default_value = "out/simulate")]
+    pub out: PathBuf,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Do not write trajectory.csv (events and summary only).
+    #[arg(long)]
+    pub no_trajectory: bool,
+    /// Print one JSON line with the run's summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses `a,b,c` into a state.
+pub fn parse_state(s: &str) -> CliResult<[f64; 3]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(CliError(format!(
+            "--y0 needs three comma-separated numbers y1,y2,y3, got '{s}'"
+        )));
+    }
+    let mut y = [0.0; 3];
+    for (i, p) in parts.iter().enumerate() {
+        y[i] = p
+            .parse::<f64>()
+            .map_err(|_| CliError(format!("--y0: '{p}' is not a number")))?;
+    }
+    Ok(y)
+}
+
+/// The model and simulator options the flags describe (validated).
+pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
+    let valve = Valve::new(ValveParams::new(a.kappa, a.delta, a.beta, a.q, a.r)?)?;
+    let y0 = match &a.y0 {
+        Some(s) => parse_state(s)?,
+        None => [0.1, 0.0, a.delta],
+    };
+    let opts = SimOptions {
+        stepper: StepperOptions {
+            rtol: a.rtol,
+            atol: a.atol,
+            max_step: a.max_step.unwrap_or(f64::INFINITY),
+            ..StepperOptions::default()
+        },
+        chatter: if a.resolve_chatter {
+            ChatterMode::Resolve
+        } else {
+            ChatterMode::Sum { tol: a.chatter_tol }
+        },
+        velocity_floor: a.velocity_floor,
+        sampling: match a.dt {
+            Some(dt) => Sampling::Every(dt),
+            None => Sampling::Steps,
+        },
+        max_steps: a.max_steps,
+        max_events: a.max_events,
+        ..SimOptions::default()
+    };
+    opts.validate()?;
+    if !(a.t_end.is_finite() && a.t_end > 0.0) {
+        return Err(CliError(format!("--t-end {} must be finite and > 0", a.t_end)));
+    }
+    Ok((valve, opts, y0))
+}
+
+/// The summary of a run as JSON (parameters, tolerances, counts, version).
+pub fn summary(
+    valve: &Valve,
+    opts: &SimOptions,
+    y0: &[f64; 3],
+    stats: &RunStats<3>,
+    wall: f64,
+) -> serde_json::Value {
+    let params: serde_json::Map<String, serde_json::Value> = valve
+        .param_list()
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), json!(v)))
+        .collect();
+    let error = match &stats.stop {
+        Stop::Completed => serde_json::Value::Null,
+        Stop::Failed(e) => json!(e.to_string()),
+    };
+    json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "model": valve.name(),
+        "parameters": params,
+        "y0": y0,
+        "options": opts,
+        "completed": matches!(stats.stop, Stop::Completed),
+        "error": error,
+        "wall_s": wall,
+        "nfev": stats.nfev,
+        "steps": stats.steps,
+        "rejected": stats.rejected,
+        "impacts": stats.impacts,
+        "impacts_summed": stats.impacts_summed,
+        "grazes": stats.grazes,
+        "chatters": stats.chatters,
+        "sticks": stats.sticks,
+        "releases": stats.releases,
+        "maxima": stats.maxima,
+        "max_chatter_error": stats.max_chatter_error,
+        "t_end": stats.t_end,
+        "y_end": stats.y_end,
+    })
+}
+
+/// Runs `poppet simulate`.
+pub fn run(a: &SimulateArgs) -> CliResult<()> {
+    let (valve, opts, y0) = setup(a)?;
+    let sim = Simulator::new(&valve, opts)?;
+    prepare_dir(&a.out)?;
+    let names = valve.state_names();
+    let mut head = vec!["t"];
+    head.extend(names);
+    let mut ev_head = vec!["kind", "t"];
+    ev_head.extend(names);
+    let mut w = RunWriter::<3> {
+        trajectory: if a.no_trajectory {
+            None
+        } else {
+            Some(Table::create(&a.out.join("trajectory.csv"), &head)?)
+        },
+        events: Table::create(&a.out.join("events.csv"), &ev_head)?,
+        maxima: Table::create(&a.out.join("maxima.csv"), &ev_head)?,
+        chatter: Table::create(
+            &a.out.join("chatter.csv"),
+            &["t_start", "t_end", "impacts_summed", "complete", "error"],
+        )?,
+        plot_samples: Decimated::new(200_000),
+        plot_events: Decimated::new(20_000),
+        io_error: None,
+    };
+    let start = Instant::now();
+    let stats = sim.run(0.0, y0, a.t_end, &mut w)?;
+    let wall = start.elapsed().as_secs_f64();
+    let (samples, events) = w.finish()?;
+    let s = summary(&valve, &opts, &y0, &stats, wall);
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&s)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        let title = format!(
+            "relief valve: q = {}, δ = {}, κ = {}, β = {}, r = {}",
+            a.q, a.delta, a.kappa, a.beta, a.r
+        );
+        figures::simulation(&a.out, &title, &samples.points, &events.points)?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&s)?);
+    }
+    if let Stop::Failed(e) = &stats.stop {
+        return Err(CliError(format!(
+            "{e} (results up to t = {} written to {})",
+            stats.t_end,
+            a.out.display()
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! The library's error type: every fallible public call returns [`Error`].
+
+use thiserror::Error as ThisError;
+
+/// Errors of the poppet library. Messages are one line and name the offending quantity.
+#[derive(Debug, Clone, PartialEq, ThisError)]
+pub enum Error {
+    /// A model parameter is out of its valid range or not finite.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Parameter name as used on the command line.
+        name: String,
+        /// The rejected value.
+        value: f64,
+        /// What the valid range is.
+        reason: String,
+    },
+    /// A parameter name that the model does not have.
+    #[error("unknown parameter '{name}' (known: {known})")]
+    UnknownParameter {
+        /// The name asked for.
+        name: String,
+        /// Comma-separated list of the model's parameter names.
+        known: String,
+    },
+    /// An initial state outside the physical region.
+    #[error("invalid initial state: {0}")]
+    InvalidState(String),
+    /// A tolerance, time span or other setting outside its valid range.
+    #[error("invalid setting {name} = {value}: {reason}")]
+    InvalidSetting {
+        /// Setting name.
+        name: String,
+        /// The rejected value.
+        value: f64,
+        /// What the valid range is.
+        reason: String,
+    },
+    /// The run hit its step budget before reaching the end time.
+    #[error("step budget of {budget} steps exhausted at t = {t}")]
+    StepBudget {
+        /// The budget.
+        budget: u64,
+        /// Time reached.
+        t: f64,
+    },
+    /// The run hit its event budget before reaching the end time.
+    #[error("event budget of {budget} events exhausted at t = {t}")]
+    EventBudget {
+        /// The budget.
+        budget: u64,
+        /// Time reached.
+        t: f64,
+    },
+    /// The step size fell below the smallest allowed value.
+    #[error("step size underflow at t = {t} (h = {h:e}): the solution left the model's domain or is too stiff")]
+    StepSizeUnderflow {
+        /// Time reached.
+        t: f64,
+        /// The step size that was too small.
+        h: f64,
+    },
+}
+
+impl Error {
+    /// Shorthand for an [`Error::InvalidSetting`].
+    pub fn setting(name: &str, value: f64, reason: &str) -> Self {
+        Error::InvalidSetting {
+            name: name.to_string(),
+            value,
+            reason: reason.to_string(),
+        }
+    }
+
+    /// Shorthand for an [`Error::InvalidParameter`].
+    pub fn parameter(name: &str, value: f64, reason: &str) -> Self {
+        Error::InvalidParameter {
+            name: name.to_string(),
+            value,
+            reason: reason.to_string(),
+        }
+    }
+}

@@ -1,0 +1,23 @@
+//! # poppet
+//!
+//! Dynamics of impacting systems, with the pressure relief valve model of Hős & Champneys
+//! (*Grazing bifurcations and chatter in a pressure relief valve model*, Physica D 2012) as the
+//! flagship.
+//!
+//! The crate follows one data flow (see `ARCHITECTURE.md`):
+//!
+//! * [`model`]: impacting systems as data (vector field, seat, impact law, sticking dynamics),
+//!   with validated, named parameters;
+//! * [`flow`]: the DOP853 stepper with dense output, optionally carrying the variational equations;
+//! * [`sim`]: the hybrid simulator, the one owner of event semantics (impacts, grazing, chatter,
+//!   sticking, release, section crossings), emitting typed records to an observer.
+//!
+//! Library code never prints and never panics on user input: every fallible call returns a typed
+//! [`Error`].
+
+pub mod error;
+pub mod flow;
+pub mod model;
+pub mod sim;
+
+pub use error::Error;

@@ -1,0 +1,65 @@
+//! Impacting systems as data: the [`ImpactingSystem`] trait and its implementations.
+//!
+//! A model is a smooth vector field on the open side of a seat, the seat itself (a coordinate
+//! `y[POS] = 0` whose rate is the velocity coordinate `y[VEL]`), an impact law applied when the
+//! velocity is non-positive on the seat, and the dynamics while the system is held on the seat.
+//! The simulator ([`crate::sim`]) is the only place that decides what an event is; models only
+//! answer questions about states.
+
+pub mod ball;
+pub mod params;
+pub mod valve;
+
+pub use ball::BouncingBall;
+pub use params::Parameters;
+pub use valve::{Valve, ValveParams};
+
+/// An impacting hybrid system with state dimension `N`.
+///
+/// The seat is `y[POS] = 0` with the open region `y[POS] > 0`, and the flow satisfies
+/// `y[POS]' = y[VEL]`. At a contact with `y[VEL] <= 0` the impact law [`impact`](Self::impact)
+/// applies. While held on the seat (`y[POS] = y[VEL] = 0`) the state follows
+/// [`stuck_rhs`](Self::stuck_rhs) until the seat force ([`seat_force`](Self::seat_force))
+/// becomes non-negative, which is the release condition.
+pub trait ImpactingSystem<const N: usize>: Parameters + Sync {
+    /// Index of the position coordinate whose zero is the seat.
+    const POS: usize;
+    /// Index of the velocity coordinate, `y[POS]' = y[VEL]`.
+    const VEL: usize;
+
+    /// Short model name, used in file metadata.
+    fn name(&self) -> &'static str;
+
+    /// Names of the state components, used as CSV column names.
+    fn state_names(&self) -> [&'static str; N];
+
+    /// The smooth vector field of the open (free-flight) phase.
+    fn rhs(&self, y: &[f64; N]) -> [f64; N];
+
+    /// Jacobian of [`rhs`](Self::rhs): `jac[i][j] = d rhs_i / d y_j`.
+    fn jacobian(&self, y: &[f64; N]) -> [[f64; N]; N];
+
+    /// The impact law, applied to the state just before impact (on the seat, velocity <= 0).
+    fn impact(&self, y: &[f64; N]) -> [f64; N];
+
+    /// Jacobian of the impact law.
+    fn impact_jacobian(&self, y: &[f64; N]) -> [[f64; N]; N];
+
+    /// The vector field while held on the seat (position and velocity stay zero).
+    fn stuck_rhs(&self, y: &[f64; N]) -> [f64; N];
+
+    /// Acceleration of the free flow at the seat with zero velocity: negative means the seat
+    /// holds the system (sticking), zero or positive means it lifts off.
+    fn seat_force(&self, y: &[f64; N]) -> f64 {
+        let mut s = *y;
+        s[Self::POS] = 0.0;
+        s[Self::VEL] = 0.0;
+        self.rhs(&s)[Self::VEL]
+    }
+
+    /// Whether a state lies in the model's domain of definition (used to reject trial steps
+    /// and to validate initial states; the open side of the seat is checked separately).
+    fn in_domain(&self, y: &[f64; N]) -> bool {
+        y.iter().all(|v| v.is_finite())
+    }
+}

@@ -1,0 +1,175 @@
+//! The pressure relief valve of Hős & Champneys (2012), in dimensionless form.
+//!
+//! State `y = (y1, y2, y3)`: poppet lift, poppet velocity, chamber pressure. While open,
+//! `y1' = y2`, `y2' = -κ y2 - (y1 + δ) + y3`, `y3' = β (q - y1 sqrt(y3))`; impact law
+//! `y2 -> -r y2` at `y1 = 0`; held on the seat `y3' = β q`, released at `y3 = δ`.
+
+use super::params::{finite, unknown, Parameters};
+use super::ImpactingSystem;
+use crate::Error;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the valve model. Construct with [`ValveParams::new`] or start from
+/// [`ValveParams::default`] (κ = 1.25, β = 20, r = 0.8, δ = 10, q = 2) and vary by name.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ValveParams {
+    /// Damping κ >= 0.
+    pub kappa: f64,
+    /// Spring precompression δ > 0.
+    pub delta: f64,
+    /// Compressibility β > 0.
+    pub beta: f64,
+    /// Pump flow rate q >= 0.
+    pub q: f64,
+    /// Restitution coefficient 0 <= r < 1.
+    pub r: f64,
+}
+
+impl Default for ValveParams {
+    fn default() -> Self {
+        ValveParams {
+            kappa: 1.25,
+            delta: 10.0,
+            beta: 20.0,
+            q: 2.0,
+            r: 0.8,
+        }
+    }
+}
+
+const NAMES: &[&str] = &["kappa", "delta", "beta", "q", "r"];
+
+impl ValveParams {
+    /// Validated parameters.
+    pub fn new(kappa: f64, delta: f64, beta: f64, q: f64, r: f64) -> Result<Self, Error> {
+        let p = ValveParams {
+            kappa,
+            delta,
+            beta,
+            q,
+            r,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Checks every parameter against its valid range.
+    pub fn validate(&self) -> Result<(), Error> {
+        finite("kappa", self.kappa)?;
+        finite("delta", self.delta)?;
+        finite("beta", self.beta)?;
+        finite("q", self.q)?;
+        finite("r", self.r)?;
+        if self.kappa < 0.0 {
+            return Err(Error::parameter("kappa", self.kappa, "must be >= 0"));
+        }
+        if self.delta <= 0.0 {
+            return Err(Error::parameter("delta", self.delta, "must be > 0"));
+        }
+        if self.beta <= 0.0 {
+            return Err(Error::parameter("beta", self.beta, "must be > 0"));
+        }
+        if self.q < 0.0 {
+            return Err(Error::parameter("q", self.q, "flow rate must be >= 0"));
+        }
+        if !(0.0..1.0).contains(&self.r) {
+            return Err(Error::parameter("r", self.r, "restitution must lie in [0, 1)"));
+        }
+        Ok(())
+    }
+}
+
+/// The relief valve model (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Valve {
+    /// The (validated) parameters.
+    pub p: ValveParams,
+}
+
+impl Valve {
+    /// A valve with validated parameters.
+    pub fn new(p: ValveParams) -> Result<Self, Error> {
+        p.validate()?;
+        Ok(Valve { p })
+    }
+}
+
+impl Parameters for Valve {
+    fn param_names(&self) -> &'static [&'static str] {
+        NAMES
+    }
+
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        let p = &self.p;
+        Ok(match name {
+            "kappa" => p.kappa,
+            "delta" => p.delta,
+            "beta" => p.beta,
+            "q" => p.q,
+            "r" => p.r,
+            _ => return Err(unknown(name, NAMES)),
+        })
+    }
+
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+        let mut p = self.p;
+        match name {
+            "kappa" => p.kappa = value,
+            "delta" => p.delta = value,
+            "beta" => p.beta = value,
+            "q" => p.q = value,
+            "r" => p.r = value,
+            _ => return Err(unknown(name, NAMES)),
+        }
+        Valve::new(p)
+    }
+}
+
+impl ImpactingSystem<3> for Valve {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+
+    fn name(&self) -> &'static str {
+        "relief-valve"
+    }
+
+    fn state_names(&self) -> [&'static str; 3] {
+        ["y1", "y2", "y3"]
+    }
+
+    #[inline]
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        let p = &self.p;
+        [
+            y[1],
+            -p.kappa * y[1] - (y[0] + p.delta) + y[2],
+            p.beta * (p.q - y[0] * y[2].sqrt()),
+        ]
+    }
+
+    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        let p = &self.p;
+        let s = y[2].sqrt();
+        [
+            [0.0, 1.0, 0.0],
+            [-1.0, -p.kappa, 1.0],
+            [-p.beta * s, 0.0, -p.beta * y[0] / (2.0 * s)],
+        ]
+    }
+
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, -self.p.r * y[1], y[2]]
+    }
+
+    fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[1.0, 0.0, 0.0], [0.0, -self.p.r, 0.0], [0.0, 0.0, 1.0]]
+    }
+
+    fn stuck_rhs(&self, _y: &[f64; 3]) -> [f64; 3] {
+        [0.0, 0.0, self.p.beta * self.p.q]
+    }
+
+    fn in_domain(&self, y: &[f64; 3]) -> bool {
+        y[0].is_finite() && y[1].is_finite() && y[2].is_finite() && y[2] > 0.0
+    }
+}

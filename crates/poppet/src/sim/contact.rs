@@ -1,0 +1,129 @@
+//! Locating contacts with the seat and extrema of the position inside one step, on the dense
+//! output. A contact that dips through the seat and back within a step is found by sampling
+//! the interpolant and locating every interior minimum of the position.
+
+use crate::flow::Dense;
+
+/// Number of sub-intervals sampled in a step that might touch the seat.
+pub const SAMPLES: usize = 8;
+
+/// What the scan of one step found.
+#[derive(Debug, Clone, Default)]
+pub struct Scan {
+    /// Normalised time of the first contact with the seat, if any.
+    pub contact: Option<f64>,
+    /// Normalised times of the position maxima before the contact (or in the whole step).
+    pub maxima: Vec<f64>,
+}
+
+/// Root of `phi` in `[a, b]`, where `phi(a)` and `phi(b)` have opposite signs (or one is zero),
+/// by Newton steps safeguarded with bisection; `phi` returns value and derivative.
+pub fn bracketed_root(mut a: f64, mut b: f64, phi: impl Fn(f64) -> (f64, f64)) -> f64 {
+    let (fa, _) = phi(a);
+    let (fb, _) = phi(b);
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let a_positive = fa > 0.0;
+    let mut x = if (fa - fb).abs() > 0.0 {
+        (a - fa * (b - a) / (fb - fa)).clamp(a, b)
+    } else {
+        0.5 * (a + b)
+    };
+    for _ in 0..100 {
+        let (fx, dfx) = phi(x);
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx > 0.0) == a_positive {
+            a = x;
+        } else {
+            b = x;
+        }
+        let newton = x - fx / dfx;
+        let next = if newton.is_finite() && newton > a && newton < b {
+            newton
+        } else {
+            0.5 * (a + b)
+        };
+        let width = (b - a).abs();
+        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(1e-300) || width <= 4.0 * f64::EPSILON
+        {
+            return next;
+        }
+        x = next;
+    }
+    x
+}
+
+/// Scans one step for the first contact with the seat and the maxima of the position before it.
+///
+/// `departing` marks a step that starts on the seat (after an impact or a release): its start
+/// is not a contact. `want_maxima` asks for the maxima to be located.
+pub fn scan<const N: usize>(
+    dense: &Dense<[f64; N]>,
+    pos: usize,
+    vel: usize,
+    departing: bool,
+    want_maxima: bool,
+) -> Scan {
+    // Values with their derivatives with respect to the normalised time of the step.
+    let g = |th: f64| {
+        let (val, der) = dense.component(pos, th);
+        (val, der * dense.h)
+    };
+    let v = |th: f64| {
+        let (val, der) = dense.component(vel, th);
+        (val, der * dense.h)
+    };
+    let mut out = Scan::default();
+    let mut prev = (0.0, g(0.0).0, v(0.0).0);
+    if departing {
+        prev.1 = 0.0;
+    }
+    for j in 1..=SAMPLES {
+        let th = j as f64 / SAMPLES as f64;
+        let cur = (th, g(th).0, v(th).0);
+        // An interior extremum of the position between the samples.
+        let turning = |lo: f64, hi: f64| bracketed_root(lo, hi, v);
+        if prev.2 > 0.0 && cur.2 < 0.0 {
+            let tm = turning(prev.0, cur.0);
+            let gm = g(tm).0;
+            if gm > 0.0 {
+                if want_maxima {
+                    out.maxima.push(tm);
+                }
+                if cur.1 <= 0.0 {
+                    out.contact = Some(bracketed_root(tm, cur.0, g));
+                    return out;
+                }
+            } else if prev.1 <= 0.0 {
+                // Left the seat and came back without rising above it: a contact at the start.
+                out.contact = Some(prev.0);
+                return out;
+            }
+        }
+        if cur.1 <= 0.0 {
+            if prev.1 > 0.0 {
+                out.contact = Some(bracketed_root(prev.0, cur.0, g));
+                return out;
+            }
+            if prev.2 <= 0.0 {
+                // Departing with no upward motion: the contact is at the start.
+                out.contact = Some(prev.0);
+                return out;
+            }
+        } else if prev.2 < 0.0 && cur.2 > 0.0 {
+            let tm = turning(prev.0, cur.0);
+            if g(tm).0 <= 0.0 && prev.1 > 0.0 {
+                out.contact = Some(bracketed_root(prev.0, tm, g));
+                return out;
+            }
+        }
+        prev = cur;
+    }
+    out
+}

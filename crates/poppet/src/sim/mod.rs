@@ -1,0 +1,17 @@
+//! The hybrid simulator: the one owner of event semantics.
+//!
+//! It integrates the free flow with [`crate::flow::Dop853`], scans every step that might touch
+//! the seat on its dense output ([`contact`]), applies the impact law, sums chatter with the
+//! local chatter map ([`chatter`]) or resolves it impact by impact, holds the system on the seat
+//! while the seat force is negative and releases it when the force reaches zero. Everything it
+//! does is reported as [`Event`] records and samples to an [`Observer`].
+
+pub mod chatter;
+pub mod contact;
+pub mod events;
+pub mod options;
+mod simulator;
+
+pub use events::{Discard, Event, Observer, Recorder};
+pub use options::{ChatterMode, Sampling, SimOptions};
+pub use simulator::{RunStats, Simulator, Stop};

@@ -1,0 +1,99 @@
+//! Settings of a hybrid run. Every tolerance has a name, a default and a place in the
+//! results' metadata.
+
+use crate::flow::StepperOptions;
+use crate::Error;
+use serde::{Deserialize, Serialize};
+
+/// How chatter (an accumulation of impacts) is treated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "mode", rename_all = "kebab-case")]
+pub enum ChatterMode {
+    /// Sum the sequence with the local chatter map once its estimated error in the
+    /// accumulation time is below `tol`.
+    Sum {
+        /// Error bound on the accumulation time.
+        tol: f64,
+    },
+    /// Resolve every impact with the integrator until the impact velocity falls below the
+    /// velocity floor (for checking the chatter map).
+    Resolve,
+}
+
+/// Which trajectory samples are sent to the observer.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Sampling {
+    /// No samples.
+    None,
+    /// Every accepted step end and both sides of every event.
+    Steps,
+    /// Uniformly spaced times `t0, t0 + dt, ...` from the dense output.
+    Every(f64),
+}
+
+/// Settings of a hybrid run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimOptions {
+    /// Stepper tolerances and limits.
+    pub stepper: StepperOptions,
+    /// Chatter treatment.
+    pub chatter: ChatterMode,
+    /// Impacts slower than this on a seat that holds start sticking (the rest of the sequence
+    /// is not resolved; its duration is reported as the error of the sticking time).
+    pub velocity_floor: f64,
+    /// Contacts slower than this where the seat force pushes off are grazing contacts.
+    pub graze_velocity: f64,
+    /// Locate and report maxima of the position (section crossings).
+    pub maxima: bool,
+    /// Samples sent to the observer.
+    pub sampling: Sampling,
+    /// Stop with an error after this many accepted steps.
+    pub max_steps: u64,
+    /// Stop with an error after this many events.
+    pub max_events: u64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            stepper: StepperOptions::default(),
+            chatter: ChatterMode::Sum { tol: 1e-11 },
+            velocity_floor: 1e-9,
+            graze_velocity: 1e-9,
+            maxima: true,
+            sampling: Sampling::None,
+            max_steps: 100_000_000,
+            max_events: 100_000_000,
+        }
+    }
+}
+
+impl SimOptions {
+    /// Checks every setting.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.stepper.validate()?;
+        if let ChatterMode::Sum { tol } = self.chatter {
+            if !(tol > 0.0 && tol < 1.0) {
+                return Err(Error::setting("chatter_tol", tol, "must lie in (0, 1)"));
+            }
+        }
+        for (name, v) in [
+            ("velocity_floor", self.velocity_floor),
+            ("graze_velocity", self.graze_velocity),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::setting(name, v, "must be finite and >= 0"));
+            }
+        }
+        if let Sampling::Every(dt) = self.sampling {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(Error::setting("dt", dt, "sample spacing must be finite and > 0"));
+            }
+        }
+        if self.max_steps == 0 || self.max_events == 0 {
+            return Err(Error::setting("max_steps", 0.0, "budgets must be positive"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,623 @@
+//! The run loop of the hybrid simulator: flight, contact, chatter, sticking and release.
+
+use super::chatter::{self, Outcome};
+use super::contact;
+use super::events::{Event, Observer};
+use super::options::{ChatterMode, Sampling, SimOptions};
+use crate::flow::{Dense, Dop853};
+use crate::model::ImpactingSystem;
+use crate::Error;
+use serde::Serialize;
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stop {
+    /// The end time was reached.
+    Completed,
+    /// The run failed part-way (budget, step-size underflow); everything up to `t_end` in the
+    /// statistics was reported to the observer.
+    Failed(#[serde(serialize_with = "as_string")] Error),
+}
+
+fn as_string<S: serde::Serializer>(e: &Error, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&e.to_string())
+}
+
+/// Counters and the final state of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunStats<const N: usize> {
+    /// How the run ended.
+    pub stop: Stop,
+    /// Time reached.
+    pub t_end: f64,
+    /// State reached.
+    #[serde(serialize_with = "state")]
+    pub y_end: [f64; N],
+    /// Vector-field evaluations.
+    pub nfev: u64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected trial steps.
+    pub rejected: u64,
+    /// Impacts resolved by the integrator.
+    pub impacts: u64,
+    /// Impacts summed by the chatter map.
+    pub impacts_summed: u64,
+    /// Grazing contacts.
+    pub grazes: u64,
+    /// Chatter sequences summed.
+    pub chatters: u64,
+    /// Sticking phases.
+    pub sticks: u64,
+    /// Releases.
+    pub releases: u64,
+    /// Position maxima.
+    pub maxima: u64,
+    /// Largest error estimate of a chatter accumulation or sticking time.
+    pub max_chatter_error: f64,
+}
+
+fn state<S: serde::Serializer, const N: usize>(a: &[f64; N], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(N))?;
+    for v in a {
+        seq.serialize_element(v)?;
+    }
+    seq.end()
+}
+
+/// The hybrid simulator for one model and one set of options.
+#[derive(Debug, Clone)]
+pub struct Simulator<'m, M> {
+    model: &'m M,
+    opts: SimOptions,
+}
+
+enum Phase {
+    Flight { departing: bool },
+    Stuck,
+}
+
+struct Run<'a, 'm, M, O, const N: usize> {
+    sim: &'a Simulator<'m, M>,
+    obs: &'a mut O,
+    stats: RunStats<N>,
+    t: f64,
+    y: [f64; N],
+    t_end: f64,
+    h: f64,
+    next_sample: f64,
+    events: u64,
+}
+
+impl<'m, M> Simulator<'m, M> {
+    /// A simulator for `model` with validated options.
+    pub fn new(model: &'m M, opts: SimOptions) -> Result<Self, Error> {
+        opts.validate()?;
+        Ok(Simulator { model, opts })
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> &SimOptions {
+        &self.opts
+    }
+}
+
+impl<'m, M> Simulator<'m, M> {
+    /// Runs from `(t0, y0)` to `t_end`, reporting to `obs`. Invalid input is an `Err`; a run
+    /// that fails part-way returns its statistics with [`Stop::Failed`].
+    pub fn run<const N: usize, O: Observer<N>>(
+        &self,
+        t0: f64,
+        y0: [f64; N],
+        t_end: f64,
+        obs: &mut O,
+    ) -> Result<RunStats<N>, Error>
+    where
+        M: ImpactingSystem<N>,
+    {
+        if !t0.is_finite() {
+            return Err(Error::setting("t0", t0, "must be finite"));
+        }
+        if !(t_end.is_finite() && t_end > t0) {
+            return Err(Error::setting("t_end", t_end, "must be finite and after the start time"));
+        }
+        if !y0.iter().all(|v| v.is_finite()) {
+            return Err(Error::InvalidState(format!("{y0:?} is not finite")));
+        }
+        if y0[M::POS] < 0.0 {
+            return Err(Error::InvalidState(format!(
+                "{} = {} is below the seat",
+                self.model.state_names()[M::POS],
+                y0[M::POS]
+            )));
+        }
+        if !self.model.in_domain(&y0) {
+            return Err(Error::InvalidState(format!(
+                "{y0:?} is outside the model's domain"
+            )));
+        }
+        let mut run = Run {
+            sim: self,
+            obs,
+            stats: RunStats {
+                stop: Stop::Completed,
+                t_end: t0,
+                y_end: y0,
+                nfev: 0,
+                steps: 0,
+                rejected: 0,
+                impacts: 0,
+                impacts_summed: 0,
+                grazes: 0,
+                chatters: 0,
+                sticks: 0,
+                releases: 0,
+                maxima: 0,
+                max_chatter_error: 0.0,
+            },
+            t: t0,
+            y: y0,
+            t_end,
+            h: 0.0,
+            next_sample: t0,
+            events: 0,
+        };
+        if let Err(e) = run.go() {
+            run.stats.stop = Stop::Failed(e);
+        }
+        run.stats.t_end = run.t;
+        run.stats.y_end = run.y;
+        Ok(run.stats)
+    }
+}
+
+impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N> {
+    fn model(&self) -> &M {
+        self.sim.model
+    }
+
+    fn emit(&mut self, e: Event<N>) -> Result<(), Error> {
+        self.events += 1;
+        match e {
+            Event::Impact { .. } => self.stats.impacts += 1,
+            Event::Graze { .. } => self.stats.grazes += 1,
+            Event::Chatter { impacts, error, .. } => {
+                self.stats.chatters += 1;
+                self.stats.impacts_summed += impacts;
+                self.stats.max_chatter_error = self.stats.max_chatter_error.max(error);
+            }
+            Event::Stick { error, .. } => {
+                self.stats.sticks += 1;
+                self.stats.max_chatter_error = self.stats.max_chatter_error.max(error);
+            }
+            Event::Release { .. } => self.stats.releases += 1,
+            Event::Maximum { .. } => self.stats.maxima += 1,
+        }
+        self.obs.event(&e);
+        if self.events >= self.sim.opts.max_events {
+            return Err(Error::EventBudget {
+                budget: self.sim.opts.max_events,
+                t: self.t,
+            });
+        }
+        Ok(())
+    }
+
+    /// Samples in `(.., t_hi]` from a dense output (uniform sampling only).
+    fn samples_dense(&mut self, dense: &Dense<[f64; N]>, t_hi: f64) {
+        if let Sampling::Every(dt) = self.sim.opts.sampling {
+            while self.next_sample <= t_hi {
+                let y = dense.eval(dense.theta(self.next_sample));
+                self.obs.sample(self.next_sample, &y);
+                self.advance_sample(dt);
+            }
+        }
+    }
+
+    fn advance_sample(&mut self, dt: f64) {
+        let k = ((self.next_sample - self.stats.t_end) / dt).round() + 1.0;
+        self.next_sample = self.stats.t_end + k * dt;
+    }
+
+    /// A sample at a point of the run (step ends, both sides of events) in step mode.
+    fn sample_point(&mut self, t: f64, y: &[f64; N]) {
+        if self.sim.opts.sampling == Sampling::Steps {
+            self.obs.sample(t, y);
+        }
+    }
+
+    fn go(&mut self) -> Result<(), Error> {
+        // t_end of the stats holds t0 during the run (sample grid origin).
+        if self.sim.opts.sampling != Sampling::None {
+            let (t, y) = (self.t, self.y);
+            self.obs.sample(t, &y);
+            if let Sampling::Every(dt) = self.sim.opts.sampling {
+                self.advance_sample(dt);
+            }
+        }
+        let (pos, vel) = (M::POS, M::VEL);
+        let mut phase = if self.y[pos] == 0.0 {
+            if self.y[vel] < 0.0 {
+                let yc = self.y;
+                self.contact(self.t, yc)?
+            } else if self.y[vel] == 0.0 && self.model().seat_force(&self.y) < 0.0 {
+                let (t, y) = (self.t, self.y);
+                self.emit(Event::Stick { t, y, error: 0.0 })?;
+                Phase::Stuck
+            } else {
+                Phase::Flight { departing: true }
+            }
+        } else {
+            Phase::Flight { departing: false }
+        };
+        while self.t < self.t_end {
+            phase = match phase {
+                Phase::Flight { departing } => self.flight(departing)?,
+                Phase::Stuck => self.stuck()?,
+            };
+        }
+        Ok(())
+    }
+
+    /// Integrates free flight until the next contact (handled) or the end time.
+    fn flight(&mut self, mut departing: bool) -> Result<Phase, Error> {
+        let model = self.sim.model;
+        let opts = self.sim.opts;
+        let (pos, vel) = (M::POS, M::VEL);
+        let f = |y: &[f64; N]| {
+            if model.in_domain(y) {
+                Some(model.rhs(y))
+            } else {
+                None
+            }
+        };
+        let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
+        let mut fy = model.rhs(&self.y);
+        st.nfev += 1;
+        if !(self.h > 0.0) {
+            self.h = st.initial_step(&f, &self.y, &fy);
+        }
+        let result = loop {
+            if self.t >= self.t_end {
+                break Ok(Phase::Flight { departing });
+            }
+            let step = match st.advance(&f, self.t, &self.y, &fy, self.h, self.t_end) {
+                Ok(s) => s,
+                Err(e) => break Err(e),
+            };
+            self.stats.steps += 1;
+            if self.stats.steps >= opts.max_steps {
+                break Err(Error::StepBudget {
+                    budget: opts.max_steps,
+                    t: self.t,
+                });
+            }
+            let (g0, g1) = (step.y0[pos], step.y1[pos]);
+            let (v0, v1) = (step.y0[vel], step.y1[vel]);
+            let h = step.h;
+            let risk = g1 <= 0.0
+                || departing
+                || (v0 < 0.0 && v1 > 0.0)
+                || ((v0 < 0.0 || v1 < 0.0) && g0.min(g1) < h * (v0.abs() + v1.abs()));
+            let want_max = opts.maxima && v0 > 0.0 && v1 <= 0.0;
+            let want_samples = matches!(opts.sampling, Sampling::Every(_))
+                && self.next_sample <= step.t1();
+            let mut scan = contact::Scan::default();
+            let mut dense = None;
+            if risk || want_max || want_samples {
+                match st.dense(&f, &step) {
+                    Some(d) => {
+                        if risk || want_max {
+                            scan = contact::scan(&d, pos, vel, departing, opts.maxima);
+                        }
+                        dense = Some(d);
+                    }
+                    None => {
+                        // An extra stage left the domain: retry with a shorter step.
+                        self.h = h * 0.5;
+                        continue;
+                    }
+                }
+            }
+            let t_stop = match (scan.contact, &dense) {
+                (Some(th), Some(d)) => d.time(th),
+                _ => step.t1(),
+            };
+            if let Some(d) = &dense {
+                self.samples_dense(d, t_stop);
+                for th in std::mem::take(&mut scan.maxima) {
+                    let y = d.eval(th);
+                    self.t = d.time(th);
+                    self.emit(Event::Maximum { t: d.time(th), y })?;
+                }
+            }
+            if let (Some(th), Some(d)) = (scan.contact, &dense) {
+                let mut yc = d.eval(th);
+                yc[pos] = 0.0;
+                yc[vel] = yc[vel].min(0.0);
+                let tc = if th == 0.0 { step.t0 } else { d.time(th) };
+                self.t = tc;
+                self.y = yc;
+                self.sample_point(tc, &yc);
+                let h_prev = h;
+                let next = self.contact(tc, yc);
+                if self.h == 0.0 {
+                    self.h = h_prev;
+                }
+                break next;
+            }
+            self.t = if step.t1() >= self.t_end {
+                self.t_end
+            } else {
+                step.t1()
+            };
+            self.y = step.y1;
+            fy = step.f1;
+            self.h = step.h_next;
+            departing = false;
+            let (t, y) = (self.t, self.y);
+            self.sample_point(t, &y);
+        };
+        self.stats.nfev += st.nfev;
+        self.stats.rejected += st.rejected;
+        result
+    }
+
+    /// Handles a contact with the seat at `(t, yc)` (position zero, velocity <= 0).
+    fn contact(&mut self, t: f64, yc: [f64; N]) -> Result<Phase, Error> {
+        let model = self.sim.model;
+        let opts = self.sim.opts;
+        let (pos, vel) = (M::POS, M::VEL);
+        let speed = -yc[vel];
+        let force = model.seat_force(&yc);
+        let after = model.impact(&yc);
+        let r_eff = if speed > 0.0 { after[vel] / speed } else { 0.0 };
+        self.t = t;
+        if force >= 0.0 && speed <= opts.graze_velocity {
+            self.emit(Event::Graze { t, y: yc })?;
+            self.y = after;
+            self.y[pos] = 0.0;
+            self.y[vel] = self.y[vel].max(0.0);
+            self.h = 0.0;
+            return Ok(Phase::Flight { departing: true });
+        }
+        if force < 0.0 && speed <= opts.velocity_floor {
+            let tail = if r_eff < 1.0 {
+                2.0 * speed * r_eff / (-force * (1.0 - r_eff))
+            } else {
+                f64::INFINITY
+            };
+            let mut y = yc;
+            y[vel] = 0.0;
+            self.y = y;
+            self.emit(Event::Stick { t, y, error: tail })?;
+            return Ok(Phase::Stuck);
+        }
+        self.emit(Event::Impact {
+            t,
+            before: yc,
+            after,
+        })?;
+        self.y = after;
+        self.sample_point(t, &after);
+        if after[vel] <= 0.0 {
+            // A plastic impact (r = 0): stick or lift off at once.
+            self.y[vel] = 0.0;
+            if force < 0.0 {
+                let y = self.y;
+                self.emit(Event::Stick { t, y, error: 0.0 })?;
+                return Ok(Phase::Stuck);
+            }
+            self.h = 0.0;
+            return Ok(Phase::Flight { departing: true });
+        }
+        let mut state = after;
+        let mut t_now = t;
+        if force < 0.0 {
+            if let ChatterMode::Sum { tol } = opts.chatter {
+                match chatter::sum(model, t, &after, tol) {
+                    Outcome::NotApplicable => {}
+                    Outcome::Complete {
+                        t: ta,
+                        y,
+                        impacts,
+                        error,
+                    } => {
+                        self.samples_on_seat(t, &after, ta, &y);
+                        self.t = ta;
+                        self.y = y;
+                        self.emit(Event::Chatter {
+                            t_start: t,
+                            t_end: ta,
+                            y,
+                            impacts,
+                            complete: true,
+                            error,
+                        })?;
+                        self.emit(Event::Stick { t: ta, y, error })?;
+                        return Ok(Phase::Stuck);
+                    }
+                    Outcome::Incomplete {
+                        t: tk,
+                        y,
+                        impacts,
+                        error,
+                    } => {
+                        self.samples_on_seat(t, &after, tk, &y);
+                        self.t = tk;
+                        self.y = y;
+                        self.emit(Event::Chatter {
+                            t_start: t,
+                            t_end: tk,
+                            y,
+                            impacts,
+                            complete: false,
+                            error,
+                        })?;
+                        state = y;
+                        t_now = tk;
+                    }
+                }
+            }
+        }
+        // Restart the flight with a step no longer than the predicted flight.
+        let a = model.rhs(&state)[vel];
+        self.h = if a < 0.0 {
+            let tau = -2.0 * state[vel] / a;
+            let h_cap = 1.1 * tau;
+            if self.h > 0.0 {
+                self.h.min(h_cap)
+            } else {
+                h_cap
+            }
+        } else {
+            self.h
+        };
+        self.t = t_now;
+        Ok(Phase::Flight { departing: true })
+    }
+
+    /// Samples over a summed chatter sequence: on the seat, other components interpolated.
+    fn samples_on_seat(&mut self, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
+        if let Sampling::Every(dt) = self.sim.opts.sampling {
+            while self.next_sample <= tb {
+                let s = if tb > ta {
+                    (self.next_sample - ta) / (tb - ta)
+                } else {
+                    1.0
+                };
+                let mut y = [0.0; N];
+                for i in 0..N {
+                    y[i] = ya[i] + s * (yb[i] - ya[i]);
+                }
+                y[M::POS] = 0.0;
+                y[M::VEL] = 0.0;
+                let ts = self.next_sample;
+                self.obs.sample(ts, &y);
+                self.advance_sample(dt);
+            }
+        }
+    }
+
+    /// Holds the system on the seat until the seat force reaches zero (release) or the end.
+    fn stuck(&mut self) -> Result<Phase, Error> {
+        let model = self.sim.model;
+        let opts = self.sim.opts;
+        let (pos, vel) = (M::POS, M::VEL);
+        let f = |y: &[f64; N]| {
+            if model.in_domain(y) {
+                Some(model.stuck_rhs(y))
+            } else {
+                None
+            }
+        };
+        let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
+        let release = |this: &mut Self, t: f64, mut y: [f64; N]| -> Result<Phase, Error> {
+            y[pos] = 0.0;
+            y[vel] = 0.0;
+            this.t = t;
+            this.y = y;
+            this.emit(Event::Release { t, y })?;
+            this.sample_point(t, &y);
+            this.h = 0.0;
+            Ok(Phase::Flight { departing: true })
+        };
+        if model.seat_force(&self.y) >= 0.0 {
+            let (t, y) = (self.t, self.y);
+            return release(self, t, y);
+        }
+        let mut fy = model.stuck_rhs(&self.y);
+        st.nfev += 1;
+        let mut h = st.initial_step(&f, &self.y, &fy);
+        let result = loop {
+            if self.t >= self.t_end {
+                break Ok(Phase::Stuck);
+            }
+            let step = match st.advance(&f, self.t, &self.y, &fy, h, self.t_end) {
+                Ok(s) => s,
+                Err(e) => break Err(e),
+            };
+            self.stats.steps += 1;
+            let rho1 = model.seat_force(&step.y1);
+            let need_dense = rho1 >= 0.0 || matches!(opts.sampling, Sampling::Every(_));
+            let dense = if need_dense {
+                st.dense(&f, &step)
+            } else {
+                None
+            };
+            if rho1 >= 0.0 {
+                let Some(d) = dense else {
+                    break Err(Error::StepSizeUnderflow {
+                        t: self.t,
+                        h: step.h,
+                    });
+                };
+                let rho = |th: f64| model.seat_force(&d.eval(th));
+                let th = illinois(0.0, 1.0, rho);
+                let tr = d.time(th);
+                self.samples_dense(&d, tr);
+                let yr = d.eval(th);
+                break release(self, tr, yr);
+            }
+            if let Some(d) = &dense {
+                self.samples_dense(d, step.t1());
+            }
+            self.t = if step.t1() >= self.t_end {
+                self.t_end
+            } else {
+                step.t1()
+            };
+            self.y = step.y1;
+            self.y[pos] = 0.0;
+            self.y[vel] = 0.0;
+            fy = step.f1;
+            h = step.h_next;
+            let (t, y) = (self.t, self.y);
+            self.sample_point(t, &y);
+        };
+        self.stats.nfev += st.nfev;
+        self.stats.rejected += st.rejected;
+        result
+    }
+}
+
+/// Root of a scalar function with `phi(a) < 0 <= phi(b)` by the Illinois variant of regula
+/// falsi (derivative-free; exact in one step for a linear `phi`).
+fn illinois(mut a: f64, mut b: f64, phi: impl Fn(f64) -> f64) -> f64 {
+    let (mut fa, mut fb) = (phi(a), phi(b));
+    if fb == 0.0 {
+        return b;
+    }
+    let mut side = 0;
+    for _ in 0..200 {
+        let x = (a * fb - b * fa) / (fb - fa);
+        if !x.is_finite() || (b - a).abs() <= 4.0 * f64::EPSILON * b.abs().max(1e-300) {
+            break;
+        }
+        let fx = phi(x);
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx < 0.0) == (fa < 0.0) {
+            a = x;
+            fa = fx;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = x;
+            fb = fx;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+        if (b - a).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
+            break;
+        }
+    }
+    b
+}
