@@ -2,15 +2,18 @@
 //! summed from a local expansion of the flow instead of being integrated impact by impact.
 //!
 //! After an impact the system leaves the seat with velocity `v > 0` under an acceleration
-//! `A = f(y)[VEL] < 0` with rate ("jerk") `J = (Df(y) f(y))[VEL]`. To second order in `v` the
-//! flight lasts `τ = τ0 (1 + 2 J v / (3 A²))` with `τ0 = -2 v / A`, and returns with velocity
-//! `w = -v + (2/3) J v² / A²`; the other components follow `y + τ f + τ²/2 Df f`. The impact
+//! `A = f(y)[VEL] < 0` with rate ("jerk") `J = (Df(y) f(y))[VEL]`. The flight time `τ` is the
+//! small root of the cubic Taylor polynomial of the position, `v + A τ/2 + J τ²/6 = 0` (to
+//! first order `τ = τ0 (1 + 2 J v / (3 A²))`, `τ0 = -2 v / A`); the return velocity is
+//! `w = v + A τ + J τ²/2` and the other components follow `y + τ f + τ²/2 Df f`. The impact
 //! law turns `w` into the next `v`. Iterating this map until the remaining flights sum to a
 //! negligible time and adding that geometric tail gives the accumulation time.
 //!
-//! The neglected third-order terms are estimated from the change of `J` over one flight (`S`)
-//! and summed over the geometric sequence; the map is used only when that estimate is below
-//! the tolerance, so it is a statement about the accuracy of the accumulation time.
+//! The neglected quartic term of the position is estimated from the change of `J` over one
+//! flight (`S`); its effect on the flight time and, through the return velocity, on all later
+//! flights is summed over the geometric sequence. The map takes over only when that estimate
+//! is below the tolerance, and the estimate is reported with the accumulation time (tests
+//! compare it with fully resolved chatter).
 
 use crate::model::ImpactingSystem;
 
@@ -71,8 +74,14 @@ fn flight<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> Option<
     }
     let jerk = jf[M::VEL];
     let correction = 2.0 * jerk * v / (3.0 * a * a);
-    let tau = -2.0 * v / a * (1.0 + correction);
-    let w = -v + 2.0 / 3.0 * jerk * v * v / (a * a);
+    // The flight time is the small positive root of the cubic Taylor polynomial of the
+    // position, v + (A/2) tau + (J/6) tau^2 = 0, taken in its cancellation-free form.
+    let disc = 0.25 * a * a - 4.0 * (jerk / 6.0) * v;
+    if disc <= 0.0 {
+        return None;
+    }
+    let tau = 2.0 * v / (-0.5 * a + disc.sqrt());
+    let w = v + a * tau + 0.5 * jerk * tau * tau;
     let mut y_pre = *y;
     for i in 0..N {
         y_pre[i] += tau * f[i] + 0.5 * tau * tau * jf[i];

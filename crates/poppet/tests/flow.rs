@@ -1,0 +1,130 @@
+//! The DOP853 stepper: measured convergence orders of the step and of the dense output, and the
+//! variational equations against finite differences of the flow.
+
+use poppet::flow::{integrate, variational_rhs, Dop853, StepperOptions, Tangent};
+use poppet::model::{ImpactingSystem, Valve};
+
+
+/// Harmonic oscillator with a known solution: y = (cos t, -sin t).
+fn osc(y: &[f64; 2]) -> Option<[f64; 2]> {
+    Some([y[1], -y[0]])
+}
+
+fn fixed_steps(n: usize, t1: f64) -> [f64; 2] {
+    let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
+    let h = t1 / n as f64;
+    let mut y = [1.0, 0.0];
+    for _ in 0..n {
+        let fy = osc(&y).unwrap();
+        let (y1, _, _) = st.attempt(&osc, &y, &fy, h).unwrap();
+        y = y1;
+    }
+    y
+}
+
+#[test]
+fn step_converges_with_order_eight() {
+    let t1: f64 = 4.0;
+    let exact = [t1.cos(), -t1.sin()];
+    let err = |n| {
+        let y = fixed_steps(n, t1);
+        ((y[0] - exact[0]).powi(2) + (y[1] - exact[1]).powi(2)).sqrt()
+    };
+    // Step counts chosen so errors stay well above round-off.
+    let (e1, e2) = (err(8), err(16));
+    let order = (e1 / e2).log2();
+    assert!((7.5..8.7).contains(&order), "measured order {order} ({e1:e}, {e2:e})");
+}
+
+#[test]
+fn dense_output_has_order_seven() {
+    // Local interpolation error at mid-step from exact data: O(h^8) for a 7th-order interpolant.
+    let local = |h: f64| {
+        let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
+        let y = [1.0, 0.0];
+        let fy = osc(&y).unwrap();
+        let (y1, f1, _) = st.attempt(&osc, &y, &fy, h).unwrap();
+        let step = poppet::flow::Step { t0: 0.0, h, y0: y, f0: fy, y1, f1, h_next: h };
+        let d = st.dense(&osc, &step).unwrap();
+        let th = 0.37;
+        let v = d.eval(th);
+        let t = d.time(th);
+        ((v[0] - t.cos()).powi(2) + (v[1] + t.sin()).powi(2)).sqrt()
+    };
+    let (e1, e2) = (local(1.6), local(0.8));
+    let slope = (e1 / e2).log2();
+    assert!((7.4..8.8).contains(&slope), "local dense error slope {slope} ({e1:e}, {e2:e})");
+}
+
+#[test]
+fn dense_output_derivative_matches_vector_field() {
+    let valve = Valve::default();
+    let f = |y: &[f64; 3]| Some(valve.rhs(y));
+    let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
+    let y = [1.0, 0.5, 12.0];
+    let fy = valve.rhs(&y);
+    let step = st.advance(&f, 0.0, &y, &fy, 0.05, 1.0).unwrap();
+    let d = st.dense(&f, &step).unwrap();
+    for th in [0.0, 0.3, 0.71, 1.0] {
+        let yt = d.eval(th);
+        let ft = valve.rhs(&yt);
+        for (i, fi) in ft.iter().enumerate() {
+            let (_, der) = d.component(i, th);
+            assert!((der - fi).abs() < 1e-7 * (1.0 + fi.abs()), "comp {i} at {th}: {der} vs {fi}");
+        }
+    }
+}
+
+#[test]
+fn state_transition_matrix_matches_finite_differences() {
+    let valve = Valve::default();
+    let opts = StepperOptions {
+        rtol: 1e-12,
+        atol: 1e-12,
+        ..StepperOptions::default()
+    };
+    let y0 = [1.5, 0.3, 11.0];
+    let t1 = 0.8;
+    let tangent = |s: &Tangent<3>| Some(variational_rhs(&valve, s));
+    let (end, _) = integrate(&tangent, 0.0, Tangent::identity(y0), t1, opts).unwrap();
+    let plain = |y: &[f64; 3]| Some(valve.rhs(y));
+    for j in 0..3 {
+        let eps = 1e-5;
+        let (mut yp, mut ym) = (y0, y0);
+        yp[j] += eps;
+        ym[j] -= eps;
+        let (ep, _) = integrate(&plain, 0.0, yp, t1, opts).unwrap();
+        let (em, _) = integrate(&plain, 0.0, ym, t1, opts).unwrap();
+        for i in 0..3 {
+            let fd = (ep[i] - em[i]) / (2.0 * eps);
+            assert!(
+                (fd - end.phi[i][j]).abs() < 1e-6 * (1.0 + fd.abs()),
+                "phi[{i}][{j}] = {} vs finite difference {fd}",
+                end.phi[i][j]
+            );
+        }
+    }
+}
+
+#[test]
+fn stage_outside_domain_rejects_the_step_instead_of_failing() {
+    // No inflow, pressure close to zero, valve open: trial stages take y3 below zero.
+    let valve = Valve::new(poppet::model::ValveParams {
+        q: 0.0,
+        ..Default::default()
+    })
+    .unwrap();
+    let f = |y: &[f64; 3]| {
+        if valve.in_domain(y) {
+            Some(valve.rhs(y))
+        } else {
+            None
+        }
+    };
+    let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
+    let y = [3.0, 0.0, 0.01];
+    let fy = valve.rhs(&y);
+    let step = st.advance(&f, 0.0, &y, &fy, 1.0, 10.0).expect("a step is found");
+    assert!(step.y1[2] > 0.0 && step.y1.iter().all(|v| v.is_finite()));
+    assert!(st.rejected > 0);
+}
