@@ -16,6 +16,9 @@ pub struct BenchArgs {
     /// Print one JSON line per case instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Run only this case (a or b).
+    #[arg(long)]
+    pub case: Option<String>,
 }
 
 struct Case {
@@ -52,6 +55,9 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         );
     }
     for c in CASES {
+        if a.case.as_deref().is_some_and(|n| n != c.name) {
+            continue;
+        }
         let valve = Valve::new(ValveParams {
             q: c.q,
             delta: c.delta,

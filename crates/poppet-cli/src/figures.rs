@@ -30,7 +30,11 @@ pub fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
     (lo - pad, hi + pad)
 }
 
@@ -167,6 +171,7 @@ fn phase_panel<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::LowerRight)
         .draw()
         .map_err(fig_err)?;
     Ok(())
@@ -206,12 +211,32 @@ pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -
         return Err(CliError("figure: no samples to draw".into()));
     }
     let png = dir.join("timeseries.png");
-    draw_time(BitMapBackend::new(&png, (1200, 800)).into_drawing_area(), title, samples, events)?;
+    draw_time(
+        BitMapBackend::new(&png, (1200, 800)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
     let svg = dir.join("timeseries.svg");
-    draw_time(SVGBackend::new(&svg, (1200, 800)).into_drawing_area(), title, samples, events)?;
+    draw_time(
+        SVGBackend::new(&svg, (1200, 800)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
     let png = dir.join("phase.png");
-    draw_phase(BitMapBackend::new(&png, (1400, 650)).into_drawing_area(), title, samples, events)?;
+    draw_phase(
+        BitMapBackend::new(&png, (1400, 650)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
     let svg = dir.join("phase.svg");
-    draw_phase(SVGBackend::new(&svg, (1400, 650)).into_drawing_area(), title, samples, events)?;
+    draw_phase(
+        SVGBackend::new(&svg, (1400, 650)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
     Ok(())
 }

@@ -9,12 +9,21 @@ use std::path::{Path, PathBuf};
 
 /// Creates the output folder and checks that it is writable.
 pub fn prepare_dir(dir: &Path) -> CliResult<()> {
-    fs::create_dir_all(dir)
-        .map_err(|e| CliError(format!("cannot create output folder {}: {e}", dir.display())))?;
+    fs::create_dir_all(dir).map_err(|e| {
+        CliError(format!(
+            "cannot create output folder {}: {e}",
+            dir.display()
+        ))
+    })?;
     let probe = dir.join(".poppet-write-test");
     File::create(&probe)
         .and_then(|mut f| f.write_all(b"ok"))
-        .map_err(|e| CliError(format!("output folder {} is not writable: {e}", dir.display())))?;
+        .map_err(|e| {
+            CliError(format!(
+                "output folder {} is not writable: {e}",
+                dir.display()
+            ))
+        })?;
     let _ = fs::remove_file(probe);
     Ok(())
 }
@@ -97,7 +106,7 @@ impl<T> Decimated<T> {
 
     /// Offers one point.
     pub fn push(&mut self, p: T) {
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             if self.points.len() >= self.cap {
                 let mut i = 0;
                 self.points.retain(|_| {
@@ -105,7 +114,7 @@ impl<T> Decimated<T> {
                     i % 2 == 1
                 });
                 self.stride *= 2;
-                if self.seen % self.stride != 0 {
+                if !self.seen.is_multiple_of(self.stride) {
                     self.seen += 1;
                     return;
                 }
@@ -121,6 +130,11 @@ pub fn num(x: f64) -> String {
     format!("{x:e}")
 }
 
+/// Decimated trajectory samples kept for the figures.
+pub type PlotSamples<const N: usize> = Decimated<(f64, [f64; N])>;
+/// Decimated events (kind, time, state) kept for the figures.
+pub type PlotEvents<const N: usize> = Decimated<(&'static str, f64, [f64; N])>;
+
 /// The observer of `poppet simulate`: streams samples and events to CSV and keeps bounded
 /// copies for the figures. The first i/o error is kept and reported after the run.
 pub struct RunWriter<const N: usize> {
@@ -128,8 +142,8 @@ pub struct RunWriter<const N: usize> {
     pub events: Table,
     pub maxima: Table,
     pub chatter: Table,
-    pub plot_samples: Decimated<(f64, [f64; N])>,
-    pub plot_events: Decimated<(&'static str, f64, [f64; N])>,
+    pub plot_samples: PlotSamples<N>,
+    pub plot_events: PlotEvents<N>,
     pub io_error: Option<CliError>,
 }
 
@@ -141,7 +155,7 @@ impl<const N: usize> RunWriter<N> {
     }
 
     /// Finishes every table (renaming them into place).
-    pub fn finish(self) -> CliResult<(Decimated<(f64, [f64; N])>, Decimated<(&'static str, f64, [f64; N])>)> {
+    pub fn finish(self) -> CliResult<(PlotSamples<N>, PlotEvents<N>)> {
         if let Some(e) = self.io_error {
             return Err(e);
         }

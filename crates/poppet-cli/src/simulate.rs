@@ -15,46 +15,46 @@ use std::time::Instant;
 #[derive(Args, Debug, Clone)]
 pub struct SimulateArgs {
     /// Pump flow rate q (>= 0).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub q: f64,
     /// Spring precompression δ (> 0).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub delta: f64,
     /// Damping κ (>= 0).
-    #[arg(long, default_value_t = 1.25)]
+    #[arg(long, default_value_t = 1.25, allow_negative_numbers = true)]
     pub kappa: f64,
     /// Compressibility β (> 0).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     pub beta: f64,
     /// Restitution coefficient r in [0, 1).
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
     pub r: f64,
     /// Initial state y1,y2,y3 (default 0.1,0,δ).
     #[arg(long, value_name = "Y1,Y2,Y3", allow_hyphen_values = true)]
     pub y0: Option<String>,
     /// End time.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
     pub t_end: f64,
     /// Relative tolerance in (0, 1).
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
     pub rtol: f64,
     /// Absolute tolerance in (0, 1).
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
     pub atol: f64,
     /// Sample spacing of trajectory.csv (default: every step and both sides of every event).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Largest integrator step.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_step: Option<f64>,
     /// Resolve every chatter impact down to the velocity floor instead of summing the sequence.
     #[arg(long)]
     pub resolve_chatter: bool,
     /// Error bound on chatter accumulation times for the chatter map.
-    #[arg(long, default_value_t = 1e-11)]
+    #[arg(long, default_value_t = 1e-11, allow_negative_numbers = true)]
     pub chatter_tol: f64,
     /// Impacts slower than this on a holding seat start sticking.
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
     pub velocity_floor: f64,
     /// Stop with an error after this many steps.
     #[arg(long, default_value_t = 100_000_000)]
@@ -123,7 +123,10 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
     };
     opts.validate()?;
     if !(a.t_end.is_finite() && a.t_end > 0.0) {
-        return Err(CliError(format!("--t-end {} must be finite and > 0", a.t_end)));
+        return Err(CliError(format!(
+            "--t-end {} must be finite and > 0",
+            a.t_end
+        )));
     }
     Ok((valve, opts, y0))
 }

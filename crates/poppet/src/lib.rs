@@ -15,6 +15,9 @@
 //! Library code never prints and never panics on user input: every fallible call returns a typed
 //! [`Error`].
 
+// Index loops read like the formulas in the numerical kernels (matrix products, stages).
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod flow;
 pub mod model;

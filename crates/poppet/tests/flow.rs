@@ -4,7 +4,6 @@
 use poppet::flow::{integrate, variational_rhs, Dop853, StepperOptions, Tangent};
 use poppet::model::{ImpactingSystem, Valve};
 
-
 /// Harmonic oscillator with a known solution: y = (cos t, -sin t).
 fn osc(y: &[f64; 2]) -> Option<[f64; 2]> {
     Some([y[1], -y[0]])
@@ -33,7 +32,10 @@ fn step_converges_with_order_eight() {
     // Step counts chosen so errors stay well above round-off.
     let (e1, e2) = (err(8), err(16));
     let order = (e1 / e2).log2();
-    assert!((7.5..8.7).contains(&order), "measured order {order} ({e1:e}, {e2:e})");
+    assert!(
+        (7.5..8.7).contains(&order),
+        "measured order {order} ({e1:e}, {e2:e})"
+    );
 }
 
 #[test]
@@ -44,7 +46,15 @@ fn dense_output_has_order_seven() {
         let y = [1.0, 0.0];
         let fy = osc(&y).unwrap();
         let (y1, f1, _) = st.attempt(&osc, &y, &fy, h).unwrap();
-        let step = poppet::flow::Step { t0: 0.0, h, y0: y, f0: fy, y1, f1, h_next: h };
+        let step = poppet::flow::Step {
+            t0: 0.0,
+            h,
+            y0: y,
+            f0: fy,
+            y1,
+            f1,
+            h_next: h,
+        };
         let d = st.dense(&osc, &step).unwrap();
         let th = 0.37;
         let v = d.eval(th);
@@ -53,7 +63,10 @@ fn dense_output_has_order_seven() {
     };
     let (e1, e2) = (local(1.6), local(0.8));
     let slope = (e1 / e2).log2();
-    assert!((7.4..8.8).contains(&slope), "local dense error slope {slope} ({e1:e}, {e2:e})");
+    assert!(
+        (7.4..8.8).contains(&slope),
+        "local dense error slope {slope} ({e1:e}, {e2:e})"
+    );
 }
 
 #[test]
@@ -70,7 +83,10 @@ fn dense_output_derivative_matches_vector_field() {
         let ft = valve.rhs(&yt);
         for (i, fi) in ft.iter().enumerate() {
             let (_, der) = d.component(i, th);
-            assert!((der - fi).abs() < 1e-7 * (1.0 + fi.abs()), "comp {i} at {th}: {der} vs {fi}");
+            assert!(
+                (der - fi).abs() < 1e-7 * (1.0 + fi.abs()),
+                "comp {i} at {th}: {der} vs {fi}"
+            );
         }
     }
 }
@@ -124,7 +140,59 @@ fn stage_outside_domain_rejects_the_step_instead_of_failing() {
     let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
     let y = [3.0, 0.0, 0.01];
     let fy = valve.rhs(&y);
-    let step = st.advance(&f, 0.0, &y, &fy, 1.0, 10.0).expect("a step is found");
+    let step = st
+        .advance(&f, 0.0, &y, &fy, 1.0, 10.0)
+        .expect("a step is found");
     assert!(step.y1[2] > 0.0 && step.y1.iter().all(|v| v.is_finite()));
     assert!(st.rejected > 0);
+}
+
+#[test]
+fn unrolled_stages_match_the_published_tableau() {
+    use poppet::flow::tableau::{A, B, D, E3, E5};
+    let valve = Valve::default();
+    let f = |y: &[f64; 3]| Some(valve.rhs(y));
+    let y = [0.7, -0.4, 11.5];
+    let h = 0.03;
+    // Straight from the tableau.
+    let mut k = [[0.0; 3]; 16];
+    k[0] = valve.rhs(&y);
+    let stage = |k: &[[f64; 3]; 16], s: usize| {
+        let mut ys = y;
+        for j in 0..s {
+            for i in 0..3 {
+                ys[i] += h * A[s][j] * k[j][i];
+            }
+        }
+        ys
+    };
+    for s in 1..12 {
+        k[s] = valve.rhs(&stage(&k, s));
+    }
+    let mut y1 = y;
+    for j in 0..12 {
+        for i in 0..3 {
+            y1[i] += h * B[j] * k[j][i];
+        }
+    }
+    k[12] = valve.rhs(&y1);
+    for s in 13..16 {
+        k[s] = valve.rhs(&stage(&k, s));
+    }
+    let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
+    let (y1u, f1u, _) = st.attempt(&f, &y, &k[0], h).unwrap();
+    for i in 0..3 {
+        assert!((y1u[i] - y1[i]).abs() <= 1e-15 * (1.0 + y1[i].abs()));
+        assert!((f1u[i] - k[12][i]).abs() <= 1e-13 * (1.0 + k[12][i].abs()));
+        let e5: f64 = (0..13).map(|j| E5[j] * k[j][i]).sum();
+        let e3: f64 = (0..13).map(|j| E3[j] * k[j][i]).sum();
+        let (u5, u3) = poppet::flow::stages::error_components(&k, i);
+        assert!((u5 - e5).abs() <= 1e-13 * (1.0 + e5.abs()));
+        assert!((u3 - e3).abs() <= 1e-13 * (1.0 + e3.abs()));
+        for r in 0..4 {
+            let d: f64 = (0..16).map(|j| D[r][j] * k[j][i]).sum();
+            let du = poppet::flow::stages::dense_coefficient(&k, r)[i];
+            assert!((du - d).abs() <= 1e-12 * (1.0 + d.abs()));
+        }
+    }
 }

@@ -68,7 +68,11 @@ fn sticking_lasts_exactly_the_closed_form_and_releases_at_delta() {
                     "stuck for {} instead of {expected}",
                     t - ts
                 );
-                assert!((y[2] - v.p.delta).abs() <= 1e-12 * v.p.delta, "released at y3 = {}", y[2]);
+                assert!(
+                    (y[2] - v.p.delta).abs() <= 1e-12 * v.p.delta,
+                    "released at y3 = {}",
+                    y[2]
+                );
                 assert_eq!((y[0], y[1]), (0.0, 0.0));
                 pairs += 1;
             }
@@ -97,8 +101,14 @@ fn release_does_not_trigger_a_spurious_impact() {
         .expect("samples after release");
     let dt = first.0 - tr;
     let cubic = v.p.beta * v.p.q * dt.powi(3) / 6.0;
-    assert!((first.1[0] / cubic - 1.0).abs() < 1e-2 || dt > 0.1, "lift {} vs cubic {cubic}", first.1[0]);
-    assert!(rec.events[2..].iter().all(|e| e.kind() != "impact" || e.time_state().0 > tr + 0.05));
+    assert!(
+        (first.1[0] / cubic - 1.0).abs() < 1e-2 || dt > 0.1,
+        "lift {} vs cubic {cubic}",
+        first.1[0]
+    );
+    assert!(rec.events[2..]
+        .iter()
+        .all(|e| e.kind() != "impact" || e.time_state().0 > tr + 0.05));
 }
 
 fn impact_times(rec: &Recorder<3>) -> Vec<f64> {
@@ -116,7 +126,11 @@ fn event_times_converge_with_the_tolerance() {
     let b = impact_times(&run(&v, tight, [0.1, 0.0, 10.0], 60.0));
     assert_eq!(a.len(), b.len());
     assert!(a.len() > 20);
-    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     assert!(worst < 1e-9, "largest event-time difference {worst:e}");
 }
 
@@ -154,7 +168,10 @@ fn contact_inside_one_step_is_found() {
         }
         (t, y, fy, h) = (s.t1(), s.y1, s.f1, s.h_next);
     }
-    assert_eq!(naive_contacts, 0, "the test case must hide the contact inside a step");
+    assert_eq!(
+        naive_contacts, 0,
+        "the test case must hide the contact inside a step"
+    );
     let rec = run(&v, opts, y0, 0.5);
     let imp = rec.impacts();
     assert!(!imp.is_empty(), "the contact was missed");
@@ -162,65 +179,167 @@ fn contact_inside_one_step_is_found() {
     let mut fine = tol(1e-12);
     fine.stepper.max_step = 1e-4;
     let reference = run(&v, fine, y0, 0.5).impacts();
-    assert!((imp[0].0 - reference[0].0).abs() < 1e-9, "{} vs {}", imp[0].0, reference[0].0);
+    assert!(
+        (imp[0].0 - reference[0].0).abs() < 1e-9,
+        "{} vs {}",
+        imp[0].0,
+        reference[0].0
+    );
     assert!((imp[0].1[1] - reference[0].1[1]).abs() < 1e-8);
+}
+
+/// First sticking time (with its error estimate) of a cycle started at the release point.
+fn first_stick<M: ImpactingSystem<3>>(m: &M, opts: SimOptions) -> (f64, f64) {
+    let delta = m.param("delta").unwrap();
+    let mut rec = Recorder::default();
+    Simulator::new(m, opts)
+        .unwrap()
+        .run(0.0, [0.0, 0.0, delta], 10.0, &mut rec)
+        .unwrap();
+    rec.events
+        .iter()
+        .find_map(|e| match e {
+            Event::Stick { t, error, .. } => Some((*t, *error)),
+            _ => None,
+        })
+        .expect("the cycle ends in sticking")
+}
+
+fn resolved(rtol: f64) -> SimOptions {
+    let mut o = tol(rtol);
+    o.chatter = ChatterMode::Resolve;
+    o.velocity_floor = 1e-13;
+    o
+}
+
+fn summed(rtol: f64, chatter_tol: f64) -> SimOptions {
+    let mut o = tol(rtol);
+    o.chatter = ChatterMode::Sum { tol: chatter_tol };
+    o
+}
+
+/// The valve without its Taylor series: the chatter map falls back to the cubic map alone.
+#[derive(Clone)]
+struct NoSeries(Valve);
+
+impl poppet::model::Parameters for NoSeries {
+    fn param_names(&self) -> &'static [&'static str] {
+        self.0.param_names()
+    }
+    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
+        self.0.param(name)
+    }
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, poppet::Error> {
+        self.0.with_param(name, value).map(NoSeries)
+    }
+}
+
+impl ImpactingSystem<3> for NoSeries {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn name(&self) -> &'static str {
+        "valve-without-series"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        self.0.state_names()
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.0.rhs(y)
+    }
+    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        self.0.jacobian(y)
+    }
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.0.impact(y)
+    }
+    fn impact_jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        self.0.impact_jacobian(y)
+    }
+    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.0.stuck_rhs(y)
+    }
+    fn in_domain(&self, y: &[f64; 3]) -> bool {
+        self.0.in_domain(y)
+    }
 }
 
 #[test]
 fn chatter_map_agrees_with_resolved_chatter_within_its_error_estimate() {
+    // Reference: every impact resolved at rtol 1e-14 down to velocity 1e-13. Its integration
+    // error is bounded by its change from rtol 1e-13 (measured, not assumed).
     let v = valve(0.1, 20.0);
-    let sum = tol(1e-12);
-    let mut resolve = tol(1e-12);
-    resolve.chatter = ChatterMode::Resolve;
-    resolve.velocity_floor = 1e-12;
-    let a = run(&v, sum, [0.1, 0.0, 20.0], 30.0);
-    let b = run(&v, resolve, [0.1, 0.0, 20.0], 30.0);
-    let sticks = |r: &Recorder<3>| -> Vec<(f64, f64)> {
-        r.events
-            .iter()
-            .filter_map(|e| match e {
-                Event::Stick { t, error, .. } => Some((*t, *error)),
-                _ => None,
-            })
-            .collect()
+    let (t_ref, e_ref) = first_stick(&v, resolved(1e-14));
+    let (t_13, _) = first_stick(&v, resolved(1e-13));
+    let integration = (t_ref - t_13).abs();
+    assert!(
+        integration < 1e-10,
+        "reference not converged: {integration:e}"
+    );
+    let no_series = NoSeries(v);
+    for chatter_tol in [1e-7, 1e-9, 1e-11, 1e-13] {
+        for (label, (t, e)) in [
+            (
+                "series + cubic",
+                first_stick(&v, summed(1e-14, chatter_tol)),
+            ),
+            (
+                "cubic only",
+                first_stick(&no_series, summed(1e-14, chatter_tol)),
+            ),
+        ] {
+            let bound = e + e_ref + integration;
+            assert!(
+                (t - t_ref).abs() <= bound,
+                "{label}, tol {chatter_tol:e}: {t} vs {t_ref}: {:e} > {bound:e}",
+                (t - t_ref).abs()
+            );
+            assert!(
+                e <= chatter_tol,
+                "{label}: estimate {e:e} above tolerance {chatter_tol:e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn summed_chatter_matches_resolved_chatter_over_many_cycles() {
+    // Every cycle restarts at the release point, so the sticking intervals of the two modes
+    // must agree cycle by cycle (to the integrator's accuracy at rtol 1e-12).
+    let v = valve(0.1, 20.0);
+    let sum = run(&v, tol(1e-12), [0.0, 0.0, 20.0], 40.0);
+    let mut o = resolved(1e-12);
+    o.velocity_floor = 1e-12;
+    let res = run(&v, o, [0.0, 0.0, 20.0], 40.0);
+    let cycles = |r: &Recorder<3>| -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut last_release = 0.0;
+        for e in &r.events {
+            match e {
+                Event::Stick { t, .. } => out.push(t - last_release),
+                Event::Release { t, .. } => last_release = *t,
+                _ => {}
+            }
+        }
+        out
     };
-    let (sa, sb) = (sticks(&a), sticks(&b));
-    assert!(!a.of_kind("chatter").is_empty(), "the chatter map was not used");
-    assert!(b.of_kind("chatter").is_empty());
-    assert_eq!(sa.len(), sb.len());
-    assert!(sa.len() >= 3);
-    for (i, ((ta, ea), (tb, eb))) in sa.iter().zip(&sb).enumerate() {
-        // Both runs share the integration up to the chatter; the integrator's own event
-        // error at these tolerances is far below 1e-10.
-        let bound = ea + eb + 1e-10 * (1.0 + i as f64);
+    let (a, b) = (cycles(&sum), cycles(&res));
+    assert!(a.len() >= 10);
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
         assert!(
-            (ta - tb).abs() <= bound,
-            "stick {i}: summed {ta} vs resolved {tb}: difference {:e} > {bound:e}",
-            (ta - tb).abs()
+            (x - y).abs() < 1e-9,
+            "cycle {i}: release to stick {x} vs {y}"
         );
     }
 }
 
 #[test]
 fn sticking_time_is_insensitive_to_the_chatter_tolerance() {
-    // The accumulation time does not depend on where the map takes over, to its estimate.
+    // Where the map takes over does not change the accumulation time beyond the estimates.
     let v = valve(0.1, 20.0);
-    let mut a = tol(1e-12);
-    a.chatter = ChatterMode::Sum { tol: 1e-9 };
-    let mut b = tol(1e-12);
-    b.chatter = ChatterMode::Sum { tol: 1e-13 };
-    let first_stick = |r: &Recorder<3>| {
-        r.events
-            .iter()
-            .find_map(|e| match e {
-                Event::Stick { t, error, .. } => Some((*t, *error)),
-                _ => None,
-            })
-            .unwrap()
-    };
-    let (ta, ea) = first_stick(&run(&v, a, [0.1, 0.0, 20.0], 10.0));
-    let (tb, eb) = first_stick(&run(&v, b, [0.1, 0.0, 20.0], 10.0));
-    assert!((ta - tb).abs() <= ea + eb + 1e-10, "{ta} vs {tb} ({ea:e}, {eb:e})");
+    let (ta, ea) = first_stick(&v, summed(1e-14, 1e-8));
+    let (tb, eb) = first_stick(&v, summed(1e-14, 1e-13));
+    assert!((ta - tb).abs() <= ea + eb, "{ta} vs {tb} ({ea:e}, {eb:e})");
 }
 
 #[test]

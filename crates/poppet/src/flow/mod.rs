@@ -6,9 +6,10 @@
 //! * [`stepper`]: one adaptive step at a time ([`Dop853::advance`]), plus [`integrate`] for a
 //!   plain smooth segment;
 //! * [`dense`]: the interpolant of an accepted step, with its time derivative;
-//! * [`tableau`]: the published coefficients.
+//! * [`tableau`]: the published coefficients, and [`stages`]: the stages unrolled over them.
 
 pub mod dense;
+pub mod stages;
 pub mod stepper;
 pub mod tableau;
 pub mod variational;

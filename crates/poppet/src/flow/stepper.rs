@@ -2,7 +2,8 @@
 //! control, rejection of trial stages outside the model's domain, and dense output on demand.
 
 use super::dense::Dense;
-use super::tableau::{A, B, D, E3, E5, STAGES, STAGES_DENSE};
+use super::stages::{dense_coefficient, dense_stages, error_components, step_stages};
+use super::tableau::{STAGES, STAGES_DENSE};
 use super::vector::Vector;
 use crate::Error;
 use serde::{Deserialize, Serialize};
@@ -155,24 +156,8 @@ impl<V: Vector> Dop853<V> {
         h: f64,
     ) -> Option<(V, V, f64)> {
         self.k[0] = *fy;
-        for s in 1..STAGES {
-            let mut ys = *y;
-            for j in 0..s {
-                let a = A[s][j];
-                if a != 0.0 {
-                    ys.axpy(h * a, &self.k[j]);
-                }
-            }
-            self.nfev += 1;
-            self.k[s] = f(&ys)?;
-        }
-        let mut y1 = *y;
-        for (j, b) in B.iter().enumerate() {
-            if *b != 0.0 {
-                y1.axpy(h * b, &self.k[j]);
-            }
-        }
-        self.nfev += 1;
+        self.nfev += STAGES as u64;
+        let y1 = step_stages(f, y, h, &mut self.k)?;
         let f1 = f(&y1)?;
         if !y1.all_finite() || !f1.all_finite() {
             return None;
@@ -181,12 +166,7 @@ impl<V: Vector> Dop853<V> {
         let (mut err5, mut err3) = (0.0, 0.0);
         for i in 0..V::CONTROLLED {
             let sk = self.opts.atol + self.opts.rtol * y.get(i).abs().max(y1.get(i).abs());
-            let (mut e5, mut e3) = (0.0, 0.0);
-            for j in 0..=STAGES {
-                let kj = self.k[j].get(i);
-                e5 += E5[j] * kj;
-                e3 += E3[j] * kj;
-            }
+            let (e5, e3) = error_components(&self.k, i);
             err5 += (e5 / sk).powi(2);
             err3 += (e3 / sk).powi(2);
         }
@@ -223,7 +203,7 @@ impl<V: Vector> Dop853<V> {
             match self.attempt(f, y, fy, h) {
                 Some((y1, f1, err)) if err <= 1.0 => {
                     self.accepted += 1;
-                    let fac11 = err.powf(0.125);
+                    let fac11 = err.sqrt().sqrt().sqrt();
                     let mut fac = (fac11 / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                     if was_rejected {
                         fac = fac.max(1.0);
@@ -241,7 +221,7 @@ impl<V: Vector> Dop853<V> {
                 }
                 Some((_, _, err)) => {
                     self.rejected += 1;
-                    let fac = (err.powf(0.125) / SAFETY).min(1.0 / FAC_MIN);
+                    let fac = (err.sqrt().sqrt().sqrt() / SAFETY).min(1.0 / FAC_MIN);
                     h /= fac;
                     was_rejected = true;
                 }
@@ -261,17 +241,8 @@ impl<V: Vector> Dop853<V> {
     /// (call it before the next step). `None` if an extra stage leaves the domain.
     pub fn dense<F: Fn(&V) -> Option<V>>(&mut self, f: &F, step: &Step<V>) -> Option<Dense<V>> {
         let h = step.h;
-        for s in STAGES + 1..STAGES_DENSE {
-            let mut ys = step.y0;
-            for j in 0..s {
-                let a = A[s][j];
-                if a != 0.0 {
-                    ys.axpy(h * a, &self.k[j]);
-                }
-            }
-            self.nfev += 1;
-            self.k[s] = f(&ys)?;
-        }
+        self.nfev += (STAGES_DENSE - STAGES - 1) as u64;
+        dense_stages(f, &step.y0, h, &mut self.k)?;
         let mut dy = step.y1;
         dy.axpy(-1.0, &step.y0);
         let mut f1 = V::zero();
@@ -282,12 +253,8 @@ impl<V: Vector> Dop853<V> {
         f2.axpy(-h, &step.f1);
         f2.axpy(-h, &self.k[0]);
         let mut coef = [dy, f1, f2, V::zero(), V::zero(), V::zero(), V::zero()];
-        for (r, row) in D.iter().enumerate() {
-            for (j, d) in row.iter().enumerate() {
-                if *d != 0.0 {
-                    coef[3 + r].axpy(h * d, &self.k[j]);
-                }
-            }
+        for r in 0..4 {
+            coef[3 + r].axpy(h, &dense_coefficient(&self.k, r));
         }
         Some(Dense {
             t0: step.t0,

@@ -103,4 +103,16 @@ impl ImpactingSystem<2> for BouncingBall {
     fn stuck_rhs(&self, _y: &[f64; 2]) -> [f64; 2] {
         [0.0, 0.0]
     }
+
+    fn taylor(&self, y: &[f64; 2], c: &mut [[f64; 2]]) -> bool {
+        for (k, ck) in c.iter_mut().enumerate() {
+            *ck = match k {
+                0 => *y,
+                1 => [y[1], -self.g],
+                2 => [-0.5 * self.g, 0.0],
+                _ => [0.0, 0.0],
+            };
+        }
+        true
+    }
 }

@@ -73,7 +73,11 @@ impl ValveParams {
             return Err(Error::parameter("q", self.q, "flow rate must be >= 0"));
         }
         if !(0.0..1.0).contains(&self.r) {
-            return Err(Error::parameter("r", self.r, "restitution must lie in [0, 1)"));
+            return Err(Error::parameter(
+                "r",
+                self.r,
+                "restitution must lie in [0, 1)",
+            ));
         }
         Ok(())
     }
@@ -167,6 +171,57 @@ impl ImpactingSystem<3> for Valve {
 
     fn stuck_rhs(&self, _y: &[f64; 3]) -> [f64; 3] {
         [0.0, 0.0, self.p.beta * self.p.q]
+    }
+
+    fn taylor(&self, y: &[f64; 3], c: &mut [[f64; 3]]) -> bool {
+        // Series arithmetic: s = sqrt(y3) from s² = y3, then the product y1·s.
+        const MAX: usize = 32;
+        let n = c.len();
+        if n == 0 || n > MAX || y[2] <= 0.0 {
+            return false;
+        }
+        let p = &self.p;
+        let mut s = [0.0; MAX];
+        let mut y1 = [0.0; MAX];
+        c[0] = *y;
+        s[0] = y[2].sqrt();
+        y1[0] = y[0];
+        let half_inv_s0 = 0.5 / s[0];
+        for k in 0..n - 1 {
+            if k > 0 {
+                let mut acc = c[k][2];
+                for j in 1..=(k - 1) / 2 {
+                    acc -= 2.0 * s[j] * s[k - j];
+                }
+                if k % 2 == 0 {
+                    acc -= s[k / 2] * s[k / 2];
+                }
+                s[k] = acc * half_inv_s0;
+            }
+            let prod: f64 = y1[..=k]
+                .iter()
+                .zip(s[..=k].iter().rev())
+                .map(|(a, b)| a * b)
+                .sum();
+            let inv = 1.0 / (k + 1) as f64;
+            let ck = c[k];
+            let next = if k == 0 {
+                [
+                    ck[1],
+                    -p.kappa * ck[1] - ck[0] - p.delta + ck[2],
+                    p.beta * (p.q - prod),
+                ]
+            } else {
+                [
+                    ck[1] * inv,
+                    (-p.kappa * ck[1] - ck[0] + ck[2]) * inv,
+                    -p.beta * prod * inv,
+                ]
+            };
+            c[k + 1] = next;
+            y1[k + 1] = next[0];
+        }
+        true
     }
 
     fn in_domain(&self, y: &[f64; 3]) -> bool {

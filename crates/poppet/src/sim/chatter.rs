@@ -9,6 +9,11 @@
 //! law turns `w` into the next `v`. Iterating this map until the remaining flights sum to a
 //! negligible time and adding that geometric tail gives the accumulation time.
 //!
+//! Before that, while the flights are still too long for the cubic map, models that supply
+//! Taylor series of their flow ([`ImpactingSystem::taylor`]) have each flight solved from the
+//! series (the first positive root of the position series, by Newton), to near machine
+//! precision with a truncation estimate; these impacts are reported individually.
+//!
 //! The neglected quartic term of the position is estimated from the change of `J` over one
 //! flight (`S`); its effect on the flight time and, through the return velocity, on all later
 //! flights is summed over the geometric sequence. The map takes over only when that estimate
@@ -24,11 +29,13 @@ pub enum Outcome<const N: usize> {
     NotApplicable,
     /// The impacts accumulate at `t` where the state is `y` (on the seat, at rest).
     Complete {
+        /// Time of the impact from which the cubic map summed.
+        t_start: f64,
         /// Accumulation time.
         t: f64,
         /// State at accumulation.
         y: [f64; N],
-        /// Impacts summed.
+        /// Impacts summed by the cubic map (not reported individually).
         impacts: u64,
         /// Error estimate of `t`.
         error: f64,
@@ -36,11 +43,13 @@ pub enum Outcome<const N: usize> {
     /// The seat force grows to zero before the impacts accumulate: the map hands back after
     /// `impacts` impacts at time `t` with the state `y` just after the last impact law.
     Incomplete {
-        /// Time of the last summed impact.
+        /// Time of the impact from which the cubic map summed (if it did).
+        t_start: f64,
+        /// Time of the last impact handled.
         t: f64,
         /// State just after it.
         y: [f64; N],
-        /// Impacts summed.
+        /// Impacts summed by the cubic map (not reported individually).
         impacts: u64,
         /// Error estimate of `t`.
         error: f64,
@@ -102,29 +111,253 @@ fn jerk_at<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> f64 {
     (0..N).map(|k| jac[M::VEL][k] * f[k]).sum()
 }
 
+/// Share of the chatter tolerance allowed for one flight solved from the series.
+const SERIES_SHARE: f64 = 1e-3;
+
+/// Receives an impact solved individually: (time, state before the law, state after).
+pub type ImpactSink<'a, const N: usize> = dyn FnMut(f64, &[f64; N], &[f64; N]) + 'a;
+
+/// Orders of the Taylor series tried for one flight, cheapest first.
+const SERIES_ORDERS: [usize; 4] = [6, 10, 16, 26];
+
+/// One flight from the seat solved from the model's Taylor series: the flight time, the state
+/// just before the next impact, and the estimated error of the flight time.
+/// `first` is the index into [`SERIES_ORDERS`] to start from; on success the index of the
+/// order used is returned with the flight.
+fn series_flight<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    y: &[f64; N],
+    tail_factor: f64,
+    tol: f64,
+    first: usize,
+) -> Option<(f64, [f64; N], f64, usize)> {
+    let (pos, vel) = (M::POS, M::VEL);
+    let v = y[vel];
+    let a = m.rhs(y)[vel];
+    if !(v > 0.0 && a < 0.0) {
+        return None;
+    }
+    let mut c = [[0.0; N]; 27];
+    for (index, &order) in SERIES_ORDERS.iter().enumerate().skip(first) {
+        let c = &mut c[..=order];
+        if !m.taylor(y, c) {
+            return None;
+        }
+        // Q(tau) = P(tau) / tau for the position series P; its root is the flight time.
+        let q = |tau: f64| {
+            let (mut val, mut der) = (0.0, 0.0);
+            for k in (1..=order).rev() {
+                der = der * tau + val;
+                val = val * tau + c[k][pos];
+            }
+            (val, der)
+        };
+        // Start from the root of the cubic Taylor polynomial (falls back to -2 v / A).
+        let (c2, c3) = (c[2][pos], if order >= 3 { c[3][pos] } else { 0.0 });
+        let disc = c2 * c2 - 4.0 * c3 * v;
+        let mut tau = if disc > 0.0 {
+            2.0 * v / (-c2 + disc.sqrt())
+        } else {
+            -2.0 * v / a
+        };
+        let mut converged = false;
+        for _ in 0..40 {
+            let (val, der) = q(tau);
+            let next = tau - val / der;
+            if !(next.is_finite() && next > 0.0) {
+                break;
+            }
+            let done = (next - tau).abs() <= 4.0 * f64::EPSILON * next;
+            tau = next;
+            if done {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return None;
+        }
+        // The flight must stay above the seat before tau.
+        if [0.25, 0.5, 0.75].iter().any(|f| q(f * tau).0 <= 0.0) {
+            return None;
+        }
+        let mut y_pre = [0.0; N];
+        let mut powk = 1.0;
+        for ck in c.iter() {
+            for i in 0..N {
+                y_pre[i] += ck[i] * powk;
+            }
+            powk *= tau;
+        }
+        let w = y_pre[vel];
+        let last = |i: usize| {
+            (c[order][i] * tau.powi(order as i32)).abs()
+                + (c[order - 1][i] * tau.powi(order as i32 - 1)).abs()
+        };
+        // Time error from the truncated position, plus the later flights shifted by the
+        // relative error of the return velocity.
+        let error = last(pos) / w.abs() + last(vel) / w.abs() * tau * tail_factor;
+        if !(w < 0.0 && error.is_finite()) {
+            return None;
+        }
+        if error > tol {
+            // A far-off estimate means a long flight: the integrator takes it.
+            if order >= 16 && error > 1e6 * tol {
+                return None;
+            }
+            continue;
+        }
+        y_pre[pos] = 0.0;
+        if !m.in_domain(&y_pre) {
+            return None;
+        }
+        return Some((tau, y_pre, error, index));
+    }
+    None
+}
+
 /// Tries to sum the chatter sequence that starts with the post-impact state `y` at time `t`
 /// (on the seat, moving up). `tol` bounds the estimated error of the accumulation time.
+/// Impacts solved individually from the model's Taylor series are passed to `on_impact`
+/// as (time, state before, state after).
 pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     m: &M,
     t: f64,
     y: &[f64; N],
     tol: f64,
+    on_impact: &mut ImpactSink<'_, N>,
 ) -> Outcome<N> {
+    let vel = M::VEL;
+    let mut state = *y;
+    let mut t_now = t;
+    let mut error = 0.0;
+    let mut resolved = 0u64;
+    let mut order_hint = 0usize;
+    // The cubic map's estimate scales as v^3: retry it only when that predicts success.
+    let mut next_cubic_check = f64::INFINITY;
+    loop {
+        let v = state[vel];
+        let outcome = if v <= next_cubic_check {
+            let (outcome, estimate) = cubic_sum(m, t_now, &state, tol);
+            if estimate.is_finite() && estimate > tol {
+                next_cubic_check = v * (tol / estimate).cbrt();
+            }
+            outcome
+        } else {
+            Outcome::NotApplicable
+        };
+        match outcome {
+            Outcome::NotApplicable => {}
+            Outcome::Complete {
+                t_start,
+                t,
+                y,
+                impacts,
+                error: e,
+            } => {
+                return Outcome::Complete {
+                    t_start,
+                    t,
+                    y,
+                    impacts,
+                    error: error + e,
+                }
+            }
+            Outcome::Incomplete {
+                t_start,
+                t,
+                y,
+                impacts,
+                error: e,
+            } => {
+                return Outcome::Incomplete {
+                    t_start,
+                    t,
+                    y,
+                    impacts,
+                    error: error + e,
+                }
+            }
+        }
+        // One more flight from the series, if the model has one and it is accurate.
+        let r_guess = {
+            let mut probe = state;
+            probe[vel] = -state[vel];
+            let back = m.impact(&probe)[vel];
+            if state[vel] > 0.0 {
+                (back / state[vel]).clamp(0.0, 0.999)
+            } else {
+                0.0
+            }
+        };
+        let tail_factor = r_guess / (1.0 - r_guess);
+        match series_flight(m, &state, tail_factor, SERIES_SHARE * tol, order_hint) {
+            Some((tau, y_pre, e, used)) if resolved < MAX_IMPACTS => {
+                // Flights only get shorter: try one order lower once the truncation error is
+                // far below its tolerance.
+                order_hint = if e < 1e-4 * SERIES_SHARE * tol {
+                    used.saturating_sub(1)
+                } else {
+                    used
+                };
+                t_now += tau;
+                error += e;
+                resolved += 1;
+                let after = m.impact(&y_pre);
+                on_impact(t_now, &y_pre, &after);
+                state = after;
+                if state[vel] <= 0.0 {
+                    // A plastic impact: the seat holds or releases; the simulator decides.
+                    return Outcome::Incomplete {
+                        t_start: t_now,
+                        t: t_now,
+                        y: state,
+                        impacts: 0,
+                        error,
+                    };
+                }
+            }
+            _ => {
+                if resolved == 0 {
+                    return Outcome::NotApplicable;
+                }
+                return Outcome::Incomplete {
+                    t_start: t_now,
+                    t: t_now,
+                    y: state,
+                    impacts: 0,
+                    error,
+                };
+            }
+        }
+    }
+}
+
+/// The cubic map alone: sums the sequence from the post-impact state `y` at time `t` if its
+/// estimated error is below `tol`. Returns the outcome and the estimate (infinite when the
+/// map does not apply at all).
+pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    t: f64,
+    y: &[f64; N],
+    tol: f64,
+) -> (Outcome<N>, f64) {
+    let na = (Outcome::NotApplicable, f64::INFINITY);
     let Some(first) = flight(m, y) else {
-        return Outcome::NotApplicable;
+        return na;
     };
     if first.correction.abs() > MAX_CORRECTION || !first.tau.is_finite() {
-        return Outcome::NotApplicable;
+        return na;
     }
     let v0 = y[M::VEL];
     let after = m.impact(&first.y_pre);
     let w0 = -first.y_pre[M::VEL];
     if w0 <= 0.0 {
-        return Outcome::NotApplicable;
+        return na;
     }
     let ratio = after[M::VEL] / w0;
     if !(0.0..1.0).contains(&ratio) {
-        return Outcome::NotApplicable;
+        return na;
     }
     // Third-order size S from the change of the jerk over the first flight.
     let s = ((jerk_at(m, &first.y_pre) - first.jerk) / first.tau).abs();
@@ -139,8 +372,11 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     for i in 0..N {
         y_acc[i] += t_acc * f[i];
     }
-    if !(estimate <= tol) || m.seat_force(&y_acc) >= 0.0 {
-        return Outcome::NotApplicable;
+    if m.seat_force(&y_acc) >= 0.0 {
+        return na;
+    }
+    if estimate.is_nan() || estimate > tol {
+        return (Outcome::NotApplicable, estimate);
     }
 
     let mut state = *y;
@@ -153,14 +389,18 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             Some(fl) if fl.correction.abs() <= MAX_CORRECTION => fl,
             _ => {
                 if impacts == 0 {
-                    return Outcome::NotApplicable;
+                    return (Outcome::NotApplicable, estimate);
                 }
-                return Outcome::Incomplete {
-                    t: t + elapsed,
-                    y: state,
-                    impacts,
-                    error,
-                };
+                return (
+                    Outcome::Incomplete {
+                        t_start: t,
+                        t: t + elapsed,
+                        y: state,
+                        impacts,
+                        error,
+                    },
+                    estimate,
+                );
             }
         };
         elapsed += fl.tau;
@@ -173,7 +413,11 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
         } else {
             0.0
         };
-        let tail = if r < 1.0 { fl.tau * r / (1.0 - r) } else { f64::INFINITY };
+        let tail = if r < 1.0 {
+            fl.tau * r / (1.0 - r)
+        } else {
+            f64::INFINITY
+        };
         if tail <= 1e-3 * tol || v_new <= 0.0 || impacts >= MAX_IMPACTS {
             let tail = if tail.is_finite() { tail } else { 0.0 };
             let f = m.rhs(&state);
@@ -182,12 +426,16 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             }
             state[M::POS] = 0.0;
             state[M::VEL] = 0.0;
-            return Outcome::Complete {
-                t: t + elapsed + tail,
-                y: state,
-                impacts,
-                error: error + 0.01 * tail,
-            };
+            return (
+                Outcome::Complete {
+                    t_start: t,
+                    t: t + elapsed + tail,
+                    y: state,
+                    impacts,
+                    error: error + 0.01 * tail,
+                },
+                estimate,
+            );
         }
     }
 }

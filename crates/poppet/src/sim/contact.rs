@@ -2,7 +2,7 @@
 //! output. A contact that dips through the seat and back within a step is found by sampling
 //! the interpolant and locating every interior minimum of the position.
 
-use crate::flow::Dense;
+use crate::flow::{Dense, Step};
 
 /// Number of sub-intervals sampled in a step that might touch the seat.
 pub const SAMPLES: usize = 8;
@@ -14,6 +14,34 @@ pub struct Scan {
     pub contact: Option<f64>,
     /// Normalised times of the position maxima before the contact (or in the whole step).
     pub maxima: Vec<f64>,
+}
+
+/// Whether an accepted step might touch the seat, from its end values alone.
+///
+/// With `a` a bound on the acceleration over the step (twice the larger end value plus their
+/// difference), the position stays above the concave parabolas `g0 + v0 t - a t²/2` from the
+/// start and `g1 - v1 s - a s²/2` from the end. Each is positive up to its first root; when
+/// the two positive stretches cover the step, the step cannot reach the seat. Otherwise the
+/// step is scanned on its dense output.
+pub fn may_touch<const N: usize>(step: &Step<[f64; N]>, pos: usize, vel: usize) -> bool {
+    let (g0, g1) = (step.y0[pos], step.y1[pos]);
+    if g1 <= 0.0 || g0 <= 0.0 {
+        return true;
+    }
+    let (v0, v1) = (step.y0[vel], step.y1[vel]);
+    let (a0, a1) = (step.f0[vel], step.f1[vel]);
+    let a = 2.0 * a0.abs().max(a1.abs()) + (a1 - a0).abs();
+    // First positive root of g + v t - a t^2 / 2 (infinite if it never vanishes).
+    let reach = |g: f64, v: f64| {
+        if a > 0.0 {
+            (v + (v * v + 2.0 * a * g).sqrt()) / a
+        } else if v < 0.0 {
+            g / -v
+        } else {
+            f64::INFINITY
+        }
+    };
+    reach(g0, v0) + reach(g1, -v1) < step.h
 }
 
 /// Root of `phi` in `[a, b]`, where `phi(a)` and `phi(b)` have opposite signs (or one is zero),
@@ -50,7 +78,8 @@ pub fn bracketed_root(mut a: f64, mut b: f64, phi: impl Fn(f64) -> (f64, f64)) -
             0.5 * (a + b)
         };
         let width = (b - a).abs();
-        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(1e-300) || width <= 4.0 * f64::EPSILON
+        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(1e-300)
+            || width <= 4.0 * f64::EPSILON
         {
             return next;
         }

@@ -88,7 +88,11 @@ impl SimOptions {
         }
         if let Sampling::Every(dt) = self.sampling {
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(Error::setting("dt", dt, "sample spacing must be finite and > 0"));
+                return Err(Error::setting(
+                    "dt",
+                    dt,
+                    "sample spacing must be finite and > 0",
+                ));
             }
         }
         if self.max_steps == 0 || self.max_events == 0 {

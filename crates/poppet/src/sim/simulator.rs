@@ -121,7 +121,11 @@ impl<'m, M> Simulator<'m, M> {
             return Err(Error::setting("t0", t0, "must be finite"));
         }
         if !(t_end.is_finite() && t_end > t0) {
-            return Err(Error::setting("t_end", t_end, "must be finite and after the start time"));
+            return Err(Error::setting(
+                "t_end",
+                t_end,
+                "must be finite and after the start time",
+            ));
         }
         if !y0.iter().all(|v| v.is_finite()) {
             return Err(Error::InvalidState(format!("{y0:?} is not finite")));
@@ -276,7 +280,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
         let mut fy = model.rhs(&self.y);
         st.nfev += 1;
-        if !(self.h > 0.0) {
+        if self.h.is_nan() || self.h <= 0.0 {
             self.h = st.initial_step(&f, &self.y, &fy);
         }
         let result = loop {
@@ -294,16 +298,12 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     t: self.t,
                 });
             }
-            let (g0, g1) = (step.y0[pos], step.y1[pos]);
             let (v0, v1) = (step.y0[vel], step.y1[vel]);
             let h = step.h;
-            let risk = g1 <= 0.0
-                || departing
-                || (v0 < 0.0 && v1 > 0.0)
-                || ((v0 < 0.0 || v1 < 0.0) && g0.min(g1) < h * (v0.abs() + v1.abs()));
+            let risk = departing || contact::may_touch(&step, pos, vel);
             let want_max = opts.maxima && v0 > 0.0 && v1 <= 0.0;
-            let want_samples = matches!(opts.sampling, Sampling::Every(_))
-                && self.next_sample <= step.t1();
+            let want_samples =
+                matches!(opts.sampling, Sampling::Every(_)) && self.next_sample <= step.t1();
             let mut scan = contact::Scan::default();
             let mut dense = None;
             if risk || want_max || want_samples {
@@ -417,9 +417,32 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         let mut t_now = t;
         if force < 0.0 {
             if let ChatterMode::Sum { tol } = opts.chatter {
-                match chatter::sum(model, t, &after, tol) {
+                let mut failure = None;
+                let outcome = {
+                    let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
+                        if failure.is_none() {
+                            self.t = ti;
+                            self.sample_point(ti, before);
+                            let e = Event::Impact {
+                                t: ti,
+                                before: *before,
+                                after: *after,
+                            };
+                            if let Err(e) = self.emit(e) {
+                                failure = Some(e);
+                            }
+                            self.sample_point(ti, after);
+                        }
+                    };
+                    chatter::sum(model, t, &after, tol, &mut on_impact)
+                };
+                if let Some(e) = failure {
+                    return Err(e);
+                }
+                match outcome {
                     Outcome::NotApplicable => {}
                     Outcome::Complete {
+                        t_start,
                         t: ta,
                         y,
                         impacts,
@@ -429,7 +452,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                         self.t = ta;
                         self.y = y;
                         self.emit(Event::Chatter {
-                            t_start: t,
+                            t_start,
                             t_end: ta,
                             y,
                             impacts,
@@ -440,6 +463,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                         return Ok(Phase::Stuck);
                     }
                     Outcome::Incomplete {
+                        t_start,
                         t: tk,
                         y,
                         impacts,
@@ -448,14 +472,27 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                         self.samples_on_seat(t, &after, tk, &y);
                         self.t = tk;
                         self.y = y;
-                        self.emit(Event::Chatter {
-                            t_start: t,
-                            t_end: tk,
-                            y,
-                            impacts,
-                            complete: false,
-                            error,
-                        })?;
+                        if impacts > 0 {
+                            self.emit(Event::Chatter {
+                                t_start,
+                                t_end: tk,
+                                y,
+                                impacts,
+                                complete: false,
+                                error,
+                            })?;
+                        }
+                        if y[vel] <= 0.0 {
+                            // A plastic impact inside the sequence: stick or lift off.
+                            self.y[vel] = 0.0;
+                            if model.seat_force(&self.y) < 0.0 {
+                                let y = self.y;
+                                self.emit(Event::Stick { t: tk, y, error })?;
+                                return Ok(Phase::Stuck);
+                            }
+                            self.h = 0.0;
+                            return Ok(Phase::Flight { departing: true });
+                        }
                         state = y;
                         t_now = tk;
                     }

@@ -1,0 +1,172 @@
+//! The `poppet` binary end to end: files written by `simulate`, its JSON line, and one-line
+//! errors with exit code 2 for bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn poppet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_poppet"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn fails_cleanly(args: &[&str], needle: &str) {
+    let out = poppet(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?} should exit with 2");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(needle),
+        "{args:?}: stderr {err:?} lacks {needle:?}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "one-line error, got {err:?}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn simulate_writes_data_summary_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("run");
+    let out = poppet(&[
+        "simulate",
+        "--q",
+        "0.1",
+        "--delta",
+        "20",
+        "--t-end",
+        "12",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = String::from_utf8(out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    for key in [
+        "wall_s", "nfev", "steps", "impacts", "sticks", "t_end", "y_end",
+    ] {
+        assert!(v.get(key).is_some(), "JSON lacks {key}");
+    }
+    assert!(v["sticks"].as_u64().unwrap() >= 1);
+    assert_eq!(v["t_end"].as_f64().unwrap(), 12.0);
+    for f in [
+        "trajectory.csv",
+        "events.csv",
+        "summary.json",
+        "timeseries.png",
+        "timeseries.svg",
+        "phase.png",
+        "phase.svg",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f} missing");
+    }
+    let events = std::fs::read_to_string(out_dir.join("events.csv")).unwrap();
+    let mut lines = events.lines();
+    assert_eq!(lines.next(), Some("kind,t,y1,y2,y3"));
+    let kinds: std::collections::BTreeSet<&str> =
+        lines.map(|l| l.split(',').next().unwrap()).collect();
+    for k in &kinds {
+        assert!(
+            ["impact", "graze", "chatter", "stick", "release"].contains(k),
+            "{k}"
+        );
+    }
+    assert!(kinds.contains("impact") && kinds.contains("stick") && kinds.contains("release"));
+    let traj = std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap();
+    assert!(traj.starts_with("t,y1,y2,y3\n"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["parameters"]["delta"], 20.0);
+    assert!(summary["poppet_version"].is_string());
+    assert!(!Path::new(&format!("{}.part", out_dir.join("events.csv").display())).exists());
+}
+
+#[test]
+fn bad_input_gets_one_line_and_exit_code_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("x");
+    let o = o.to_str().unwrap();
+    fails_cleanly(&["simulate", "--r", "1", "--out", o], "r = 1");
+    fails_cleanly(&["simulate", "--r", "-0.5", "--out", o], "restitution");
+    fails_cleanly(&["simulate", "--beta", "0", "--out", o], "beta");
+    fails_cleanly(&["simulate", "--kappa", "-1", "--out", o], "kappa");
+    fails_cleanly(&["simulate", "--q", "-1", "--out", o], "flow rate");
+    fails_cleanly(&["simulate", "--q", "NaN", "--out", o], "finite");
+    fails_cleanly(
+        &["simulate", "--y0", "-0.1,0,10", "--out", o],
+        "below the seat",
+    );
+    fails_cleanly(&["simulate", "--y0", "0.1,0,0", "--out", o], "domain");
+    fails_cleanly(&["simulate", "--y0", "0.1,0", "--out", o], "three");
+    fails_cleanly(&["simulate", "--y0", "a,b,c", "--out", o], "not a number");
+    fails_cleanly(&["simulate", "--t-end", "0", "--out", o], "t-end");
+    fails_cleanly(&["simulate", "--t-end", "-5", "--out", o], "t-end");
+    fails_cleanly(&["simulate", "--rtol", "0", "--out", o], "rtol");
+    fails_cleanly(&["simulate", "--atol", "2", "--out", o], "atol");
+    fails_cleanly(&["simulate", "--dt", "0", "--out", o], "dt");
+}
+
+#[test]
+fn unwritable_output_folder_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let inside = file.join("sub");
+    fails_cleanly(
+        &[
+            "simulate",
+            "--t-end",
+            "1",
+            "--out",
+            inside.to_str().unwrap(),
+        ],
+        "output folder",
+    );
+}
+
+#[test]
+fn a_budget_stop_still_writes_what_it_has() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("b");
+    let out = poppet(&[
+        "simulate",
+        "--q",
+        "0.1",
+        "--delta",
+        "20",
+        "--t-end",
+        "1000",
+        "--max-events",
+        "20",
+        "--no-figures",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("event budget"), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["completed"], false);
+    // The budget counts every event; maxima are written to their own table.
+    let rows = |f: &str| std::fs::read_to_string(o.join(f)).unwrap().lines().count() - 1;
+    assert_eq!(rows("events.csv") + rows("maxima.csv"), 20);
+}
+
+#[test]
+fn bench_prints_both_cases() {
+    let out = poppet(&["bench", "--repeat", "1", "--json"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let cases: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(cases.len(), 2);
+    assert!(cases.iter().all(|c| c["wall_s"].as_f64().unwrap() > 0.0));
+}
