@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! The DOP853 stepper: measured convergence orders of the step and of the dense output, and the
 //! variational equations against finite differences of the flow.
 

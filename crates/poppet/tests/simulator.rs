@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! The hybrid simulator on the valve: the seat physics against closed forms, tolerance
 //! convergence of event times, a contact hidden inside one step, chatter map against
 //! resolved chatter, and random runs that must stay physical.

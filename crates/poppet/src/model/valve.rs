@@ -174,52 +174,40 @@ impl ImpactingSystem<3> for Valve {
     }
 
     fn taylor(&self, y: &[f64; 3], c: &mut [[f64; 3]]) -> bool {
-        // Series arithmetic: s = sqrt(y3) from s² = y3, then the product y1·s.
+        // Series arithmetic on the coefficients of y1 (a), y2 (b), y3 (p) and s = sqrt(y3),
+        // with s from s² = y3 and the outflow from the product y1·s.
         const MAX: usize = 32;
         let n = c.len();
         if n == 0 || n > MAX || y[2] <= 0.0 {
             return false;
         }
-        let p = &self.p;
-        let mut s = [0.0; MAX];
-        let mut y1 = [0.0; MAX];
-        c[0] = *y;
+        let pr = &self.p;
+        let (mut a, mut b, mut p, mut s) = ([0.0; MAX], [0.0; MAX], [0.0; MAX], [0.0; MAX]);
+        (a[0], b[0], p[0]) = (y[0], y[1], y[2]);
         s[0] = y[2].sqrt();
-        y1[0] = y[0];
         let half_inv_s0 = 0.5 / s[0];
         for k in 0..n - 1 {
             if k > 0 {
-                let mut acc = c[k][2];
-                for j in 1..=(k - 1) / 2 {
-                    acc -= 2.0 * s[j] * s[k - j];
-                }
-                if k % 2 == 0 {
-                    acc -= s[k / 2] * s[k / 2];
-                }
-                s[k] = acc * half_inv_s0;
+                let cross: f64 = s[1..k]
+                    .iter()
+                    .zip(s[1..k].iter().rev())
+                    .map(|(u, v)| u * v)
+                    .sum();
+                s[k] = (p[k] - cross) * half_inv_s0;
             }
-            let prod: f64 = y1[..=k]
+            let prod: f64 = a[..=k]
                 .iter()
                 .zip(s[..=k].iter().rev())
-                .map(|(a, b)| a * b)
+                .map(|(u, v)| u * v)
                 .sum();
             let inv = 1.0 / (k + 1) as f64;
-            let ck = c[k];
-            let next = if k == 0 {
-                [
-                    ck[1],
-                    -p.kappa * ck[1] - ck[0] - p.delta + ck[2],
-                    p.beta * (p.q - prod),
-                ]
-            } else {
-                [
-                    ck[1] * inv,
-                    (-p.kappa * ck[1] - ck[0] + ck[2]) * inv,
-                    -p.beta * prod * inv,
-                ]
-            };
-            c[k + 1] = next;
-            y1[k + 1] = next[0];
+            let (forcing, inflow) = if k == 0 { (pr.delta, pr.q) } else { (0.0, 0.0) };
+            a[k + 1] = b[k] * inv;
+            b[k + 1] = (-pr.kappa * b[k] - a[k] - forcing + p[k]) * inv;
+            p[k + 1] = pr.beta * (inflow - prod) * inv;
+        }
+        for (k, ck) in c.iter_mut().enumerate() {
+            *ck = [a[k], b[k], p[k]];
         }
         true
     }

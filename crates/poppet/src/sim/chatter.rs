@@ -117,6 +117,35 @@ const SERIES_SHARE: f64 = 1e-3;
 /// Receives an impact solved individually: (time, state before the law, state after).
 pub type ImpactSink<'a, const N: usize> = dyn FnMut(f64, &[f64; N], &[f64; N]) + 'a;
 
+/// What the series flights have learnt about which order handles which flight length, kept
+/// for a whole run so that most flights take the cheapest sufficient order at the first try.
+/// (The truncation error is still checked on every flight.)
+#[derive(Debug, Clone)]
+pub struct SeriesMemory {
+    /// Largest predicted flight time handled by each order.
+    ok: [f64; 4],
+    /// Smallest predicted flight time that failed with each order.
+    failed: [f64; 4],
+}
+
+impl Default for SeriesMemory {
+    fn default() -> Self {
+        SeriesMemory {
+            ok: [0.0; 4],
+            failed: [f64::INFINITY; 4],
+        }
+    }
+}
+
+impl SeriesMemory {
+    /// The order index to try first for a flight of predicted length `tau`.
+    fn first(&self, tau: f64) -> usize {
+        (0..SERIES_ORDERS.len())
+            .find(|&i| tau <= self.ok[i] || (self.ok[i] == 0.0 && tau < self.failed[i]))
+            .unwrap_or(SERIES_ORDERS.len() - 1)
+    }
+}
+
 /// Orders of the Taylor series tried for one flight, cheapest first.
 const SERIES_ORDERS: [usize; 4] = [6, 10, 16, 26];
 
@@ -129,14 +158,16 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
     y: &[f64; N],
     tail_factor: f64,
     tol: f64,
-    first: usize,
-) -> Option<(f64, [f64; N], f64, usize)> {
+    memory: &mut SeriesMemory,
+) -> Option<(f64, [f64; N], f64)> {
     let (pos, vel) = (M::POS, M::VEL);
     let v = y[vel];
     let a = m.rhs(y)[vel];
     if !(v > 0.0 && a < 0.0) {
         return None;
     }
+    let tau_guess = -2.0 * v / a;
+    let first = memory.first(tau_guess);
     let mut c = [[0.0; N]; 27];
     for (index, &order) in SERIES_ORDERS.iter().enumerate().skip(first) {
         let c = &mut c[..=order];
@@ -182,18 +213,18 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
             return None;
         }
         let mut y_pre = [0.0; N];
-        let mut powk = 1.0;
+        let (mut powk, mut pow_prev) = (1.0, 0.0);
         for ck in c.iter() {
             for i in 0..N {
                 y_pre[i] += ck[i] * powk;
             }
+            pow_prev = powk;
             powk *= tau;
         }
+        // pow_prev = tau^order; the last two terms estimate the truncation.
         let w = y_pre[vel];
-        let last = |i: usize| {
-            (c[order][i] * tau.powi(order as i32)).abs()
-                + (c[order - 1][i] * tau.powi(order as i32 - 1)).abs()
-        };
+        let last =
+            |i: usize| (c[order][i] * pow_prev).abs() + (c[order - 1][i] * pow_prev / tau).abs();
         // Time error from the truncated position, plus the later flights shifted by the
         // relative error of the return velocity.
         let error = last(pos) / w.abs() + last(vel) / w.abs() * tau * tail_factor;
@@ -201,17 +232,19 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
             return None;
         }
         if error > tol {
+            memory.failed[index] = memory.failed[index].min(tau_guess);
             // A far-off estimate means a long flight: the integrator takes it.
             if order >= 16 && error > 1e6 * tol {
                 return None;
             }
             continue;
         }
+        memory.ok[index] = memory.ok[index].max(tau_guess);
         y_pre[pos] = 0.0;
         if !m.in_domain(&y_pre) {
             return None;
         }
-        return Some((tau, y_pre, error, index));
+        return Some((tau, y_pre, error));
     }
     None
 }
@@ -225,6 +258,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     t: f64,
     y: &[f64; N],
     tol: f64,
+    memory: &mut SeriesMemory,
     on_impact: &mut ImpactSink<'_, N>,
 ) -> Outcome<N> {
     let vel = M::VEL;
@@ -232,7 +266,6 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     let mut t_now = t;
     let mut error = 0.0;
     let mut resolved = 0u64;
-    let mut order_hint = 0usize;
     // The cubic map's estimate scales as v^3: retry it only when that predicts success.
     let mut next_cubic_check = f64::INFINITY;
     loop {
@@ -291,15 +324,8 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             }
         };
         let tail_factor = r_guess / (1.0 - r_guess);
-        match series_flight(m, &state, tail_factor, SERIES_SHARE * tol, order_hint) {
-            Some((tau, y_pre, e, used)) if resolved < MAX_IMPACTS => {
-                // Flights only get shorter: try one order lower once the truncation error is
-                // far below its tolerance.
-                order_hint = if e < 1e-4 * SERIES_SHARE * tol {
-                    used.saturating_sub(1)
-                } else {
-                    used
-                };
+        match series_flight(m, &state, tail_factor, SERIES_SHARE * tol, memory) {
+            Some((tau, y_pre, e)) if resolved < MAX_IMPACTS => {
                 t_now += tau;
                 error += e;
                 resolved += 1;

@@ -89,6 +89,7 @@ struct Run<'a, 'm, M, O, const N: usize> {
     h: f64,
     next_sample: f64,
     events: u64,
+    series: chatter::SeriesMemory,
 }
 
 impl<'m, M> Simulator<'m, M> {
@@ -167,6 +168,7 @@ impl<'m, M> Simulator<'m, M> {
             h: 0.0,
             next_sample: t0,
             events: 0,
+            series: chatter::SeriesMemory::default(),
         };
         if let Err(e) = run.go() {
             run.stats.stop = Stop::Failed(e);
@@ -418,6 +420,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         if force < 0.0 {
             if let ChatterMode::Sum { tol } = opts.chatter {
                 let mut failure = None;
+                let mut memory = std::mem::take(&mut self.series);
                 let outcome = {
                     let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
                         if failure.is_none() {
@@ -434,8 +437,9 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                             self.sample_point(ti, after);
                         }
                     };
-                    chatter::sum(model, t, &after, tol, &mut on_impact)
+                    chatter::sum(model, t, &after, tol, &mut memory, &mut on_impact)
                 };
+                self.series = memory;
                 if let Some(e) = failure {
                     return Err(e);
                 }
