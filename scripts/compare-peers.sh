@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Side-by-side speed of `poppet bench` and the numba peer (../shared/peers/prv_numba.py) on the
+# two reference cases, in one run on this machine. Each side: best of REPEAT runs.
+# Usage: scripts/compare-peers.sh [REPEAT]   (sets up a Python venv in /tmp/peers if needed)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repeat="${1:-5}"
+peers="$(cd .. && pwd)/shared/peers"
+py=/tmp/peers/bin/python
+if ! "$py" -c "import numba, scipy" 2>/dev/null; then
+  python3 -m venv /tmp/peers && /tmp/peers/bin/pip install -q numpy scipy numba
+fi
+cargo build --release -q -p poppet-cli
+best_peer() { # q delta
+  local best=1e9
+  for _ in $(seq "$repeat"); do
+    local w
+    w=$("$py" "$peers/prv_numba.py" w1 --q "$1" --delta "$2" --tend 2000 --rtol 1e-10 --atol 1e-10 |
+      python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    best=$(python3 -c "print(min($best, $w))")
+  done
+  echo "$best"
+}
+ours=$(./target/release/poppet bench --json --repeat "$repeat")
+pa=$(best_peer 2 10)
+pb=$(best_peer 0.1 20)
+python3 - "$pa" "$pb" <<PY
+import json, sys
+peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2])}
+print(f"{'case':<5}{'poppet wall_s':>15}{'peer wall_s':>14}{'speed-up':>10}{'impacts':>10}{'summed':>9}{'sticks':>8}")
+for line in """$ours""".splitlines():
+    c = json.loads(line)
+    n = c["case"]
+    print(f"{n:<5}{c['wall_s']:>15.4f}{peer[n]:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c['impacts']:>10}{c['impacts_summed']:>9}{c['sticks']:>8}")
+PY
