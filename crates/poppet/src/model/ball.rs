@@ -104,7 +104,7 @@ impl ImpactingSystem<2> for BouncingBall {
         [0.0, 0.0]
     }
 
-    fn taylor(&self, y: &[f64; 2], c: &mut [[f64; 2]]) -> bool {
+    fn taylor<const K: usize>(&self, y: &[f64; 2], c: &mut [[f64; 2]; K]) -> bool {
         for (k, ck) in c.iter_mut().enumerate() {
             *ck = match k {
                 0 => *y,

@@ -57,11 +57,11 @@ pub trait ImpactingSystem<const N: usize>: Parameters + Sync {
         self.rhs(&s)[Self::VEL]
     }
 
-    /// Taylor coefficients of the free flow through `y`: `c[k] = y^(k)(0) / k!` for
-    /// `k < c.len()`. Models that can compute them (by recursive series arithmetic) return
-    /// `true`; the chatter map then solves each short flight on the seat from the series to
-    /// near machine precision. The default returns `false` (a second-order map is used).
-    fn taylor(&self, _y: &[f64; N], _c: &mut [[f64; N]]) -> bool {
+    /// Taylor coefficients of the free flow through `y`: `c[k] = y^(k)(0) / k!` for `k < K`.
+    /// Models that can compute them (by recursive series arithmetic) return `true`; the
+    /// chatter map then solves each short flight on the seat from the series to near machine
+    /// precision. The default returns `false` (the cubic chatter map alone is used).
+    fn taylor<const K: usize>(&self, _y: &[f64; N], _c: &mut [[f64; N]; K]) -> bool {
         false
     }
 

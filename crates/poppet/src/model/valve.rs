@@ -173,41 +173,37 @@ impl ImpactingSystem<3> for Valve {
         [0.0, 0.0, self.p.beta * self.p.q]
     }
 
-    fn taylor(&self, y: &[f64; 3], c: &mut [[f64; 3]]) -> bool {
-        // Series arithmetic on the coefficients of y1 (a), y2 (b), y3 (p) and s = sqrt(y3),
-        // with s from s² = y3 and the outflow from the product y1·s.
-        const MAX: usize = 32;
-        let n = c.len();
-        if n == 0 || n > MAX || y[2] <= 0.0 {
+    fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
+        // Series arithmetic: s = sqrt(y3) from s² = y3, then the outflow from the product
+        // y1·s. K is a constant, so the loops unroll.
+        if K == 0 || y[2] <= 0.0 {
             return false;
         }
         let pr = &self.p;
-        let (mut a, mut b, mut p, mut s) = ([0.0; MAX], [0.0; MAX], [0.0; MAX], [0.0; MAX]);
-        (a[0], b[0], p[0]) = (y[0], y[1], y[2]);
+        let mut s = [0.0; K];
+        c[0] = *y;
         s[0] = y[2].sqrt();
         let half_inv_s0 = 0.5 / s[0];
-        for k in 0..n - 1 {
+        for k in 0..K - 1 {
             if k > 0 {
-                let cross: f64 = s[1..k]
-                    .iter()
-                    .zip(s[1..k].iter().rev())
-                    .map(|(u, v)| u * v)
-                    .sum();
-                s[k] = (p[k] - cross) * half_inv_s0;
+                let mut cross = 0.0;
+                for j in 1..k {
+                    cross += s[j] * s[k - j];
+                }
+                s[k] = (c[k][2] - cross) * half_inv_s0;
             }
-            let prod: f64 = a[..=k]
-                .iter()
-                .zip(s[..=k].iter().rev())
-                .map(|(u, v)| u * v)
-                .sum();
+            let mut prod = 0.0;
+            for j in 0..=k {
+                prod += c[j][0] * s[k - j];
+            }
             let inv = 1.0 / (k + 1) as f64;
             let (forcing, inflow) = if k == 0 { (pr.delta, pr.q) } else { (0.0, 0.0) };
-            a[k + 1] = b[k] * inv;
-            b[k + 1] = (-pr.kappa * b[k] - a[k] - forcing + p[k]) * inv;
-            p[k + 1] = pr.beta * (inflow - prod) * inv;
-        }
-        for (k, ck) in c.iter_mut().enumerate() {
-            *ck = [a[k], b[k], p[k]];
+            let ck = c[k];
+            c[k + 1] = [
+                ck[1] * inv,
+                (-pr.kappa * ck[1] - ck[0] - forcing + ck[2]) * inv,
+                pr.beta * (inflow - prod) * inv,
+            ];
         }
         true
     }

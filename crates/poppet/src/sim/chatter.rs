@@ -148,6 +148,7 @@ impl SeriesMemory {
 
 /// Orders of the Taylor series tried for one flight, cheapest first.
 const SERIES_ORDERS: [usize; 4] = [6, 10, 16, 26];
+// (flight_of_order is instantiated with K = order + 1 coefficients for each of these.)
 
 /// One flight from the seat solved from the model's Taylor series: the flight time, the state
 /// just before the next impact, and the estimated error of the flight time.
@@ -160,93 +161,129 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
     tol: f64,
     memory: &mut SeriesMemory,
 ) -> Option<(f64, [f64; N], f64)> {
-    let (pos, vel) = (M::POS, M::VEL);
-    let v = y[vel];
-    let a = m.rhs(y)[vel];
+    let v = y[M::VEL];
+    let a = m.rhs(y)[M::VEL];
     if !(v > 0.0 && a < 0.0) {
         return None;
     }
     let tau_guess = -2.0 * v / a;
-    let first = memory.first(tau_guess);
-    let mut c = [[0.0; N]; 27];
-    for (index, &order) in SERIES_ORDERS.iter().enumerate().skip(first) {
-        let c = &mut c[..=order];
-        if !m.taylor(y, c) {
-            return None;
-        }
-        // Q(tau) = P(tau) / tau for the position series P; its root is the flight time.
-        let q = |tau: f64| {
-            let (mut val, mut der) = (0.0, 0.0);
-            for k in (1..=order).rev() {
-                der = der * tau + val;
-                val = val * tau + c[k][pos];
-            }
-            (val, der)
+    for index in memory.first(tau_guess)..SERIES_ORDERS.len() {
+        let attempt = match index {
+            0 => flight_of_order::<M, N, 7>(m, y, tail_factor, tol),
+            1 => flight_of_order::<M, N, 11>(m, y, tail_factor, tol),
+            2 => flight_of_order::<M, N, 17>(m, y, tail_factor, tol),
+            _ => flight_of_order::<M, N, 27>(m, y, tail_factor, tol),
         };
-        // Start from the root of the cubic Taylor polynomial (falls back to -2 v / A).
-        let (c2, c3) = (c[2][pos], if order >= 3 { c[3][pos] } else { 0.0 });
-        let disc = c2 * c2 - 4.0 * c3 * v;
-        let mut tau = if disc > 0.0 {
-            2.0 * v / (-c2 + disc.sqrt())
-        } else {
-            -2.0 * v / a
-        };
-        let mut converged = false;
-        for _ in 0..40 {
-            let (val, der) = q(tau);
-            let next = tau - val / der;
-            if !(next.is_finite() && next > 0.0) {
-                break;
+        match attempt {
+            Attempt::Done(tau, y_pre, error) => {
+                memory.ok[index] = memory.ok[index].max(tau_guess);
+                return Some((tau, y_pre, error));
             }
-            let done = (next - tau).abs() <= 4.0 * f64::EPSILON * next;
-            tau = next;
-            if done {
-                converged = true;
-                break;
+            Attempt::TooShort { hopeless } => {
+                memory.failed[index] = memory.failed[index].min(tau_guess);
+                if hopeless {
+                    return None;
+                }
             }
+            Attempt::Invalid => return None,
         }
-        if !converged {
-            return None;
-        }
-        // The flight must stay above the seat before tau.
-        if [0.25, 0.5, 0.75].iter().any(|f| q(f * tau).0 <= 0.0) {
-            return None;
-        }
-        let mut y_pre = [0.0; N];
-        let (mut powk, mut pow_prev) = (1.0, 0.0);
-        for ck in c.iter() {
-            for i in 0..N {
-                y_pre[i] += ck[i] * powk;
-            }
-            pow_prev = powk;
-            powk *= tau;
-        }
-        // pow_prev = tau^order; the last two terms estimate the truncation.
-        let w = y_pre[vel];
-        let last =
-            |i: usize| (c[order][i] * pow_prev).abs() + (c[order - 1][i] * pow_prev / tau).abs();
-        // Time error from the truncated position, plus the later flights shifted by the
-        // relative error of the return velocity.
-        let error = last(pos) / w.abs() + last(vel) / w.abs() * tau * tail_factor;
-        if !(w < 0.0 && error.is_finite()) {
-            return None;
-        }
-        if error > tol {
-            memory.failed[index] = memory.failed[index].min(tau_guess);
-            // A far-off estimate means a long flight: the integrator takes it.
-            if order >= 16 && error > 1e6 * tol {
-                return None;
-            }
-            continue;
-        }
-        memory.ok[index] = memory.ok[index].max(tau_guess);
-        y_pre[pos] = 0.0;
-        if !m.in_domain(&y_pre) {
-            return None;
-        }
-        return Some((tau, y_pre, error));
     }
     None
+}
+
+/// One try at a flight with a series of `K` coefficients (order `K - 1`).
+enum Attempt<const N: usize> {
+    Done(f64, [f64; N], f64),
+    /// The truncation error is too large; `hopeless` if far too large for any order.
+    TooShort {
+        hopeless: bool,
+    },
+    /// The series or the flight is unusable (no series, no return, leaves the domain).
+    Invalid,
+}
+
+fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
+    m: &M,
+    y: &[f64; N],
+    tail_factor: f64,
+    tol: f64,
+) -> Attempt<N> {
+    let (pos, vel) = (M::POS, M::VEL);
+    let v = y[vel];
+    let mut c = [[0.0; N]; K];
+    if K < 4 || !m.taylor(y, &mut c) {
+        return Attempt::Invalid;
+    }
+    // Q(tau) = P(tau) / tau for the position series P; its root is the flight time.
+    let q = |tau: f64| {
+        let (mut val, mut der) = (0.0, 0.0);
+        for k in (1..K).rev() {
+            der = der * tau + val;
+            val = val * tau + c[k][pos];
+        }
+        (val, der)
+    };
+    // Start from the root of the cubic Taylor polynomial.
+    let (c2, c3) = (c[2][pos], c[3][pos]);
+    let disc = c2 * c2 - 4.0 * c3 * v;
+    if c2 >= 0.0 {
+        return Attempt::Invalid;
+    }
+    let mut tau = if disc > 0.0 {
+        2.0 * v / (-c2 + disc.sqrt())
+    } else {
+        -v / c2
+    };
+    let mut converged = false;
+    for _ in 0..40 {
+        let (val, der) = q(tau);
+        let next = tau - val / der;
+        if !(next.is_finite() && next > 0.0) {
+            break;
+        }
+        let done = (next - tau).abs() <= 4.0 * f64::EPSILON * next;
+        tau = next;
+        if done {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Attempt::Invalid;
+    }
+    // The flight must stay above the seat before tau.
+    if q(0.25 * tau).0 <= 0.0 || q(0.5 * tau).0 <= 0.0 || q(0.75 * tau).0 <= 0.0 {
+        return Attempt::Invalid;
+    }
+    let mut y_pre = [0.0; N];
+    let (mut powk, mut pow_last) = (1.0, 1.0);
+    for ck in c.iter() {
+        for i in 0..N {
+            y_pre[i] += ck[i] * powk;
+        }
+        pow_last = powk;
+        powk *= tau;
+    }
+    // pow_last = tau^(K-1); the last two terms estimate the truncation.
+    let w = y_pre[vel];
+    let last = |i: usize| (c[K - 1][i] * pow_last).abs() + (c[K - 2][i] * pow_last / tau).abs();
+    // Time error from the truncated position, plus the later flights shifted by the
+    // relative error of the return velocity.
+    let error = last(pos) / w.abs() + last(vel) / w.abs() * tau * tail_factor;
+    if !(w < 0.0 && error.is_finite()) {
+        return Attempt::Invalid;
+    }
+    if error > tol {
+        // A far-off estimate at a high order means a long flight: the integrator takes it.
+        return Attempt::TooShort {
+            hopeless: K >= 17 && error > 1e6 * tol,
+        };
+    }
+    y_pre[pos] = 0.0;
+    if !m.in_domain(&y_pre) {
+        return Attempt::Invalid;
+    }
+    Attempt::Done(tau, y_pre, error)
 }
 
 /// Tries to sum the chatter sequence that starts with the post-impact state `y` at time `t`
