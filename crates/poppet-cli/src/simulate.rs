@@ -5,7 +5,7 @@ use crate::figures;
 use crate::output::{prepare_dir, write_atomic, Decimated, RunWriter, Table};
 use clap::Args;
 use poppet::flow::StepperOptions;
-use poppet::model::{ImpactingSystem, Parameters, Valve, ValveParams};
+use poppet::model::{Parameters, Valve, ValveParams, VectorField};
 use poppet::sim::{ChatterMode, RunStats, Sampling, SimOptions, Simulator, Stop};
 use serde_json::json;
 use std::path::PathBuf;

@@ -3,7 +3,7 @@
 //! variational equations against finite differences of the flow.
 
 use poppet::flow::{integrate, variational_rhs, Dop853, StepperOptions, Tangent};
-use poppet::model::{ImpactingSystem, Valve};
+use poppet::model::{Valve, VectorField};
 
 /// Harmonic oscillator with a known solution: y = (cos t, -sin t).
 fn osc(y: &[f64; 2]) -> Option<[f64; 2]> {

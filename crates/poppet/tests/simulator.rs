@@ -4,7 +4,7 @@
 //! resolved chatter, and random runs that must stay physical.
 
 use poppet::flow::{integrate, Dop853, StepperOptions};
-use poppet::model::{ImpactingSystem, Valve, ValveParams};
+use poppet::model::{ImpactingSystem, Valve, ValveParams, VectorField};
 use poppet::sim::{ChatterMode, Event, Recorder, Sampling, SimOptions, Simulator, Stop};
 use proptest::prelude::*;
 
@@ -235,9 +235,7 @@ impl poppet::model::Parameters for NoSeries {
     }
 }
 
-impl ImpactingSystem<3> for NoSeries {
-    const POS: usize = 0;
-    const VEL: usize = 1;
+impl VectorField<3> for NoSeries {
     fn name(&self) -> &'static str {
         "valve-without-series"
     }
@@ -250,6 +248,14 @@ impl ImpactingSystem<3> for NoSeries {
     fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
         self.0.jacobian(y)
     }
+    fn in_domain(&self, y: &[f64; 3]) -> bool {
+        self.0.in_domain(y)
+    }
+}
+
+impl ImpactingSystem<3> for NoSeries {
+    const POS: usize = 0;
+    const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
         self.0.impact(y)
     }
@@ -258,9 +264,6 @@ impl ImpactingSystem<3> for NoSeries {
     }
     fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         self.0.stuck_rhs(y)
-    }
-    fn in_domain(&self, y: &[f64; 3]) -> bool {
-        self.0.in_domain(y)
     }
 }
 

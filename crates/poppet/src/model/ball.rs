@@ -5,7 +5,7 @@
 //! impacts accumulate the ball rests on the floor for ever (the seat force `-g` never turns).
 
 use super::params::{finite, unknown, Parameters};
-use super::ImpactingSystem;
+use super::{ImpactingSystem, VectorField};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
@@ -72,10 +72,7 @@ impl Parameters for BouncingBall {
     }
 }
 
-impl ImpactingSystem<2> for BouncingBall {
-    const POS: usize = 0;
-    const VEL: usize = 1;
-
+impl VectorField<2> for BouncingBall {
     fn name(&self) -> &'static str {
         "bouncing-ball"
     }
@@ -91,6 +88,19 @@ impl ImpactingSystem<2> for BouncingBall {
     fn jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
         [[0.0, 1.0], [0.0, 0.0]]
     }
+
+    fn second(&self, _y: &[f64; 2], _u: &[f64; 2], _v: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+
+    fn third(&self, _y: &[f64; 2], _u: &[f64; 2], _v: &[f64; 2], _w: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+}
+
+impl ImpactingSystem<2> for BouncingBall {
+    const POS: usize = 0;
+    const VEL: usize = 1;
 
     fn impact(&self, y: &[f64; 2]) -> [f64; 2] {
         [0.0, -self.r * y[1]]

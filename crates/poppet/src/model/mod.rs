@@ -1,4 +1,5 @@
-//! Impacting systems as data: the [`ImpactingSystem`] trait and its implementations.
+//! Models as data: smooth vector fields ([`VectorField`]) and impacting systems
+//! ([`ImpactingSystem`]), with their implementations.
 //!
 //! A model is a smooth vector field on the open side of a seat, the seat itself (a coordinate
 //! `y[POS] = 0` whose rate is the velocity coordinate `y[VEL]`), an impact law applied when the
@@ -14,30 +15,91 @@ pub use ball::BouncingBall;
 pub use params::Parameters;
 pub use valve::{Valve, ValveParams};
 
-/// An impacting hybrid system with state dimension `N`.
-///
-/// The seat is `y[POS] = 0` with the open region `y[POS] > 0`, and the flow satisfies
-/// `y[POS]' = y[VEL]`. At a contact with `y[VEL] <= 0` the impact law [`impact`](Self::impact)
-/// applies. While held on the seat (`y[POS] = y[VEL] = 0`) the state follows
-/// [`stuck_rhs`](Self::stuck_rhs) until the seat force ([`seat_force`](Self::seat_force))
-/// becomes non-negative, which is the release condition.
-pub trait ImpactingSystem<const N: usize>: Parameters + Sync {
-    /// Index of the position coordinate whose zero is the seat.
-    const POS: usize;
-    /// Index of the velocity coordinate, `y[POS]' = y[VEL]`.
-    const VEL: usize;
+pub mod normal_form;
+pub use normal_form::HopfNormalForm;
 
+/// A smooth vector field `y' = f(y)` with state dimension `N` and named parameters: what
+/// equilibria, their stability and the Hopf analysis need.
+pub trait VectorField<const N: usize>: Parameters + Sync {
     /// Short model name, used in file metadata.
     fn name(&self) -> &'static str;
 
     /// Names of the state components, used as CSV column names.
     fn state_names(&self) -> [&'static str; N];
 
-    /// The smooth vector field of the open (free-flight) phase.
+    /// The vector field (for an impacting system: the free-flight phase).
     fn rhs(&self, y: &[f64; N]) -> [f64; N];
 
     /// Jacobian of [`rhs`](Self::rhs): `jac[i][j] = d rhs_i / d y_j`.
     fn jacobian(&self, y: &[f64; N]) -> [[f64; N]; N];
+
+    /// Second derivative as a bilinear form, `D²f(y)[u, v]`. The default differentiates the
+    /// Jacobian by central differences; models should give it exactly (the first Lyapunov
+    /// coefficient near its zero needs exact derivatives).
+    fn second(&self, y: &[f64; N], u: &[f64; N], v: &[f64; N]) -> [f64; N] {
+        let h = 1e-5 * (1.0 + y.iter().fold(0.0f64, |m, c| m.max(c.abs())));
+        let shifted = |sign: f64| {
+            let mut z = *y;
+            for i in 0..N {
+                z[i] += sign * h * v[i];
+            }
+            let j = self.jacobian(&z);
+            let mut out = [0.0; N];
+            for i in 0..N {
+                out[i] = (0..N).map(|k| j[i][k] * u[k]).sum();
+            }
+            out
+        };
+        let (p, m) = (shifted(1.0), shifted(-1.0));
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = (p[i] - m[i]) / (2.0 * h);
+        }
+        out
+    }
+
+    /// Third derivative as a trilinear form, `D³f(y)[u, v, w]`; the default differentiates
+    /// [`second`](Self::second) by central differences.
+    fn third(&self, y: &[f64; N], u: &[f64; N], v: &[f64; N], w: &[f64; N]) -> [f64; N] {
+        let h = 1e-4 * (1.0 + y.iter().fold(0.0f64, |m, c| m.max(c.abs())));
+        let (mut zp, mut zm) = (*y, *y);
+        for i in 0..N {
+            zp[i] += h * w[i];
+            zm[i] -= h * w[i];
+        }
+        let (p, m) = (self.second(&zp, u, v), self.second(&zm, u, v));
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = (p[i] - m[i]) / (2.0 * h);
+        }
+        out
+    }
+
+    /// Whether a state lies in the model's domain of definition (used to reject trial steps
+    /// and to validate states).
+    fn in_domain(&self, y: &[f64; N]) -> bool {
+        y.iter().all(|v| v.is_finite())
+    }
+
+    /// A starting guess for an equilibrium at the current parameters, if the model knows one.
+    fn equilibrium_guess(&self) -> Option<[f64; N]> {
+        None
+    }
+}
+
+/// An impacting hybrid system with state dimension `N`: a [`VectorField`] for free flight,
+/// plus the seat, the impact law and the dynamics on the seat.
+///
+/// The seat is `y[POS] = 0` with the open region `y[POS] > 0`, and the flow satisfies
+/// `y[POS]' = y[VEL]`. At a contact with `y[VEL] <= 0` the impact law [`impact`](Self::impact)
+/// applies. While held on the seat (`y[POS] = y[VEL] = 0`) the state follows
+/// [`stuck_rhs`](Self::stuck_rhs) until the seat force ([`seat_force`](Self::seat_force))
+/// becomes non-negative, which is the release condition.
+pub trait ImpactingSystem<const N: usize>: VectorField<N> {
+    /// Index of the position coordinate whose zero is the seat.
+    const POS: usize;
+    /// Index of the velocity coordinate, `y[POS]' = y[VEL]`.
+    const VEL: usize;
 
     /// The impact law, applied to the state just before impact (on the seat, velocity <= 0).
     fn impact(&self, y: &[f64; N]) -> [f64; N];
@@ -63,11 +125,5 @@ pub trait ImpactingSystem<const N: usize>: Parameters + Sync {
     /// precision. The default returns `false` (the cubic chatter map alone is used).
     fn taylor<const K: usize>(&self, _y: &[f64; N], _c: &mut [[f64; N]; K]) -> bool {
         false
-    }
-
-    /// Whether a state lies in the model's domain of definition (used to reject trial steps
-    /// and to validate initial states; the open side of the seat is checked separately).
-    fn in_domain(&self, y: &[f64; N]) -> bool {
-        y.iter().all(|v| v.is_finite())
     }
 }

@@ -5,7 +5,7 @@
 //! `y2 -> -r y2` at `y1 = 0`; held on the seat `y3' = β q`, released at `y3 = δ`.
 
 use super::params::{finite, unknown, Parameters};
-use super::ImpactingSystem;
+use super::{ImpactingSystem, VectorField};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
@@ -98,6 +98,30 @@ impl Valve {
     }
 }
 
+impl Valve {
+    /// Closed form of the open-valve equilibrium lift: the root of `y1 sqrt(y1 + δ) = q`
+    /// (by Newton's method from an upper bound; the left side is increasing in `y1`).
+    pub fn equilibrium_lift(&self) -> f64 {
+        let (q, d) = (self.p.q, self.p.delta);
+        if q <= 0.0 {
+            return 0.0;
+        }
+        // y1 <= q / sqrt(δ) and y1 <= q^(2/3): start above the root, Newton descends monotonically.
+        let mut y = (q / d.sqrt()).min(q.powf(2.0 / 3.0));
+        for _ in 0..100 {
+            let s = (y + d).sqrt();
+            let g = y * s - q;
+            let dg = s + y / (2.0 * s);
+            let next = y - g / dg;
+            if (next - y).abs() <= 1e-16 * y.max(1e-300) {
+                return next;
+            }
+            y = next;
+        }
+        y
+    }
+}
+
 impl Parameters for Valve {
     fn param_names(&self) -> &'static [&'static str] {
         NAMES
@@ -129,10 +153,7 @@ impl Parameters for Valve {
     }
 }
 
-impl ImpactingSystem<3> for Valve {
-    const POS: usize = 0;
-    const VEL: usize = 1;
-
+impl VectorField<3> for Valve {
     fn name(&self) -> &'static str {
         "relief-valve"
     }
@@ -142,6 +163,7 @@ impl ImpactingSystem<3> for Valve {
     }
 
     #[inline]
+
     fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         let p = &self.p;
         [
@@ -160,6 +182,42 @@ impl ImpactingSystem<3> for Valve {
             [-p.beta * s, 0.0, -p.beta * y[0] / (2.0 * s)],
         ]
     }
+
+    fn in_domain(&self, y: &[f64; 3]) -> bool {
+        y[0].is_finite() && y[1].is_finite() && y[2].is_finite() && y[2] > 0.0
+    }
+
+    fn second(&self, y: &[f64; 3], u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+        // Only the outflow -β y1 sqrt(y3) is nonlinear.
+        let b = self.p.beta;
+        let s = y[2].sqrt();
+        let f13 = -b / (2.0 * s);
+        let f33 = b * y[0] / (4.0 * s * y[2]);
+        [
+            0.0,
+            0.0,
+            f13 * (u[0] * v[2] + u[2] * v[0]) + f33 * u[2] * v[2],
+        ]
+    }
+
+    fn third(&self, y: &[f64; 3], u: &[f64; 3], v: &[f64; 3], w: &[f64; 3]) -> [f64; 3] {
+        let b = self.p.beta;
+        let y3 = y[2];
+        let f133 = b / (4.0 * y3 * y3.sqrt());
+        let f333 = -3.0 * b * y[0] / (8.0 * y3 * y3 * y3.sqrt());
+        let mixed = u[0] * v[2] * w[2] + u[2] * v[0] * w[2] + u[2] * v[2] * w[0];
+        [0.0, 0.0, f133 * mixed + f333 * u[2] * v[2] * w[2]]
+    }
+
+    fn equilibrium_guess(&self) -> Option<[f64; 3]> {
+        let y1 = self.equilibrium_lift();
+        Some([y1, 0.0, y1 + self.p.delta])
+    }
+}
+
+impl ImpactingSystem<3> for Valve {
+    const POS: usize = 0;
+    const VEL: usize = 1;
 
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
         [0.0, -self.p.r * y[1], y[2]]
@@ -206,9 +264,5 @@ impl ImpactingSystem<3> for Valve {
             ];
         }
         true
-    }
-
-    fn in_domain(&self, y: &[f64; 3]) -> bool {
-        y[0].is_finite() && y[1].is_finite() && y[2].is_finite() && y[2] > 0.0
     }
 }
