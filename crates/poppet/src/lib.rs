@@ -18,6 +18,8 @@
 // Index loops read like the formulas in the numerical kernels (matrix products, stages).
 #![allow(clippy::needless_range_loop)]
 
+pub mod cont;
+pub mod equilibria;
 pub mod error;
 pub mod flow;
 pub mod model;

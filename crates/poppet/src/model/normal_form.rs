@@ -96,6 +96,29 @@ impl VectorField<2> for HopfNormalForm {
         ]
     }
 
+    fn second(&self, v: &[f64; 2], u: &[f64; 2], w: &[f64; 2]) -> [f64; 2] {
+        // The cubic part is (v·v) M v with M = [[a, -b], [b, a]].
+        let dot = |p: &[f64; 2], q: &[f64; 2]| p[0] * q[0] + p[1] * q[1];
+        let mv = |p: &[f64; 2]| [self.a * p[0] - self.b * p[1], self.b * p[0] + self.a * p[1]];
+        let (mvv, mu, mw) = (mv(v), mv(u), mv(w));
+        let (wu, vu, vw) = (dot(w, u), dot(v, u), dot(v, w));
+        [
+            2.0 * (wu * mvv[0] + vu * mw[0] + vw * mu[0]),
+            2.0 * (wu * mvv[1] + vu * mw[1] + vw * mu[1]),
+        ]
+    }
+
+    fn third(&self, _v: &[f64; 2], u: &[f64; 2], w: &[f64; 2], z: &[f64; 2]) -> [f64; 2] {
+        let dot = |p: &[f64; 2], q: &[f64; 2]| p[0] * q[0] + p[1] * q[1];
+        let mv = |p: &[f64; 2]| [self.a * p[0] - self.b * p[1], self.b * p[0] + self.a * p[1]];
+        let (mu, mw, mz) = (mv(u), mv(w), mv(z));
+        let (wu, zu, zw) = (dot(w, u), dot(z, u), dot(z, w));
+        [
+            2.0 * (wu * mz[0] + zu * mw[0] + zw * mu[0]),
+            2.0 * (wu * mz[1] + zu * mw[1] + zw * mu[1]),
+        ]
+    }
+
     fn equilibrium_guess(&self) -> Option<[f64; 2]> {
         Some([0.0, 0.0])
     }

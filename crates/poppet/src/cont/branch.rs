@@ -1,0 +1,68 @@
+//! A computed branch: plain data, serialisable, enough to restart from any point.
+
+use serde::Serialize;
+
+/// One point of a branch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Point {
+    /// The solution `x` (unknowns in the problem's order).
+    pub x: Vec<f64>,
+    /// Unit tangent of the branch at `x` (the direction of continuation).
+    pub tangent: Vec<f64>,
+    /// Monitor values at `x`.
+    pub monitors: Vec<f64>,
+    /// Arclength from the start.
+    pub s: f64,
+    /// Label of a special point (also listed in [`Branch::special`]).
+    pub label: Option<String>,
+}
+
+/// A located special point: an event of a monitor, a fold, or a boundary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpecialPoint {
+    /// What it is: the monitor name, `fold`, or `boundary`.
+    pub kind: String,
+    /// Index of the point in [`Branch::points`].
+    pub index: usize,
+    /// The located solution.
+    pub x: Vec<f64>,
+}
+
+/// Why a branch ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BranchStop {
+    /// A bound on an unknown was reached (the boundary point is the last point).
+    Boundary,
+    /// The maximum number of points was computed.
+    MaxPoints,
+    /// The corrector failed even at the smallest step.
+    StepTooSmall,
+}
+
+/// A continued branch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Branch {
+    /// Names of the unknowns.
+    pub unknowns: Vec<String>,
+    /// Names of the monitors.
+    pub monitor_names: Vec<String>,
+    /// The points in order of arclength (special points included).
+    pub points: Vec<Point>,
+    /// The special points in order.
+    pub special: Vec<SpecialPoint>,
+    /// Why the branch ended.
+    pub stop: BranchStop,
+}
+
+impl Branch {
+    /// The special points of one kind.
+    pub fn special_of(&self, kind: &str) -> Vec<&SpecialPoint> {
+        self.special.iter().filter(|s| s.kind == kind).collect()
+    }
+
+    /// One unknown along the branch.
+    pub fn column(&self, index: usize) -> Vec<f64> {
+        self.points.iter().map(|p| p.x[index]).collect()
+    }
+}

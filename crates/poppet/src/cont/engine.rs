@@ -1,0 +1,405 @@
+//! Pseudo-arclength continuation: tangent predictor, Newton corrector on the hyperplane
+//! orthogonal to the tangent, adaptive step, bounds on unknowns, and events (sign changes of
+//! monitors, folds) located on the branch by the Illinois root finder in arclength.
+
+use super::branch::{Branch, BranchStop, Point, SpecialPoint};
+use super::problem::ZeroProblem;
+use crate::Error;
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+/// Settings of a continuation run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Settings {
+    /// First step length (arclength).
+    pub step: f64,
+    /// Smallest step before the run stops.
+    pub min_step: f64,
+    /// Largest step.
+    pub max_step: f64,
+    /// Largest number of points.
+    pub max_points: usize,
+    /// Newton tolerance on the correction and the residual.
+    pub newton_tol: f64,
+    /// Newton iterations allowed per correction.
+    pub newton_max_iter: usize,
+    /// Events are located to this fraction of the step in arclength.
+    pub event_tol: f64,
+    /// Bounds `(index, low, high)` on unknowns: the branch ends where it leaves them.
+    pub bounds: Vec<(usize, f64, f64)>,
+    /// Report and locate folds with respect to this unknown (a sign change of its tangent
+    /// component).
+    pub fold: Option<usize>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            step: 0.01,
+            min_step: 1e-9,
+            max_step: 0.5,
+            max_points: 10_000,
+            newton_tol: 1e-11,
+            newton_max_iter: 12,
+            event_tol: 1e-12,
+            bounds: Vec::new(),
+            fold: None,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), Error> {
+        let positive = |n: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::setting(n, v, "must be finite and > 0"))
+            }
+        };
+        positive("step", self.step)?;
+        positive("min_step", self.min_step)?;
+        positive("max_step", self.max_step)?;
+        positive("newton_tol", self.newton_tol)?;
+        positive("event_tol", self.event_tol)?;
+        if self.min_step > self.step || self.step > self.max_step {
+            return Err(Error::setting(
+                "step",
+                self.step,
+                "need min_step <= step <= max_step",
+            ));
+        }
+        for &(_, lo, hi) in &self.bounds {
+            if lo.is_nan() || hi.is_nan() || lo >= hi {
+                return Err(Error::setting("bounds", lo, "need low < high"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn not_converged() -> Error {
+    Error::InvalidState("Newton corrector did not converge".into())
+}
+
+/// Newton's method for `F(x) = 0` on the hyperplane `t · (x - x_pred) = 0`. Returns the
+/// solution and the iterations used.
+pub fn correct<P: ZeroProblem + ?Sized>(
+    p: &P,
+    x_pred: &DVector<f64>,
+    t: &DVector<f64>,
+    s: &Settings,
+) -> Result<(DVector<f64>, usize), Error> {
+    newton(p, x_pred, t, None, s)
+}
+
+/// Newton's method on the hyperplane `t · (x - x_pred) = 0`; `pin` holds one unknown exactly
+/// at a value (for boundary points, where a step past the bound may leave the domain).
+fn newton<P: ZeroProblem + ?Sized>(
+    p: &P,
+    x_pred: &DVector<f64>,
+    t: &DVector<f64>,
+    pin: Option<(usize, f64)>,
+    s: &Settings,
+) -> Result<(DVector<f64>, usize), Error> {
+    let n = p.equations();
+    let m = n + 1;
+    let mut x = x_pred.clone();
+    for it in 1..=s.newton_max_iter {
+        let f = p.residual(&x)?;
+        let jac = p.jacobian(&x)?;
+        let mut a = DMatrix::zeros(m, m);
+        a.view_mut((0, 0), (n, m)).copy_from(&jac);
+        a.set_row(n, &t.transpose());
+        let mut r = DVector::zeros(m);
+        r.rows_mut(0, n).copy_from(&f);
+        r[n] = t.dot(&(&x - x_pred));
+        let dx = a.lu().solve(&r).ok_or_else(not_converged)?;
+        x -= &dx;
+        if let Some((i, v)) = pin {
+            x[i] = v;
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(not_converged());
+        }
+        let scale = 1.0 + x.amax();
+        if dx.amax() <= s.newton_tol * scale && f.amax() <= 1e3 * s.newton_tol * scale {
+            // One more residual check at the corrected point.
+            let f = p.residual(&x)?;
+            if f.amax() <= 1e3 * s.newton_tol * scale {
+                return Ok((x, it));
+            }
+        }
+    }
+    Err(not_converged())
+}
+
+/// Unit tangent at a solution, oriented along `prev` (or by a null vector if none).
+fn tangent<P: ZeroProblem + ?Sized>(
+    p: &P,
+    x: &DVector<f64>,
+    prev: &DVector<f64>,
+) -> Result<DVector<f64>, Error> {
+    let n = p.equations();
+    let m = n + 1;
+    let jac = p.jacobian(x)?;
+    let mut a = DMatrix::zeros(m, m);
+    a.view_mut((0, 0), (n, m)).copy_from(&jac);
+    a.set_row(n, &prev.transpose());
+    let mut e = DVector::zeros(m);
+    e[n] = 1.0;
+    let t = match a.lu().solve(&e) {
+        Some(t) if t.iter().all(|v| v.is_finite()) && t.norm() > 0.0 => t,
+        _ => {
+            // The bordered matrix is singular: take the null vector of J from its SVD.
+            let svd = jac.clone().svd(false, true);
+            let vt = svd.v_t.ok_or_else(not_converged)?;
+            let (k, _) =
+                svd.singular_values
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, f64::INFINITY),
+                        |b, (i, v)| if *v < b.1 { (i, *v) } else { b },
+                    );
+            let k = if vt.nrows() > n { n } else { k };
+            vt.row(k.min(vt.nrows() - 1)).transpose()
+        }
+    };
+    let mut t = t.normalize();
+    if t.dot(prev) < 0.0 {
+        t = -t;
+    }
+    Ok(t)
+}
+
+struct Eval {
+    x: DVector<f64>,
+    t: DVector<f64>,
+    monitors: Vec<f64>,
+}
+
+fn evaluate<P: ZeroProblem + ?Sized>(
+    p: &P,
+    x: DVector<f64>,
+    t_prev: &DVector<f64>,
+    s: &Settings,
+) -> Result<Eval, Error> {
+    let t = tangent(p, &x, t_prev)?;
+    let mut monitors = p.monitors(&x)?;
+    if let Some(i) = s.fold {
+        monitors.push(t[i]);
+    }
+    Ok(Eval { x, t, monitors })
+}
+
+/// Locates the zero of `g` along the step from `x0` (tangent `t0`) in arclength `(0, h)`,
+/// where `g(0)` and `g(h)` have opposite signs.
+fn locate<P: ZeroProblem + ?Sized>(
+    p: &P,
+    x0: &DVector<f64>,
+    t0: &DVector<f64>,
+    h: f64,
+    g0: f64,
+    g1: f64,
+    g: &dyn Fn(&Eval) -> f64,
+    s: &Settings,
+) -> Result<(f64, Eval), Error> {
+    let at = |sigma: f64| -> Result<Eval, Error> {
+        let xp = x0 + t0 * sigma;
+        let (x, _) = correct(p, &xp, t0, s)?;
+        evaluate(p, x, t0, s)
+    };
+    let (mut a, mut b, mut fa, mut fb) = (0.0, h, g0, g1);
+    let mut best = None;
+    let mut side = 0;
+    for _ in 0..80 {
+        let sigma = if fb != fa {
+            (a * fb - b * fa) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
+        let sigma = if sigma > a && sigma < b {
+            sigma
+        } else {
+            0.5 * (a + b)
+        };
+        let e = at(sigma)?;
+        let fx = g(&e);
+        best = Some((sigma, e));
+        if fx == 0.0 || (b - a).abs() <= s.event_tol * h.max(1e-300) {
+            break;
+        }
+        if (fx > 0.0) == (fa > 0.0) {
+            a = sigma;
+            fa = fx;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = sigma;
+            fb = fx;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+        if (b - a).abs() <= s.event_tol * h {
+            break;
+        }
+    }
+    best.ok_or_else(not_converged)
+}
+
+/// Events between two consecutive points: sign changes of monitors (and of the fold
+/// component), each located on the branch, in arclength order.
+fn events_between<P: ZeroProblem + ?Sized>(
+    p: &P,
+    a: &Eval,
+    b: &Eval,
+    h: f64,
+    names: &[String],
+    s: &Settings,
+) -> Vec<(f64, String, Eval)> {
+    let mut events = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        let (g0, g1) = (a.monitors[i], b.monitors[i]);
+        if g0.is_finite() && g1.is_finite() && g0 != 0.0 && g1 != 0.0 && (g0 > 0.0) != (g1 > 0.0) {
+            let g = move |e: &Eval| e.monitors[i];
+            if let Ok((sigma, e)) = locate(p, &a.x, &a.t, h, g0, g1, &g, s) {
+                events.push((sigma, name.clone(), e));
+            }
+        }
+    }
+    events.sort_by(|x, y| x.0.total_cmp(&y.0));
+    events
+}
+
+/// Continues the solution curve of `p` from near `x0`, leaving in the direction `direction`.
+/// The start is first corrected onto the curve on the hyperplane through `x0` orthogonal to
+/// `direction`.
+pub fn continuation<P: ZeroProblem + ?Sized>(
+    p: &P,
+    x0: &DVector<f64>,
+    direction: &DVector<f64>,
+    s: &Settings,
+) -> Result<Branch, Error> {
+    s.validate()?;
+    let m = p.equations() + 1;
+    if x0.len() != m || direction.len() != m || direction.norm() == 0.0 {
+        return Err(Error::setting(
+            "x0",
+            x0.len() as f64,
+            "start and direction need n + 1 components",
+        ));
+    }
+    let d = direction.normalize();
+    let (x, _) = correct(p, x0, &d, s)?;
+    let mut cur = evaluate(p, x, &d, s)?;
+    let mut names: Vec<String> = p.monitor_names().iter().map(|n| n.to_string()).collect();
+    if s.fold.is_some() {
+        names.push("fold".into());
+    }
+    let mut branch = Branch {
+        unknowns: p.unknown_names(),
+        monitor_names: names.clone(),
+        points: Vec::new(),
+        special: Vec::new(),
+        stop: BranchStop::MaxPoints,
+    };
+    let push = |b: &mut Branch, e: &Eval, arc: f64, label: Option<String>| {
+        if let Some(l) = &label {
+            b.special.push(SpecialPoint {
+                kind: l.clone(),
+                index: b.points.len(),
+                x: e.x.iter().copied().collect(),
+            });
+        }
+        b.points.push(Point {
+            x: e.x.iter().copied().collect(),
+            tangent: e.t.iter().copied().collect(),
+            monitors: e.monitors.clone(),
+            s: arc,
+            label,
+        });
+    };
+    push(&mut branch, &cur, 0.0, None);
+    let mut arc = 0.0;
+    let mut h = s.step;
+    while branch.points.len() < s.max_points {
+        let xp = &cur.x + &cur.t * h;
+        // A predictor past a bound: land on the bound exactly and end the branch there.
+        if let Some(&(idx, lo, hi)) = s
+            .bounds
+            .iter()
+            .find(|(i, lo, hi)| xp[*i] < *lo || xp[*i] > *hi)
+        {
+            let bound = if xp[idx] < lo { lo } else { hi };
+            let sigma = (bound - cur.x[idx]) / cur.t[idx];
+            if sigma > 0.0 && sigma <= h {
+                let mut xb = &cur.x + &cur.t * sigma;
+                xb[idx] = bound;
+                let mut e = DVector::zeros(m);
+                e[idx] = 1.0;
+                let end = newton(p, &xb, &e, Some((idx, bound)), s)
+                    .and_then(|(x, _)| evaluate(p, x, &cur.t, s));
+                if let Ok(end) = end {
+                    for (sg, name, ev) in events_between(p, &cur, &end, sigma, &names, s) {
+                        push(&mut branch, &ev, arc + sg, Some(name));
+                    }
+                    push(&mut branch, &end, arc + sigma, Some("boundary".into()));
+                    branch.stop = BranchStop::Boundary;
+                    return Ok(branch);
+                }
+                h = 0.5 * sigma;
+                if h < s.min_step {
+                    branch.stop = BranchStop::StepTooSmall;
+                    return Ok(branch);
+                }
+                continue;
+            }
+        }
+        let next =
+            correct(p, &xp, &cur.t, s).and_then(|(x, it)| Ok((evaluate(p, x, &cur.t, s)?, it)));
+        let (next, iters) = match next {
+            Ok(v) => v,
+            Err(_) => {
+                h *= 0.5;
+                if h < s.min_step {
+                    branch.stop = BranchStop::StepTooSmall;
+                    return Ok(branch);
+                }
+                continue;
+            }
+        };
+        // A bound crossed: locate the boundary point and end there.
+        if let Some(&(idx, lo, hi)) = s
+            .bounds
+            .iter()
+            .find(|(i, lo, hi)| next.x[*i] < *lo || next.x[*i] > *hi)
+        {
+            let bound = if next.x[idx] < lo { lo } else { hi };
+            let g = move |e: &Eval| e.x[idx] - bound;
+            let (sigma, e) = locate(p, &cur.x, &cur.t, h, g(&cur), g(&next), &g, s)?;
+            push(&mut branch, &e, arc + sigma, Some("boundary".into()));
+            branch.stop = BranchStop::Boundary;
+            return Ok(branch);
+        }
+        for (sigma, name, e) in events_between(p, &cur, &next, h, &names, s) {
+            push(&mut branch, &e, arc + sigma, Some(name));
+        }
+        arc += h;
+        push(&mut branch, &next, arc, None);
+        cur = next;
+        h = if iters <= 3 {
+            (h * 1.5).min(s.max_step)
+        } else if iters >= 7 {
+            (h * 0.6).max(s.min_step)
+        } else {
+            h
+        };
+    }
+    Ok(branch)
+}

@@ -1,0 +1,265 @@
+//! Equilibria, stability and Hopf points against closed forms derived here: the valve's
+//! equilibrium, its characteristic polynomial, the Routh–Hurwitz condition for the Hopf point,
+//! the planar normal form's Lyapunov coefficient, and a textbook fold for the engine.
+
+use nalgebra::DVector;
+use poppet::cont::{self, Settings, ZeroProblem};
+use poppet::equilibria::{self, hopf, spectrum};
+use poppet::model::{HopfNormalForm, Parameters, Valve, ValveParams, VectorField};
+use poppet::Error;
+
+fn valve(q: f64, delta: f64) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+/// Characteristic polynomial of the valve's Jacobian at its equilibrium (derived by hand):
+/// det(λI − J) = λ³ + a1 λ² + a2 λ + a3 with s = sqrt(y3), c = β y1 / (2 s),
+/// a1 = κ + c, a2 = κ c + 1, a3 = c + β s.
+fn char_poly(v: &Valve, y1: f64) -> (f64, f64, f64) {
+    let p = v.p;
+    let s = (y1 + p.delta).sqrt();
+    let c = p.beta * y1 / (2.0 * s);
+    (p.kappa + c, p.kappa * c + 1.0, c + p.beta * s)
+}
+
+/// The Hopf point for fixed δ from the Routh–Hurwitz condition a1 a2 = a3, by bisection in y1.
+fn routh_hurwitz_hopf(delta: f64) -> (f64, f64) {
+    let v = valve(1.0, delta);
+    let g = |y1: f64| {
+        let (a1, a2, a3) = char_poly(&v, y1);
+        a1 * a2 - a3
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while g(hi) < 0.0 {
+        hi *= 2.0;
+    }
+    assert!(g(lo) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let y1 = 0.5 * (lo + hi);
+    (y1, y1 * (y1 + delta).sqrt())
+}
+
+#[test]
+fn equilibrium_branch_matches_the_closed_form() {
+    let v = valve(0.5, 10.0);
+    let b = equilibria::branch(&v, "q", 8.0, None, &Settings::default()).unwrap();
+    assert!(b.points.len() > 10);
+    for pt in &b.points {
+        let (y, q) = (&pt.x[..3], pt.x[3]);
+        let exact = valve(q, 10.0).equilibrium_lift();
+        assert!(
+            (y[0] - exact).abs() < 1e-10 * (1.0 + exact),
+            "q = {q}: {} vs {exact}",
+            y[0]
+        );
+        assert!(y[1].abs() < 1e-10);
+        assert!((y[2] - (y[0] + 10.0)).abs() < 1e-10);
+    }
+    let last = b.points.last().unwrap();
+    assert!((last.x[3] - 8.0).abs() < 1e-12, "ends at the bound");
+}
+
+#[test]
+fn eigenvalues_match_the_characteristic_polynomial() {
+    for q in [0.3, 2.0, 7.5] {
+        let v = valve(q, 10.0);
+        let y1 = v.equilibrium_lift();
+        let e = equilibria::analyse(&v, &[y1, 0.0, y1 + 10.0]);
+        let (a1, a2, a3) = char_poly(&v, y1);
+        let l: Vec<nalgebra::Complex<f64>> = e
+            .eigenvalues
+            .iter()
+            .map(|z| nalgebra::Complex::new(z[0], z[1]))
+            .collect();
+        let sum: nalgebra::Complex<f64> = l.iter().sum();
+        let pairs = l[0] * l[1] + l[0] * l[2] + l[1] * l[2];
+        let prod = l[0] * l[1] * l[2];
+        assert!((sum.re + a1).abs() < 1e-9 * a1.abs() && sum.im.abs() < 1e-9);
+        assert!((pairs.re - a2).abs() < 1e-9 * a2.abs());
+        assert!((prod.re + a3).abs() < 1e-9 * a3.abs());
+        // Routh–Hurwitz: stable iff a1 a2 > a3 (all a_i > 0 here).
+        assert_eq!(e.stable, a1 * a2 > a3, "q = {q}");
+    }
+}
+
+#[test]
+fn bialternate_determinant_is_the_product_of_eigenvalue_sums() {
+    let v = valve(2.0, 10.0);
+    let y1 = v.equilibrium_lift();
+    let a = spectrum::matrix(&v.jacobian(&[y1, 0.0, y1 + 10.0]));
+    let l = spectrum::eigenvalues(&a);
+    let prod = (l[0] + l[1]) * (l[0] + l[2]) * (l[1] + l[2]);
+    let det = spectrum::hopf_test(&a);
+    assert!((det - prod.re).abs() < 1e-9 * prod.norm() && prod.im.abs() < 1e-9 * prod.norm());
+}
+
+#[test]
+fn hopf_points_match_routh_hurwitz() {
+    for delta in [1.0, 10.0, 40.0] {
+        let v = valve(0.05, delta);
+        let (points, _) = hopf::hopf_points(&v, "q", 100.0, None, &Settings::default()).unwrap();
+        assert_eq!(points.len(), 1, "δ = {delta}: {points:?}");
+        let h = &points[0];
+        let q = h.parameters.iter().find(|(n, _)| n == "q").unwrap().1;
+        let (y1, q_rh) = routh_hurwitz_hopf(delta);
+        assert!(
+            (q - q_rh).abs() < 1e-9 * q_rh,
+            "δ = {delta}: q = {q} vs {q_rh}"
+        );
+        assert!((h.y[0] - y1).abs() < 1e-9 * (1.0 + y1));
+        // ω² = a2 on the Routh–Hurwitz boundary (the pair is ±i sqrt(a2)).
+        let (_, a2, _) = char_poly(&valve(q, delta), h.y[0]);
+        assert!(
+            (h.omega - a2.sqrt()).abs() < 1e-7 * a2.sqrt(),
+            "ω = {} vs {}",
+            h.omega,
+            a2.sqrt()
+        );
+    }
+}
+
+/// The valve with its exact derivatives hidden: the trait's finite-difference defaults.
+#[derive(Clone)]
+struct FiniteDifferences(Valve);
+
+impl Parameters for FiniteDifferences {
+    fn param_names(&self) -> &'static [&'static str] {
+        self.0.param_names()
+    }
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        self.0.param(name)
+    }
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+        self.0.with_param(name, value).map(FiniteDifferences)
+    }
+}
+
+impl VectorField<3> for FiniteDifferences {
+    fn name(&self) -> &'static str {
+        "valve-fd"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        self.0.state_names()
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.0.rhs(y)
+    }
+    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        self.0.jacobian(y)
+    }
+}
+
+#[test]
+fn first_lyapunov_coefficient_agrees_with_finite_difference_forms() {
+    // Near δ = 30 l1 is close to zero (a Bautin point): there differences keep only an
+    // absolute accuracy, which is why the model gives its derivatives exactly.
+    for (delta, abs_tol) in [(2.0, 0.0), (10.0, 0.0), (30.0, 1e-9)] {
+        let (y1, q) = routh_hurwitz_hopf(delta);
+        let v = valve(q, delta);
+        let y = [y1, 0.0, y1 + delta];
+        let (w_exact, l1_exact) = hopf::first_lyapunov(&v, &y).unwrap();
+        let (w_fd, l1_fd) = hopf::first_lyapunov(&FiniteDifferences(v), &y).unwrap();
+        assert!((w_exact - w_fd).abs() < 1e-12 * w_exact);
+        assert!(
+            (l1_exact - l1_fd).abs() < 1e-5 * l1_exact.abs() + abs_tol,
+            "δ = {delta}: exact {l1_exact} vs differences {l1_fd}"
+        );
+    }
+}
+
+#[test]
+fn second_and_third_derivatives_match_differences_of_the_jacobian() {
+    let v = valve(2.0, 10.0);
+    let fd = FiniteDifferences(v);
+    let y = [0.7, -0.3, 11.2];
+    let (u, w, z) = ([0.3, -1.0, 0.8], [1.1, 0.4, -0.6], [-0.2, 0.9, 1.3]);
+    let (a, b) = (v.second(&y, &u, &w), fd.second(&y, &u, &w));
+    let (c, d) = (v.third(&y, &u, &w, &z), fd.third(&y, &u, &w, &z));
+    for i in 0..3 {
+        assert!(
+            (a[i] - b[i]).abs() < 1e-8 * (1.0 + a[i].abs()),
+            "B: {a:?} vs {b:?}"
+        );
+        assert!(
+            (c[i] - d[i]).abs() < 1e-5 * (1.0 + c[i].abs()),
+            "C: {c:?} vs {d:?}"
+        );
+    }
+}
+
+#[test]
+fn normal_form_hopf_point_and_lyapunov_coefficient() {
+    for (a, omega) in [(-0.7, 2.0), (0.4, 1.5)] {
+        let m = HopfNormalForm::new(-1.0, omega, a, 0.3).unwrap();
+        let (points, _) = hopf::hopf_points(&m, "alpha", 1.0, None, &Settings::default()).unwrap();
+        assert_eq!(points.len(), 1);
+        let h = &points[0];
+        let alpha = h.parameters.iter().find(|(n, _)| n == "alpha").unwrap().1;
+        assert!(alpha.abs() < 1e-12, "Hopf at α = {alpha}");
+        assert!((h.omega - omega).abs() < 1e-12);
+        assert!(
+            (h.l1 - 2.0 * a / omega).abs() < 1e-10,
+            "l1 = {} vs {}",
+            h.l1,
+            2.0 * a / omega
+        );
+        assert_eq!(h.kind, hopf::HopfKind::of(a));
+    }
+}
+
+/// x² + λ = 0: a fold at the origin.
+struct TextbookFold;
+
+impl ZeroProblem for TextbookFold {
+    fn equations(&self) -> usize {
+        1
+    }
+    fn unknown_names(&self) -> Vec<String> {
+        vec!["x".into(), "lambda".into()]
+    }
+    fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
+        Ok(DVector::from_element(1, x[0] * x[0] + x[1]))
+    }
+}
+
+#[test]
+fn engine_passes_through_a_fold_and_locates_it() {
+    let s = Settings {
+        fold: Some(1),
+        max_points: 60,
+        step: 0.05,
+        ..Settings::default()
+    };
+    // Start on the lower half at x = -1 (λ = -1), moving towards larger λ.
+    let b = cont::continuation(
+        &TextbookFold,
+        &DVector::from_vec(vec![-1.0, -1.0]),
+        &DVector::from_vec(vec![0.0, 1.0]),
+        &s,
+    )
+    .unwrap();
+    let folds = b.special_of("fold");
+    assert_eq!(folds.len(), 1);
+    assert!(
+        folds[0].x[0].abs() < 1e-9 && folds[0].x[1].abs() < 1e-12,
+        "{:?}",
+        folds[0].x
+    );
+    // It went through: the branch continues on the upper half.
+    assert!(b.points.last().unwrap().x[0] > 0.5);
+    for p in &b.points {
+        assert!((p.x[0] * p.x[0] + p.x[1]).abs() < 1e-10);
+    }
+}
