@@ -263,3 +263,91 @@ fn engine_passes_through_a_fold_and_locates_it() {
         assert!((p.x[0] * p.x[0] + p.x[1]).abs() < 1e-10);
     }
 }
+
+fn curve() -> poppet::equilibria::hopf_curve::HopfCurve {
+    let v = valve(0.01, 1.0);
+    poppet::equilibria::hopf_curve::hopf_curve(
+        &v,
+        "q",
+        "delta",
+        (0.0, 1e4),
+        (0.001, 100.0),
+        &Settings::default(),
+    )
+    .unwrap()
+}
+
+fn param(p: &hopf::HopfPoint, name: &str) -> f64 {
+    p.parameters.iter().find(|(n, _)| n == name).unwrap().1
+}
+
+#[test]
+fn hopf_curve_satisfies_routh_hurwitz_and_ends_where_derived() {
+    let c = curve();
+    assert!(c.points.len() > 50);
+    for p in &c.points {
+        let (q, delta) = (param(p, "q"), param(p, "delta"));
+        let v = valve(q, delta);
+        let (a1, a2, a3) = char_poly(&v, p.y[0]);
+        assert!((a1 * a2 - a3).abs() < 1e-8 * a3, "δ = {delta}, q = {q}");
+        assert!((p.y[0] * (p.y[0] + delta).sqrt() - q).abs() < 1e-10 * (1.0 + q));
+    }
+    // Lower end: at y1 = 0 the Hopf condition κ(c² + κc + 1) = βs becomes κ = β sqrt(δ), so the
+    // curve leaves the positive quadrant at q = 0, δ = (κ/β)².
+    let p = ValveParams::default();
+    let low = c
+        .ends
+        .iter()
+        .map(|(_, ps)| ps.clone())
+        .find(|ps| ps.iter().any(|(n, v)| n == "q" && *v == 0.0))
+        .expect("an end at q = 0");
+    let delta_end = low.iter().find(|(n, _)| n == "delta").unwrap().1;
+    assert!(
+        (delta_end - (p.kappa / p.beta).powi(2)).abs() < 1e-12,
+        "{delta_end}"
+    );
+    // Upper end on the δ bound.
+    assert!(c
+        .ends
+        .iter()
+        .any(|(_, ps)| ps.iter().any(|(n, v)| n == "delta" && *v == 100.0)));
+}
+
+#[test]
+fn bautin_point_agrees_with_an_independent_bisection() {
+    let c = curve();
+    assert_eq!(c.bautin.len(), 1);
+    let b = &c.bautin[0];
+    // Independent: l1 at the Routh–Hurwitz Hopf point as a function of δ, bisected.
+    let l1_at = |delta: f64| {
+        let (y1, q) = routh_hurwitz_hopf(delta);
+        hopf::first_lyapunov(&valve(q, delta), &[y1, 0.0, y1 + delta])
+            .unwrap()
+            .1
+    };
+    let (mut lo, mut hi) = (20.0, 40.0);
+    assert!(l1_at(lo) < 0.0 && l1_at(hi) > 0.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if l1_at(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let delta_b = 0.5 * (lo + hi);
+    assert!(
+        (param(b, "delta") - delta_b).abs() < 1e-6 * delta_b,
+        "{} vs {delta_b}",
+        param(b, "delta")
+    );
+    // Super-critical below, sub-critical above.
+    for p in &c.points {
+        let d = param(p, "delta");
+        if d < 0.99 * delta_b {
+            assert_eq!(p.kind, hopf::HopfKind::Supercritical, "δ = {d}");
+        } else if d > 1.01 * delta_b {
+            assert_eq!(p.kind, hopf::HopfKind::Subcritical, "δ = {d}");
+        }
+    }
+}
