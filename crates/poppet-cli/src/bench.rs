@@ -16,7 +16,7 @@ pub struct BenchArgs {
     /// Print one JSON line per case instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Run only this case (a or b).
+    /// Run only this case (a, b or c).
     #[arg(long)]
     pub case: Option<String>,
 }
@@ -45,6 +45,44 @@ const CASES: &[Case] = &[
         t_end: 2000.0,
     },
 ];
+
+/// Case (c): the Hopf curve with l1 over δ ∈ [0.01, 100]; best wall time of `repeat` runs.
+fn hopf_curve_case(a: &BenchArgs) -> CliResult<()> {
+    use poppet::cont::Settings;
+    use poppet::equilibria::hopf_curve::hopf_curve;
+    let start = Valve::new(ValveParams {
+        q: 1e-3,
+        delta: 1.0,
+        ..ValveParams::default()
+    })?;
+    let mut best = f64::INFINITY;
+    let mut n = 0;
+    for _ in 0..a.repeat.max(1) {
+        let clock = Instant::now();
+        let c = hopf_curve(
+            &start,
+            "q",
+            "delta",
+            (0.0, 1e4),
+            (0.01, 100.0),
+            &Settings::default(),
+        )?;
+        best = best.min(clock.elapsed().as_secs_f64());
+        n = c.points.len();
+    }
+    if a.json {
+        println!(
+            "{}",
+            json!({"case": "c", "what": "Hopf curve with l1, delta in [0.01, 100]", "wall_s": best, "points": n})
+        );
+    } else {
+        println!(
+            "{:<4} {:<28} {:>10.5} {:>10} points",
+            "c", "Hopf curve, δ in [0.01,100]", best, n
+        );
+    }
+    Ok(())
+}
 
 /// Runs the benchmark cases.
 pub fn run(a: &BenchArgs) -> CliResult<()> {
@@ -106,6 +144,9 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
                 s.impacts as f64 / best
             );
         }
+    }
+    if a.case.as_deref().is_none_or(|n| n == "c") {
+        hopf_curve_case(a)?;
     }
     Ok(())
 }

@@ -2,10 +2,13 @@
 //! library's analyses and writes their results (CSV, JSON, figures). It holds no numerics.
 
 mod bench;
+mod equilibrium;
 mod error;
 mod figures;
+mod hopf;
 mod output;
 mod simulate;
+mod valve_args;
 
 use clap::{Parser, Subcommand};
 
@@ -21,7 +24,13 @@ struct Cli {
 enum Command {
     /// Simulate the valve: trajectory, events, summary and figures into a folder.
     Simulate(simulate::SimulateArgs),
-    /// Measure simulation speed on the reference cases (events/s, wall time).
+    /// The equilibrium and its eigenvalues, or its branch in one parameter.
+    Equilibrium(equilibrium::EquilibriumArgs),
+    /// The Hopf point(s) for fixed δ, with frequency and first Lyapunov coefficient.
+    Hopf(hopf::HopfArgs),
+    /// The Hopf curve in the (q, δ) plane with its Bautin point (CSV, JSON, figure).
+    HopfCurve(hopf::HopfCurveArgs),
+    /// Measure speed on the reference cases (events/s, wall time).
     Bench(bench::BenchArgs),
 }
 
@@ -29,6 +38,9 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(&a),
+        Command::Equilibrium(a) => equilibrium::run(&a),
+        Command::Hopf(a) => hopf::run_points(&a),
+        Command::HopfCurve(a) => hopf::run_curve(&a),
         Command::Bench(a) => bench::run(&a),
     };
     if let Err(e) = result {

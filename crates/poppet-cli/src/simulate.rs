@@ -3,9 +3,10 @@
 use crate::error::{CliError, CliResult};
 use crate::figures;
 use crate::output::{prepare_dir, write_atomic, Decimated, RunWriter, Table};
+use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;
-use poppet::model::{Parameters, Valve, ValveParams, VectorField};
+use poppet::model::{Parameters, Valve, VectorField};
 use poppet::sim::{ChatterMode, RunStats, Sampling, SimOptions, Simulator, Stop};
 use serde_json::json;
 use std::path::PathBuf;
@@ -14,21 +15,9 @@ use std::time::Instant;
 /// Flags of `poppet simulate`.
 #[derive(Args, Debug, Clone)]
 pub struct SimulateArgs {
-    /// Pump flow rate q (>= 0).
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
-    pub q: f64,
-    /// Spring precompression δ (> 0).
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
-    pub delta: f64,
-    /// Damping κ (>= 0).
-    #[arg(long, default_value_t = 1.25, allow_negative_numbers = true)]
-    pub kappa: f64,
-    /// Compressibility β (> 0).
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    pub beta: f64,
-    /// Restitution coefficient r in [0, 1).
-    #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
-    pub r: f64,
+    /// Valve parameters.
+    #[command(flatten)]
+    pub valve: ValveArgs,
     /// Initial state y1,y2,y3 (default 0.1,0,δ).
     #[arg(long, value_name = "Y1,Y2,Y3", allow_hyphen_values = true)]
     pub y0: Option<String>,
@@ -95,10 +84,10 @@ pub fn parse_state(s: &str) -> CliResult<[f64; 3]> {
 
 /// The model and simulator options the flags describe (validated).
 pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
-    let valve = Valve::new(ValveParams::new(a.kappa, a.delta, a.beta, a.q, a.r)?)?;
+    let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
         Some(s) => parse_state(s)?,
-        None => [0.1, 0.0, a.delta],
+        None => [0.1, 0.0, valve.p.delta],
     };
     let opts = SimOptions {
         stepper: StepperOptions {
@@ -209,9 +198,10 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         serde_json::to_string_pretty(&s)?.as_bytes(),
     )?;
     if !a.no_figures {
+        let p = valve.p;
         let title = format!(
             "relief valve: q = {}, δ = {}, κ = {}, β = {}, r = {}",
-            a.q, a.delta, a.kappa, a.beta, a.r
+            p.q, p.delta, p.kappa, p.beta, p.r
         );
         figures::simulation(&a.out, &title, &samples.points, &events.points)?;
     }

@@ -167,6 +167,124 @@ fn bench_prints_both_cases() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(cases.len(), 2);
+    assert_eq!(cases.len(), 3);
     assert!(cases.iter().all(|c| c["wall_s"].as_f64().unwrap() > 0.0));
+}
+
+#[test]
+fn hopf_json_lists_points_with_their_kind() {
+    let out = poppet(&["hopf", "--delta", "10", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 1);
+    for key in ["q", "delta", "omega", "l1", "kind"] {
+        assert!(pts[0].get(key).is_some(), "{key}");
+    }
+    assert_eq!(pts[0]["kind"], "supercritical");
+    assert_eq!(pts[0]["delta"], 10.0);
+}
+
+#[test]
+fn no_hopf_point_is_an_answer_not_an_error() {
+    let out = poppet(&["hopf", "--delta", "10", "--q-max", "5"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("no Hopf point for δ = 10"), "{text}");
+    let out = poppet(&["hopf", "--delta", "10", "--q-max", "5", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["points"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn hopf_curve_writes_csv_figure_and_json_with_the_bautin_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("hc");
+    let out = poppet(&[
+        "hopf-curve",
+        "--delta-min",
+        "0.01",
+        "--delta-max",
+        "50",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let b = v["bautin"].as_array().unwrap();
+    assert_eq!(b.len(), 1);
+    assert!(b[0]["q"].as_f64().unwrap() > 0.0 && b[0]["delta"].as_f64().unwrap() > 0.0);
+    let pts = v["points"].as_array().unwrap();
+    assert!(pts.len() > 20);
+    let kinds: std::collections::BTreeSet<&str> =
+        pts.iter().map(|p| p["kind"].as_str().unwrap()).collect();
+    assert!(kinds.contains("supercritical") && kinds.contains("subcritical"));
+    for f in [
+        "hopf_curve.csv",
+        "summary.json",
+        "hopf_curve.png",
+        "hopf_curve.svg",
+    ] {
+        assert!(o.join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn equilibrium_point_and_branch() {
+    let out = poppet(&["equilibrium", "--q", "2", "--delta", "10", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["eigenvalues"].as_array().unwrap().len(), 3);
+    assert_eq!(v["stable"], false);
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("eq");
+    let out = poppet(&[
+        "equilibrium",
+        "--param",
+        "q",
+        "--to",
+        "20",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let kinds: Vec<&str> = v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["kind"].as_str().unwrap())
+        .collect();
+    assert!(
+        kinds.contains(&"hopf") && kinds.contains(&"boundary"),
+        "{kinds:?}"
+    );
+    assert!(o.join("equilibria.csv").exists());
+}
+
+#[test]
+fn bad_input_to_the_stability_commands() {
+    fails_cleanly(&["hopf", "--delta", "-1"], "delta");
+    fails_cleanly(&["hopf", "--q-min", "5", "--q-max", "1"], "q range");
+    fails_cleanly(
+        &["hopf-curve", "--delta-min", "5", "--delta-max", "1"],
+        "δ range",
+    );
+    fails_cleanly(&["hopf-curve", "--kappa", "-1"], "kappa");
+    fails_cleanly(&["equilibrium", "--param", "q"], "--to");
+    fails_cleanly(
+        &["equilibrium", "--param", "nope", "--to", "3"],
+        "unknown parameter",
+    );
+    fails_cleanly(&["equilibrium", "--r", "1.5"], "restitution");
 }

@@ -198,14 +198,13 @@ fn evaluate<P: ZeroProblem + ?Sized>(
 /// where `g(0)` and `g(h)` have opposite signs.
 fn locate<P: ZeroProblem + ?Sized>(
     p: &P,
-    x0: &DVector<f64>,
-    t0: &DVector<f64>,
+    start: &Eval,
     h: f64,
-    g0: f64,
-    g1: f64,
+    (g0, g1): (f64, f64),
     g: &dyn Fn(&Eval) -> f64,
     s: &Settings,
 ) -> Result<(f64, Eval), Error> {
+    let (x0, t0) = (&start.x, &start.t);
     let at = |sigma: f64| -> Result<Eval, Error> {
         let xp = x0 + t0 * sigma;
         let (x, _) = correct(p, &xp, t0, s)?;
@@ -268,7 +267,7 @@ fn events_between<P: ZeroProblem + ?Sized>(
         let (g0, g1) = (a.monitors[i], b.monitors[i]);
         if g0.is_finite() && g1.is_finite() && g0 != 0.0 && g1 != 0.0 && (g0 > 0.0) != (g1 > 0.0) {
             let g = move |e: &Eval| e.monitors[i];
-            if let Ok((sigma, e)) = locate(p, &a.x, &a.t, h, g0, g1, &g, s) {
+            if let Ok((sigma, e)) = locate(p, a, h, (g0, g1), &g, s) {
                 events.push((sigma, name.clone(), e));
             }
         }
@@ -382,7 +381,7 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
         {
             let bound = if next.x[idx] < lo { lo } else { hi };
             let g = move |e: &Eval| e.x[idx] - bound;
-            let (sigma, e) = locate(p, &cur.x, &cur.t, h, g(&cur), g(&next), &g, s)?;
+            let (sigma, e) = locate(p, &cur, h, (g(&cur), g(&next)), &g, s)?;
             push(&mut branch, &e, arc + sigma, Some("boundary".into()));
             branch.stop = BranchStop::Boundary;
             return Ok(branch);

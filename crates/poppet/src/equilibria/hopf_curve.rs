@@ -131,7 +131,8 @@ pub fn hopf_curve<M: VectorField<N>, const N: usize>(
 ) -> Result<HopfCurve, Error> {
     let problem = HopfCurveProblem::<M, N>::new(model, p1, p2)?;
     let p2_now = model.param(p2)?;
-    if !(p2_range.0 < p2_range.1) || p2_now < p2_range.0 || p2_now > p2_range.1 {
+    if p2_range.0.is_nan() || p2_range.0 >= p2_range.1 || p2_now < p2_range.0 || p2_now > p2_range.1
+    {
         return Err(Error::setting(
             p2,
             p2_now,

@@ -163,7 +163,6 @@ impl VectorField<3> for Valve {
     }
 
     #[inline]
-
     fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         let p = &self.p;
         [

@@ -1,0 +1,134 @@
+//! `poppet equilibrium`: the valve's equilibrium with its eigenvalues, or its branch in one
+//! parameter (CSV) with located special points.
+
+use crate::error::{CliError, CliResult};
+use crate::output::{prepare_dir, write_atomic, Table};
+use crate::valve_args::ValveArgs;
+use clap::Args;
+use poppet::cont::Settings;
+use poppet::equilibria::{self, analyse};
+use poppet::model::{Parameters, VectorField};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Flags of `poppet equilibrium`.
+#[derive(Args, Debug, Clone)]
+pub struct EquilibriumArgs {
+    /// Valve parameters.
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Continue the equilibrium in this parameter (q, delta, kappa, beta, r) up to --to.
+    #[arg(long)]
+    pub param: Option<String>,
+    /// End value of the continued parameter.
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: Option<f64>,
+    /// Output folder for the branch (equilibria.csv, summary.json).
+    #[arg(long, default_value = "out/equilibrium")]
+    pub out: PathBuf,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn eig_json(ev: &[[f64; 2]]) -> serde_json::Value {
+    json!(ev.iter().map(|z| json!([z[0], z[1]])).collect::<Vec<_>>())
+}
+
+/// Runs `poppet equilibrium`.
+pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    let Some(param) = &a.param else {
+        let guess = valve
+            .equilibrium_guess()
+            .unwrap_or([0.0, 0.0, valve.p.delta]);
+        let y = equilibria::find(&valve, &guess)?;
+        let e = analyse(&valve, &y);
+        if a.json {
+            let v = json!({
+                "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+                "y": e.y, "eigenvalues": eig_json(&e.eigenvalues), "stable": e.stable,
+            });
+            println!("{v}");
+        } else {
+            println!("equilibrium y = ({:.12}, {:.3e}, {:.12})", y[0], y[1], y[2]);
+            for z in &e.eigenvalues {
+                println!("  eigenvalue {:+.9} {:+.9}i", z[0], z[1]);
+            }
+            println!("  {}", if e.stable { "stable" } else { "unstable" });
+        }
+        return Ok(());
+    };
+    let to =
+        a.to.ok_or_else(|| CliError("--param needs --to (the end value of the parameter)".into()))?;
+    let from = valve.param(param)?;
+    let settings = Settings {
+        max_step: ((to - from).abs() / 50.0).max(1e-3),
+        ..Settings::default()
+    };
+    let branch = equilibria::branch(&valve, param, to, None, &settings)?;
+    prepare_dir(&a.out)?;
+    let mut t = Table::create(
+        &a.out.join("equilibria.csv"),
+        &[
+            param.as_str(),
+            "y1",
+            "y2",
+            "y3",
+            "re1",
+            "im1",
+            "re2",
+            "im2",
+            "re3",
+            "im3",
+            "stable",
+            "label",
+        ],
+    )?;
+    let mut special = Vec::new();
+    for p in &branch.points {
+        let m = valve.with_param(param, p.x[3])?;
+        let y = [p.x[0], p.x[1], p.x[2]];
+        let e = analyse(&m, &y);
+        let mut row = vec![
+            p.x[3].to_string(),
+            y[0].to_string(),
+            y[1].to_string(),
+            y[2].to_string(),
+        ];
+        for z in &e.eigenvalues {
+            row.push(z[0].to_string());
+            row.push(z[1].to_string());
+        }
+        row.push(e.stable.to_string());
+        row.push(p.label.clone().unwrap_or_default());
+        t.row(row)?;
+        if let Some(l) = &p.label {
+            special.push(json!({"kind": l, param.as_str(): p.x[3], "y": y, "eigenvalues": eig_json(&e.eigenvalues)}));
+        }
+    }
+    t.finish()?;
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+        "param": param, "from": from, "to": to, "points": branch.points.len(),
+        "special": special, "stop": branch.stop, "settings": settings,
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{} points written to {}",
+            branch.points.len(),
+            a.out.join("equilibria.csv").display()
+        );
+        for s in &special {
+            println!("  {s}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,206 @@
+//! `poppet hopf` (the Hopf point(s) for fixed δ) and `poppet hopf-curve` (the Hopf curve in
+//! the (q, δ) plane with its Bautin point, as CSV, JSON and a figure).
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{prepare_dir, write_atomic, Table};
+use crate::valve_args::ValveArgs;
+use clap::Args;
+use poppet::cont::Settings;
+use poppet::equilibria::hopf::{hopf_points, HopfPoint};
+use poppet::equilibria::hopf_curve::hopf_curve;
+use poppet::model::Parameters;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Flags of `poppet hopf`.
+#[derive(Args, Debug, Clone)]
+pub struct HopfArgs {
+    /// Valve parameters (q is ignored: it is swept).
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Smallest flow rate of the sweep.
+    #[arg(long, default_value_t = 1e-3)]
+    pub q_min: f64,
+    /// Largest flow rate of the sweep.
+    #[arg(long, default_value_t = 1e3)]
+    pub q_max: f64,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `poppet hopf-curve`.
+#[derive(Args, Debug, Clone)]
+pub struct HopfCurveArgs {
+    /// Valve parameters (q is swept; δ is where the curve starts, moved into the range).
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Lower end of the δ range.
+    #[arg(long, default_value_t = 0.001, allow_negative_numbers = true)]
+    pub delta_min: f64,
+    /// Upper end of the δ range.
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
+    pub delta_max: f64,
+    /// Largest flow rate followed.
+    #[arg(long, default_value_t = 1e4)]
+    pub q_max: f64,
+    /// Output folder (hopf_curve.csv, summary.json, hopf_curve.png/svg).
+    #[arg(long, default_value = "out/hopf-curve")]
+    pub out: PathBuf,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn value(p: &HopfPoint, name: &str) -> f64 {
+    p.parameters
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|v| v.1)
+        .unwrap_or(f64::NAN)
+}
+
+fn point_json(p: &HopfPoint) -> serde_json::Value {
+    json!({"q": value(p, "q"), "delta": value(p, "delta"), "omega": p.omega, "l1": p.l1,
+           "kind": p.kind.name(), "y": p.y})
+}
+
+fn check_range(name: &str, lo: f64, hi: f64) -> CliResult<()> {
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(CliError(format!(
+            "{name}: need finite values with min < max, got {lo} and {hi}"
+        )));
+    }
+    Ok(())
+}
+
+/// Runs `poppet hopf`.
+pub fn run_points(a: &HopfArgs) -> CliResult<()> {
+    check_range("q range", a.q_min, a.q_max)?;
+    let valve = a.valve.valve()?.with_param("q", a.q_min)?;
+    let settings = Settings {
+        max_step: ((a.q_max - a.q_min) / 50.0).max(0.01),
+        ..Settings::default()
+    };
+    let (points, _) = hopf_points(&valve, "q", a.q_max, None, &settings)?;
+    let delta = valve.p.delta;
+    if a.json {
+        println!(
+            "{}",
+            json!({"delta": delta, "q_range": [a.q_min, a.q_max],
+                   "points": points.iter().map(point_json).collect::<Vec<_>>()})
+        );
+    } else if points.is_empty() {
+        println!(
+            "no Hopf point for δ = {delta} with q in [{}, {}]",
+            a.q_min, a.q_max
+        );
+    } else {
+        for p in &points {
+            println!(
+                "Hopf point at q = {:.12}, δ = {delta}: ω = {:.9}, l1 = {:.6e} ({})",
+                value(p, "q"),
+                p.omega,
+                p.l1,
+                p.kind.name()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Runs `poppet hopf-curve`.
+pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
+    check_range("δ range", a.delta_min, a.delta_max)?;
+    if !(a.q_max.is_finite() && a.q_max > 0.0) {
+        return Err(CliError(format!(
+            "--q-max {} must be finite and > 0",
+            a.q_max
+        )));
+    }
+    let base = a.valve.valve()?;
+    let d0 = base.p.delta.clamp(a.delta_min, a.delta_max);
+    let start = base.with_param("delta", d0)?.with_param("q", 1e-3)?;
+    prepare_dir(&a.out)?;
+    let clock = Instant::now();
+    let curve = hopf_curve(
+        &start,
+        "q",
+        "delta",
+        (0.0, a.q_max),
+        (a.delta_min, a.delta_max),
+        &Settings::default(),
+    )?;
+    let wall = clock.elapsed().as_secs_f64();
+    let mut t = Table::create(
+        &a.out.join("hopf_curve.csv"),
+        &["q", "delta", "y1", "y2", "y3", "omega", "l1", "kind"],
+    )?;
+    for p in &curve.points {
+        t.row([
+            value(p, "q").to_string(),
+            value(p, "delta").to_string(),
+            p.y[0].to_string(),
+            p.y[1].to_string(),
+            p.y[2].to_string(),
+            p.omega.to_string(),
+            p.l1.to_string(),
+            p.kind.name().to_string(),
+        ])?;
+    }
+    t.finish()?;
+    let pair = |ps: &[(String, f64)]| {
+        let get = |n: &str| {
+            ps.iter()
+                .find(|(k, _)| k == n)
+                .map(|v| v.1)
+                .unwrap_or(f64::NAN)
+        };
+        json!({"q": get("q"), "delta": get("delta")})
+    };
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta")
+            .collect::<std::collections::BTreeMap<_, _>>(),
+        "delta_range": [a.delta_min, a.delta_max], "q_max": a.q_max, "wall_s": wall,
+        "points": curve.points.iter().map(point_json).collect::<Vec<_>>(),
+        "bautin": curve.bautin.iter().map(|b| json!({"q": value(b, "q"), "delta": value(b, "delta"), "omega": b.omega})).collect::<Vec<_>>(),
+        "ends": curve.ends.iter().map(|(_, ps)| pair(ps)).collect::<Vec<_>>(),
+        "folds": curve.folds.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        figures::hopf_curve(&a.out, &base, &curve)?;
+    }
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "Hopf curve: {} points for δ in [{}, {}] in {:.3} s, written to {}",
+            curve.points.len(),
+            a.delta_min,
+            a.delta_max,
+            wall,
+            a.out.display()
+        );
+        for b in &curve.bautin {
+            println!(
+                "  Bautin point at q = {:.9}, δ = {:.9}",
+                value(b, "q"),
+                value(b, "delta")
+            );
+        }
+        for (_, e) in &curve.ends {
+            println!("  end at {}", pair(e));
+        }
+    }
+    Ok(())
+}
