@@ -89,6 +89,18 @@ fn eigenvalues_match_the_characteristic_polynomial() {
         assert!((sum.re + a1).abs() < 1e-9 * a1.abs() && sum.im.abs() < 1e-9);
         assert!((pairs.re - a2).abs() < 1e-9 * a2.abs());
         assert!((prod.re + a3).abs() < 1e-9 * a3.abs());
+        // Eigenvectors: J v = λ v.
+        let j = v.jacobian(&[y1, 0.0, y1 + 10.0]);
+        for (lam, vec) in l.iter().zip(&e.eigenvectors) {
+            let vc: Vec<nalgebra::Complex<f64>> = vec
+                .iter()
+                .map(|c| nalgebra::Complex::new(c[0], c[1]))
+                .collect();
+            for r in 0..3 {
+                let jv: nalgebra::Complex<f64> = (0..3).map(|c| vc[c] * j[r][c]).sum();
+                assert!((jv - lam * vc[r]).norm() < 1e-8 * (1.0 + lam.norm()));
+            }
+        }
         // Routh–Hurwitz: stable iff a1 a2 > a3 (all a_i > 0 here).
         assert_eq!(e.stable, a1 * a2 > a3, "q = {q}");
     }

@@ -25,14 +25,28 @@ pub struct Equilibrium {
     pub y: Vec<f64>,
     /// Eigenvalues `[re, im]`, by decreasing real part.
     pub eigenvalues: Vec<[f64; 2]>,
+    /// Unit eigenvectors, one per eigenvalue, each component `[re, im]` (empty where inverse
+    /// iteration failed).
+    pub eigenvectors: Vec<Vec<[f64; 2]>>,
     /// Whether every eigenvalue has a negative real part.
     pub stable: bool,
 }
 
 /// Eigen-analysis of the equilibrium `y` of `model`.
 pub fn analyse<M: VectorField<N>, const N: usize>(model: &M, y: &[f64; N]) -> Equilibrium {
-    let ev = spectrum::eigenvalues(&spectrum::matrix(&model.jacobian(y)));
+    let a = spectrum::matrix(&model.jacobian(y));
+    let ev = spectrum::eigenvalues(&a);
+    let ac = a.map(|v| nalgebra::Complex::new(v, 0.0));
+    let eigenvectors = ev
+        .iter()
+        .map(|l| {
+            spectrum::eigenvector(&ac, *l)
+                .map(|v| v.iter().map(|c| [c.re, c.im]).collect())
+                .unwrap_or_default()
+        })
+        .collect();
     Equilibrium {
+        eigenvectors,
         parameters: model
             .param_list()
             .into_iter()
