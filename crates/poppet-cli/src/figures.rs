@@ -402,3 +402,204 @@ pub fn hopf_curve(
     )?;
     Ok(())
 }
+
+/// Colour of an attractor class in maps.
+fn class_colour(class: &str) -> RGBColor {
+    match class {
+        "equilibrium" => RGBColor(190, 230, 190),
+        "periodic" => RGBColor(120, 170, 230),
+        "impacting-periodic-1" => RGBColor(255, 170, 60),
+        "impacting-periodic-2" => RGBColor(230, 90, 40),
+        "chatter-sticking" => RGBColor(90, 90, 90),
+        "irregular" => RGBColor(200, 60, 170),
+        c if c.starts_with("impacting-periodic-") => RGBColor(150, 40, 40),
+        _ => RGBColor(255, 255, 255),
+    }
+}
+
+fn draw_map<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    study: &crate::map::Study,
+    rows: &[crate::map::Cell],
+) -> CliResult<()> {
+    let g = &study.grid;
+    let half = |a: &poppet::sweep::Axis| {
+        if a.n > 1 {
+            0.5 * (a.to - a.from).abs() / (a.n - 1) as f64
+        } else {
+            0.5
+        }
+    };
+    let (hx, hy) = (half(&g.first), half(&g.second));
+    let (x0, x1) = (
+        g.first.from.min(g.first.to) - hx,
+        g.first.from.max(g.first.to) + hx,
+    );
+    let (y0, y1) = (
+        g.second.from.min(g.second.to) - hy,
+        g.second.from.max(g.second.to) + hy,
+    );
+    root.fill(&WHITE).map_err(fig_err)?;
+    let (plot, legend) = root.split_horizontally(root.dim_in_pixel().0 - 260);
+    let mut chart = ChartBuilder::on(&plot)
+        .caption("attractors of the relief valve", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(fig_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(g.first.name.as_str())
+        .y_desc(g.second.name.as_str())
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(fig_err)?;
+    chart
+        .draw_series(rows.iter().map(|r| {
+            let (x, y) = g.point(r.index);
+            Rectangle::new(
+                [(x - hx, y - hy), (x + hx, y + hy)],
+                class_colour(&r.class).filled(),
+            )
+        }))
+        .map_err(fig_err)?;
+    if study.probe {
+        chart
+            .draw_series(rows.iter().filter(|r| r.coexists).map(|r| {
+                let (x, y) = g.point(r.index);
+                Cross::new((x, y), 3, BLACK.stroke_width(1))
+            }))
+            .map_err(fig_err)?;
+    }
+    let mut classes: Vec<String> = rows.iter().map(|r| r.class.clone()).collect();
+    classes.sort();
+    classes.dedup();
+    let mut y = 60;
+    legend
+        .draw(&Text::new("regimes", (10, 30), ("sans-serif", 17)))
+        .map_err(fig_err)?;
+    for c in &classes {
+        legend
+            .draw(&Rectangle::new(
+                [(10, y), (30, y + 16)],
+                class_colour(c).filled(),
+            ))
+            .map_err(fig_err)?;
+        legend
+            .draw(&Text::new(c.clone(), (38, y + 2), ("sans-serif", 14)))
+            .map_err(fig_err)?;
+        y += 24;
+    }
+    if study.probe {
+        legend
+            .draw(&Cross::new((20, y + 8), 4, BLACK.stroke_width(1)))
+            .map_err(fig_err)?;
+        legend
+            .draw(&Text::new(
+                "stable equilibrium",
+                (38, y),
+                ("sans-serif", 14),
+            ))
+            .map_err(fig_err)?;
+        legend
+            .draw(&Text::new(
+                "coexists with oscillation",
+                (38, y + 16),
+                ("sans-serif", 14),
+            ))
+            .map_err(fig_err)?;
+    }
+    root.present().map_err(fig_err)
+}
+
+/// Writes `map.png` (and `map.svg` for grids up to 100 000 points): the grid coloured by
+/// attractor class, with a legend of regimes.
+pub fn map(dir: &Path, study: &crate::map::Study, rows: &[crate::map::Cell]) -> CliResult<()> {
+    register_font();
+    let png = dir.join("map.png");
+    draw_map(
+        BitMapBackend::new(&png, (1160, 800)).into_drawing_area(),
+        study,
+        rows,
+    )?;
+    if rows.len() <= 100_000 {
+        let svg = dir.join("map.svg");
+        draw_map(
+            SVGBackend::new(&svg, (1160, 800)).into_drawing_area(),
+            study,
+            rows,
+        )?;
+    }
+    Ok(())
+}
+
+/// Writes `sweep.{png,svg}`: impact speeds (and maxima of the lift when there are no impacts)
+/// against the swept parameter, one colour per sweep direction.
+pub fn sweep(dir: &Path, param: &str, points: &[(f64, &'static str, f64)]) -> CliResult<()> {
+    register_font();
+    let draw = |root: DrawingArea<_, Shift>| -> CliResult<()> { draw_sweep(root, param, points) };
+    let png = dir.join("sweep.png");
+    draw(BitMapBackend::new(&png, (1200, 750)).into_drawing_area())?;
+    let svg = dir.join("sweep.svg");
+    draw_sweep(
+        SVGBackend::new(&svg, (1200, 750)).into_drawing_area(),
+        param,
+        points,
+    )
+}
+
+fn draw_sweep<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    param: &str,
+    points: &[(f64, &'static str, f64)],
+) -> CliResult<()> {
+    root.fill(&WHITE).map_err(fig_err)?;
+    let (x0, x1) = range(points.iter().map(|p| p.0));
+    let (y0, y1) = range(points.iter().map(|p| p.2).chain([0.0]));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "brute-force bifurcation diagram: impact speed |y2| at impact",
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(fig_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(param)
+        .y_desc("|y2| at impact")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(fig_err)?;
+    for (dir, colour) in [
+        ("up", RGBColor(31, 119, 180)),
+        ("down", RGBColor(214, 39, 40)),
+        ("fresh", RGBColor(40, 40, 40)),
+    ] {
+        let pts: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.1 == dir)
+            .map(|p| (p.0, p.2))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 1, colour.filled())))
+            .map_err(fig_err)?
+            .label(format!("sweep {dir}"))
+            .legend(move |(x, y)| Circle::new((x + 8, y), 4, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(fig_err)?;
+    root.present().map_err(fig_err)
+}

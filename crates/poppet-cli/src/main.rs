@@ -6,8 +6,11 @@ mod equilibrium;
 mod error;
 mod figures;
 mod hopf;
+mod map;
 mod output;
+mod progress;
 mod simulate;
+mod sweep;
 mod valve_args;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +33,12 @@ enum Command {
     Hopf(hopf::HopfArgs),
     /// The Hopf curve in the (q, δ) plane with its Bautin point (CSV, JSON, figure).
     HopfCurve(hopf::HopfCurveArgs),
+    /// A one-parameter brute-force bifurcation diagram (up/down sweeps show hysteresis).
+    Sweep(sweep::SweepArgs),
+    /// A two-parameter map of attractor classes (parallel, resumable, shardable).
+    Map(map::MapArgs),
+    /// Merge the shard folders of one map study.
+    Merge(map::MergeArgs),
     /// Measure speed on the reference cases (events/s, wall time).
     Bench(bench::BenchArgs),
 }
@@ -41,6 +50,9 @@ fn main() {
         Command::Equilibrium(a) => equilibrium::run(&a),
         Command::Hopf(a) => hopf::run_points(&a),
         Command::HopfCurve(a) => hopf::run_curve(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::Map(a) => map::run(&a),
+        Command::Merge(a) => map::merge(&a),
         Command::Bench(a) => bench::run(&a),
     };
     if let Err(e) = result {

@@ -134,7 +134,7 @@ pub fn summary(
         .map(|(k, v)| (k.to_string(), json!(v)))
         .collect();
     let error = match &stats.stop {
-        Stop::Completed => serde_json::Value::Null,
+        Stop::Completed | Stop::Settled => serde_json::Value::Null,
         Stop::Failed(e) => json!(e.to_string()),
     };
     json!({
@@ -143,7 +143,7 @@ pub fn summary(
         "parameters": params,
         "y0": y0,
         "options": opts,
-        "completed": matches!(stats.stop, Stop::Completed),
+        "completed": !matches!(stats.stop, Stop::Failed(_)),
         "error": error,
         "wall_s": wall,
         "nfev": stats.nfev,

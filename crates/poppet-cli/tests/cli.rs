@@ -288,3 +288,211 @@ fn bad_input_to_the_stability_commands() {
     );
     fails_cleanly(&["equilibrium", "--r", "1.5"], "restitution");
 }
+
+fn map_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "map",
+        "--q",
+        "0.2:10:24",
+        "--delta",
+        "1:20:20",
+        "--probe",
+        "--quiet",
+        "--no-figures",
+        "--out",
+        out,
+    ];
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn map_shards_merged_equal_the_unsharded_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let out = poppet(&map_args(whole.to_str().unwrap(), &[]));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let shard_dirs: Vec<std::path::PathBuf> =
+        (0..3).map(|i| dir.path().join(format!("s{i}"))).collect();
+    // Three separate processes, one per shard.
+    let children: Vec<_> = shard_dirs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let shard = format!("{i}/3");
+            Command::new(env!("CARGO_BIN_EXE_poppet"))
+                .args(map_args(d.to_str().unwrap(), &["--shard", &shard]))
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut c in children {
+        assert!(c.wait().unwrap().success());
+    }
+    let merged = dir.path().join("merged");
+    let mut args = vec!["merge", "--no-figures", "--out", merged.to_str().unwrap()];
+    args.extend(shard_dirs.iter().map(|d| d.to_str().unwrap()));
+    let out = poppet(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let a = std::fs::read(whole.join("map.csv")).unwrap();
+    let b = std::fs::read(merged.join("map.csv")).unwrap();
+    assert_eq!(a, b, "merged shards differ from the unsharded map");
+    // Merging an incomplete set, or shards of another study, is refused.
+    let out = poppet(&[
+        "merge",
+        "--no-figures",
+        "--out",
+        merged.to_str().unwrap(),
+        shard_dirs[0].to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let other = dir.path().join("other");
+    poppet(&[
+        "map",
+        "--q",
+        "0.2:10:24",
+        "--delta",
+        "1:20:21",
+        "--shard",
+        "1/3",
+        "--quiet",
+        "--no-figures",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    let out = poppet(&[
+        "merge",
+        "--no-figures",
+        "--out",
+        merged.to_str().unwrap(),
+        shard_dirs[0].to_str().unwrap(),
+        other.to_str().unwrap(),
+        shard_dirs[2].to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("another study"));
+}
+
+#[test]
+fn killed_map_resumes_to_the_same_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    assert!(poppet(&map_args(whole.to_str().unwrap(), &[]))
+        .status
+        .success());
+    let expected = std::fs::read(whole.join("map.csv")).unwrap();
+    // A real kill part-way.
+    let killed = dir.path().join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_poppet"))
+        .args(map_args(killed.to_str().unwrap(), &[]))
+        .spawn()
+        .unwrap();
+    let csv = killed.join("map.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv)
+        .map(|t| t.lines().count())
+        .unwrap_or(0)
+        < 20
+        && start.elapsed().as_secs() < 20
+    {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(poppet(&map_args(killed.to_str().unwrap(), &[]))
+        .status
+        .success());
+    assert_eq!(std::fs::read(&csv).unwrap(), expected);
+    // A torn last line (killed mid-write) is dropped and recomputed.
+    let torn = dir.path().join("torn");
+    std::fs::create_dir_all(&torn).unwrap();
+    std::fs::copy(whole.join("study.json"), torn.join("study.json")).unwrap();
+    let text = String::from_utf8(expected.clone()).unwrap();
+    let keep: String = text.lines().take(100).map(|l| format!("{l}\n")).collect();
+    std::fs::write(torn.join("map.csv"), format!("{keep}17,0.2,4.0,impact")).unwrap();
+    assert!(poppet(&map_args(torn.to_str().unwrap(), &[]))
+        .status
+        .success());
+    assert_eq!(std::fs::read(torn.join("map.csv")).unwrap(), expected);
+}
+
+#[test]
+fn bad_map_and_sweep_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("m");
+    let o = o.to_str().unwrap();
+    fails_cleanly(&["map", "--q", "0.1:10:5", "--out", o], "exactly two axes");
+    fails_cleanly(
+        &["map", "--q", "0.1:10:5", "--delta", "1:2", "--out", o],
+        "A:B:N",
+    );
+    fails_cleanly(
+        &[
+            "map", "--q", "0.1:10:5", "--delta", "1:5:5", "--r", "x", "--out", o,
+        ],
+        "neither a number",
+    );
+    fails_cleanly(
+        &[
+            "map", "--q", "0.1:10:5", "--delta", "1:5:5", "--shard", "3/3", "--out", o,
+        ],
+        "shard",
+    );
+    fails_cleanly(
+        &["map", "--q", "-1:10:5", "--delta", "1:5:5", "--out", o],
+        "flow rate",
+    );
+    fails_cleanly(
+        &["sweep", "--from", "1", "--to", "1", "--n", "5", "--out", o],
+        "distinct",
+    );
+    fails_cleanly(
+        &[
+            "sweep", "--from", "1", "--to", "3", "--window", "0", "--out", o,
+        ],
+        "window",
+    );
+}
+
+#[test]
+fn sweep_writes_classes_samples_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("s");
+    let out = poppet(&[
+        "sweep",
+        "--delta",
+        "10",
+        "--from",
+        "1",
+        "--to",
+        "9",
+        "--n",
+        "5",
+        "--quiet",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let classes = std::fs::read_to_string(o.join("classes.csv")).unwrap();
+    let mut lines = classes.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "q,class,period,direction,amplitude,max_impact_velocity"
+    );
+    assert_eq!(lines.count(), 10, "5 values up and down");
+    for f in ["samples.csv", "summary.json", "sweep.png", "sweep.svg"] {
+        assert!(o.join(f).exists(), "{f}");
+    }
+}

@@ -24,5 +24,6 @@ pub mod error;
 pub mod flow;
 pub mod model;
 pub mod sim;
+pub mod sweep;
 
 pub use error::Error;

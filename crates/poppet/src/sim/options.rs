@@ -52,6 +52,11 @@ pub struct SimOptions {
     pub max_steps: u64,
     /// Stop with an error after this many events.
     pub max_events: u64,
+    /// Stop early ([`Stop::Settled`](super::Stop::Settled)) once the flight has settled on an
+    /// equilibrium: `|f(y)| <= settle_tol (1 + |y|)` (max norms) at a step end. `None` never
+    /// stops early. Near a stable equilibrium explicit steps are stability-limited, so this
+    /// saves sweeps most of their time there.
+    pub settle_tol: Option<f64>,
 }
 
 impl Default for SimOptions {
@@ -65,6 +70,7 @@ impl Default for SimOptions {
             sampling: Sampling::None,
             max_steps: 100_000_000,
             max_events: 100_000_000,
+            settle_tol: None,
         }
     }
 }
@@ -93,6 +99,11 @@ impl SimOptions {
                     dt,
                     "sample spacing must be finite and > 0",
                 ));
+            }
+        }
+        if let Some(t) = self.settle_tol {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::setting("settle_tol", t, "must be finite and > 0"));
             }
         }
         if self.max_steps == 0 || self.max_events == 0 {

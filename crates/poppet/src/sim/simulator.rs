@@ -15,6 +15,9 @@ use serde::Serialize;
 pub enum Stop {
     /// The end time was reached.
     Completed,
+    /// The flight settled on an equilibrium before the end time (see `SimOptions::settle_tol`);
+    /// the state at `t_end` of the statistics is that equilibrium to the tolerance.
+    Settled,
     /// The run failed part-way (budget, step-size underflow); everything up to `t_end` in the
     /// statistics was reported to the observer.
     Failed(#[serde(serialize_with = "as_string")] Error),
@@ -90,6 +93,7 @@ struct Run<'a, 'm, M, O, const N: usize> {
     next_sample: f64,
     events: u64,
     series: chatter::SeriesMemory,
+    settled: bool,
 }
 
 impl<'m, M> Simulator<'m, M> {
@@ -169,9 +173,12 @@ impl<'m, M> Simulator<'m, M> {
             next_sample: t0,
             events: 0,
             series: chatter::SeriesMemory::default(),
+            settled: false,
         };
         if let Err(e) = run.go() {
             run.stats.stop = Stop::Failed(e);
+        } else if run.settled {
+            run.stats.stop = Stop::Settled;
         }
         run.stats.t_end = run.t;
         run.stats.y_end = run.y;
@@ -258,7 +265,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         } else {
             Phase::Flight { departing: false }
         };
-        while self.t < self.t_end {
+        while self.t < self.t_end && !self.settled {
             phase = match phase {
                 Phase::Flight { departing } => self.flight(departing)?,
                 Phase::Stuck => self.stuck()?,
@@ -361,6 +368,13 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             departing = false;
             let (t, y) = (self.t, self.y);
             self.sample_point(t, &y);
+            if let Some(tol) = opts.settle_tol {
+                let size = |v: &[f64; N]| v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+                if size(&fy) <= tol * (1.0 + size(&y)) {
+                    self.settled = true;
+                    break Ok(Phase::Flight { departing });
+                }
+            }
         };
         self.stats.nfev += st.nfev;
         self.stats.rejected += st.rejected;

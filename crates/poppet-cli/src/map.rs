@@ -1,0 +1,559 @@
+//! `poppet map` and `poppet merge`: a two-parameter map of attractor classes, each grid point an
+//! independent job run in parallel, appended to `map.csv` as it finishes (crash-safe), resumed
+//! by rerunning the same command, shardable (`--shard i/n`) and merged from shards.
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{prepare_dir, write_atomic};
+use crate::progress;
+use clap::Args;
+use poppet::model::{Valve, ValveParams};
+use poppet::sim::SimOptions;
+use poppet::sweep::{attractor, Attractor, Axis, Class, Grid, Shard, WindowSettings};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fs::{self, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+
+/// Flags of `poppet map`. Each parameter takes a value or an axis `A:B:N`; exactly two must
+/// be axes.
+#[derive(Args, Debug, Clone)]
+pub struct MapArgs {
+    /// Flow rate q: a value or an axis A:B:N.
+    #[arg(long, default_value = "2", allow_hyphen_values = true)]
+    pub q: String,
+    /// Precompression δ: a value or an axis A:B:N.
+    #[arg(long, default_value = "10", allow_hyphen_values = true)]
+    pub delta: String,
+    /// Damping κ: a value or an axis A:B:N.
+    #[arg(long, default_value = "1.25", allow_hyphen_values = true)]
+    pub kappa: String,
+    /// Compressibility β: a value or an axis A:B:N.
+    #[arg(long, default_value = "20", allow_hyphen_values = true)]
+    pub beta: String,
+    /// Restitution r: a value or an axis A:B:N.
+    #[arg(long, default_value = "0.8", allow_hyphen_values = true)]
+    pub r: String,
+    /// Time discarded before classifying.
+    #[arg(long, default_value_t = 100.0)]
+    pub transient: f64,
+    /// Length of the classified window.
+    #[arg(long, default_value_t = 50.0)]
+    pub window: f64,
+    /// Relative and absolute integration tolerance.
+    #[arg(long, default_value_t = 1e-8)]
+    pub tol: f64,
+    /// Run every point from two starts (near the equilibrium, and closed at half the opening
+    /// pressure: a large excursion) and mark where a stable equilibrium coexists with an
+    /// oscillation.
+    #[arg(long)]
+    pub probe: bool,
+    /// Compute only shard i of n (points with index = i mod n).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Output folder (study.json, map.csv, map.png/svg).
+    #[arg(long, default_value = "out/map")]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `poppet merge`.
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// Shard output folders (each from `poppet map --shard i/n`).
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Output folder of the merged map.
+    #[arg(long, default_value = "out/map")]
+    pub out: PathBuf,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// Everything that determines a map's results (shards of one study share it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    /// Version of poppet that computed it.
+    pub poppet_version: String,
+    /// Fixed parameters.
+    pub fixed: BTreeMap<String, f64>,
+    /// The grid.
+    pub grid: Grid,
+    /// Classification window.
+    pub window: WindowSettings,
+    /// Integration tolerance.
+    pub tol: f64,
+    /// Two starts per point.
+    pub probe: bool,
+}
+
+/// The study file: the study and which shard this folder holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyFile {
+    /// The study.
+    pub study: Study,
+    /// The shard computed in this folder.
+    pub shard: Shard,
+}
+
+const NAMES: [&str; 5] = ["q", "delta", "kappa", "beta", "r"];
+
+fn parse_study(a: &MapArgs) -> CliResult<(Study, Shard)> {
+    let specs = [&a.q, &a.delta, &a.kappa, &a.beta, &a.r];
+    let mut fixed = BTreeMap::new();
+    let mut axes = Vec::new();
+    for (name, spec) in NAMES.iter().zip(specs) {
+        if spec.contains(':') {
+            axes.push(Axis::parse(name, spec)?);
+        } else {
+            let v: f64 = spec.trim().parse().map_err(|_| {
+                CliError(format!(
+                    "--{name} '{spec}' is neither a number nor an axis A:B:N"
+                ))
+            })?;
+            fixed.insert(name.to_string(), v);
+        }
+    }
+    if axes.len() != 2 {
+        return Err(CliError(format!(
+            "a map needs exactly two axes A:B:N (got {}): for example --q 0.1:10:100 --delta 1:20:100",
+            axes.len()
+        )));
+    }
+    let second = axes.pop().unwrap_or_else(|| unreachable!());
+    let first = axes.pop().unwrap_or_else(|| unreachable!());
+    let window = WindowSettings {
+        transient: a.transient,
+        window: a.window,
+        ..WindowSettings::default()
+    };
+    window.validate()?;
+    if !(a.tol > 0.0 && a.tol < 1.0) {
+        return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
+    }
+    let study = Study {
+        poppet_version: env!("CARGO_PKG_VERSION").into(),
+        fixed,
+        grid: Grid { first, second },
+        window,
+        tol: a.tol,
+        probe: a.probe,
+    };
+    // Every corner of the grid must be a valid valve.
+    for idx in [0, study.grid.len() - 1] {
+        valve_at(&study, idx)?;
+    }
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::ALL,
+    };
+    Ok((study, shard))
+}
+
+fn valve_at(study: &Study, index: usize) -> CliResult<Valve> {
+    let (x, y) = study.grid.point(index);
+    let get = |n: &str| -> f64 {
+        if study.grid.first.name == n {
+            x
+        } else if study.grid.second.name == n {
+            y
+        } else {
+            study.fixed.get(n).copied().unwrap_or(f64::NAN)
+        }
+    };
+    Ok(Valve::new(ValveParams::new(
+        get("kappa"),
+        get("delta"),
+        get("beta"),
+        get("q"),
+        get("r"),
+    )?)?)
+}
+
+/// One finished grid point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Grid index.
+    pub index: usize,
+    /// The CSV fields after the index.
+    pub fields: Vec<String>,
+}
+
+fn header(study: &Study) -> Vec<String> {
+    let mut h = vec![
+        "index".to_string(),
+        study.grid.first.name.clone(),
+        study.grid.second.name.clone(),
+    ];
+    for c in [
+        "class",
+        "period",
+        "amplitude",
+        "max_impact_velocity",
+        "impacts",
+        "sticks",
+    ] {
+        h.push(c.into());
+    }
+    if study.probe {
+        h.push("class_near_equilibrium".into());
+        h.push("coexistence".into());
+    }
+    h
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+fn compute(study: &Study, index: usize) -> Row {
+    let (x, y) = study.grid.point(index);
+    let mut fields = vec![x.to_string(), y.to_string()];
+    let valve = match valve_at(study, index) {
+        Ok(v) => v,
+        Err(e) => {
+            fields.push(format!("error: {e}"));
+            return Row { index, fields };
+        }
+    };
+    let mut o = SimOptions::default();
+    o.stepper.rtol = study.tol;
+    o.stepper.atol = study.tol;
+    o.max_steps = 20_000_000;
+    let delta = valve.p.delta;
+    // The large excursion: closed at half the opening pressure.
+    let far = attractor(&valve, [0.0, 0.0, 0.5 * delta], &o, &study.window);
+    let push = |f: &mut Vec<String>, a: &Attractor| {
+        f.push(a.class.name());
+        f.push(opt(a.period));
+        f.push(a.amplitude.to_string());
+        f.push(a.max_impact_velocity.to_string());
+        f.push(a.impacts.to_string());
+        f.push(a.sticks.to_string());
+    };
+    match &far {
+        Ok(a) => push(&mut fields, a),
+        Err(e) => {
+            fields.push("failed".into());
+            fields.extend([
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ]);
+            eprintln_once(&format!("point {index}: {e}"));
+        }
+    }
+    if study.probe {
+        let y1 = valve.equilibrium_lift();
+        let near = attractor(
+            &valve,
+            [y1 * 1.001 + 1e-4, 0.0, y1 + delta],
+            &o,
+            &study.window,
+        );
+        let near_class = near.as_ref().map(|a| a.class).ok();
+        fields.push(
+            near_class
+                .map(|c| c.name())
+                .unwrap_or_else(|| "failed".into()),
+        );
+        let coexist = matches!(near_class, Some(Class::Equilibrium))
+            && far
+                .as_ref()
+                .map(|a| a.class != Class::Equilibrium)
+                .unwrap_or(false);
+        fields.push(coexist.to_string());
+    }
+    Row { index, fields }
+}
+
+fn eprintln_once(msg: &str) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static SAID: AtomicBool = AtomicBool::new(false);
+    if !SAID.swap(true, Ordering::Relaxed) {
+        eprintln!("poppet: warning: {msg} (further failures are marked 'failed' in map.csv)");
+    }
+}
+
+/// Reads the complete rows of a map.csv (a torn last line from a killed run is dropped).
+pub fn read_rows(path: &Path, header: &[String]) -> CliResult<Vec<Row>> {
+    let text = match fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e.into()),
+    };
+    let mut lines = text.split_inclusive('\n');
+    let first = lines.next().unwrap_or("").trim_end();
+    if first != header.join(",") {
+        return Err(CliError(format!(
+            "{} has another header: not this study",
+            path.display()
+        )));
+    }
+    let mut rows = Vec::new();
+    for line in lines {
+        if !line.ends_with('\n') {
+            break; // torn by a kill
+        }
+        let cols: Vec<&str> = line.trim_end().split(',').collect();
+        if cols.len() != header.len() {
+            continue;
+        }
+        if let Ok(index) = cols[0].parse::<usize>() {
+            rows.push(Row {
+                index,
+                fields: cols[1..].iter().map(|s| s.to_string()).collect(),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+fn csv_text(header: &[String], rows: &mut [Row]) -> String {
+    rows.sort_by_key(|r| r.index);
+    let mut s = header.join(",");
+    s.push('\n');
+    for r in rows.iter() {
+        s.push_str(&r.index.to_string());
+        for f in &r.fields {
+            s.push(',');
+            s.push_str(f);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// One cell of a finished map, for the figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// Grid index.
+    pub index: usize,
+    /// Class name.
+    pub class: String,
+    /// Coexistence mark (probe runs).
+    pub coexists: bool,
+}
+
+/// Rewrites `map.csv` in grid order (atomically) and returns the cells for the figure. Holds
+/// the lines once (about 100 bytes a point), not parsed rows.
+fn finalize(path: &Path, head: &[String], len: usize) -> CliResult<Vec<Cell>> {
+    let text = fs::read_to_string(path)?;
+    let mut lines: Vec<Option<&str>> = vec![None; len];
+    let mut count = 0;
+    for line in text.lines().skip(1) {
+        let Some((idx, _)) = line.split_once(',') else {
+            continue;
+        };
+        if let Ok(i) = idx.parse::<usize>() {
+            if i < len && lines[i].is_none() {
+                lines[i] = Some(line);
+                count += 1;
+            }
+        }
+    }
+    let mut out = String::with_capacity(text.len());
+    out.push_str(&head.join(","));
+    out.push('\n');
+    let mut cells = Vec::with_capacity(count);
+    for (i, l) in lines.iter().enumerate() {
+        if let Some(l) = l {
+            out.push_str(l);
+            out.push('\n');
+            let cols: Vec<&str> = l.split(',').collect();
+            cells.push(Cell {
+                index: i,
+                class: cols.get(3).copied().unwrap_or("").to_string(),
+                coexists: cols.last().map(|c| *c == "true").unwrap_or(false),
+            });
+        }
+    }
+    drop(lines);
+    write_atomic(path, out.as_bytes())?;
+    Ok(cells)
+}
+
+/// Runs `poppet map`.
+pub fn run(a: &MapArgs) -> CliResult<()> {
+    let (study, shard) = parse_study(a)?;
+    prepare_dir(&a.out)?;
+    let file = StudyFile {
+        study: study.clone(),
+        shard,
+    };
+    let study_path = a.out.join("study.json");
+    if let Ok(text) = fs::read_to_string(&study_path) {
+        let old: StudyFile = serde_json::from_str(&text)
+            .map_err(|e| CliError(format!("{} is malformed: {e}", study_path.display())))?;
+        if old != file {
+            return Err(CliError(format!(
+                "{} holds another study (or shard); use a new --out folder",
+                a.out.display()
+            )));
+        }
+    } else {
+        write_atomic(&study_path, serde_json::to_string_pretty(&file)?.as_bytes())?;
+    }
+    let head = header(&study);
+    let csv_path = a.out.join("map.csv");
+    let mut rows = read_rows(&csv_path, &head)?;
+    // Rewrite the complete rows (dropping a torn line), then append.
+    write_atomic(&csv_path, csv_text(&head, &mut rows).as_bytes())?;
+    let done: std::collections::HashSet<usize> = rows.iter().map(|r| r.index).collect();
+    drop(rows);
+    let todo: Vec<usize> = (0..study.grid.len())
+        .filter(|i| shard.contains(*i) && !done.contains(i))
+        .collect();
+    let total = (0..study.grid.len()).filter(|i| shard.contains(*i)).count();
+    let pb = progress::bar(total as u64, "map", a.quiet);
+    pb.set_position((total - todo.len()) as u64);
+    let clock = std::time::Instant::now();
+    let mut out = OpenOptions::new().append(true).open(&csv_path)?;
+    let (tx, rx) = mpsc::channel::<Row>();
+    let mut write_err = None;
+    std::thread::scope(|scope| {
+        let study = &study;
+        let todo = &todo;
+        scope.spawn(move || {
+            todo.par_iter().for_each_with(tx, |tx, &i| {
+                let _ = tx.send(compute(study, i));
+            });
+        });
+        for row in rx {
+            let mut line = row.index.to_string();
+            for f in &row.fields {
+                line.push(',');
+                line.push_str(f);
+            }
+            line.push('\n');
+            if let Err(e) = out.write_all(line.as_bytes()).and_then(|_| out.flush()) {
+                write_err.get_or_insert(e);
+            }
+            pb.inc(1);
+        }
+    });
+    pb.finish_and_clear();
+    if let Some(e) = write_err {
+        return Err(e.into());
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    // Complete: the rows in grid order.
+    let cells = finalize(&csv_path, &head, study.grid.len())?;
+    if !a.no_figures && shard == Shard::ALL {
+        figures::map(&a.out, &study, &cells)?;
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({"points": cells.len(), "computed": todo.len(), "wall_s": wall,
+                               "shard": shard, "out": a.out})
+        );
+    } else {
+        println!(
+            "{} of {} points computed in {:.2} s ({} resumed), written to {}",
+            todo.len(),
+            total,
+            wall,
+            total - todo.len(),
+            csv_path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs `poppet merge`.
+pub fn merge(a: &MergeArgs) -> CliResult<()> {
+    let mut study: Option<Study> = None;
+    let mut parts = std::collections::BTreeSet::new();
+    let mut count = 0;
+    let mut rows: Vec<Row> = Vec::new();
+    for dir in &a.shards {
+        let path = dir.join("study.json");
+        let text =
+            fs::read_to_string(&path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+        let f: StudyFile = serde_json::from_str(&text)
+            .map_err(|e| CliError(format!("{} is malformed: {e}", path.display())))?;
+        match &study {
+            None => study = Some(f.study.clone()),
+            Some(s) if *s != f.study => {
+                return Err(CliError(format!(
+                    "{} belongs to another study",
+                    dir.display()
+                )))
+            }
+            _ => {}
+        }
+        if count != 0 && f.shard.count != count {
+            return Err(CliError(format!(
+                "{}: shard count {} differs",
+                dir.display(),
+                f.shard.count
+            )));
+        }
+        count = f.shard.count;
+        if !parts.insert(f.shard.part) {
+            return Err(CliError(format!("shard {} given twice", f.shard.part)));
+        }
+        let head = header(&f.study);
+        for r in read_rows(&dir.join("map.csv"), &head)? {
+            if !f.shard.contains(r.index) {
+                return Err(CliError(format!(
+                    "{}: row {} is not in its shard",
+                    dir.display(),
+                    r.index
+                )));
+            }
+            rows.push(r);
+        }
+    }
+    let study = study.ok_or_else(|| CliError("no shard folders given".into()))?;
+    if parts.len() != count {
+        return Err(CliError(format!("{} of {count} shards given", parts.len())));
+    }
+    if rows.len() != study.grid.len() {
+        return Err(CliError(format!(
+            "the shards hold {} of {} points: finish them first (rerun each shard's command)",
+            rows.len(),
+            study.grid.len()
+        )));
+    }
+    prepare_dir(&a.out)?;
+    let head = header(&study);
+    write_atomic(
+        &a.out.join("map.csv"),
+        csv_text(&head, &mut rows).as_bytes(),
+    )?;
+    drop(rows);
+    let cells = finalize(&a.out.join("map.csv"), &head, study.grid.len())?;
+    let file = StudyFile {
+        study: study.clone(),
+        shard: Shard::ALL,
+    };
+    write_atomic(
+        &a.out.join("study.json"),
+        serde_json::to_string_pretty(&file)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        figures::map(&a.out, &study, &cells)?;
+    }
+    println!(
+        "merged {count} shards, {} points, into {}",
+        cells.len(),
+        a.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,316 @@
+//! The attractor reached from a start: a transient is discarded, a window is recorded
+//! (impacts, maxima of the position, sticking), and the motion is classified from those section
+//! records.
+
+use crate::model::ImpactingSystem;
+use crate::sim::{Event, Observer, SimOptions, Simulator, Stop};
+use crate::Error;
+use serde::{Deserialize, Serialize};
+
+/// The kind of attractor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Class {
+    /// The motion settles on an equilibrium (or decays towards one).
+    Equilibrium,
+    /// A periodic oscillation that does not touch the seat.
+    Periodic,
+    /// A periodic motion with `k` impacts per period.
+    ImpactingPeriodic(u32),
+    /// Complete chatter with sticking on the seat (periodic: every cycle leaves from release).
+    ChatterSticking,
+    /// No period found within the window.
+    Irregular,
+}
+
+impl Class {
+    /// The name used in tables: `equilibrium`, `periodic`, `impacting-periodic-k`,
+    /// `chatter-sticking`, `irregular`.
+    pub fn name(&self) -> String {
+        match self {
+            Class::Equilibrium => "equilibrium".into(),
+            Class::Periodic => "periodic".into(),
+            Class::ImpactingPeriodic(k) => format!("impacting-periodic-{k}"),
+            Class::ChatterSticking => "chatter-sticking".into(),
+            Class::Irregular => "irregular".into(),
+        }
+    }
+
+    /// Parses a name written by [`Class::name`].
+    pub fn parse(s: &str) -> Option<Class> {
+        Some(match s {
+            "equilibrium" => Class::Equilibrium,
+            "periodic" => Class::Periodic,
+            "chatter-sticking" => Class::ChatterSticking,
+            "irregular" => Class::Irregular,
+            _ => Class::ImpactingPeriodic(s.strip_prefix("impacting-periodic-")?.parse().ok()?),
+        })
+    }
+}
+
+/// What a section sample records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleKind {
+    /// An impact: `value` is the velocity just before it.
+    Impact,
+    /// A maximum of the position: `value` is the position.
+    Maximum,
+}
+
+/// One section sample of the window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SectionSample {
+    /// Kind of section.
+    pub kind: SampleKind,
+    /// Time.
+    pub t: f64,
+    /// Velocity at impact, or position at a maximum.
+    pub value: f64,
+    /// The last state component there (the pressure y3 for the valve).
+    pub last: f64,
+}
+
+/// Lengths and tolerances of the classification run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WindowSettings {
+    /// Time discarded before recording.
+    pub transient: f64,
+    /// Length of the recorded window.
+    pub window: f64,
+    /// Relative tolerance for matching section samples one period apart.
+    pub period_tol: f64,
+    /// Longest period searched, in section samples.
+    pub max_period: usize,
+}
+
+impl Default for WindowSettings {
+    fn default() -> Self {
+        WindowSettings {
+            transient: 300.0,
+            window: 200.0,
+            period_tol: 1e-4,
+            max_period: 128,
+        }
+    }
+}
+
+impl WindowSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(self.transient.is_finite() && self.transient >= 0.0) {
+            return Err(Error::setting(
+                "transient",
+                self.transient,
+                "must be finite and >= 0",
+            ));
+        }
+        if !(self.window.is_finite() && self.window > 0.0) {
+            return Err(Error::setting(
+                "window",
+                self.window,
+                "must be finite and > 0",
+            ));
+        }
+        if !(self.period_tol > 0.0 && self.period_tol < 1.0) {
+            return Err(Error::setting(
+                "period_tol",
+                self.period_tol,
+                "must lie in (0, 1)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The classified attractor reached from a start.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Attractor {
+    /// The class.
+    pub class: Class,
+    /// The period, where one was found.
+    pub period: Option<f64>,
+    /// Peak-to-peak amplitude of the position over the window (for the valve: of the lift).
+    pub amplitude: f64,
+    /// Largest position in the window.
+    pub max_position: f64,
+    /// Largest impact speed in the window (0 without impacts).
+    pub max_impact_velocity: f64,
+    /// Impacts resolved in the window.
+    pub impacts: usize,
+    /// Sticking phases in the window.
+    pub sticks: usize,
+    /// Section samples of the window, in time order.
+    pub samples: Vec<SectionSample>,
+    /// State at the end of the run (the start of the next value in a carried sweep).
+    pub y_end: Vec<f64>,
+}
+
+/// Records the window.
+struct WindowObserver {
+    samples: Vec<SectionSample>,
+    stick_times: Vec<f64>,
+    max_pos: f64,
+    min_pos: f64,
+    /// Peak-to-peak range of the position in the first and second half of the window.
+    halves: [(f64, f64); 2],
+    half_time: f64,
+    pos: usize,
+    vel: usize,
+}
+
+impl<const N: usize> Observer<N> for WindowObserver {
+    fn event(&mut self, e: &Event<N>) {
+        match *e {
+            Event::Impact { t, before, .. } => self.samples.push(SectionSample {
+                kind: SampleKind::Impact,
+                t,
+                value: before[self.vel],
+                last: before[N - 1],
+            }),
+            Event::Maximum { t, y } => {
+                self.max_pos = self.max_pos.max(y[self.pos]);
+                self.samples.push(SectionSample {
+                    kind: SampleKind::Maximum,
+                    t,
+                    value: y[self.pos],
+                    last: y[N - 1],
+                });
+            }
+            Event::Stick { t, .. } => self.stick_times.push(t),
+            _ => {}
+        }
+    }
+    fn sample(&mut self, t: f64, y: &[f64; N]) {
+        let p = y[self.pos];
+        self.max_pos = self.max_pos.max(p);
+        self.min_pos = self.min_pos.min(p);
+        let h = &mut self.halves[usize::from(t >= self.half_time)];
+        *h = (h.0.min(p), h.1.max(p));
+    }
+}
+
+/// Smallest `k` for which the values repeat every `k` samples over the last `3k` (at least),
+/// with the time of `k` samples as the period.
+fn find_period(values: &[(f64, f64, f64)], tol: f64, max_k: usize) -> Option<(usize, f64)> {
+    let n = values.len();
+    let scale = values
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.1.abs()).max(v.2.abs()))
+        + 1e-12;
+    (1..=max_k.min(n / 3)).find_map(|k| {
+        let m = (n - k).min(3 * k.max(4));
+        let ok = (n - k - m..n - k).all(|i| {
+            (values[i].1 - values[i + k].1).abs() <= tol * scale
+                && (values[i].2 - values[i + k].2).abs() <= tol * scale
+        });
+        ok.then(|| (k, values[n - 1].0 - values[n - 1 - k].0))
+    })
+}
+
+/// Runs `model` from `y0` through a transient and a window and classifies the motion.
+pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    y0: [f64; N],
+    opts: &SimOptions,
+    w: &WindowSettings,
+) -> Result<Attractor, Error> {
+    w.validate()?;
+    let mut o = *opts;
+    o.maxima = true;
+    o.sampling = crate::sim::Sampling::Steps;
+    o.settle_tol = Some(o.settle_tol.unwrap_or(1e-9));
+    let sim = Simulator::new(model, o)?;
+    let mut y = y0;
+    let mut settled = false;
+    if w.transient > 0.0 {
+        let quiet = Simulator::new(
+            model,
+            SimOptions {
+                sampling: crate::sim::Sampling::None,
+                maxima: false,
+                ..o
+            },
+        )?;
+        let s = quiet.run(0.0, y0, w.transient, &mut crate::sim::Discard)?;
+        if let Stop::Failed(e) = s.stop {
+            return Err(e);
+        }
+        settled = s.stop == Stop::Settled;
+        y = s.y_end;
+    }
+    let mut obs = WindowObserver {
+        samples: Vec::new(),
+        stick_times: Vec::new(),
+        max_pos: y[M::POS],
+        min_pos: y[M::POS],
+        halves: [(f64::INFINITY, f64::NEG_INFINITY); 2],
+        half_time: 0.5 * w.window,
+        pos: M::POS,
+        vel: M::VEL,
+    };
+    if !settled {
+        let s = sim.run(0.0, y, w.window, &mut obs)?;
+        if let Stop::Failed(e) = s.stop {
+            return Err(e);
+        }
+        settled = s.stop == Stop::Settled;
+        y = s.y_end;
+    }
+    let impacts: Vec<(f64, f64, f64)> = obs
+        .samples
+        .iter()
+        .filter(|s| s.kind == SampleKind::Impact)
+        .map(|s| (s.t, s.value, s.last))
+        .collect();
+    let maxima: Vec<(f64, f64, f64)> = obs
+        .samples
+        .iter()
+        .filter(|s| s.kind == SampleKind::Maximum)
+        .map(|s| (s.t, s.value, s.last))
+        .collect();
+    let max_impact_velocity = impacts.iter().fold(0.0f64, |m, s| m.max(s.1.abs()));
+    let amplitude = (obs.max_pos - obs.min_pos).max(0.0);
+    // A motion whose peak-to-peak amplitude is below the period tolerance is at rest.
+    let at_rest = amplitude <= w.period_tol * (1.0 + obs.max_pos.abs());
+    let (class, period) =
+        if settled || (at_rest && impacts.is_empty() && obs.stick_times.is_empty()) {
+            (Class::Equilibrium, None)
+        } else if !obs.stick_times.is_empty() {
+            let st = &obs.stick_times;
+            let period = (st.len() >= 2).then(|| st[st.len() - 1] - st[st.len() - 2]);
+            (Class::ChatterSticking, period)
+        } else if impacts.len() >= 3 {
+            match find_period(&impacts, w.period_tol, w.max_period) {
+                Some((k, p)) => (Class::ImpactingPeriodic(k as u32), Some(p)),
+                None => (Class::Irregular, None),
+            }
+        } else if maxima.len() >= 3 {
+            // Without impacts: an oscillation whose range shrinks over the window decays towards
+            // the equilibrium; one that grows is still a transient.
+            let range = |h: (f64, f64)| (h.1 - h.0).max(0.0);
+            let (first, second) = (range(obs.halves[0]), range(obs.halves[1]));
+            if second < 0.9 * first {
+                (Class::Equilibrium, None)
+            } else if second > 1.1 * first {
+                (Class::Irregular, None)
+            } else {
+                match find_period(&maxima, w.period_tol, w.max_period.min(16)) {
+                    Some((_, p)) => (Class::Periodic, Some(p)),
+                    None => (Class::Irregular, None),
+                }
+            }
+        } else {
+            (Class::Equilibrium, None)
+        };
+    Ok(Attractor {
+        class,
+        period,
+        amplitude,
+        max_position: obs.max_pos,
+        max_impact_velocity,
+        impacts: impacts.len(),
+        sticks: obs.stick_times.len(),
+        samples: obs.samples,
+        y_end: y.to_vec(),
+    })
+}

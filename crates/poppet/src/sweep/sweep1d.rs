@@ -1,0 +1,83 @@
+//! One-parameter brute-force sweeps: up, down (each value starts from the final state of the
+//! previous one, so hysteresis shows) or fresh (every value from the same start).
+
+use super::classify::{attractor, Attractor, WindowSettings};
+use super::grid::Axis;
+use crate::model::ImpactingSystem;
+use crate::sim::SimOptions;
+use crate::Error;
+use serde::Serialize;
+
+/// Direction of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Direction {
+    /// Increasing parameter, state carried.
+    Up,
+    /// Decreasing parameter, state carried.
+    Down,
+    /// Every value from the same start.
+    Fresh,
+}
+
+impl Direction {
+    /// `up`, `down` or `fresh`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+            Direction::Fresh => "fresh",
+        }
+    }
+}
+
+/// One value of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// Parameter value.
+    pub value: f64,
+    /// Direction of the sweep it belongs to.
+    pub direction: Direction,
+    /// The attractor found.
+    pub attractor: Attractor,
+}
+
+/// Sweeps `axis` (a parameter of `model`) in `direction` from `y0`, calling `each` as every
+/// value finishes (in sweep order). A fresh sweep may run its values in any order (the callback
+/// still sees them in axis order); a carried sweep is sequential.
+pub fn sweep<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    axis: &Axis,
+    direction: Direction,
+    y0: [f64; N],
+    opts: &SimOptions,
+    window: &WindowSettings,
+    each: &mut dyn FnMut(&SweepPoint),
+) -> Result<(), Error> {
+    model.param(&axis.name)?;
+    let order: Vec<usize> = match direction {
+        Direction::Down => (0..axis.n).rev().collect(),
+        _ => (0..axis.n).collect(),
+    };
+    let mut y = y0;
+    for i in order {
+        let value = axis.value(i);
+        let m = model.with_param(&axis.name, value)?;
+        let start = if direction == Direction::Fresh { y0 } else { y };
+        let a = attractor(&m, start, opts, window)?;
+        if direction != Direction::Fresh {
+            for (k, v) in a.y_end.iter().enumerate() {
+                y[k] = *v;
+            }
+            if !m.in_domain(&y) {
+                y = y0;
+            }
+        }
+        each(&SweepPoint {
+            value,
+            direction,
+            attractor: a,
+        });
+    }
+    Ok(())
+}
