@@ -24,12 +24,20 @@ best_peer() { # q delta
 ours=$(./target/release/poppet bench --json --repeat "$repeat")
 pa=$(best_peer 2 10)
 pb=$(best_peer 0.1 20)
-python3 - "$pa" "$pb" <<PY
+pd=1e9
+for _ in $(seq "$repeat"); do
+  w=$("$py" "$peers/prv_numba.py" w2 --nq 200 --delta 10 --tend 500 --ttrans 300 --rtol 1e-8 --atol 1e-8 |
+    python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+  pd=$(python3 -c "print(min($pd, $w))")
+done
+python3 - "$pa" "$pb" "$pd" <<PY
 import json, sys
-peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2])}
+peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2]), "d": float(sys.argv[3])}
 print(f"{'case':<5}{'poppet wall_s':>15}{'peer wall_s':>14}{'speed-up':>10}{'impacts':>10}{'summed':>9}{'sticks':>8}")
 for line in """$ours""".splitlines():
     c = json.loads(line)
     n = c["case"]
-    print(f"{n:<5}{c['wall_s']:>15.4f}{peer[n]:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c['impacts']:>10}{c['impacts_summed']:>9}{c['sticks']:>8}")
+    if n not in peer:
+        continue
+    print(f"{n:<5}{c['wall_s']:>15.4f}{peer[n]:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c.get('impacts', c.get('window_impacts', 0)):>10}{c.get('impacts_summed', ''):>9}{c.get('sticks', ''):>8}")
 PY

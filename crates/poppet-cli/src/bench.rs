@@ -16,7 +16,7 @@ pub struct BenchArgs {
     /// Print one JSON line per case instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Run only this case (a, b or c).
+    /// Run only this case (a, b, c or d).
     #[arg(long)]
     pub case: Option<String>,
 }
@@ -79,6 +79,53 @@ fn hopf_curve_case(a: &BenchArgs) -> CliResult<()> {
         println!(
             "{:<4} {:<28} {:>10.5} {:>10} points",
             "c", "Hopf curve, δ in [0.01,100]", best, n
+        );
+    }
+    Ok(())
+}
+
+/// Case (d): the peer's `w2` brute-force workload: 200 values of q in [0.5, 10], δ = 10, each
+/// from (0.1, 0, δ), transient 300 then a window of 200, tolerance 1e-8, in parallel.
+fn w2_case(a: &BenchArgs) -> CliResult<()> {
+    use poppet::sweep::{attractor, Axis, WindowSettings};
+    use rayon::prelude::*;
+    let axis = Axis::new("q", 0.5, 10.0, 200)?;
+    let w = WindowSettings {
+        transient: 300.0,
+        window: 200.0,
+        ..WindowSettings::default()
+    };
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-8;
+    o.stepper.atol = 1e-8;
+    let mut best = f64::INFINITY;
+    let mut impacts = 0;
+    for _ in 0..a.repeat.max(1) {
+        let clock = Instant::now();
+        let r: Result<Vec<usize>, poppet::Error> = (0..axis.n)
+            .into_par_iter()
+            .map(|i| {
+                let v = Valve::new(ValveParams {
+                    q: axis.value(i),
+                    delta: 10.0,
+                    ..ValveParams::default()
+                })?;
+                Ok(attractor(&v, [0.1, 0.0, 10.0], &o, &w)?.impacts)
+            })
+            .collect();
+        best = best.min(clock.elapsed().as_secs_f64());
+        impacts = r?.iter().sum();
+    }
+    let threads = rayon::current_num_threads();
+    if a.json {
+        println!(
+            "{}",
+            json!({"case": "d", "what": "peer w2: 200 q values, t = 500, window 200", "wall_s": best, "threads": threads, "window_impacts": impacts})
+        );
+    } else {
+        println!(
+            "{:<4} {:<28} {:>10.5} {:>10} threads, {impacts} impacts in windows",
+            "d", "w2 sweep, 200 q values", best, threads
         );
     }
     Ok(())
@@ -147,6 +194,9 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     }
     if a.case.as_deref().is_none_or(|n| n == "c") {
         hopf_curve_case(a)?;
+    }
+    if a.case.as_deref().is_none_or(|n| n == "d") {
+        w2_case(a)?;
     }
     Ok(())
 }

@@ -420,9 +420,15 @@ fn class_colour(class: &str) -> RGBColor {
 fn draw_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &crate::map::Study,
-    rows: &[crate::map::Cell],
+    cells: &crate::map::Cells,
 ) -> CliResult<()> {
     let g = &study.grid;
+    let class_of = |i: usize| {
+        cells
+            .classes
+            .get(cells.code[i] as usize)
+            .map(|s| s.as_str())
+    };
     let half = |a: &poppet::sweep::Axis| {
         if a.n > 1 {
             0.5 * (a.to - a.from).abs() / (a.n - 1) as f64
@@ -457,25 +463,25 @@ fn draw_map<DB: DrawingBackend>(
         .draw()
         .map_err(fig_err)?;
     chart
-        .draw_series(rows.iter().map(|r| {
-            let (x, y) = g.point(r.index);
-            Rectangle::new(
+        .draw_series((0..g.len()).filter_map(|i| {
+            let class = class_of(i)?;
+            let (x, y) = g.point(i);
+            Some(Rectangle::new(
                 [(x - hx, y - hy), (x + hx, y + hy)],
-                class_colour(&r.class).filled(),
-            )
+                class_colour(class).filled(),
+            ))
         }))
         .map_err(fig_err)?;
     if study.probe {
         chart
-            .draw_series(rows.iter().filter(|r| r.coexists).map(|r| {
-                let (x, y) = g.point(r.index);
+            .draw_series((0..g.len()).filter(|i| cells.coexists[*i]).map(|i| {
+                let (x, y) = g.point(i);
                 Cross::new((x, y), 3, BLACK.stroke_width(1))
             }))
             .map_err(fig_err)?;
     }
-    let mut classes: Vec<String> = rows.iter().map(|r| r.class.clone()).collect();
+    let mut classes = cells.classes.clone();
     classes.sort();
-    classes.dedup();
     let mut y = 60;
     legend
         .draw(&Text::new("regimes", (10, 30), ("sans-serif", 17)))
@@ -516,20 +522,20 @@ fn draw_map<DB: DrawingBackend>(
 
 /// Writes `map.png` (and `map.svg` for grids up to 100 000 points): the grid coloured by
 /// attractor class, with a legend of regimes.
-pub fn map(dir: &Path, study: &crate::map::Study, rows: &[crate::map::Cell]) -> CliResult<()> {
+pub fn map(dir: &Path, study: &crate::map::Study, cells: &crate::map::Cells) -> CliResult<()> {
     register_font();
     let png = dir.join("map.png");
     draw_map(
         BitMapBackend::new(&png, (1160, 800)).into_drawing_area(),
         study,
-        rows,
+        cells,
     )?;
-    if rows.len() <= 100_000 {
+    if cells.code.len() <= 100_000 {
         let svg = dir.join("map.svg");
         draw_map(
             SVGBackend::new(&svg, (1160, 800)).into_drawing_area(),
             study,
-            rows,
+            cells,
         )?;
     }
     Ok(())

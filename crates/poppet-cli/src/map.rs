@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{self, OpenOptions};
-use std::io::Write;
+use std::io::{BufRead, BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
@@ -289,102 +289,148 @@ fn eprintln_once(msg: &str) {
     }
 }
 
-/// Reads the complete rows of a map.csv (a torn last line from a killed run is dropped).
-pub fn read_rows(path: &Path, header: &[String]) -> CliResult<Vec<Row>> {
-    let text = match fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+/// Streams the complete rows of `src` to `dst`: the header must match, a torn last line
+/// (killed mid-write) or a malformed line is dropped, rows outside `shard` or already `done`
+/// are errors. Marks the copied indices in `done`; returns how many were copied.
+fn copy_rows(
+    src: &Path,
+    head: &str,
+    dst: &mut impl Write,
+    done: &mut [bool],
+    shard: Shard,
+) -> CliResult<usize> {
+    let file = match fs::File::open(src) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
         Err(e) => return Err(e.into()),
     };
-    let mut lines = text.split_inclusive('\n');
-    let first = lines.next().unwrap_or("").trim_end();
-    if first != header.join(",") {
+    let mut reader = BufReader::new(file);
+    let mut line = String::new();
+    reader.read_line(&mut line)?;
+    if line.trim_end() != head {
         return Err(CliError(format!(
             "{} has another header: not this study",
-            path.display()
+            src.display()
         )));
     }
-    let mut rows = Vec::new();
-    for line in lines {
-        if !line.ends_with('\n') {
-            break; // torn by a kill
+    let columns = head.split(',').count();
+    let mut copied = 0;
+    loop {
+        line.clear();
+        if reader.read_line(&mut line)? == 0 || !line.ends_with('\n') {
+            break;
         }
-        let cols: Vec<&str> = line.trim_end().split(',').collect();
-        if cols.len() != header.len() {
+        let row = line.trim_end();
+        if row.split(',').count() != columns {
             continue;
         }
-        if let Ok(index) = cols[0].parse::<usize>() {
-            rows.push(Row {
-                index,
-                fields: cols[1..].iter().map(|s| s.to_string()).collect(),
-            });
-        }
-    }
-    Ok(rows)
-}
-
-fn csv_text(header: &[String], rows: &mut [Row]) -> String {
-    rows.sort_by_key(|r| r.index);
-    let mut s = header.join(",");
-    s.push('\n');
-    for r in rows.iter() {
-        s.push_str(&r.index.to_string());
-        for f in &r.fields {
-            s.push(',');
-            s.push_str(f);
-        }
-        s.push('\n');
-    }
-    s
-}
-
-/// One cell of a finished map, for the figure.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Cell {
-    /// Grid index.
-    pub index: usize,
-    /// Class name.
-    pub class: String,
-    /// Coexistence mark (probe runs).
-    pub coexists: bool,
-}
-
-/// Rewrites `map.csv` in grid order (atomically) and returns the cells for the figure. Holds
-/// the lines once (about 100 bytes a point), not parsed rows.
-fn finalize(path: &Path, head: &[String], len: usize) -> CliResult<Vec<Cell>> {
-    let text = fs::read_to_string(path)?;
-    let mut lines: Vec<Option<&str>> = vec![None; len];
-    let mut count = 0;
-    for line in text.lines().skip(1) {
-        let Some((idx, _)) = line.split_once(',') else {
+        let Some(index) = row.split(',').next().and_then(|i| i.parse::<usize>().ok()) else {
             continue;
         };
-        if let Ok(i) = idx.parse::<usize>() {
-            if i < len && lines[i].is_none() {
-                lines[i] = Some(line);
-                count += 1;
+        if index >= done.len() || !shard.contains(index) {
+            return Err(CliError(format!(
+                "{}: row {index} is not in this study or shard",
+                src.display()
+            )));
+        }
+        if done[index] {
+            return Err(CliError(format!(
+                "{}: point {index} appears twice",
+                src.display()
+            )));
+        }
+        done[index] = true;
+        dst.write_all(row.as_bytes())?;
+        dst.write_all(b"\n")?;
+        copied += 1;
+    }
+    Ok(copied)
+}
+
+/// The classes of a finished map, one code per grid point, for the figure.
+#[derive(Debug, Clone, Default)]
+pub struct Cells {
+    /// Class names; `code[i]` indexes into them (`u8::MAX`: no result).
+    pub classes: Vec<String>,
+    /// Class code of every grid point.
+    pub code: Vec<u8>,
+    /// Coexistence marks (probe runs).
+    pub coexists: Vec<bool>,
+}
+
+/// Rewrites `map.csv` in grid order, atomically and with bounded memory (one pass records
+/// each row's byte offset, a second copies the rows in order), and returns the cells.
+fn finalize(path: &Path, head: &str, len: usize) -> CliResult<Cells> {
+    let mut offsets: Vec<(u64, u32)> = vec![(u64::MAX, 0); len];
+    let mut cells = Cells {
+        classes: Vec::new(),
+        code: vec![u8::MAX; len],
+        coexists: vec![false; len],
+    };
+    let mut reader = BufReader::new(fs::File::open(path)?);
+    let mut line = String::new();
+    let mut pos = reader.read_line(&mut line)? as u64;
+    loop {
+        line.clear();
+        let n = reader.read_line(&mut line)?;
+        if n == 0 {
+            break;
+        }
+        let row = line.trim_end();
+        let mut cols = row.split(',');
+        if let Some(i) = cols.next().and_then(|c| c.parse::<usize>().ok()) {
+            if i < len && offsets[i].0 == u64::MAX {
+                offsets[i] = (pos, row.len() as u32);
+                let class = cols.nth(2).unwrap_or("");
+                let code = match cells.classes.iter().position(|c| c == class) {
+                    Some(k) => k,
+                    None => {
+                        cells.classes.push(class.to_string());
+                        cells.classes.len() - 1
+                    }
+                };
+                cells.code[i] = code.min(254) as u8;
+                cells.coexists[i] = row.ends_with(",true");
             }
         }
+        pos += n as u64;
     }
-    let mut out = String::with_capacity(text.len());
-    out.push_str(&head.join(","));
-    out.push('\n');
-    let mut cells = Vec::with_capacity(count);
-    for (i, l) in lines.iter().enumerate() {
-        if let Some(l) = l {
-            out.push_str(l);
-            out.push('\n');
-            let cols: Vec<&str> = l.split(',').collect();
-            cells.push(Cell {
-                index: i,
-                class: cols.get(3).copied().unwrap_or("").to_string(),
-                coexists: cols.last().map(|c| *c == "true").unwrap_or(false),
-            });
+    let tmp = path.with_extension("csv.part");
+    {
+        let mut src = fs::File::open(path)?;
+        let mut out = BufWriter::new(fs::File::create(&tmp)?);
+        out.write_all(head.as_bytes())?;
+        out.write_all(b"\n")?;
+        let mut buf = Vec::new();
+        for &(off, n) in &offsets {
+            if off == u64::MAX {
+                continue;
+            }
+            buf.resize(n as usize, 0);
+            src.seek(SeekFrom::Start(off))?;
+            src.read_exact(&mut buf)?;
+            out.write_all(&buf)?;
+            out.write_all(b"\n")?;
         }
+        out.flush()?;
+        out.get_ref().sync_all()?;
     }
-    drop(lines);
-    write_atomic(path, out.as_bytes())?;
+    fs::rename(&tmp, path)?;
     Ok(cells)
+}
+
+/// Replaces `map.csv` by its complete rows (a torn line dropped) and returns what is done.
+fn recover(path: &Path, head: &str, len: usize, shard: Shard) -> CliResult<(Vec<bool>, usize)> {
+    let mut done = vec![false; len];
+    let tmp = path.with_extension("csv.part");
+    let mut out = BufWriter::new(fs::File::create(&tmp)?);
+    out.write_all(head.as_bytes())?;
+    out.write_all(b"\n")?;
+    let n = copy_rows(path, head, &mut out, &mut done, shard)?;
+    out.flush()?;
+    drop(out);
+    fs::rename(&tmp, path)?;
+    Ok((done, n))
 }
 
 /// Runs `poppet map`.
@@ -408,16 +454,14 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
     } else {
         write_atomic(&study_path, serde_json::to_string_pretty(&file)?.as_bytes())?;
     }
-    let head = header(&study);
+    let head = header(&study).join(",");
     let csv_path = a.out.join("map.csv");
-    let mut rows = read_rows(&csv_path, &head)?;
-    // Rewrite the complete rows (dropping a torn line), then append.
-    write_atomic(&csv_path, csv_text(&head, &mut rows).as_bytes())?;
-    let done: std::collections::HashSet<usize> = rows.iter().map(|r| r.index).collect();
-    drop(rows);
+    // Keep the complete rows (dropping a torn line), then append the missing points.
+    let (done, _) = recover(&csv_path, &head, study.grid.len(), shard)?;
     let todo: Vec<usize> = (0..study.grid.len())
-        .filter(|i| shard.contains(*i) && !done.contains(i))
+        .filter(|i| shard.contains(*i) && !done[*i])
         .collect();
+    drop(done);
     let total = (0..study.grid.len()).filter(|i| shard.contains(*i)).count();
     let pb = progress::bar(total as u64, "map", a.quiet);
     pb.set_position((total - todo.len()) as u64);
@@ -459,7 +503,7 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
     if a.json {
         println!(
             "{}",
-            serde_json::json!({"points": cells.len(), "computed": todo.len(), "wall_s": wall,
+            serde_json::json!({"points": total, "computed": todo.len(), "wall_s": wall,
                                "shard": shard, "out": a.out})
         );
     } else {
@@ -477,68 +521,66 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
 
 /// Runs `poppet merge`.
 pub fn merge(a: &MergeArgs) -> CliResult<()> {
-    let mut study: Option<Study> = None;
-    let mut parts = std::collections::BTreeSet::new();
-    let mut count = 0;
-    let mut rows: Vec<Row> = Vec::new();
+    let mut files = Vec::new();
     for dir in &a.shards {
         let path = dir.join("study.json");
         let text =
             fs::read_to_string(&path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
         let f: StudyFile = serde_json::from_str(&text)
             .map_err(|e| CliError(format!("{} is malformed: {e}", path.display())))?;
-        match &study {
-            None => study = Some(f.study.clone()),
-            Some(s) if *s != f.study => {
-                return Err(CliError(format!(
-                    "{} belongs to another study",
-                    dir.display()
-                )))
-            }
-            _ => {}
+        files.push((dir.clone(), f));
+    }
+    let Some((_, first)) = files.first() else {
+        return Err(CliError("no shard folders given".into()));
+    };
+    let study = first.study.clone();
+    let count = first.shard.count;
+    let mut parts = std::collections::BTreeSet::new();
+    for (dir, f) in &files {
+        if f.study != study {
+            return Err(CliError(format!(
+                "{} belongs to another study",
+                dir.display()
+            )));
         }
-        if count != 0 && f.shard.count != count {
+        if f.shard.count != count {
             return Err(CliError(format!(
                 "{}: shard count {} differs",
                 dir.display(),
                 f.shard.count
             )));
         }
-        count = f.shard.count;
         if !parts.insert(f.shard.part) {
             return Err(CliError(format!("shard {} given twice", f.shard.part)));
         }
-        let head = header(&f.study);
-        for r in read_rows(&dir.join("map.csv"), &head)? {
-            if !f.shard.contains(r.index) {
-                return Err(CliError(format!(
-                    "{}: row {} is not in its shard",
-                    dir.display(),
-                    r.index
-                )));
-            }
-            rows.push(r);
-        }
     }
-    let study = study.ok_or_else(|| CliError("no shard folders given".into()))?;
     if parts.len() != count {
         return Err(CliError(format!("{} of {count} shards given", parts.len())));
     }
-    if rows.len() != study.grid.len() {
+    prepare_dir(&a.out)?;
+    let head = header(&study).join(",");
+    let csv_path = a.out.join("map.csv");
+    let tmp = csv_path.with_extension("csv.part");
+    let mut done = vec![false; study.grid.len()];
+    let mut total = 0;
+    {
+        let mut out = BufWriter::new(fs::File::create(&tmp)?);
+        out.write_all(head.as_bytes())?;
+        out.write_all(b"\n")?;
+        for (dir, f) in &files {
+            total += copy_rows(&dir.join("map.csv"), &head, &mut out, &mut done, f.shard)?;
+        }
+        out.flush()?;
+    }
+    if total != study.grid.len() {
+        let _ = fs::remove_file(&tmp);
         return Err(CliError(format!(
-            "the shards hold {} of {} points: finish them first (rerun each shard's command)",
-            rows.len(),
+            "the shards hold {total} of {} points: finish them first (rerun each shard's command)",
             study.grid.len()
         )));
     }
-    prepare_dir(&a.out)?;
-    let head = header(&study);
-    write_atomic(
-        &a.out.join("map.csv"),
-        csv_text(&head, &mut rows).as_bytes(),
-    )?;
-    drop(rows);
-    let cells = finalize(&a.out.join("map.csv"), &head, study.grid.len())?;
+    fs::rename(&tmp, &csv_path)?;
+    let cells = finalize(&csv_path, &head, study.grid.len())?;
     let file = StudyFile {
         study: study.clone(),
         shard: Shard::ALL,
@@ -551,8 +593,7 @@ pub fn merge(a: &MergeArgs) -> CliResult<()> {
         figures::map(&a.out, &study, &cells)?;
     }
     println!(
-        "merged {count} shards, {} points, into {}",
-        cells.len(),
+        "merged {count} shards, {total} points, into {}",
         a.out.display()
     );
     Ok(())

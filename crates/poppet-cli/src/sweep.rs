@@ -148,10 +148,8 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
             if let Err(e) = r {
                 err.get_or_insert(e);
             }
-            if s.kind == SampleKind::Impact || !has_impacts {
-                if s.kind == SampleKind::Impact {
-                    plot.push((p.value, dir, s.value.abs()));
-                }
+            if s.kind == SampleKind::Impact {
+                plot.push((p.value, dir, s.value.abs()));
             }
         }
         if !has_impacts {
@@ -200,7 +198,6 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
     }
     pb.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
-    drop(write);
     if let Some(e) = err {
         return Err(e);
     }

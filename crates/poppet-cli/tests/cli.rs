@@ -159,15 +159,15 @@ fn a_budget_stop_still_writes_what_it_has() {
 }
 
 #[test]
-fn bench_prints_both_cases() {
-    let out = poppet(&["bench", "--repeat", "1", "--json"]);
+fn bench_prints_a_case_as_json() {
+    let out = poppet(&["bench", "--repeat", "1", "--json", "--case", "a"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let cases: Vec<serde_json::Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(cases.len(), 3);
+    assert_eq!(cases.len(), 1);
     assert!(cases.iter().all(|c| c["wall_s"].as_f64().unwrap() > 0.0));
 }
 

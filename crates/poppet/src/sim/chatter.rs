@@ -138,11 +138,18 @@ impl Default for SeriesMemory {
 }
 
 impl SeriesMemory {
-    /// The order index to try first for a flight of predicted length `tau`.
-    fn first(&self, tau: f64) -> usize {
-        (0..SERIES_ORDERS.len())
-            .find(|&i| tau <= self.ok[i] || (self.ok[i] == 0.0 && tau < self.failed[i]))
-            .unwrap_or(SERIES_ORDERS.len() - 1)
+    /// The order index to try first for a flight of predicted length `tau`, or `None` when
+    /// even the highest order failed on a shorter flight (the integrator takes it).
+    fn first(&self, tau: f64) -> Option<usize> {
+        let top = SERIES_ORDERS.len() - 1;
+        if tau >= self.failed[top] && tau > self.ok[top] {
+            return None;
+        }
+        Some(
+            (0..SERIES_ORDERS.len())
+                .find(|&i| tau <= self.ok[i] || (self.ok[i] == 0.0 && tau < self.failed[i]))
+                .unwrap_or(top),
+        )
     }
 }
 
@@ -167,7 +174,8 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
         return None;
     }
     let tau_guess = -2.0 * v / a;
-    for index in memory.first(tau_guess)..SERIES_ORDERS.len() {
+    let first = memory.first(tau_guess)?;
+    for index in first..SERIES_ORDERS.len() {
         let attempt = match index {
             0 => flight_of_order::<M, N, 7>(m, y, tail_factor, tol),
             1 => flight_of_order::<M, N, 11>(m, y, tail_factor, tol),
