@@ -63,6 +63,24 @@ pub struct HopfPoint {
     pub kind: HopfKind,
 }
 
+impl HopfPoint {
+    /// The Hopf point of `model` at its Hopf equilibrium `y`: frequency, l1 and kind.
+    pub fn at<M: VectorField<N>, const N: usize>(model: &M, y: &[f64; N]) -> Result<Self, Error> {
+        let (omega, l1) = first_lyapunov(model, y)?;
+        Ok(HopfPoint {
+            parameters: model
+                .param_list()
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
+            y: y.to_vec(),
+            omega,
+            l1,
+            kind: HopfKind::of(l1),
+        })
+    }
+}
+
 fn to_c<const N: usize>(v: &DVector<C64>) -> ([f64; N], [f64; N]) {
     let (mut re, mut im) = ([0.0; N], [0.0; N]);
     for i in 0..N {
@@ -196,18 +214,8 @@ pub fn hopf_points<M: VectorField<N>, const N: usize>(
         y.copy_from_slice(&sp.x[..N]);
         let m = model.with_param(param, sp.x[N])?;
         let (m, y) = refine(&m, param, &y).unwrap_or((m, y));
-        if let Ok((omega, l1)) = first_lyapunov(&m, &y) {
-            points.push(HopfPoint {
-                parameters: m
-                    .param_list()
-                    .into_iter()
-                    .map(|(k, v)| (k.to_string(), v))
-                    .collect(),
-                y: y.to_vec(),
-                omega,
-                l1,
-                kind: HopfKind::of(l1),
-            });
+        if let Ok(h) = HopfPoint::at(&m, &y) {
+            points.push(h);
         }
     }
     Ok((points, branch))

@@ -2,7 +2,7 @@
 //! continued in `(y, p1, p2)`, with the first Lyapunov coefficient along it as a monitor whose
 //! zeros are Bautin (generalised Hopf) points.
 
-use super::hopf::{first_lyapunov, hopf_points, HopfKind, HopfPoint};
+use super::hopf::{first_lyapunov, hopf_points, HopfPoint};
 use super::spectrum;
 use crate::cont::{self, Branch, Settings, ZeroProblem};
 use crate::model::VectorField;
@@ -37,31 +37,14 @@ impl<'m, M: VectorField<N>, const N: usize> HopfCurveProblem<'m, M, N> {
             .model
             .with_param(&self.p1, x[N])?
             .with_param(&self.p2, x[N + 1])?;
-        let mut y = [0.0; N];
-        for i in 0..N {
-            y[i] = x[i];
-        }
-        if !m.in_domain(&y) {
-            return Err(Error::InvalidState("outside the model's domain".into()));
-        }
+        let y = super::state_in(&m, x)?;
         Ok((m, y))
     }
 
     /// The Hopf point (frequency, l1, kind) at a solution `x` of the curve.
     pub fn point(&self, x: &[f64]) -> Result<HopfPoint, Error> {
         let (m, y) = self.at(&DVector::from_column_slice(x))?;
-        let (omega, l1) = first_lyapunov(&m, &y)?;
-        Ok(HopfPoint {
-            parameters: m
-                .param_list()
-                .into_iter()
-                .map(|(k, v)| (k.to_string(), v))
-                .collect(),
-            y: y.to_vec(),
-            omega,
-            l1,
-            kind: HopfKind::of(l1),
-        })
+        HopfPoint::at(&m, &y)
     }
 }
 

@@ -130,14 +130,24 @@ impl<'m, M> EquilibriumProblem<'m, M> {
         M: VectorField<N>,
     {
         let m = self.model.with_param(&self.param, x[N])?;
-        let mut y = [0.0; N];
-        for i in 0..N {
-            y[i] = x[i];
-        }
-        if !m.in_domain(&y) {
-            return Err(Error::InvalidState("outside the model's domain".into()));
-        }
+        let y = state_in(&m, x)?;
         Ok((m, y))
+    }
+}
+
+/// The state part (first `N` unknowns) of `x`, checked against the model's domain.
+pub(crate) fn state_in<M: VectorField<N>, const N: usize>(
+    m: &M,
+    x: &DVector<f64>,
+) -> Result<[f64; N], Error> {
+    let mut y = [0.0; N];
+    for i in 0..N {
+        y[i] = x[i];
+    }
+    if m.in_domain(&y) {
+        Ok(y)
+    } else {
+        Err(Error::InvalidState("outside the model's domain".into()))
     }
 }
 
