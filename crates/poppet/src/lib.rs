@@ -22,6 +22,7 @@ pub mod cont;
 pub mod equilibria;
 pub mod error;
 pub mod flow;
+pub mod geometry;
 pub mod model;
 pub mod sim;
 pub mod sweep;

@@ -1,0 +1,120 @@
+//! The basin of complete chatter on the impact section: where a state just before an impact,
+//! `(0, y2 < 0, y3)`, goes.
+//!
+//! During chatter the pressure grows at most at the rate `βq` (the outflow only lowers it), so
+//! it cannot reach the opening pressure δ before `t* = (δ − y3)/(βq)`. The impacts accumulate
+//! (complete chatter, then sticking) before `t*`, or the poppet lifts off with the rest of the
+//! sequence unfinished (incomplete chatter). A state with `y3 >= δ` bounces off at once (no
+//! chatter). The number of impacts until sticking, or until the orbit leaves the seat's
+//! neighbourhood for its first large flight, tells the regions apart that the pre-images of
+//! the grazing set separate.
+
+use crate::model::Valve;
+use crate::sim::{Event, Observer, SimOptions, Simulator};
+use crate::Error;
+use serde::Serialize;
+
+/// Where a state just before an impact goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fate {
+    /// The impacts accumulate and the valve sticks, after `impacts` impacts (summed ones
+    /// included).
+    Complete {
+        /// Impacts before sticking.
+        impacts: u64,
+    },
+    /// The valve lifts off before the impacts accumulate, after `impacts` impacts.
+    Incomplete {
+        /// Impacts before lift-off.
+        impacts: u64,
+    },
+    /// The state is at or above the opening pressure: it bounces off without chatter.
+    NoChatter,
+}
+
+impl Fate {
+    /// `complete`, `incomplete` or `none`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Fate::Complete { .. } => "complete",
+            Fate::Incomplete { .. } => "incomplete",
+            Fate::NoChatter => "none",
+        }
+    }
+
+    /// The impact count (0 for no chatter).
+    pub fn impacts(&self) -> u64 {
+        match *self {
+            Fate::Complete { impacts } | Fate::Incomplete { impacts } => impacts,
+            Fate::NoChatter => 0,
+        }
+    }
+}
+
+struct Watch {
+    impacts: u64,
+    stuck: Option<u64>,
+    lifted: Option<u64>,
+    delta: f64,
+}
+
+impl Observer<3> for Watch {
+    fn event(&mut self, e: &Event<3>) {
+        if self.stuck.is_some() || self.lifted.is_some() {
+            return;
+        }
+        match e {
+            Event::Impact { before, .. } => {
+                if before[2] >= self.delta {
+                    // An impact above the opening pressure: the sequence is over.
+                    self.lifted = Some(self.impacts);
+                } else {
+                    self.impacts += 1;
+                }
+            }
+            Event::Chatter { impacts, .. } => self.impacts += impacts,
+            Event::Stick { .. } => self.stuck = Some(self.impacts),
+            Event::Maximum { y, .. } if y[2] >= self.delta => self.lifted = Some(self.impacts),
+            Event::Graze { .. } | Event::Release { .. } => self.lifted = Some(self.impacts),
+            _ => {}
+        }
+    }
+}
+
+/// The fate of the state `(0, y2, y3)` just before an impact (`y2 < 0`), with tolerance `tol`.
+pub fn fate(valve: &Valve, y2: f64, y3: f64, tol: f64) -> Result<Fate, Error> {
+    let p = valve.p;
+    if !(y2 < 0.0 && y3 > 0.0 && y2.is_finite() && y3.is_finite()) {
+        return Err(Error::InvalidState(format!(
+            "({y2}, {y3}) is not a state just before an impact"
+        )));
+    }
+    if y3 >= p.delta {
+        return Ok(Fate::NoChatter);
+    }
+    let mut o = SimOptions::default();
+    o.stepper.rtol = tol;
+    o.stepper.atol = tol;
+    o.max_events = 1_000_000;
+    let sim = Simulator::new(valve, o)?;
+    let t_star = if p.q > 0.0 {
+        (p.delta - y3) / (p.beta * p.q)
+    } else {
+        f64::INFINITY
+    };
+    // Long enough to see the lift-off after t*, bounded for q -> 0.
+    let t_end = (2.0 * t_star + 1.0).min(1e4);
+    let mut w = Watch {
+        impacts: 0,
+        stuck: None,
+        lifted: None,
+        delta: p.delta,
+    };
+    sim.run(0.0, [0.0, y2, y3], t_end, &mut w)?;
+    Ok(match (w.stuck, w.lifted) {
+        (Some(n), _) => Fate::Complete { impacts: n },
+        (None, Some(n)) => Fate::Incomplete { impacts: n },
+        (None, None) => Fate::Incomplete { impacts: w.impacts },
+    })
+}

@@ -1,0 +1,175 @@
+//! Chatter geometry: pre-images of the grazing set checked by forward integration and against a
+//! local analytic approximation near the grazing set; basin classes against closed forms.
+
+use poppet::flow::{Dop853, StepperOptions};
+use poppet::geometry::basins::{fate, Fate};
+use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings};
+use poppet::model::{Valve, ValveParams, VectorField};
+use poppet::sim::contact::bracketed_root;
+use poppet::sim::{Event, Recorder, SimOptions, Simulator};
+
+fn valve() -> Valve {
+    Valve::new(ValveParams {
+        q: 0.1,
+        delta: 10.0,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+fn settings() -> PreimageSettings {
+    PreimageSettings {
+        samples: 60,
+        gap: 0.05,
+        ..PreimageSettings::for_delta(10.0)
+    }
+}
+
+/// The local minima of y1 on the free flight from a post-impact state `y`, up to the first
+/// crossing of the seat or time `t_max`: the state at each.
+fn minima(v: &Valve, y: [f64; 3], t_max: f64) -> Vec<[f64; 3]> {
+    let f = |z: &[f64; 3]| Some(v.rhs(z));
+    let opts = StepperOptions {
+        rtol: 1e-12,
+        atol: 1e-12,
+        max_step: 0.01,
+        ..StepperOptions::default()
+    };
+    let mut st: Dop853<[f64; 3]> = Dop853::new(opts);
+    let (mut t, mut z, mut fz) = (0.0, y, v.rhs(&y));
+    let mut h = 1e-4;
+    let mut out = Vec::new();
+    while t < t_max {
+        let s = st.advance(&f, t, &z, &fz, h, t_max).unwrap();
+        if s.y1[0] < -1e-9 {
+            break; // a real contact with the seat
+        }
+        if s.y0[1] < 0.0 && s.y1[1] >= 0.0 {
+            let d = st.dense(&f, &s).unwrap();
+            let th = bracketed_root(0.0, 1.0, |th| {
+                let (val, der) = d.component(1, th);
+                (val, der * d.h)
+            });
+            out.push(d.eval(th));
+        }
+        (t, z, fz, h) = (s.t1(), s.y1, s.f1, s.h_next);
+    }
+    out
+}
+
+#[test]
+fn preimages_reach_the_grazing_set_after_exactly_k_impacts() {
+    let v = valve();
+    let pts = preimages(&v, &settings()).unwrap();
+    let mut checked = 0;
+    for k in 1..=5 {
+        let ks: Vec<&PreimagePoint> = pts.iter().filter(|p| p.k == k).collect();
+        assert!(!ks.is_empty(), "no pre-image of order {k}");
+        for p in ks.iter().step_by((ks.len() / 6).max(1)) {
+            // Forward: the impact at t = 0 is the first of k; after the k-th impact the next
+            // flight touches the seat tangentially at y3 = g.
+            let mut rec = Recorder::default();
+            let mut o = SimOptions::default();
+            o.stepper.rtol = 1e-12;
+            o.stepper.atol = 1e-12;
+            o.max_events = 100;
+            o.maxima = false;
+            let sim = Simulator::new(&v, o).unwrap();
+            // Run long enough for k impacts (the backward run took at most t_max).
+            sim.run(0.0, p.y, 200.0, &mut rec).unwrap();
+            let impacts: Vec<[f64; 3]> = rec
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Impact { after, .. } => Some(*after),
+                    _ => None,
+                })
+                .collect();
+            assert!(
+                impacts.len() >= k,
+                "k = {k}, g = {}: only {} impacts",
+                p.g,
+                impacts.len()
+            );
+            // The flight after the k-th impact touches the seat tangentially at y3 = g, before
+            // crossing it anywhere.
+            let ms = minima(&v, impacts[k - 1], 50.0);
+            let scale = 1.0 + p.g;
+            let touch = ms
+                .iter()
+                .find(|m| m[0].abs() < 1e-7)
+                .unwrap_or_else(|| panic!("k = {k}, g = {}: no tangency, minima {ms:?}", p.g));
+            assert!(
+                (touch[2] - p.g).abs() < 1e-6 * scale,
+                "k = {k}: grazes at y3 = {} instead of {}",
+                touch[2],
+                p.g
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20);
+}
+
+#[test]
+fn first_preimage_near_the_grazing_set_matches_the_local_expansion() {
+    // Near G (y3 = δ + a, a small) the backward acceleration is a − βq s (pressure falling at
+    // rate βq backwards): the backward flight lasts s = 3a/(βq) and meets the seat with speed
+    // 3a²/(2βq) at y3 = δ − 2a. Before the impact the velocity is that divided by −r:
+    // (y2, y3) ≈ (−3a²/(2 r β q), δ − 2a), with relative corrections of order a.
+    let v = valve();
+    let p = v.p;
+    let s = PreimageSettings {
+        k_max: 1,
+        y3_max: p.delta + 0.05,
+        samples: 40,
+        ..settings()
+    };
+    let pts = preimages(&v, &s).unwrap();
+    let mut n = 0;
+    for pt in pts.iter().filter(|pt| pt.g - p.delta > 2e-3) {
+        let a = pt.g - p.delta;
+        let y2 = -3.0 * a * a / (2.0 * p.r * p.beta * p.q);
+        let y3 = p.delta - 2.0 * a;
+        assert!(
+            (pt.y[1] / y2 - 1.0).abs() < 30.0 * a,
+            "a = {a}: y2 = {} vs {y2}",
+            pt.y[1]
+        );
+        assert!(
+            (p.delta - pt.y[2]) / (2.0 * a) - 1.0 < 30.0 * a
+                && (p.delta - pt.y[2]) / (2.0 * a) - 1.0 > -30.0 * a,
+            "a = {a}: y3 = {} vs {y3}",
+            pt.y[2]
+        );
+        n += 1;
+    }
+    assert!(n > 10);
+}
+
+#[test]
+fn basin_classes_have_their_defining_properties() {
+    let v = valve();
+    // Above the opening pressure: no chatter.
+    assert_eq!(fate(&v, -0.5, 10.5, 1e-10).unwrap(), Fate::NoChatter);
+    // A slow impact far below the opening pressure: the impacts accumulate (complete), with a
+    // finite count, long before the pressure can reach δ.
+    match fate(&v, -0.01, 5.0, 1e-10).unwrap() {
+        Fate::Complete { impacts } => assert!(impacts > 10),
+        f => panic!("{f:?}"),
+    }
+    // A state on the first pre-image (it grazes G after this one impact): incomplete, 1 impact.
+    let pts = preimages(
+        &v,
+        &PreimageSettings {
+            k_max: 1,
+            ..settings()
+        },
+    )
+    .unwrap();
+    let mid = pts[pts.len() / 2];
+    let nudge = |f: f64| fate(&v, mid.y[1] * f, mid.y[2], 1e-11).unwrap();
+    // Just faster than the pre-image: the flight after the impact clears G and lifts off.
+    assert_eq!(nudge(1.01), Fate::Incomplete { impacts: 1 });
+    assert!(fate(&v, 0.1, 5.0, 1e-10).is_err());
+}
