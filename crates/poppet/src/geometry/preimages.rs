@@ -85,7 +85,7 @@ pub fn preimages(valve: &Valve, s: &PreimageSettings) -> Result<Vec<PreimagePoin
     if !(s.y3_max.is_finite() && s.y3_max > delta) {
         return Err(Error::setting("y3_max", s.y3_max, "must exceed δ"));
     }
-    if s.k_max == 0 || s.samples < 2 || !(s.gap > 0.0) {
+    if s.k_max == 0 || s.samples < 2 || s.gap.is_nan() || s.gap <= 0.0 {
         return Err(Error::setting(
             "k_max",
             s.k_max as f64,
