@@ -5,6 +5,7 @@ mod bench;
 mod equilibrium;
 mod error;
 mod figures;
+mod geometry;
 mod hopf;
 mod map;
 mod output;
@@ -39,6 +40,10 @@ enum Command {
     Map(map::MapArgs),
     /// Merge the shard folders of one map study.
     Merge(map::MergeArgs),
+    /// Pre-images of the grazing set on the impact section.
+    Preimages(geometry::PreimageArgs),
+    /// Basins of complete chatter on the impact section, with the pre-images over them.
+    Basins(geometry::BasinArgs),
     /// Measure speed on the reference cases (events/s, wall time).
     Bench(bench::BenchArgs),
 }
@@ -53,6 +58,8 @@ fn main() {
         Command::Sweep(a) => sweep::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Merge(a) => map::merge(&a),
+        Command::Preimages(a) => geometry::run_preimages(&a),
+        Command::Basins(a) => geometry::run_basins(&a),
         Command::Bench(a) => bench::run(&a),
     };
     if let Err(e) = result {

@@ -496,3 +496,97 @@ fn sweep_writes_classes_samples_and_figure() {
         assert!(o.join(f).exists(), "{f}");
     }
 }
+
+#[test]
+fn preimages_and_basins_write_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("p");
+    let out = poppet(&[
+        "preimages",
+        "--q",
+        "0.1",
+        "--delta",
+        "10",
+        "--k",
+        "3",
+        "--samples",
+        "40",
+        "--out",
+        p.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["points_per_k"]["3"].as_u64().unwrap() > 0);
+    let csv = std::fs::read_to_string(p.join("preimages.csv")).unwrap();
+    assert!(csv.starts_with("k,branch,y1,y2,y3"));
+    assert!(p.join("preimages.png").exists() && p.join("preimages.svg").exists());
+    let b = dir.path().join("b");
+    let out = poppet(&[
+        "basins",
+        "--q",
+        "0.1",
+        "--delta",
+        "10",
+        "--y2",
+        "-0.6:-0.01:30",
+        "--y3",
+        "7:10:30",
+        "--preimages",
+        "2",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let counts = v["counts"].as_object().unwrap();
+    assert!(
+        counts.contains_key("complete") && counts.contains_key("incomplete"),
+        "{counts:?}"
+    );
+    assert_eq!(
+        counts.values().map(|c| c.as_u64().unwrap()).sum::<u64>(),
+        900
+    );
+    for f in [
+        "basins.csv",
+        "preimages.csv",
+        "summary.json",
+        "basins.png",
+        "basins.svg",
+    ] {
+        assert!(b.join(f).exists(), "{f}");
+    }
+    fails_cleanly(
+        &[
+            "preimages",
+            "--section",
+            "y2=0",
+            "--out",
+            p.to_str().unwrap(),
+        ],
+        "only the impact section",
+    );
+    fails_cleanly(
+        &["preimages", "--k", "0", "--out", p.to_str().unwrap()],
+        "--k",
+    );
+    fails_cleanly(
+        &["preimages", "--r", "0", "--out", p.to_str().unwrap()],
+        "cannot be reversed",
+    );
+    fails_cleanly(
+        &["basins", "--y2", "0.1:0.5:4", "--out", b.to_str().unwrap()],
+        "negative",
+    );
+}

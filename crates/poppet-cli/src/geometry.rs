@@ -1,0 +1,245 @@
+//! `poppet preimages` and `poppet basins`: the chatter geometry on the impact section, as CSV,
+//! JSON and figures (with the pre-image curves over the basins).
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{prepare_dir, write_atomic, Table};
+use crate::progress;
+use crate::valve_args::ValveArgs;
+use clap::Args;
+use poppet::geometry::basins::fate;
+use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings};
+use poppet::model::{Parameters, Valve};
+use poppet::sweep::Axis;
+use rayon::prelude::*;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Flags of `poppet preimages`.
+#[derive(Args, Debug, Clone)]
+pub struct PreimageArgs {
+    /// Valve parameters.
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Highest pre-image order k.
+    #[arg(long, default_value_t = 5)]
+    pub k: usize,
+    /// Section: `impact` (states just before an impact, coordinates (y2, y3)).
+    #[arg(long, default_value = "impact")]
+    pub section: String,
+    /// Upper end of the grazing set parametrisation (default 1.5 δ).
+    #[arg(long)]
+    pub y3_max: Option<f64>,
+    /// Initial number of points on the grazing set (refined adaptively).
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
+    /// Output folder (preimages.csv, summary.json, preimages.png/svg).
+    #[arg(long, default_value = "out/preimages")]
+    pub out: PathBuf,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `poppet basins`.
+#[derive(Args, Debug, Clone)]
+pub struct BasinArgs {
+    /// Valve parameters.
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Velocity just before impact, axis A:B:N (negative values).
+    #[arg(long, default_value = "-1:-0.005:200", allow_hyphen_values = true)]
+    pub y2: String,
+    /// Pressure at impact, axis A:B:N (default 0.5 δ to δ).
+    #[arg(long, allow_hyphen_values = true)]
+    pub y3: Option<String>,
+    /// Overlay the pre-images up to this order (0: none).
+    #[arg(long, default_value_t = 5)]
+    pub preimages: usize,
+    /// Integration tolerance.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Output folder (basins.csv, summary.json, basins.png/svg, preimages.csv).
+    #[arg(long, default_value = "out/basins")]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn compute_preimages(
+    valve: &Valve,
+    k: usize,
+    y3_max: Option<f64>,
+    samples: usize,
+) -> CliResult<Vec<PreimagePoint>> {
+    if k == 0 || k > 12 {
+        return Err(CliError(format!("--k {k}: choose an order from 1 to 12")));
+    }
+    let s = PreimageSettings {
+        k_max: k,
+        y3_max: y3_max.unwrap_or(1.5 * valve.p.delta),
+        samples,
+        ..PreimageSettings::for_delta(valve.p.delta)
+    };
+    Ok(preimages(valve, &s)?)
+}
+
+fn write_preimages(path: &std::path::Path, pts: &[PreimagePoint]) -> CliResult<()> {
+    let mut t = Table::create(path, &["k", "branch", "y1", "y2", "y3", "g_y3"])?;
+    for p in pts {
+        t.row([
+            p.k.to_string(),
+            p.branch.to_string(),
+            p.y[0].to_string(),
+            p.y[1].to_string(),
+            p.y[2].to_string(),
+            p.g.to_string(),
+        ])?;
+    }
+    t.finish()
+}
+
+fn per_k(pts: &[PreimagePoint]) -> BTreeMap<usize, usize> {
+    let mut m = BTreeMap::new();
+    for p in pts {
+        *m.entry(p.k).or_insert(0) += 1;
+    }
+    m
+}
+
+/// Runs `poppet preimages`.
+pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
+    if a.section != "impact" {
+        return Err(CliError(format!(
+            "--section {}: only the impact section (states just before an impact) is implemented",
+            a.section
+        )));
+    }
+    let valve = a.valve.valve()?;
+    prepare_dir(&a.out)?;
+    let clock = std::time::Instant::now();
+    let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples)?;
+    let wall = clock.elapsed().as_secs_f64();
+    write_preimages(&a.out.join("preimages.csv"), &pts)?;
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
+        "section": "impact", "k": a.k, "points_per_k": per_k(&pts), "wall_s": wall,
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        figures::geometry(&a.out, "preimages", &valve, None, &pts)?;
+    }
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{} pre-image points (k <= {}) in {wall:.2} s, written to {}",
+            pts.len(),
+            a.k,
+            a.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// One basin cell: (i, j, y2, y3, fate name, impacts).
+pub type BasinCell = (usize, usize, f64, f64, &'static str, u64);
+
+/// Runs `poppet basins`.
+pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    let d = valve.p.delta;
+    let ax = Axis::parse("y2", &a.y2)?;
+    let ay = Axis::parse(
+        "y3",
+        &a.y3.clone().unwrap_or(format!("{}:{}:200", 0.5 * d, d)),
+    )?;
+    if ax.from.max(ax.to) >= 0.0 {
+        return Err(CliError(
+            "--y2: velocities just before an impact must be negative".into(),
+        ));
+    }
+    if ay.from.min(ay.to) <= 0.0 {
+        return Err(CliError("--y3: pressures must be positive".into()));
+    }
+    if !(a.tol > 0.0 && a.tol < 1.0) {
+        return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
+    }
+    prepare_dir(&a.out)?;
+    let n = ax.n * ay.n;
+    let pb = progress::bar(n as u64, "basins", a.quiet);
+    let clock = std::time::Instant::now();
+    let cells: Vec<CliResult<BasinCell>> = (0..n)
+        .into_par_iter()
+        .map(|idx| {
+            let (i, j) = (idx / ay.n, idx % ay.n);
+            let (y2, y3) = (ax.value(i), ay.value(j));
+            let f = fate(&valve, y2, y3, a.tol)?;
+            pb.inc(1);
+            Ok((i, j, y2, y3, f.name(), f.impacts()))
+        })
+        .collect();
+    pb.finish_and_clear();
+    let cells: Vec<BasinCell> = cells.into_iter().collect::<CliResult<_>>()?;
+    let basin_wall = clock.elapsed().as_secs_f64();
+    let mut t = Table::create(&a.out.join("basins.csv"), &["y2", "y3", "fate", "impacts"])?;
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for c in &cells {
+        t.row([
+            c.2.to_string(),
+            c.3.to_string(),
+            c.4.to_string(),
+            c.5.to_string(),
+        ])?;
+        *counts.entry(c.4).or_insert(0) += 1;
+    }
+    t.finish()?;
+    let clock = std::time::Instant::now();
+    let pts = if a.preimages > 0 {
+        compute_preimages(&valve, a.preimages, None, 200)?
+    } else {
+        Vec::new()
+    };
+    let pre_wall = clock.elapsed().as_secs_f64();
+    if !pts.is_empty() {
+        write_preimages(&a.out.join("preimages.csv"), &pts)?;
+    }
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
+        "y2": ax, "y3": ay, "tol": a.tol, "counts": counts,
+        "points_per_k": per_k(&pts), "basins_wall_s": basin_wall, "preimages_wall_s": pre_wall,
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        figures::geometry(&a.out, "basins", &valve, Some((&ax, &ay, &cells)), &pts)?;
+    }
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{n} basin cells in {basin_wall:.2} s and {} pre-image points in {pre_wall:.2} s, written to {}",
+            pts.len(),
+            a.out.display()
+        );
+    }
+    Ok(())
+}
