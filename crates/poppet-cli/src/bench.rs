@@ -16,7 +16,7 @@ pub struct BenchArgs {
     /// Print one JSON line per case instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Run only this case (a, b, c or d).
+    /// Run only this case (a, b, c, d or e).
     #[arg(long)]
     pub case: Option<String>,
 }
@@ -131,6 +131,49 @@ fn w2_case(a: &BenchArgs) -> CliResult<()> {
     Ok(())
 }
 
+/// Case (e): chatter geometry at q = 0.1, δ = 10: pre-images up to k = 5 and a 400 × 400 basin
+/// grid on the impact section, in parallel.
+fn geometry_case(a: &BenchArgs) -> CliResult<()> {
+    use poppet::geometry::basins::fate;
+    use poppet::geometry::preimages::{preimages, PreimageSettings};
+    use rayon::prelude::*;
+    let v = Valve::new(ValveParams {
+        q: 0.1,
+        delta: 10.0,
+        ..ValveParams::default()
+    })?;
+    let clock = Instant::now();
+    let pts = preimages(&v, &PreimageSettings::for_delta(10.0))?;
+    let pre = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let n = 400;
+    let fates: Result<Vec<_>, poppet::Error> = (0..n * n)
+        .into_par_iter()
+        .map(|idx| {
+            let (i, j) = (idx / n, idx % n);
+            let y2 = -0.7 + (0.7 - 0.002) * i as f64 / (n - 1) as f64;
+            let y3 = 7.0 + 3.0 * j as f64 / (n - 1) as f64;
+            fate(&v, y2, y3, 1e-10)
+        })
+        .collect();
+    fates?;
+    let basins = clock.elapsed().as_secs_f64();
+    if a.json {
+        println!(
+            "{}",
+            json!({"case": "e", "what": "pre-images k <= 5 and 400 x 400 basins", "preimages_s": pre, "basins_s": basins, "wall_s": pre + basins, "preimage_points": pts.len()})
+        );
+    } else {
+        println!(
+            "{:<4} {:<28} {:>10.3} s ({pre:.2} s pre-images, {basins:.2} s basins)",
+            "e",
+            "chatter geometry",
+            pre + basins
+        );
+    }
+    Ok(())
+}
+
 /// Runs the benchmark cases.
 pub fn run(a: &BenchArgs) -> CliResult<()> {
     if !a.json {
@@ -197,6 +240,9 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     }
     if a.case.as_deref().is_none_or(|n| n == "d") {
         w2_case(a)?;
+    }
+    if a.case.as_deref().is_none_or(|n| n == "e") {
+        geometry_case(a)?;
     }
     Ok(())
 }

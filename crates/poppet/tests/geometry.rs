@@ -173,3 +173,75 @@ fn basin_classes_have_their_defining_properties() {
     assert_eq!(nudge(1.01), Fate::Incomplete { impacts: 1 });
     assert!(fate(&v, 0.1, 5.0, 1e-10).is_err());
 }
+
+#[test]
+fn preimage_curves_lie_on_the_boundaries_between_basin_classes() {
+    // Classify a grid of the impact section by (fate, impacts) and measure the fraction of
+    // boundary cells between incomplete-chatter regions (fewer than 5 impacts on one side)
+    // that lie within one cell of a pre-image of order <= 5.
+    let v = valve();
+    let (nx, ny) = (90, 90);
+    let (x0, x1, y0, y1) = (-0.7, -0.002, 7.0, 10.0);
+    let xs: Vec<f64> = (0..nx)
+        .map(|i| x0 + (x1 - x0) * i as f64 / (nx - 1) as f64)
+        .collect();
+    let ys: Vec<f64> = (0..ny)
+        .map(|j| y0 + (y1 - y0) * j as f64 / (ny - 1) as f64)
+        .collect();
+    let label: Vec<Vec<Fate>> = xs
+        .iter()
+        .map(|x| {
+            ys.iter()
+                .map(|y| fate(&v, *x, *y, 1e-10).unwrap())
+                .collect()
+        })
+        .collect();
+    let pts = preimages(
+        &v,
+        &PreimageSettings {
+            gap: 0.02,
+            ..settings()
+        },
+    )
+    .unwrap();
+    let (dx, dy) = ((x1 - x0) / (nx - 1) as f64, (y1 - y0) / (ny - 1) as f64);
+    let mut near = std::collections::HashSet::new();
+    for p in &pts {
+        let (i, j) = (
+            ((p.y[1] - x0) / dx).round() as i64,
+            ((p.y[2] - y0) / dy).round() as i64,
+        );
+        for a in -1..=1 {
+            for b in -1..=1 {
+                near.insert((i + a, j + b));
+            }
+        }
+    }
+    let (mut total, mut hit) = (0, 0);
+    for i in 0..nx - 1 {
+        for j in 0..ny - 1 {
+            for (a, b) in [(i + 1, j), (i, j + 1)] {
+                let (l1, l2) = (label[i][j], label[a][b]);
+                if let (Fate::Incomplete { impacts: n1 }, Fate::Incomplete { impacts: n2 }) =
+                    (l1, l2)
+                {
+                    if n1 != n2 && n1.min(n2) < 5 {
+                        total += 1;
+                        if near.contains(&(i as i64, j as i64))
+                            || near.contains(&(a as i64, b as i64))
+                        {
+                            hit += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let fraction = hit as f64 / total as f64;
+    eprintln!("{hit} of {total} boundary cells ({fraction:.3}) within one cell of a pre-image");
+    assert!(total > 50, "too few boundary cells: {total}");
+    assert!(
+        fraction > 0.8,
+        "only {hit} of {total} boundary cells ({fraction:.2}) lie on a pre-image"
+    );
+}

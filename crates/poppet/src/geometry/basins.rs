@@ -5,9 +5,10 @@
 //! it cannot reach the opening pressure δ before `t* = (δ − y3)/(βq)`. The impacts accumulate
 //! (complete chatter, then sticking) before `t*`, or the poppet lifts off with the rest of the
 //! sequence unfinished (incomplete chatter). A state with `y3 >= δ` bounces off at once (no
-//! chatter). The number of impacts until sticking, or until the orbit leaves the seat's
-//! neighbourhood for its first large flight, tells the regions apart that the pre-images of
-//! the grazing set separate.
+//! chatter). For incomplete chatter the impacts are counted, those above δ included, until the
+//! first maximum of the pressure after it has passed δ: every grazing contact with
+//! `G = {y1 = 0, y2 = 0, y3 > δ}` happens while the pressure still rises above δ, so this count
+//! changes by one across each pre-image of the grazing set.
 
 use crate::model::Valve;
 use crate::sim::{Event, Observer, SimOptions, Simulator};
@@ -55,30 +56,35 @@ impl Fate {
 struct Watch {
     impacts: u64,
     stuck: Option<u64>,
-    lifted: Option<u64>,
+    ended: Option<u64>,
     delta: f64,
+    above: bool,
+    last_y3: f64,
 }
 
 impl Observer<3> for Watch {
     fn event(&mut self, e: &Event<3>) {
-        if self.stuck.is_some() || self.lifted.is_some() {
+        if self.stuck.is_some() || self.ended.is_some() {
             return;
         }
         match e {
-            Event::Impact { before, .. } => {
-                if before[2] >= self.delta {
-                    // An impact above the opening pressure: the sequence is over.
-                    self.lifted = Some(self.impacts);
-                } else {
-                    self.impacts += 1;
-                }
-            }
+            Event::Impact { .. } => self.impacts += 1,
             Event::Chatter { impacts, .. } => self.impacts += impacts,
             Event::Stick { .. } => self.stuck = Some(self.impacts),
-            Event::Maximum { y, .. } if y[2] >= self.delta => self.lifted = Some(self.impacts),
-            Event::Graze { .. } | Event::Release { .. } => self.lifted = Some(self.impacts),
             _ => {}
         }
+    }
+
+    fn sample(&mut self, _t: f64, y: &[f64; 3]) {
+        if self.stuck.is_some() || self.ended.is_some() {
+            return;
+        }
+        // The first pressure maximum after the pressure has passed δ ends the sequence.
+        if self.above && y[2] < self.last_y3 {
+            self.ended = Some(self.impacts);
+        }
+        self.above |= y[2] > self.delta;
+        self.last_y3 = y[2];
     }
 }
 
@@ -97,22 +103,28 @@ pub fn fate(valve: &Valve, y2: f64, y3: f64, tol: f64) -> Result<Fate, Error> {
     o.stepper.rtol = tol;
     o.stepper.atol = tol;
     o.max_events = 1_000_000;
+    o.maxima = false;
+    // Steps of at most 0.01 so the pressure maximum is seen to that resolution.
+    o.sampling = crate::sim::Sampling::Steps;
+    o.stepper.max_step = 0.01;
     let sim = Simulator::new(valve, o)?;
     let t_star = if p.q > 0.0 {
         (p.delta - y3) / (p.beta * p.q)
     } else {
         f64::INFINITY
     };
-    // Long enough to see the lift-off after t*, bounded for q -> 0.
-    let t_end = (2.0 * t_star + 1.0).min(1e4);
+    // Long enough to pass the pressure maximum after t*, bounded for q -> 0.
+    let t_end = (2.0 * t_star + 10.0).min(1e4);
     let mut w = Watch {
         impacts: 0,
         stuck: None,
-        lifted: None,
+        ended: None,
         delta: p.delta,
+        above: false,
+        last_y3: y3,
     };
     sim.run(0.0, [0.0, y2, y3], t_end, &mut w)?;
-    Ok(match (w.stuck, w.lifted) {
+    Ok(match (w.stuck, w.ended) {
         (Some(n), _) => Fate::Complete { impacts: n },
         (None, Some(n)) => Fate::Incomplete { impacts: n },
         (None, None) => Fate::Incomplete { impacts: w.impacts },
