@@ -633,7 +633,10 @@ fn draw_geometry<DB: DrawingBackend>(
         &[crate::geometry::BasinCell],
     )>,
     pts: &[poppet::geometry::preimages::PreimagePoint],
+    lift_section: bool,
 ) -> CliResult<()> {
+    // The section's free coordinate: y2 just before impact, or y1 on y2 = 0.
+    let c = if lift_section { 0 } else { 1 };
     root.fill(&WHITE).map_err(fig_err)?;
     let (x0, x1, y0, y1) = match basins {
         Some((ax, ay, _)) => (
@@ -643,7 +646,7 @@ fn draw_geometry<DB: DrawingBackend>(
             ay.from.max(ay.to),
         ),
         None => {
-            let (a, b) = range(pts.iter().map(|p| p.y[1]).chain([0.0]));
+            let (a, b) = range(pts.iter().map(|p| p.y[c]).chain([0.0]));
             let (c, d) = range(pts.iter().map(|p| p.y[2]));
             (a, b, c, d)
         }
@@ -658,8 +661,12 @@ fn draw_geometry<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("y2 just before impact")
-        .y_desc("y3 at impact")
+        .x_desc(if lift_section {
+            "y1 at a maximum (y2 = 0)"
+        } else {
+            "y2 just before impact"
+        })
+        .y_desc(if lift_section { "y3" } else { "y3 at impact" })
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(fig_err)?;
@@ -720,7 +727,7 @@ fn draw_geometry<DB: DrawingBackend>(
             let line: Vec<(f64, f64)> = pts
                 .iter()
                 .filter(|p| p.k == k && p.branch == b)
-                .map(|p| (p.y[1], p.y[2]))
+                .map(|p| (p.y[c], p.y[2]))
                 .filter(|(x, y)| *x >= x0 && *x <= x1 && *y >= y0 && *y <= y1)
                 .collect();
             if line.len() < 2 {
@@ -760,12 +767,20 @@ pub fn geometry(
         &[crate::geometry::BasinCell],
     )>,
     pts: &[poppet::geometry::preimages::PreimagePoint],
+    lift_section: bool,
 ) -> CliResult<()> {
     register_font();
     let p = valve.p;
     let title = format!(
-        "chatter geometry on the impact section (q = {}, δ = {}, r = {})",
-        p.q, p.delta, p.r
+        "chatter geometry on the section {} (q = {}, δ = {}, r = {})",
+        if lift_section {
+            "y2 = 0"
+        } else {
+            "just before impact"
+        },
+        p.q,
+        p.delta,
+        p.r
     );
     let png = dir.join(format!("{name}.png"));
     draw_geometry(
@@ -773,6 +788,7 @@ pub fn geometry(
         &title,
         basins,
         pts,
+        lift_section,
     )?;
     let svg = dir.join(format!("{name}.svg"));
     draw_geometry(
@@ -780,6 +796,7 @@ pub fn geometry(
         &title,
         basins,
         pts,
+        lift_section,
     )?;
     Ok(())
 }

@@ -8,7 +8,7 @@ use crate::progress;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::geometry::basins::fate;
-use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings};
+use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
 use poppet::model::{Parameters, Valve};
 use poppet::sweep::Axis;
 use rayon::prelude::*;
@@ -25,7 +25,8 @@ pub struct PreimageArgs {
     /// Highest pre-image order k.
     #[arg(long, default_value_t = 5)]
     pub k: usize,
-    /// Section: `impact` (states just before an impact, coordinates (y2, y3)).
+    /// Section: `impact` (states just before an impact, coordinates (y2, y3)) or `y2=0`
+    /// (maxima of the lift, coordinates (y1, y3)).
     #[arg(long, default_value = "impact")]
     pub section: String,
     /// Upper end of the grazing set parametrisation (default 1.5 δ).
@@ -82,6 +83,7 @@ fn compute_preimages(
     k: usize,
     y3_max: Option<f64>,
     samples: usize,
+    section: Section,
 ) -> CliResult<Vec<PreimagePoint>> {
     if k == 0 || k > 12 {
         return Err(CliError(format!("--k {k}: choose an order from 1 to 12")));
@@ -90,13 +92,14 @@ fn compute_preimages(
         k_max: k,
         y3_max: y3_max.unwrap_or(1.5 * valve.p.delta),
         samples,
+        section,
         ..PreimageSettings::for_delta(valve.p.delta)
     };
     Ok(preimages(valve, &s)?)
 }
 
 fn write_preimages(path: &std::path::Path, pts: &[PreimagePoint]) -> CliResult<()> {
-    let mut t = Table::create(path, &["k", "branch", "y1", "y2", "y3", "g_y3"])?;
+    let mut t = Table::create(path, &["k", "branch", "y1", "y2", "y3"])?;
     for p in pts {
         t.row([
             p.k.to_string(),
@@ -104,7 +107,6 @@ fn write_preimages(path: &std::path::Path, pts: &[PreimagePoint]) -> CliResult<(
             p.y[0].to_string(),
             p.y[1].to_string(),
             p.y[2].to_string(),
-            p.g.to_string(),
         ])?;
     }
     t.finish()
@@ -120,29 +122,39 @@ fn per_k(pts: &[PreimagePoint]) -> BTreeMap<usize, usize> {
 
 /// Runs `poppet preimages`.
 pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
-    if a.section != "impact" {
-        return Err(CliError(format!(
-            "--section {}: only the impact section (states just before an impact) is implemented",
-            a.section
-        )));
-    }
+    let section = match a.section.as_str() {
+        "impact" => Section::Impact,
+        "y2=0" => Section::VelocityZero,
+        other => {
+            return Err(CliError(format!(
+                "--section {other}: choose impact (states just before an impact) or y2=0"
+            )))
+        }
+    };
     let valve = a.valve.valve()?;
     prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
-    let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples)?;
+    let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples, section)?;
     let wall = clock.elapsed().as_secs_f64();
     write_preimages(&a.out.join("preimages.csv"), &pts)?;
     let summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
-        "section": "impact", "k": a.k, "points_per_k": per_k(&pts), "wall_s": wall,
+        "section": a.section, "k": a.k, "points_per_k": per_k(&pts), "wall_s": wall,
     });
     write_atomic(
         &a.out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
     if !a.no_figures {
-        figures::geometry(&a.out, "preimages", &valve, None, &pts)?;
+        figures::geometry(
+            &a.out,
+            "preimages",
+            &valve,
+            None,
+            &pts,
+            section == Section::VelocityZero,
+        )?;
     }
     if a.json {
         println!("{summary}");
@@ -211,7 +223,7 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
     t.finish()?;
     let clock = std::time::Instant::now();
     let pts = if a.preimages > 0 {
-        compute_preimages(&valve, a.preimages, None, 200)?
+        compute_preimages(&valve, a.preimages, None, 200, Section::Impact)?
     } else {
         Vec::new()
     };
@@ -230,7 +242,14 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
     if !a.no_figures {
-        figures::geometry(&a.out, "basins", &valve, Some((&ax, &ay, &cells)), &pts)?;
+        figures::geometry(
+            &a.out,
+            "basins",
+            &valve,
+            Some((&ax, &ay, &cells)),
+            &pts,
+            false,
+        )?;
     }
     if a.json {
         println!("{summary}");

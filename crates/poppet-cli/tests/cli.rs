@@ -523,7 +523,7 @@ fn preimages_and_basins_write_their_files() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["points_per_k"]["3"].as_u64().unwrap() > 0);
     let csv = std::fs::read_to_string(p.join("preimages.csv")).unwrap();
-    assert!(csv.starts_with("k,branch,y1,y2,y3"));
+    assert!(csv.starts_with("k,branch,y1,y2,y3\n"));
     assert!(p.join("preimages.png").exists() && p.join("preimages.svg").exists());
     let b = dir.path().join("b");
     let out = poppet(&[
@@ -571,11 +571,11 @@ fn preimages_and_basins_write_their_files() {
         &[
             "preimages",
             "--section",
-            "y2=0",
+            "y3=1",
             "--out",
             p.to_str().unwrap(),
         ],
-        "only the impact section",
+        "choose impact",
     );
     fails_cleanly(
         &["preimages", "--k", "0", "--out", p.to_str().unwrap()],

@@ -3,7 +3,7 @@
 
 use poppet::flow::{Dop853, StepperOptions};
 use poppet::geometry::basins::{fate, Fate};
-use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings};
+use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
 use poppet::model::{Valve, ValveParams, VectorField};
 use poppet::sim::contact::bracketed_root;
 use poppet::sim::{Event, Recorder, SimOptions, Simulator};
@@ -244,4 +244,50 @@ fn preimage_curves_lie_on_the_boundaries_between_basin_classes() {
         fraction > 0.8,
         "only {hit} of {total} boundary cells ({fraction:.2}) lie on a pre-image"
     );
+}
+
+#[test]
+fn preimages_on_the_plane_y2_zero_reach_the_grazing_set_after_k_impacts() {
+    let v = valve();
+    let s = PreimageSettings {
+        k_max: 3,
+        section: Section::VelocityZero,
+        ..settings()
+    };
+    let pts = preimages(&v, &s).unwrap();
+    let mut checked = 0;
+    for k in 1..=3 {
+        let ks: Vec<&PreimagePoint> = pts.iter().filter(|p| p.k == k).collect();
+        assert!(!ks.is_empty());
+        for p in ks.iter().step_by((ks.len() / 5).max(1)) {
+            assert!(p.y[0] > 0.0 && p.y[1] == 0.0);
+            let mut rec = Recorder::default();
+            let mut o = SimOptions::default();
+            o.stepper.rtol = 1e-12;
+            o.stepper.atol = 1e-12;
+            o.max_events = 100;
+            o.maxima = false;
+            Simulator::new(&v, o)
+                .unwrap()
+                .run(0.0, p.y, 200.0, &mut rec)
+                .unwrap();
+            let impacts: Vec<[f64; 3]> = rec
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Impact { after, .. } => Some(*after),
+                    _ => None,
+                })
+                .collect();
+            assert!(impacts.len() >= k);
+            let ms = minima(&v, impacts[k - 1], 50.0);
+            let touch = ms
+                .iter()
+                .find(|m| m[0].abs() < 1e-7)
+                .unwrap_or_else(|| panic!("k = {k}, g = {}: no tangency, minima {ms:?}", p.g));
+            assert!((touch[2] - p.g).abs() < 1e-6 * (1.0 + p.g));
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10);
 }

@@ -12,6 +12,16 @@ use crate::sim::{Event, Observer, SimOptions, Simulator};
 use crate::Error;
 use serde::Serialize;
 
+/// The section on which pre-images are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Section {
+    /// States just before an impact, `(0, y2 < 0, y3)`; that impact counts as the first.
+    Impact,
+    /// The plane `y2 = 0` with `y1 > 0` (the maxima of the lift in flight), `(y1, 0, y3)`.
+    VelocityZero,
+}
+
 /// Settings of a pre-image computation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PreimageSettings {
@@ -30,6 +40,8 @@ pub struct PreimageSettings {
     pub t_max: f64,
     /// Integration tolerance.
     pub tol: f64,
+    /// The section.
+    pub section: Section,
 }
 
 impl PreimageSettings {
@@ -43,6 +55,7 @@ impl PreimageSettings {
             max_points: 20_000,
             t_max: 200.0,
             tol: 1e-11,
+            section: Section::Impact,
         }
     }
 }
@@ -56,27 +69,51 @@ pub struct PreimagePoint {
     pub branch: usize,
     /// The point of `G` it reaches (its `y3`).
     pub g: f64,
-    /// The state just before the impact, `(0, y2 < 0, y3)`.
+    /// The point on the section: `(0, y2 < 0, y3)` just before the impact, or `(y1, 0, y3)`.
     pub y: [f64; 3],
 }
 
-struct Contacts(Vec<[f64; 3]>);
+struct Contacts {
+    section: Section,
+    contacts: usize,
+    points: Vec<[f64; 3]>,
+}
 
 impl Observer<3> for Contacts {
     fn event(&mut self, e: &Event<3>) {
-        if let Event::Impact { after, .. } = e {
-            // The reversed state after the inverse law, read forwards: just before the impact.
-            self.0.push(ReversedValve::flip(after));
+        match (self.section, e) {
+            (_, Event::Impact { after, .. }) => {
+                self.contacts += 1;
+                if self.section == Section::Impact {
+                    // The reversed state after the inverse law, read forwards: just before
+                    // the impact.
+                    self.points.push(ReversedValve::flip(after));
+                }
+            }
+            // The first maximum of the lift after the j-th backward contact reaches G after
+            // exactly j impacts.
+            (Section::VelocityZero, Event::Maximum { y, .. })
+                if self.points.len() + 1 == self.contacts =>
+            {
+                let mut p = ReversedValve::flip(y);
+                p[1] = 0.0;
+                self.points.push(p);
+            }
+            _ => {}
         }
     }
 }
 
 /// The backward images `1..=k_max` of the grazing point `(0, 0, g)`.
 fn images(sim: &Simulator<'_, ReversedValve>, g: f64, s: &PreimageSettings) -> Vec<[f64; 3]> {
-    let mut c = Contacts(Vec::new());
+    let mut c = Contacts {
+        section: s.section,
+        contacts: 0,
+        points: Vec::new(),
+    };
     let _ = sim.run(0.0, [0.0, 0.0, g], s.t_max, &mut c);
-    c.0.truncate(s.k_max);
-    c.0
+    c.points.truncate(s.k_max);
+    c.points
 }
 
 /// The pre-images of the grazing set of `valve`, orders `1..=k_max`.
@@ -96,8 +133,8 @@ pub fn preimages(valve: &Valve, s: &PreimageSettings) -> Result<Vec<PreimagePoin
     let mut o = SimOptions::default();
     o.stepper.rtol = s.tol;
     o.stepper.atol = s.tol;
-    o.maxima = false;
-    o.max_events = (4 * s.k_max + 16) as u64;
+    o.maxima = s.section == Section::VelocityZero;
+    o.max_events = (8 * s.k_max + 16) as u64;
     o.chatter = crate::sim::ChatterMode::Resolve;
     o.velocity_floor = 0.0;
     let sim = Simulator::new(&rev, o)?;
@@ -107,13 +144,15 @@ pub fn preimages(valve: &Valve, s: &PreimageSettings) -> Result<Vec<PreimagePoin
         .map(|i| lo + (s.y3_max - lo) * i as f64 / (s.samples - 1) as f64)
         .collect();
     let mut imgs: Vec<Vec<[f64; 3]>> = gs.iter().map(|g| images(&sim, *g, s)).collect();
+    // The section's free coordinate: y2 on the impact section, y1 on y2 = 0.
+    let c = if s.section == Section::Impact { 1 } else { 0 };
     let extent = |k: usize, imgs: &[Vec<[f64; 3]>]| {
         imgs.iter()
             .filter_map(|v| v.get(k))
-            .fold(1e-12f64, |m, y| m.max(y[1].abs()))
+            .fold(1e-12f64, |m, y| m.max(y[c].abs()))
     };
     let far = |a: &[f64; 3], b: &[f64; 3], e: f64| {
-        ((a[1] - b[1]) / e).abs().max(((a[2] - b[2]) / delta).abs())
+        ((a[c] - b[c]) / e).abs().max(((a[2] - b[2]) / delta).abs())
     };
     // Refinement: bisect intervals whose images are far apart, while the budget lasts.
     loop {
