@@ -24,6 +24,7 @@ pub mod error;
 pub mod flow;
 pub mod geometry;
 pub mod model;
+pub mod orbits;
 pub mod sim;
 pub mod sweep;
 

@@ -1,0 +1,14 @@
+//! Periodic orbits through impacts: maps on sections with Jacobians composed from flow
+//! state-transition matrices and the impact law, fixed points by Newton's method, and Floquet
+//! multipliers.
+//!
+//! * [`maps`]: the impact map (just before one impact to just before the next) and the Poincaré
+//!   map on the maxima of the position (`y[VEL] = 0`, falling), each with its Jacobian;
+//! * [`periodic`]: periodic orbits as fixed points of composed maps, their multipliers, and the
+//!   attracting orbit found from a simulated attractor.
+
+pub mod maps;
+pub mod periodic;
+
+pub use maps::{map, MapStep, Section};
+pub use periodic::{attracting_orbit, fixed_point, PeriodicOrbit};

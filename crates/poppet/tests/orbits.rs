@@ -1,0 +1,210 @@
+//! Periodic orbits through impacts: map Jacobians against finite differences of the simulator,
+//! multipliers against the monodromy of the full flow, the trivial multiplier, and periods
+//! against separate simulations.
+
+use nalgebra::DMatrix;
+use poppet::flow::{integrate, StepperOptions};
+use poppet::model::{Valve, ValveParams, VectorField};
+use poppet::orbits::maps::flow_jacobian;
+use poppet::orbits::{attracting_orbit, fixed_point, map, Section};
+use poppet::sim::{Event, Recorder, SimOptions, Simulator};
+use poppet::sweep::WindowSettings;
+
+fn valve(q: f64, delta: f64) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+fn opts() -> SimOptions {
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-12;
+    o.stepper.atol = 1e-12;
+    o
+}
+
+fn max_rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (a - b).amax() / (1.0 + a.amax())
+}
+
+/// Central differences of a section map in the section's free coordinates.
+fn fd_jacobian(v: &Valve, section: Section, y: &[f64; 3], free: &[usize]) -> DMatrix<f64> {
+    let mut j = DMatrix::zeros(3, 3);
+    for &c in free {
+        let h = 1e-6 * (1.0 + y[c].abs());
+        let (mut yp, mut ym) = (*y, *y);
+        yp[c] += h;
+        ym[c] -= h;
+        let (p, m) = (
+            map(v, section, &yp, &opts()).unwrap(),
+            map(v, section, &ym, &opts()).unwrap(),
+        );
+        for r in 0..3 {
+            j[(r, c)] = (p.next[r] - m.next[r]) / (2.0 * h);
+        }
+    }
+    j
+}
+
+#[test]
+fn impact_map_jacobian_matches_finite_differences_across_impacts() {
+    let v = valve(2.0, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    assert_eq!(orbit.section, Section::Impact);
+    // A point near (not on) the orbit.
+    let y = [0.0, orbit.point[1] * 1.01, orbit.point[2] + 0.01];
+    let s = map(&v, Section::Impact, &y, &opts()).unwrap();
+    let fd = fd_jacobian(&v, Section::Impact, &y, &[1, 2]);
+    let mut an = s.jacobian.clone();
+    an.set_column(0, &nalgebra::DVector::zeros(3));
+    assert!(
+        max_rel(&an, &fd) < 1e-5,
+        "analytic\n{an}\nfinite differences\n{fd}"
+    );
+}
+
+#[test]
+fn maximum_map_jacobian_matches_finite_differences() {
+    let v = valve(8.25, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    assert_eq!(orbit.section, Section::Maximum);
+    let y = [orbit.point[0] * 1.01, 0.0, orbit.point[2] - 0.01];
+    let s = map(&v, Section::Maximum, &y, &opts()).unwrap();
+    let fd = fd_jacobian(&v, Section::Maximum, &y, &[0, 2]);
+    let mut an = s.jacobian.clone();
+    an.set_column(1, &nalgebra::DVector::zeros(3));
+    assert!(
+        max_rel(&an, &fd) < 1e-5,
+        "analytic\n{an}\nfinite differences\n{fd}"
+    );
+}
+
+#[test]
+fn non_impacting_cycle_multipliers_match_the_monodromy_of_the_flow() {
+    let v = valve(8.25, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    let y0 = [orbit.point[0], orbit.point[1], orbit.point[2]];
+    let t = orbit.period;
+    // Trivial multiplier from the variational equations over one period: 1 to 1e-8.
+    let (end, phi) = flow_jacobian(&v, &y0, t, 1e-13).unwrap();
+    assert!(
+        (end[0] - y0[0]).abs() < 1e-9 && (end[2] - y0[2]).abs() < 1e-9,
+        "{end:?} vs {y0:?}"
+    );
+    let ev = poppet::equilibria::spectrum::eigenvalues(&phi);
+    let trivial = ev
+        .iter()
+        .map(|l| (l - nalgebra::Complex::new(1.0, 0.0)).norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        trivial < 1e-8,
+        "trivial multiplier off by {trivial:e}: {ev:?}"
+    );
+    // The monodromy by finite differences of the full flow has the orbit's multipliers.
+    let f = |y: &[f64; 3]| Some(v.rhs(y));
+    let so = StepperOptions {
+        rtol: 1e-13,
+        atol: 1e-13,
+        ..StepperOptions::default()
+    };
+    let mut m = DMatrix::zeros(3, 3);
+    for c in 0..3 {
+        let h = 1e-6;
+        let (mut yp, mut ym) = (y0, y0);
+        yp[c] += h;
+        ym[c] -= h;
+        let (a, _) = integrate(&f, 0.0, yp, t, so).unwrap();
+        let (b, _) = integrate(&f, 0.0, ym, t, so).unwrap();
+        for r in 0..3 {
+            m[(r, c)] = (a[r] - b[r]) / (2.0 * h);
+        }
+    }
+    let fd_ev = poppet::equilibria::spectrum::eigenvalues(&m);
+    for mu in &orbit.multipliers[1..] {
+        let z = nalgebra::Complex::new(mu[0], mu[1]);
+        let close = fd_ev
+            .iter()
+            .map(|l| (l - z).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(close < 1e-5, "multiplier {z} not among {fd_ev:?}");
+    }
+    assert!(orbit.stable);
+}
+
+#[test]
+fn period_one_impacting_orbit_is_a_fixed_point_with_the_simulated_period() {
+    let v = valve(2.0, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    assert_eq!(orbit.impacts_per_period, 1);
+    let y = [0.0, orbit.point[1], orbit.point[2]];
+    let s = map(&v, Section::Impact, &y, &opts()).unwrap();
+    assert!((s.next[1] - y[1]).abs() < 1e-9 && (s.next[2] - y[2]).abs() < 1e-9);
+    // Independent: the interval between impacts of a long simulation from the fixed point.
+    let mut rec = Recorder::default();
+    Simulator::new(&v, opts())
+        .unwrap()
+        .run(0.0, y, 20.0, &mut rec)
+        .unwrap();
+    let t: Vec<f64> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Impact { t, .. } => Some(*t),
+            _ => None,
+        })
+        .collect();
+    for pair in t.windows(2) {
+        assert!((pair[1] - pair[0] - orbit.period).abs() < 1e-8);
+    }
+    // It attracts: the simulation found it; the multipliers agree.
+    assert!(orbit.stable, "{:?}", orbit.multipliers);
+    // Newton from a perturbed start returns to it.
+    let again = fixed_point(
+        &v,
+        Section::Impact,
+        &[0.0, y[1] * 1.05, y[2] * 0.99],
+        1,
+        &opts(),
+    )
+    .unwrap();
+    assert!((again.point[1] - y[1]).abs() < 1e-9 && (again.point[2] - y[2]).abs() < 1e-9);
+}
+
+#[test]
+fn chattering_orbit_with_sticking() {
+    let v = valve(0.1, 20.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 20.0], &opts(), &WindowSettings::default()).unwrap();
+    assert!(orbit.sticks);
+    // Independent: release-to-release interval of a simulation.
+    let mut rec = Recorder::default();
+    Simulator::new(&v, opts())
+        .unwrap()
+        .run(0.0, [0.0, 0.0, 20.0], 20.0, &mut rec)
+        .unwrap();
+    let r: Vec<f64> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Release { t, .. } => Some(*t),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        (r[1] - r[0] - orbit.period).abs() < 1e-8,
+        "{} vs {}",
+        r[1] - r[0],
+        orbit.period
+    );
+    // All such orbits leave from the release point: the section map is constant.
+    assert!(orbit.multipliers[1..]
+        .iter()
+        .all(|m| m[0] == 0.0 && m[1] == 0.0));
+}
