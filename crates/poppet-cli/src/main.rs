@@ -8,6 +8,7 @@ mod figures;
 mod geometry;
 mod hopf;
 mod map;
+mod orbit;
 mod output;
 mod progress;
 mod simulate;
@@ -34,6 +35,8 @@ enum Command {
     Hopf(hopf::HopfArgs),
     /// The Hopf curve in the (q, δ) plane with its Bautin point (CSV, JSON, figure).
     HopfCurve(hopf::HopfCurveArgs),
+    /// The attracting periodic orbit: period, impacts per period, Floquet multipliers.
+    Orbit(orbit::OrbitArgs),
     /// A one-parameter brute-force bifurcation diagram (up/down sweeps show hysteresis).
     Sweep(sweep::SweepArgs),
     /// A two-parameter map of attractor classes (parallel, resumable, shardable).
@@ -55,6 +58,7 @@ fn main() {
         Command::Equilibrium(a) => equilibrium::run(&a),
         Command::Hopf(a) => hopf::run_points(&a),
         Command::HopfCurve(a) => hopf::run_curve(&a),
+        Command::Orbit(a) => orbit::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Merge(a) => map::merge(&a),

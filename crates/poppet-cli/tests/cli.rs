@@ -590,3 +590,33 @@ fn preimages_and_basins_write_their_files() {
         "negative",
     );
 }
+
+#[test]
+fn orbit_json_has_period_multipliers_and_stability() {
+    let out = poppet(&["orbit", "--q", "2", "--delta", "10", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "period",
+        "impacts_per_period",
+        "sticks",
+        "multipliers",
+        "stable",
+    ] {
+        assert!(v.get(key).is_some(), "{key}");
+    }
+    assert_eq!(v["impacts_per_period"], 1);
+    assert_eq!(v["sticks"], false);
+    assert_eq!(v["multipliers"].as_array().unwrap().len(), 3);
+    let out = poppet(&["orbit", "--q", "0.1", "--delta", "20", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["sticks"], true);
+    fails_cleanly(
+        &["orbit", "--q", "20", "--delta", "10"],
+        "settles on an equilibrium",
+    );
+}

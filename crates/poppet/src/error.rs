@@ -36,6 +36,9 @@ pub enum Error {
         /// What the valid range is.
         reason: String,
     },
+    /// An analysis found no solution of the kind asked for (no periodic orbit, Newton failed).
+    #[error("{0}")]
+    NoSolution(String),
     /// The run hit its step budget before reaching the end time.
     #[error("step budget of {budget} steps exhausted at t = {t}")]
     StepBudget {

@@ -93,7 +93,7 @@ pub fn fixed_point<M: ImpactingSystem<N>, const N: usize>(
             });
         }
     }
-    Err(Error::InvalidState(format!(
+    Err(Error::NoSolution(format!(
         "Newton's method for the periodic orbit did not converge (last step {last:e})"
     )))
 }
@@ -164,10 +164,10 @@ pub fn attracting_orbit<M: ImpactingSystem<N>, const N: usize>(
                 residual: 0.0,
             })
         }
-        Class::Equilibrium => Err(Error::InvalidState(
+        Class::Equilibrium => Err(Error::NoSolution(
             "the motion settles on an equilibrium: no periodic orbit".into(),
         )),
-        Class::Irregular => Err(Error::InvalidState(
+        Class::Irregular => Err(Error::NoSolution(
             "no period found in the window (irregular motion): no periodic orbit to refine".into(),
         )),
     }

@@ -1,0 +1,81 @@
+//! `poppet orbit`: the attracting periodic orbit (simulation, then Newton on its section map),
+//! with period, impacts per period and Floquet multipliers.
+
+use crate::error::CliResult;
+use crate::valve_args::ValveArgs;
+use clap::Args;
+use poppet::orbits::attracting_orbit;
+use poppet::sim::SimOptions;
+use poppet::sweep::WindowSettings;
+use serde_json::json;
+
+/// Flags of `poppet orbit`.
+#[derive(Args, Debug, Clone)]
+pub struct OrbitArgs {
+    /// Valve parameters.
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Initial state y1,y2,y3 of the simulation that finds the attractor (default 0.1,0,δ).
+    #[arg(long, allow_hyphen_values = true)]
+    pub y0: Option<String>,
+    /// Time discarded before looking for the period.
+    #[arg(long, default_value_t = 300.0)]
+    pub transient: f64,
+    /// Window in which the period is looked for.
+    #[arg(long, default_value_t = 200.0)]
+    pub window: f64,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `poppet orbit`.
+pub fn run(a: &OrbitArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    let y0 = match &a.y0 {
+        Some(s) => crate::simulate::parse_state(s)?,
+        None => [0.1, 0.0, valve.p.delta],
+    };
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-11;
+    o.stepper.atol = 1e-11;
+    let w = WindowSettings {
+        transient: a.transient,
+        window: a.window,
+        ..WindowSettings::default()
+    };
+    let orbit = attracting_orbit(&valve, y0, &o, &w)?;
+    if a.json {
+        println!(
+            "{}",
+            json!({
+                "q": valve.p.q, "delta": valve.p.delta,
+                "period": orbit.period, "impacts_per_period": orbit.impacts_per_period,
+                "sticks": orbit.sticks,
+                "multipliers": orbit.multipliers.iter().map(|m| json!([m[0], m[1]])).collect::<Vec<_>>(),
+                "stable": orbit.stable, "section": orbit.section, "point": orbit.point,
+            })
+        );
+    } else {
+        println!(
+            "periodic orbit: period {:.10}, {} impact(s) per period{}, {}",
+            orbit.period,
+            orbit.impacts_per_period,
+            if orbit.sticks {
+                ", sticks on the seat"
+            } else {
+                ""
+            },
+            if orbit.stable { "stable" } else { "unstable" }
+        );
+        for m in &orbit.multipliers {
+            println!(
+                "  multiplier {:+.9} {:+.9}i  |μ| = {:.9}",
+                m[0],
+                m[1],
+                m[0].hypot(m[1])
+            );
+        }
+    }
+    Ok(())
+}
