@@ -208,3 +208,62 @@ fn chattering_orbit_with_sticking() {
         .iter()
         .all(|m| m[0] == 0.0 && m[1] == 0.0));
 }
+
+#[test]
+fn hopf_cycle_is_continued_to_its_grazing_point() {
+    use poppet::cont::Settings;
+    use poppet::equilibria::hopf::hopf_points;
+    use poppet::orbits::branch::hopf_cycle;
+    use poppet::orbits::{continue_orbit, OrbitKind};
+    let v = valve(0.05, 10.0);
+    let (hs, _) = hopf_points(&v, "q", 50.0, None, &Settings::default()).unwrap();
+    let h = &hs[0];
+    let qh = h.parameters.iter().find(|(n, _)| n == "q").unwrap().1;
+    let yh = [h.y[0], h.y[1], h.y[2]];
+    let (m1, y) = hopf_cycle(&valve(qh, 10.0), &yh, "q", 1e-3, &opts()).unwrap();
+    assert!(
+        m1.p.q < qh,
+        "supercritical at δ = 10: the cycle is below the Hopf point"
+    );
+    let settings = Settings {
+        step: 0.01,
+        max_step: 0.05,
+        ..Settings::default()
+    };
+    let branch = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 0.5, &opts(), &settings).unwrap();
+    let graze = branch
+        .iter()
+        .find(|p| p.label.as_deref() == Some("grazing"))
+        .expect("a grazing point");
+    // The cycle there touches the seat: minimum lift 0, at a minimum (zero velocity).
+    assert!(
+        graze.min_position.abs() < 1e-8,
+        "min y1 = {:e}",
+        graze.min_position
+    );
+    assert!(graze.param < qh && graze.param > 0.5);
+    // Independent: the cycle on the branch at q = 8.25 is the one simulation finds there.
+    let sim = attracting_orbit(
+        &valve(8.25, 10.0),
+        [0.1, 0.0, 10.0],
+        &opts(),
+        &WindowSettings::default(),
+    )
+    .unwrap();
+    let near = branch
+        .windows(2)
+        .find(|w| (w[0].param - 8.25) * (w[1].param - 8.25) <= 0.0)
+        .expect("the branch passes q = 8.25");
+    let s = (8.25 - near[0].param) / (near[1].param - near[0].param);
+    let period = near[0].period + s * (near[1].period - near[0].period);
+    assert!(
+        (period - sim.period).abs() < 1e-3 * sim.period,
+        "{period} vs {}",
+        sim.period
+    );
+    // Stable along the way (supercritical Hopf) until it grazes.
+    assert!(branch
+        .iter()
+        .filter(|p| p.label.is_none())
+        .all(|p| p.stable));
+}

@@ -38,6 +38,8 @@ pub enum BranchStop {
     MaxPoints,
     /// The corrector failed even at the smallest step.
     StepTooSmall,
+    /// An event listed in `Settings::stop_at` was reached (it is the last point).
+    Event,
 }
 
 /// A continued branch.

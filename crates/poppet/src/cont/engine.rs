@@ -30,6 +30,8 @@ pub struct Settings {
     /// Report and locate folds with respect to this unknown (a sign change of its tangent
     /// component).
     pub fold: Option<usize>,
+    /// Events (monitor names) at which the branch ends (the located point is its last).
+    pub stop_at: Vec<String>,
 }
 
 impl Default for Settings {
@@ -44,6 +46,7 @@ impl Default for Settings {
             event_tol: 1e-12,
             bounds: Vec::new(),
             fold: None,
+            stop_at: Vec::new(),
         }
     }
 }
@@ -387,7 +390,12 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
             return Ok(branch);
         }
         for (sigma, name, e) in events_between(p, &cur, &next, h, &names, s) {
+            let stop = s.stop_at.contains(&name);
             push(&mut branch, &e, arc + sigma, Some(name));
+            if stop {
+                branch.stop = BranchStop::Event;
+                return Ok(branch);
+            }
         }
         arc += h;
         push(&mut branch, &next, arc, None);

@@ -5,10 +5,16 @@
 //! * [`maps`]: the impact map (just before one impact to just before the next) and the Poincaré
 //!   map on the maxima of the position (`y[VEL] = 0`, falling), each with its Jacobian;
 //! * [`periodic`]: periodic orbits as fixed points of composed maps, their multipliers, and the
-//!   attracting orbit found from a simulated attractor.
+//!   attracting orbit found from a simulated attractor;
+//! * [`smooth`]: cycles of the free flow (the seat ignored), for the cycle born at a Hopf point;
+//! * [`branch`]: continuation of orbits in a parameter with fold, period-doubling, torus and
+//!   grazing monitors.
 
+pub mod branch;
 pub mod maps;
 pub mod periodic;
+pub mod smooth;
 
+pub use branch::{continue_orbit, OrbitKind, OrbitPoint, OrbitProblem};
 pub use maps::{map, MapStep, Section};
 pub use periodic::{attracting_orbit, fixed_point, PeriodicOrbit};

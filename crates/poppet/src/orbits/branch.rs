@@ -1,0 +1,344 @@
+//! Continuation of periodic orbits in a named parameter on the engine of `cont`: the fixed
+//! point of a section map, with monitors whose zeros are folds (multiplier +1), period
+//! doublings (−1), tori (a complex pair on the unit circle) and grazing (the cycle's minimum
+//! position reaching the seat).
+
+use super::maps::{map, Section};
+use super::smooth::smooth_return;
+use crate::cont::{self, Settings, ZeroProblem};
+use crate::equilibria::spectrum;
+use crate::model::ImpactingSystem;
+use crate::sim::SimOptions;
+use crate::Error;
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+/// Which orbits a branch follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OrbitKind {
+    /// Cycles of the free flow (seat ignored), on the maxima of the position.
+    Smooth,
+    /// Impacting orbits with `m` impacts per period, on the impact section.
+    Impacting(usize),
+}
+
+/// The fixed-point problem `P^m(x; λ) − x = 0` in the section's free coordinates and `λ`.
+pub struct OrbitProblem<'m, M, const N: usize> {
+    model: &'m M,
+    kind: OrbitKind,
+    param: String,
+    opts: SimOptions,
+}
+
+/// What the section map gives at a point of a branch.
+struct Evaluation {
+    residual: DVector<f64>,
+    jacobian: DMatrix<f64>,
+    period: f64,
+    min_position: f64,
+    max_position: f64,
+}
+
+impl<'m, M: ImpactingSystem<N>, const N: usize> OrbitProblem<'m, M, N> {
+    /// Orbits of `model` of `kind` as `param` varies.
+    pub fn new(
+        model: &'m M,
+        kind: OrbitKind,
+        param: &str,
+        opts: SimOptions,
+    ) -> Result<Self, Error> {
+        model.param(param)?;
+        Ok(OrbitProblem {
+            model,
+            kind,
+            param: param.to_string(),
+            opts,
+        })
+    }
+
+    fn fixed(&self) -> usize {
+        match self.kind {
+            OrbitKind::Smooth => M::VEL,
+            OrbitKind::Impacting(_) => M::POS,
+        }
+    }
+
+    fn free(&self) -> Vec<usize> {
+        let f = self.fixed();
+        (0..N).filter(|i| *i != f).collect()
+    }
+
+    /// The full state on the section from the unknowns.
+    pub fn state(&self, x: &[f64]) -> [f64; N] {
+        let mut y = [0.0; N];
+        for (k, i) in self.free().iter().enumerate() {
+            y[*i] = x[k];
+        }
+        y
+    }
+
+    fn evaluate(&self, x: &DVector<f64>) -> Result<Evaluation, Error> {
+        let d = N - 1;
+        let m = self.model.with_param(&self.param, x[d])?;
+        let y = self.state(x.as_slice());
+        let (mut z, mut jac, mut period): ([f64; N], DMatrix<f64>, f64) =
+            (y, DMatrix::identity(N, N), 0.0);
+        let (mut min_position, mut max_position) = (f64::INFINITY, f64::NEG_INFINITY);
+        let reps = match self.kind {
+            OrbitKind::Smooth => 1,
+            OrbitKind::Impacting(k) => k,
+        };
+        for _ in 0..reps {
+            match self.kind {
+                OrbitKind::Smooth => {
+                    let r = smooth_return(&m, &z, self.opts.stepper.rtol)?;
+                    min_position = min_position.min(r.min_position);
+                    max_position = max_position.max(z[M::POS]);
+                    jac = &r.jacobian * jac;
+                    period += r.time;
+                    z = r.next;
+                }
+                OrbitKind::Impacting(_) => {
+                    let s = map(&m, Section::Impact, &z, &self.opts)?;
+                    // Impact velocity as the grazing monitor of impacting orbits.
+                    min_position = min_position.min(-s.next[M::VEL]);
+                    jac = &s.jacobian * jac;
+                    period += s.time;
+                    z = s.next;
+                }
+            }
+        }
+        let free = self.free();
+        let residual = DVector::from_fn(d, |i, _| z[free[i]] - y[free[i]]);
+        let jr = DMatrix::from_fn(d, d, |r, c| jac[(free[r], free[c])]);
+        Ok(Evaluation {
+            residual,
+            jacobian: jr,
+            period,
+            min_position,
+            max_position,
+        })
+    }
+
+    /// The orbit at a solution `x`: period, multipliers (section map), lowest position.
+    pub fn describe(&self, x: &[f64]) -> Result<OrbitPoint, Error> {
+        let e = self.evaluate(&DVector::from_column_slice(x))?;
+        let ev = spectrum::eigenvalues(&e.jacobian);
+        Ok(OrbitPoint {
+            param: x[N - 1],
+            state: self.state(x).to_vec(),
+            period: e.period,
+            min_position: e.min_position,
+            max_position: e.max_position,
+            multipliers: ev.iter().map(|l| [l.re, l.im]).collect(),
+            stable: ev.iter().all(|l| l.norm() < 1.0),
+            label: None,
+        })
+    }
+}
+
+impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for OrbitProblem<'_, M, N> {
+    fn equations(&self) -> usize {
+        N - 1
+    }
+
+    fn unknown_names(&self) -> Vec<String> {
+        let names = self.model.state_names();
+        let mut v: Vec<String> = self.free().iter().map(|i| names[*i].to_string()).collect();
+        v.push(self.param.clone());
+        v
+    }
+
+    fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
+        Ok(self.evaluate(x)?.residual)
+    }
+
+    fn jacobian(&self, x: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
+        // State columns from the analytic map Jacobian; the parameter column by differences.
+        let d = N - 1;
+        let e = self.evaluate(x)?;
+        let mut out = DMatrix::zeros(d, d + 1);
+        let a = &e.jacobian - DMatrix::identity(d, d);
+        out.view_mut((0, 0), (d, d)).copy_from(&a);
+        let h = 1e-6 * (1.0 + x[d].abs());
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        xp[d] += h;
+        xm[d] -= h;
+        let col = match (self.evaluate(&xp), self.evaluate(&xm)) {
+            (Ok(p), Ok(m)) => (p.residual - m.residual) / (2.0 * h),
+            (Ok(p), Err(_)) => (p.residual - &e.residual) / h,
+            (Err(_), Ok(m)) => (&e.residual - m.residual) / h,
+            (Err(err), Err(_)) => return Err(err),
+        };
+        out.set_column(d, &col);
+        Ok(out)
+    }
+
+    fn monitor_names(&self) -> Vec<&'static str> {
+        vec!["fold", "period-doubling", "torus", "grazing"]
+    }
+
+    fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
+        let e = self.evaluate(x)?;
+        let d = N - 1;
+        let j = &e.jacobian;
+        let id = DMatrix::identity(d, d);
+        let fold = (j - &id).determinant();
+        let pd = (j + &id).determinant();
+        // det(J) − 1 vanishes where the product of the multipliers is 1: a torus when they
+        // are a complex pair (a neutral saddle otherwise; kept for 2 × 2 maps only).
+        let ev = spectrum::eigenvalues(j);
+        let torus = if d == 2 && ev.iter().any(|l| l.im.abs() > 0.0) {
+            j.determinant() - 1.0
+        } else {
+            f64::NAN
+        };
+        Ok(vec![fold, pd, torus, e.min_position])
+    }
+}
+
+/// One point of an orbit branch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OrbitPoint {
+    /// The parameter value.
+    pub param: f64,
+    /// The state on the section.
+    pub state: Vec<f64>,
+    /// Period.
+    pub period: f64,
+    /// Grazing monitor: the lowest position (smooth cycles) or the smallest impact speed
+    /// (impacting orbits).
+    pub min_position: f64,
+    /// Largest position on the section (smooth cycles: the amplitude of the lift).
+    pub max_position: f64,
+    /// Multipliers of the section map `[re, im]` (the trivial multiplier 1 left out).
+    pub multipliers: Vec<[f64; 2]>,
+    /// Whether all multipliers lie inside the unit circle.
+    pub stable: bool,
+    /// Special point label (`fold`, `period-doubling`, `torus`, `grazing`, `boundary`).
+    pub label: Option<String>,
+}
+
+/// Continues the orbit of `kind` through the section state `y0` (at the model's current
+/// parameter value) in `param` towards `to`. Stops at grazing for smooth cycles.
+pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    kind: OrbitKind,
+    y0: &[f64; N],
+    param: &str,
+    to: f64,
+    opts: &SimOptions,
+    settings: &Settings,
+) -> Result<Vec<OrbitPoint>, Error> {
+    let problem = OrbitProblem::<M, N>::new(model, kind, param, *opts)?;
+    let d = N - 1;
+    let from = model.param(param)?;
+    let mut x0 = DVector::zeros(d + 1);
+    for (k, i) in problem.free().iter().enumerate() {
+        x0[k] = y0[*i];
+    }
+    x0[d] = from;
+    let mut dir = DVector::zeros(d + 1);
+    dir[d] = (to - from).signum();
+    let mut s = settings.clone();
+    // Residuals carry the integration error: Newton cannot converge below it.
+    s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
+    if kind == OrbitKind::Smooth {
+        // Past grazing the smooth cycle is virtual: the branch ends there.
+        s.stop_at.push("grazing".into());
+    }
+    let (lo, hi) = if to > from {
+        (f64::NEG_INFINITY, to)
+    } else {
+        (to, f64::INFINITY)
+    };
+    s.bounds.push((d, lo, hi));
+    let branch = cont::continuation(&problem, &x0, &dir, &s)?;
+    let mut out = Vec::new();
+    for p in &branch.points {
+        if let Ok(mut o) = problem.describe(&p.x) {
+            o.label = p.label.clone();
+            out.push(o);
+        }
+    }
+    Ok(out)
+}
+
+/// A cycle on the section of maxima near a Hopf point `y_h` of `model` (at its current value
+/// of `param`): the normal form's radius `sqrt(−α/l1)` along the critical eigenvector, at a
+/// parameter offset `offset` (relative) on the side where the cycle exists, corrected by
+/// Newton's method. Returns the model at that parameter and the cycle's state on the section.
+pub fn hopf_cycle<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    y_h: &[f64; N],
+    param: &str,
+    offset: f64,
+    opts: &SimOptions,
+) -> Result<(M, [f64; N]), Error> {
+    use crate::equilibria::{find, hopf::first_lyapunov};
+    let p0 = model.param(param)?;
+    let (omega, l1) = first_lyapunov(model, y_h)?;
+    let crit = |m: &M| -> Result<f64, Error> {
+        let y = find(m, y_h)?;
+        let ev = spectrum::eigenvalues(&spectrum::matrix(&m.jacobian(&y)));
+        Ok(ev
+            .iter()
+            .filter(|l| l.im > 0.0)
+            .min_by(|a, b| (a.im - omega).abs().total_cmp(&(b.im - omega).abs()))
+            .map(|l| l.re)
+            .unwrap_or(f64::NAN))
+    };
+    let h = 1e-5 * (1.0 + p0.abs());
+    let slope = (crit(&model.with_param(param, p0 + h)?)?
+        - crit(&model.with_param(param, p0 - h)?)?)
+        / (2.0 * h);
+    // The cycle exists where α = slope Δp has the sign opposite to l1.
+    let dp = -(l1.signum()) * slope.signum() * offset * (1.0 + p0.abs());
+    let m1 = model.with_param(param, p0 + dp)?;
+    let alpha = slope * dp;
+    let radius = (-alpha / l1).sqrt();
+    if !radius.is_finite() {
+        return Err(Error::NoSolution("no cycle near this Hopf point".into()));
+    }
+    let y1 = find(&m1, y_h)?;
+    let a = spectrum::matrix(&m1.jacobian(&y1));
+    let ac = a.map(|v| nalgebra::Complex::new(v, 0.0));
+    let iw = ev_near(&a, omega);
+    let mut q =
+        spectrum::eigenvector(&ac, iw).ok_or_else(|| Error::NoSolution("eigenvector".into()))?;
+    q /= nalgebra::Complex::new(q.norm(), 0.0);
+    // x = 2ρ Re(q e^{iθ}); the position is largest at θ = −arg q_POS.
+    let theta = -q[M::POS].arg();
+    let rot = nalgebra::Complex::from_polar(1.0, theta);
+    let mut y = y1;
+    for i in 0..N {
+        y[i] += 2.0 * radius * (q[i] * rot).re;
+    }
+    y[M::VEL] = 0.0;
+    let problem = OrbitProblem::<M, N>::new(&m1, OrbitKind::Smooth, param, *opts)?;
+    let d = N - 1;
+    let mut x = DVector::zeros(d + 1);
+    for (k, i) in problem.free().iter().enumerate() {
+        x[k] = y[*i];
+    }
+    x[d] = p0 + dp;
+    let mut e = DVector::zeros(d + 1);
+    e[d] = 1.0;
+    let newton = Settings {
+        newton_tol: 100.0 * opts.stepper.rtol,
+        ..Settings::default()
+    };
+    let (x, _) = cont::correct(&problem, &x, &e, &newton)?;
+    let state = problem.state(x.as_slice());
+    drop(problem);
+    Ok((m1, state))
+}
+
+fn ev_near(a: &DMatrix<f64>, omega: f64) -> nalgebra::Complex<f64> {
+    spectrum::eigenvalues(a)
+        .into_iter()
+        .filter(|l| l.im > 0.0)
+        .min_by(|x, y| (x.im - omega).abs().total_cmp(&(y.im - omega).abs()))
+        .unwrap_or(nalgebra::Complex::new(0.0, omega))
+}
