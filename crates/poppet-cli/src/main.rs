@@ -2,6 +2,7 @@
 //! library's analyses and writes their results (CSV, JSON, figures). It holds no numerics.
 
 mod bench;
+mod continuation;
 mod equilibrium;
 mod error;
 mod figures;
@@ -37,6 +38,8 @@ enum Command {
     HopfCurve(hopf::HopfCurveArgs),
     /// The attracting periodic orbit: period, impacts per period, Floquet multipliers.
     Orbit(orbit::OrbitArgs),
+    /// A branch of periodic orbits in one parameter, from the Hopf cycle or the attracting orbit.
+    Continue(continuation::ContinueArgs),
     /// A one-parameter brute-force bifurcation diagram (up/down sweeps show hysteresis).
     Sweep(sweep::SweepArgs),
     /// A two-parameter map of attractor classes (parallel, resumable, shardable).
@@ -59,6 +62,7 @@ fn main() {
         Command::Hopf(a) => hopf::run_points(&a),
         Command::HopfCurve(a) => hopf::run_curve(&a),
         Command::Orbit(a) => orbit::run(&a),
+        Command::Continue(a) => continuation::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Merge(a) => map::merge(&a),

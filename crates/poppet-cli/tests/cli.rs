@@ -620,3 +620,94 @@ fn orbit_json_has_period_multipliers_and_stability() {
         "settles on an equilibrium",
     );
 }
+
+#[test]
+fn continue_from_hopf_and_from_orbit() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("h");
+    let out = poppet(&[
+        "continue",
+        "--from",
+        "hopf",
+        "--delta",
+        "10",
+        "--to",
+        "0.5",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let kinds: Vec<&str> = v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds, ["hopf", "grazing"]);
+    for s in v["special"].as_array().unwrap() {
+        for key in ["kind", "q", "delta", "period"] {
+            assert!(s.get(key).is_some(), "{key}");
+        }
+    }
+    for f in ["branch.csv", "summary.json", "branch.png", "branch.svg"] {
+        assert!(o.join(f).exists(), "{f}");
+    }
+    let o = dir.path().join("o");
+    let out = poppet(&[
+        "continue",
+        "--from",
+        "orbit",
+        "--q",
+        "2",
+        "--delta",
+        "10",
+        "--to",
+        "0.5",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|s| s["kind"] == "period-doubling"));
+    fails_cleanly(
+        &[
+            "continue",
+            "--to",
+            "3",
+            "--stop-at",
+            "nope",
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        "unknown event",
+    );
+    fails_cleanly(
+        &[
+            "continue",
+            "--q",
+            "0.1",
+            "--delta",
+            "20",
+            "--to",
+            "0.2",
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        "sticking orbits",
+    );
+}

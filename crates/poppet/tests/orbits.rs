@@ -267,3 +267,54 @@ fn hopf_cycle_is_continued_to_its_grazing_point() {
         .filter(|p| p.label.is_none())
         .all(|p| p.stable));
 }
+
+#[test]
+fn period_doubling_on_the_impacting_branch_matches_simulation_on_both_sides() {
+    use poppet::cont::Settings;
+    use poppet::orbits::{continue_orbit, OrbitKind};
+    use poppet::sweep::{attractor, Class};
+    let v = valve(2.0, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    let y = [orbit.point[0], orbit.point[1], orbit.point[2]];
+    let settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        stop_at: vec!["period-doubling".into()],
+        ..Settings::default()
+    };
+    // Downwards: the lower doubling (q ≈ 1.37) is supercritical, towards the period-doubling
+    // cascade at smaller flow.
+    let branch = continue_orbit(
+        &v,
+        OrbitKind::Impacting(1),
+        &y,
+        "q",
+        0.5,
+        &opts(),
+        &settings,
+    )
+    .unwrap();
+    let pd = branch.last().unwrap();
+    assert_eq!(pd.label.as_deref(), Some("period-doubling"));
+    // A multiplier is -1 there.
+    let closest = pd
+        .multipliers
+        .iter()
+        .map(|m| ((m[0] + 1.0).powi(2) + m[1].powi(2)).sqrt())
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest < 1e-8, "{:?}", pd.multipliers);
+    // Independent: simulation started on this orbit (other orbits coexist, so start at the
+    // doubling's own state) settles on period 1 on the branch's side and on the doubled orbit,
+    // with two impacts and about twice the period, past it.
+    let w = WindowSettings::default();
+    let start = [pd.state[0], pd.state[1], pd.state[2]];
+    let before = attractor(&valve(pd.param + 0.03, 10.0), start, &opts(), &w).unwrap();
+    let past = attractor(&valve(pd.param - 0.03, 10.0), start, &opts(), &w).unwrap();
+    assert_eq!(before.class, Class::ImpactingPeriodic(1));
+    assert!((before.period.unwrap() - pd.period).abs() < 0.05 * pd.period);
+    assert_eq!(past.class, Class::ImpactingPeriodic(2), "{:?}", past.period);
+    assert!((past.period.unwrap() - 2.0 * pd.period).abs() < 0.05 * pd.period);
+    // The stable part of the branch ends at the doubling.
+    assert!(branch[..branch.len() - 1].iter().all(|p| p.stable));
+}

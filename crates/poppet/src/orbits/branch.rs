@@ -131,6 +131,10 @@ impl<'m, M: ImpactingSystem<N>, const N: usize> OrbitProblem<'m, M, N> {
             period: e.period,
             min_position: e.min_position,
             max_position: e.max_position,
+            amplitude: match self.kind {
+                OrbitKind::Smooth => e.max_position,
+                OrbitKind::Impacting(_) => self.state(x)[M::VEL].abs(),
+            },
             multipliers: ev.iter().map(|l| [l.re, l.im]).collect(),
             stable: ev.iter().all(|l| l.norm() < 1.0),
             label: None,
@@ -212,6 +216,9 @@ pub struct OrbitPoint {
     pub min_position: f64,
     /// Largest position on the section (smooth cycles: the amplitude of the lift).
     pub max_position: f64,
+    /// What diagrams plot: the largest position (smooth cycles) or the impact speed
+    /// (impacting orbits).
+    pub amplitude: f64,
     /// Multipliers of the section map `[re, im]` (the trivial multiplier 1 left out).
     pub multipliers: Vec<[f64; 2]>,
     /// Whether all multipliers lie inside the unit circle.
@@ -247,6 +254,9 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     if kind == OrbitKind::Smooth {
         // Past grazing the smooth cycle is virtual: the branch ends there.
         s.stop_at.push("grazing".into());
+    } else {
+        // The impact map is singular at grazing (impact speed -> 0): do not creep up to it.
+        s.min_step = s.min_step.max(1e-6);
     }
     let (lo, hi) = if to > from {
         (f64::NEG_INFINITY, to)
@@ -255,11 +265,20 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     };
     s.bounds.push((d, lo, hi));
     let branch = cont::continuation(&problem, &x0, &dir, &s)?;
-    let mut out = Vec::new();
+    let mut out: Vec<OrbitPoint> = Vec::new();
     for p in &branch.points {
         if let Ok(mut o) = problem.describe(&p.x) {
             o.label = p.label.clone();
             out.push(o);
+        }
+    }
+    // An impacting branch that ends because its impact speed vanishes ends at grazing.
+    if let (OrbitKind::Impacting(_), cont::BranchStop::StepTooSmall) = (kind, &branch.stop) {
+        let first = out.first().map(|p| p.min_position).unwrap_or(0.0);
+        if let Some(last) = out.last_mut() {
+            if last.min_position < 0.05 * first.abs().max(1e-12) {
+                last.label = Some("grazing".into());
+            }
         }
     }
     Ok(out)

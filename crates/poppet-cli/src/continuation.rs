@@ -1,0 +1,247 @@
+//! `poppet continue`: a branch of periodic orbits in one parameter, from the Hopf point (the
+//! small cycle it gives birth to) or from the attracting orbit, with located special points,
+//! written as CSV and JSON with the one-parameter bifurcation diagram.
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{prepare_dir, write_atomic, Table};
+use crate::valve_args::ValveArgs;
+use clap::{Args, ValueEnum};
+use poppet::cont::Settings;
+use poppet::equilibria::{self, hopf::hopf_points};
+use poppet::model::Parameters;
+use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
+use poppet::sim::SimOptions;
+use poppet::sweep::WindowSettings;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Where a branch starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum From {
+    /// The cycle born at the Hopf point (found by sweeping the parameter).
+    Hopf,
+    /// The attracting orbit at the given parameters.
+    Orbit,
+}
+
+/// Flags of `poppet continue`.
+#[derive(Args, Debug, Clone)]
+pub struct ContinueArgs {
+    /// Valve parameters (the start for --from orbit).
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Start from the Hopf cycle or from the attracting orbit.
+    #[arg(long, value_enum, default_value_t = From::Orbit)]
+    pub from: From,
+    /// The continued parameter.
+    #[arg(long, default_value = "q")]
+    pub param: String,
+    /// End value of the parameter.
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Also end the branch at these events (comma-separated: fold, period-doubling, torus).
+    #[arg(long, default_value = "")]
+    pub stop_at: String,
+    /// Integration tolerance.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Output folder (branch.csv, summary.json, branch.png/svg).
+    #[arg(long, default_value = "out/continue")]
+    pub out: PathBuf,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `poppet continue`.
+pub fn run(a: &ContinueArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    valve.param(&a.param)?;
+    if !a.to.is_finite() {
+        return Err(CliError(format!("--to {} must be finite", a.to)));
+    }
+    if !(a.tol > 0.0 && a.tol < 1.0) {
+        return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
+    }
+    let mut o = SimOptions::default();
+    o.stepper.rtol = a.tol;
+    o.stepper.atol = a.tol;
+    let mut hopf_at = None;
+    let (start, kind, y0) = match a.from {
+        From::Hopf => {
+            let lo = valve.with_param(&a.param, 1e-3)?;
+            let (hs, _) = hopf_points(
+                &lo,
+                &a.param,
+                1e3,
+                None,
+                &Settings {
+                    max_step: 20.0,
+                    ..Settings::default()
+                },
+            )?;
+            let h = hs
+                .first()
+                .ok_or_else(|| CliError(format!("no Hopf point in {} up to 1000", a.param)))?;
+            let at = h
+                .parameters
+                .iter()
+                .find(|(n, _)| *n == a.param)
+                .map(|p| p.1)
+                .unwrap_or(f64::NAN);
+            let m = valve.with_param(&a.param, at)?;
+            hopf_at = Some((m.p.q, m.p.delta, 2.0 * std::f64::consts::PI / h.omega));
+            let (m1, y) = hopf_cycle(&m, &[h.y[0], h.y[1], h.y[2]], &a.param, 1e-3, &o)?;
+            (m1, OrbitKind::Smooth, y)
+        }
+        From::Orbit => {
+            let orb = attracting_orbit(
+                &valve,
+                [0.1, 0.0, valve.p.delta],
+                &o,
+                &WindowSettings::default(),
+            )?;
+            if orb.sticks {
+                return Err(CliError(
+                    "the attracting orbit sticks on the seat: continuation of sticking orbits is not implemented yet".into(),
+                ));
+            }
+            let kind = match orb.section {
+                Section::Impact => OrbitKind::Impacting(orb.impacts_per_period),
+                Section::Maximum => OrbitKind::Smooth,
+            };
+            (valve, kind, [orb.point[0], orb.point[1], orb.point[2]])
+        }
+    };
+    let mut settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    for e in a
+        .stop_at
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    {
+        if !["fold", "period-doubling", "torus", "grazing"].contains(&e) {
+            return Err(CliError(format!("--stop-at: unknown event '{e}'")));
+        }
+        settings.stop_at.push(e.to_string());
+    }
+    prepare_dir(&a.out)?;
+    let clock = std::time::Instant::now();
+    let branch = continue_orbit(&start, kind, &y0, &a.param, a.to, &o, &settings)?;
+    let wall = clock.elapsed().as_secs_f64();
+    let impacts = match kind {
+        OrbitKind::Impacting(m) => m,
+        OrbitKind::Smooth => 0,
+    };
+    let mut t = Table::create(
+        &a.out.join("branch.csv"),
+        &[
+            a.param.as_str(),
+            "period",
+            "amplitude",
+            "min_y1",
+            "impacts_per_period",
+            "mu1_re",
+            "mu1_im",
+            "mu2_re",
+            "mu2_im",
+            "stable",
+            "label",
+        ],
+    )?;
+    let mut special = Vec::new();
+    for p in &branch {
+        let mu = |i: usize, k: usize| {
+            p.multipliers
+                .get(i)
+                .map(|m| m[k].to_string())
+                .unwrap_or_default()
+        };
+        let min_y1 = if kind == OrbitKind::Smooth {
+            p.min_position.to_string()
+        } else {
+            "0".into()
+        };
+        t.row([
+            p.param.to_string(),
+            p.period.to_string(),
+            p.amplitude.to_string(),
+            min_y1,
+            impacts.to_string(),
+            mu(0, 0),
+            mu(0, 1),
+            mu(1, 0),
+            mu(1, 1),
+            p.stable.to_string(),
+            p.label.clone().unwrap_or_default(),
+        ])?;
+        if let Some(l) = &p.label {
+            let m = start.with_param(&a.param, p.param)?;
+            special.push(json!({"kind": l, "q": m.p.q, "delta": m.p.delta, a.param.as_str(): p.param, "period": p.period}));
+        }
+    }
+    t.finish()?;
+    if let Some((q, delta, period)) = hopf_at {
+        // The Hopf point itself: the period is 2π/ω there.
+        special.insert(
+            0,
+            json!({"kind": "hopf", "q": q, "delta": delta, "period": period}),
+        );
+    }
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": start.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+        "from": format!("{:?}", a.from).to_lowercase(), "param": a.param, "to": a.to,
+        "kind": kind, "points": branch.len(), "special": special, "wall_s": wall,
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        let lo = branch.iter().map(|p| p.param).fold(f64::INFINITY, f64::min);
+        let hi = branch
+            .iter()
+            .map(|p| p.param)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let eq = if a.param == "q" && lo.is_finite() && hi > lo {
+            let m = start.with_param("q", lo.max(1e-3))?;
+            equilibria::branch(
+                &m,
+                "q",
+                hi * 1.1,
+                None,
+                &Settings {
+                    max_step: (hi - lo) / 30.0,
+                    ..Settings::default()
+                },
+            )
+            .ok()
+        } else {
+            None
+        };
+        figures::branch_diagram(&a.out, &a.param, &branch, eq.as_ref())?;
+    }
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{} orbits in {wall:.2} s, written to {}",
+            branch.len(),
+            a.out.display()
+        );
+        for s in &special {
+            println!("  {s}");
+        }
+    }
+    Ok(())
+}
