@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
 use poppet::equilibria::{self, hopf::hopf_points};
 use poppet::model::Parameters;
-use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::branch::{hopf_cycle, switch_at_period_doubling};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
 use poppet::sweep::WindowSettings;
@@ -44,6 +44,10 @@ pub struct ContinueArgs {
     /// Also end the branch at these events (comma-separated: fold, period-doubling, torus).
     #[arg(long, default_value = "")]
     pub stop_at: String,
+    /// At the first period doubling, switch to the doubled branch and continue it as well
+    /// (branch-doubled.csv).
+    #[arg(long)]
+    pub switch: bool,
     /// Integration tolerance.
     #[arg(long, default_value_t = 1e-10)]
     pub tol: f64,
@@ -197,11 +201,82 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             json!({"kind": "hopf", "q": q, "delta": delta, "period": period}),
         );
     }
+    let mut doubled_special = Vec::new();
+    if a.switch {
+        let pd = branch
+            .iter()
+            .find(|p| p.label.as_deref() == Some("period-doubling"));
+        match (kind, pd) {
+            (OrbitKind::Impacting(m), Some(pd)) => {
+                let (m2, y2) = switch_at_period_doubling(&start, pd, m, &a.param, 0.02, &o)?;
+                let d = continue_orbit(
+                    &m2,
+                    OrbitKind::Impacting(2 * m),
+                    &y2,
+                    &a.param,
+                    a.to,
+                    &o,
+                    &settings,
+                )?;
+                let mut t = Table::create(
+                    &a.out.join("branch-doubled.csv"),
+                    &[
+                        a.param.as_str(),
+                        "period",
+                        "amplitude",
+                        "impacts_per_period",
+                        "mu1_re",
+                        "mu1_im",
+                        "mu2_re",
+                        "mu2_im",
+                        "stable",
+                        "label",
+                    ],
+                )?;
+                for p in &d {
+                    let mu = |i: usize, k: usize| {
+                        p.multipliers
+                            .get(i)
+                            .map(|m| m[k].to_string())
+                            .unwrap_or_default()
+                    };
+                    t.row([
+                        p.param.to_string(),
+                        p.period.to_string(),
+                        p.amplitude.to_string(),
+                        (2 * m).to_string(),
+                        mu(0, 0),
+                        mu(0, 1),
+                        mu(1, 0),
+                        mu(1, 1),
+                        p.stable.to_string(),
+                        p.label.clone().unwrap_or_default(),
+                    ])?;
+                    if let Some(l) = &p.label {
+                        let mm = m2.with_param(&a.param, p.param)?;
+                        doubled_special.push(json!({"kind": l, "q": mm.p.q, "delta": mm.p.delta, "period": p.period}));
+                    }
+                }
+                t.finish()?;
+            }
+            (OrbitKind::Smooth, Some(_)) => {
+                return Err(CliError(
+                    "--switch: branch switching is implemented for impacting orbits only".into(),
+                ))
+            }
+            (_, None) => {
+                return Err(CliError(
+                    "--switch: no period doubling on this branch".into(),
+                ))
+            }
+        }
+    }
     let summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": start.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "from": format!("{:?}", a.from).to_lowercase(), "param": a.param, "to": a.to,
-        "kind": kind, "points": branch.len(), "special": special, "wall_s": wall,
+        "kind": kind, "points": branch.len(), "special": special, "doubled_special": doubled_special,
+        "wall_s": wall,
     });
     write_atomic(
         &a.out.join("summary.json"),

@@ -317,4 +317,33 @@ fn period_doubling_on_the_impacting_branch_matches_simulation_on_both_sides() {
     assert!((past.period.unwrap() - 2.0 * pd.period).abs() < 0.05 * pd.period);
     // The stable part of the branch ends at the doubling.
     assert!(branch[..branch.len() - 1].iter().all(|p| p.stable));
+    // Branch switch: the doubled orbit found next to the doubling is the period-2 orbit that
+    // simulation settles on there.
+    use poppet::orbits::branch::switch_at_period_doubling;
+    let (m2, y2) = switch_at_period_doubling(&v, pd, 1, "q", 0.02, &opts()).unwrap();
+    assert!(
+        m2.p.q < pd.param,
+        "the doubled orbit lies on the small-flow side"
+    );
+    let sim = attracting_orbit(&m2, start, &opts(), &w).unwrap();
+    assert_eq!(sim.impacts_per_period, 2);
+    let doubled = fixed_point(&m2, Section::Impact, &y2, 2, &opts()).unwrap();
+    assert!(
+        (doubled.period - sim.period).abs() < 1e-8 * sim.period,
+        "{} vs {}",
+        doubled.period,
+        sim.period
+    );
+    assert!(doubled.stable);
+    // Its points are the simulated orbit's impacts (one of the two).
+    let d1 = (doubled.point[1] - sim.point[1]).abs() + (doubled.point[2] - sim.point[2]).abs();
+    let after = map(
+        &m2,
+        Section::Impact,
+        &[0.0, doubled.point[1], doubled.point[2]],
+        &opts(),
+    )
+    .unwrap();
+    let d2 = (after.next[1] - sim.point[1]).abs() + (after.next[2] - sim.point[2]).abs();
+    assert!(d1.min(d2) < 1e-7, "{d1:e} {d2:e}");
 }

@@ -361,3 +361,79 @@ fn ev_near(a: &DMatrix<f64>, omega: f64) -> nalgebra::Complex<f64> {
         .min_by(|x, y| (x.im - omega).abs().total_cmp(&(y.im - omega).abs()))
         .unwrap_or(nalgebra::Complex::new(0.0, omega))
 }
+
+/// Switches to the doubled branch at a period-doubling point `pd` of an impacting branch with
+/// `m` impacts per period: the point is perturbed along the eigenvector of the multiplier −1
+/// and Newton's method is solved for a fixed point of the doubled map (`2m` impacts) at a
+/// parameter `offset` (relative) past the doubling, on whichever side it exists. Returns the
+/// model there and the doubled orbit's state on the section.
+pub fn switch_at_period_doubling<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    pd: &OrbitPoint,
+    m: usize,
+    param: &str,
+    offset: f64,
+    opts: &SimOptions,
+) -> Result<(M, [f64; N]), Error> {
+    let at = model.with_param(param, pd.param)?;
+    let single = OrbitProblem::<M, N>::new(&at, OrbitKind::Impacting(m), param, *opts)?;
+    let d = N - 1;
+    let mut x = DVector::zeros(d + 1);
+    let y_pd: [f64; N] = {
+        let mut y = [0.0; N];
+        y.copy_from_slice(&pd.state[..N]);
+        y
+    };
+    for (k, i) in single.free().iter().enumerate() {
+        x[k] = y_pd[*i];
+    }
+    x[d] = pd.param;
+    let j = single.evaluate(&x)?.jacobian;
+    // The eigenvector of the multiplier closest to −1 (real at a doubling).
+    let shifted = &j + DMatrix::identity(d, d);
+    let svd = shifted.svd(false, true);
+    let vt = svd
+        .v_t
+        .ok_or_else(|| Error::NoSolution("no eigenvector at the doubling".into()))?;
+    let k = (0..d)
+        .min_by(|a, b| svd.singular_values[*a].total_cmp(&svd.singular_values[*b]))
+        .unwrap_or(0);
+    let v: Vec<f64> = vt.row(k).iter().copied().collect();
+    let newton = Settings {
+        newton_tol: 100.0 * opts.stepper.rtol,
+        ..Settings::default()
+    };
+    let scale = 1.0 + x.rows(0, d).amax();
+    for side in [-1.0, 1.0] {
+        let lam = pd.param * (1.0 + side * offset);
+        let m2 = model.with_param(param, lam)?;
+        let doubled = OrbitProblem::<M, N>::new(&m2, OrbitKind::Impacting(2 * m), param, *opts)?;
+        for eps in [0.3, 0.1, 0.03] {
+            for sign in [1.0, -1.0] {
+                let mut seed = x.clone();
+                for i in 0..d {
+                    seed[i] += sign * eps * offset.sqrt() * scale * v[i];
+                }
+                seed[d] = lam;
+                let mut e = DVector::zeros(d + 1);
+                e[d] = 1.0;
+                let Ok((sol, _)) = cont::correct(&doubled, &seed, &e, &newton) else {
+                    continue;
+                };
+                // Distinct from the period-m orbit: one application of the single map moves it.
+                let y = doubled.state(sol.as_slice());
+                let once = map(&m2, Section::Impact, &y, opts);
+                let moved = once
+                    .map(|s| (0..N).map(|i| (s.next[i] - y[i]).abs()).fold(0.0, f64::max))
+                    .unwrap_or(0.0);
+                if moved > 1e-6 * scale {
+                    drop(doubled);
+                    return Ok((m2, y));
+                }
+            }
+        }
+    }
+    Err(Error::NoSolution(
+        "no doubled orbit found next to the period-doubling point".into(),
+    ))
+}
