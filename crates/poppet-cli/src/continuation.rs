@@ -111,9 +111,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
                 &WindowSettings::default(),
             )?;
             if orb.sticks {
-                return Err(CliError(
-                    "the attracting orbit sticks on the seat: continuation of sticking orbits is not implemented yet".into(),
-                ));
+                return run_sticking(a, &valve, &o);
             }
             let kind = match orb.section {
                 Section::Impact => OrbitKind::Impacting(orb.impacts_per_period),
@@ -311,6 +309,77 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
     } else {
         println!(
             "{} orbits in {wall:.2} s, written to {}",
+            branch.len(),
+            a.out.display()
+        );
+        for s in &special {
+            println!("  {s}");
+        }
+    }
+    Ok(())
+}
+
+/// `poppet continue` for an orbit with sticking: one release-to-release cycle per value.
+fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) -> CliResult<()> {
+    use poppet::orbits::sticking::continue_sticking;
+    prepare_dir(&a.out)?;
+    let clock = std::time::Instant::now();
+    let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
+    let branch = continue_sticking(valve, &a.param, a.to, 100, &release, o, 1e4)?;
+    let wall = clock.elapsed().as_secs_f64();
+    let mut t = Table::create(
+        &a.out.join("branch.csv"),
+        &[
+            a.param.as_str(),
+            "period",
+            "amplitude",
+            "min_y1",
+            "impacts_per_period",
+            "mu1_re",
+            "mu1_im",
+            "mu2_re",
+            "mu2_im",
+            "stable",
+            "label",
+        ],
+    )?;
+    let mut special = Vec::new();
+    for p in &branch {
+        t.row([
+            p.param.to_string(),
+            p.period.to_string(),
+            p.max_position.to_string(),
+            "0".into(),
+            p.impacts.to_string(),
+            "0".into(),
+            "0".into(),
+            "0".into(),
+            "0".into(),
+            "true".into(),
+            p.label.clone().unwrap_or_default(),
+        ])?;
+        if let Some(l) = &p.label {
+            let m = valve.with_param(&a.param, p.param)?;
+            special.push(json!({"kind": l, "q": m.p.q, "delta": m.p.delta, "period": p.period}));
+        }
+    }
+    t.finish()?;
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+        "from": "orbit", "param": a.param, "to": a.to, "kind": "sticking",
+        "points": branch.len(), "special": special, "wall_s": wall,
+        "note": "orbits with sticking all leave from the release point: the section map is constant, multipliers 0",
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{} orbits with sticking in {wall:.2} s, written to {}",
             branch.len(),
             a.out.display()
         );

@@ -696,18 +696,29 @@ fn continue_from_hopf_and_from_orbit() {
         ],
         "unknown event",
     );
-    fails_cleanly(
-        &[
-            "continue",
-            "--q",
-            "0.1",
-            "--delta",
-            "20",
-            "--to",
-            "0.2",
-            "--out",
-            o.to_str().unwrap(),
-        ],
-        "sticking orbits",
+    // An orbit with sticking is followed to where sticking ends.
+    let o3 = dir.path().join("st");
+    let out = poppet(&[
+        "continue",
+        "--q",
+        "0.1",
+        "--delta",
+        "20",
+        "--to",
+        "3",
+        "--out",
+        o3.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|s| s["kind"] == "sticking-onset"));
 }

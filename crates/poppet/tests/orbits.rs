@@ -347,3 +347,42 @@ fn period_doubling_on_the_impacting_branch_matches_simulation_on_both_sides() {
     let d2 = (after.next[1] - sim.point[1]).abs() + (after.next[2] - sim.point[2]).abs();
     assert!(d1.min(d2) < 1e-7, "{d1:e} {d2:e}");
 }
+
+#[test]
+fn the_chattering_orbit_from_simulation_is_the_one_continuation_returns() {
+    use poppet::orbits::sticking::continue_sticking;
+    let v = valve(0.1, 20.0);
+    let sim = attracting_orbit(&v, [0.1, 0.0, 20.0], &opts(), &WindowSettings::default()).unwrap();
+    assert!(sim.sticks);
+    let release = |m: &Valve| [0.0, 0.0, m.p.delta];
+    let branch = continue_sticking(&v, "q", 3.0, 30, &release, &opts(), 500.0).unwrap();
+    // Same orbit at the start: the periods agree.
+    assert!(
+        (branch[0].period - sim.period).abs() < 1e-8 * sim.period,
+        "{} vs {}",
+        branch[0].period,
+        sim.period
+    );
+    // The stay on the seat per cycle: from the accumulation at y3 below δ up to release.
+    assert!(branch.iter().all(|o| o.stuck_time > 0.0));
+    // Sticking ends somewhere in (0.1, 3]: located; just past it the cycle from release has
+    // no sticking (independent run of the simulator).
+    let end = branch.last().unwrap();
+    assert_eq!(
+        end.label.as_deref(),
+        Some("sticking-onset"),
+        "{:?}",
+        branch.iter().map(|o| o.param).collect::<Vec<_>>()
+    );
+    let past = valve(end.param * (1.0 + 1e-6), 20.0);
+    let mut rec = Recorder::default();
+    Simulator::new(&past, opts())
+        .unwrap()
+        .run(0.0, [0.0, 0.0, 20.0], 500.0, &mut rec)
+        .unwrap();
+    assert!(
+        rec.of_kind("stick").is_empty(),
+        "still sticks past the located end"
+    );
+    assert!(end.stuck_time < branch[0].stuck_time);
+}

@@ -8,12 +8,15 @@
 //!   attracting orbit found from a simulated attractor;
 //! * [`smooth`]: cycles of the free flow (the seat ignored), for the cycle born at a Hopf point;
 //! * [`branch`]: continuation of orbits in a parameter with fold, period-doubling, torus and
-//!   grazing monitors.
+//!   grazing monitors, and branch switching at period doubling;
+//! * [`sticking`]: orbits with complete chatter and sticking (constant section map), followed in
+//!   a parameter to where sticking ends.
 
 pub mod branch;
 pub mod maps;
 pub mod periodic;
 pub mod smooth;
+pub mod sticking;
 
 pub use branch::{continue_orbit, OrbitKind, OrbitPoint, OrbitProblem};
 pub use maps::{map, MapStep, Section};
