@@ -21,6 +21,8 @@ pub struct SmoothReturn<const N: usize> {
     pub jacobian: DMatrix<f64>,
     /// Lowest position between the two maxima (the grazing monitor).
     pub min_position: f64,
+    /// The state at that lowest position.
+    pub min_state: [f64; N],
     /// State-transition matrix of the flow over the return time.
     pub phi: DMatrix<f64>,
 }
@@ -49,6 +51,7 @@ pub fn smooth_return<M: ImpactingSystem<N>, const N: usize>(
     let mut fs = f(&s).ok_or_else(|| Error::InvalidState("outside the model's domain".into()))?;
     let mut h = st.initial_step(&f, &s, &fs);
     let mut min_position = f64::INFINITY;
+    let mut min_state = *y;
     let mut rising = false;
     for _ in 0..1_000_000 {
         let step = st.advance(&f, t, &s, &fs, h, 1e4)?;
@@ -63,7 +66,10 @@ pub fn smooth_return<M: ImpactingSystem<N>, const N: usize>(
             });
             let at = d.eval(th);
             if v0 < 0.0 {
-                min_position = min_position.min(at.y[pos]);
+                if at.y[pos] < min_position {
+                    min_position = at.y[pos];
+                    min_state = at.y;
+                }
                 rising = true;
             } else {
                 // The next maximum: the return.
@@ -85,6 +91,7 @@ pub fn smooth_return<M: ImpactingSystem<N>, const N: usize>(
                     time,
                     jacobian: &proj * &phi,
                     min_position,
+                    min_state,
                     phi,
                 });
             }
