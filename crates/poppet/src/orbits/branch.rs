@@ -32,12 +32,12 @@ pub struct OrbitProblem<'m, M, const N: usize> {
 }
 
 /// What the section map gives at a point of a branch.
-struct Evaluation {
-    residual: DVector<f64>,
-    jacobian: DMatrix<f64>,
-    period: f64,
-    min_position: f64,
-    max_position: f64,
+pub(crate) struct Evaluation {
+    pub(crate) residual: DVector<f64>,
+    pub(crate) jacobian: DMatrix<f64>,
+    pub(crate) period: f64,
+    pub(crate) min_position: f64,
+    pub(crate) max_position: f64,
 }
 
 impl<'m, M: ImpactingSystem<N>, const N: usize> OrbitProblem<'m, M, N> {
@@ -64,7 +64,7 @@ impl<'m, M: ImpactingSystem<N>, const N: usize> OrbitProblem<'m, M, N> {
         }
     }
 
-    fn free(&self) -> Vec<usize> {
+    pub(crate) fn free(&self) -> Vec<usize> {
         let f = self.fixed();
         (0..N).filter(|i| *i != f).collect()
     }
@@ -78,7 +78,7 @@ impl<'m, M: ImpactingSystem<N>, const N: usize> OrbitProblem<'m, M, N> {
         y
     }
 
-    fn evaluate(&self, x: &DVector<f64>) -> Result<Evaluation, Error> {
+    pub(crate) fn evaluate(&self, x: &DVector<f64>) -> Result<Evaluation, Error> {
         let d = N - 1;
         let m = self.model.with_param(&self.param, x[d])?;
         let y = self.state(x.as_slice());

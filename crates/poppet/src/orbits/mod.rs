@@ -9,10 +9,12 @@
 //! * [`smooth`]: cycles of the free flow (the seat ignored), for the cycle born at a Hopf point;
 //! * [`branch`]: continuation of orbits in a parameter with fold, period-doubling, torus and
 //!   grazing monitors, and branch switching at period doubling;
+//! * [`curves`]: two-parameter curves of grazing, period doubling and folds;
 //! * [`sticking`]: orbits with complete chatter and sticking (constant section map), followed in
 //!   a parameter to where sticking ends.
 
 pub mod branch;
+pub mod curves;
 pub mod maps;
 pub mod periodic;
 pub mod smooth;

@@ -1,0 +1,167 @@
+//! Two-parameter curves of orbit bifurcations: the orbit's fixed-point equations plus one
+//! defining condition, continued in `(x, p1, p2)` on the engine of `cont`: grazing (the smooth
+//! cycle's lowest position is 0), period doubling (`det(DP + I) = 0`) and fold
+//! (`det(DP − I) = 0`).
+
+use super::branch::{OrbitKind, OrbitProblem};
+use crate::cont::{self, Settings, ZeroProblem};
+use crate::model::ImpactingSystem;
+use crate::sim::SimOptions;
+use crate::Error;
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+/// The defining condition of a curve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Condition {
+    /// A smooth cycle touches the seat.
+    Grazing,
+    /// A multiplier is −1.
+    PeriodDoubling,
+    /// A multiplier is +1.
+    Fold,
+}
+
+/// The extended problem in `(section coordinates, p1, p2)`.
+pub struct CurveProblem<'m, M, const N: usize> {
+    model: &'m M,
+    kind: OrbitKind,
+    condition: Condition,
+    p1: String,
+    p2: String,
+    opts: SimOptions,
+}
+
+impl<'m, M: ImpactingSystem<N>, const N: usize> CurveProblem<'m, M, N> {
+    /// The curve of `condition` for orbits of `kind` in the parameters `p1`, `p2`.
+    pub fn new(
+        model: &'m M,
+        kind: OrbitKind,
+        condition: Condition,
+        p1: &str,
+        p2: &str,
+        opts: SimOptions,
+    ) -> Result<Self, Error> {
+        model.param(p1)?;
+        model.param(p2)?;
+        if condition == Condition::Grazing && kind != OrbitKind::Smooth {
+            return Err(Error::setting(
+                "condition",
+                0.0,
+                "grazing curves are for smooth cycles",
+            ));
+        }
+        Ok(CurveProblem {
+            model,
+            kind,
+            condition,
+            p1: p1.to_string(),
+            p2: p2.to_string(),
+            opts,
+        })
+    }
+
+    fn split(&self, x: &DVector<f64>) -> Result<(M, DVector<f64>), Error> {
+        let d = N - 1;
+        let m = self.model.with_param(&self.p2, x[d + 1])?;
+        Ok((m, x.rows(0, d + 1).into_owned()))
+    }
+}
+
+impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for CurveProblem<'_, M, N> {
+    fn equations(&self) -> usize {
+        N
+    }
+
+    fn unknown_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = (0..N - 1).map(|i| format!("x{i}")).collect();
+        v.push(self.p1.clone());
+        v.push(self.p2.clone());
+        v
+    }
+
+    fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
+        let (m, inner_x) = self.split(x)?;
+        let problem = OrbitProblem::<M, N>::new(&m, self.kind, &self.p1, self.opts)?;
+        let e = problem.evaluate(&inner_x)?;
+        let d = N - 1;
+        let id: DMatrix<f64> = DMatrix::identity(d, d);
+        let c = match self.condition {
+            Condition::Grazing => e.min_position,
+            Condition::PeriodDoubling => (&e.jacobian + &id).determinant(),
+            Condition::Fold => (&e.jacobian - &id).determinant(),
+        };
+        Ok(DVector::from_fn(
+            N,
+            |i, _| if i < d { e.residual[i] } else { c },
+        ))
+    }
+}
+
+/// One point of a two-parameter curve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CurvePoint {
+    /// First parameter.
+    pub p1: f64,
+    /// Second parameter.
+    pub p2: f64,
+    /// The orbit's state on its section.
+    pub state: Vec<f64>,
+    /// Label (`boundary`, `fold` with respect to `p2`).
+    pub label: Option<String>,
+}
+
+/// Continues the curve of `condition` from the section state `y0` at the model's current
+/// `(p1, p2)` over `p2 ∈ p2_range` and `p1 ∈ p1_range`, in both directions.
+#[allow(clippy::too_many_arguments)]
+pub fn curve<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    kind: OrbitKind,
+    condition: Condition,
+    y0: &[f64; N],
+    p1: &str,
+    p2: &str,
+    p1_range: (f64, f64),
+    p2_range: (f64, f64),
+    opts: &SimOptions,
+    settings: &Settings,
+) -> Result<Vec<CurvePoint>, Error> {
+    let problem = CurveProblem::<M, N>::new(model, kind, condition, p1, p2, *opts)?;
+    let d = N - 1;
+    let inner = OrbitProblem::<M, N>::new(model, kind, p1, *opts)?;
+    let mut x0 = DVector::zeros(d + 2);
+    for (k, i) in inner.free().iter().enumerate() {
+        x0[k] = y0[*i];
+    }
+    x0[d] = model.param(p1)?;
+    x0[d + 1] = model.param(p2)?;
+    let mut s = settings.clone();
+    s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
+    s.bounds.push((d, p1_range.0, p1_range.1));
+    s.bounds.push((d + 1, p2_range.0, p2_range.1));
+    s.fold = Some(d + 1);
+    let mut halves = Vec::new();
+    for sign in [-1.0, 1.0] {
+        let mut dir = DVector::zeros(d + 2);
+        dir[d + 1] = sign;
+        halves.push(cont::continuation(&problem, &x0, &dir, &s)?);
+    }
+    let mut out = Vec::new();
+    let mut push = |x: &[f64], label: &Option<String>| {
+        let st = inner.state(&x[..d + 1]);
+        out.push(CurvePoint {
+            p1: x[d],
+            p2: x[d + 1],
+            state: st.to_vec(),
+            label: label.clone(),
+        });
+    };
+    for p in halves[0].points.iter().rev() {
+        push(&p.x, &p.label);
+    }
+    for p in halves[1].points.iter().skip(1) {
+        push(&p.x, &p.label);
+    }
+    Ok(out)
+}

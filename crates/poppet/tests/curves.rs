@@ -1,0 +1,161 @@
+//! Two-parameter curves: each curve point satisfies its defining condition when re-solved
+//! independently at fixed δ with the one-parameter tools.
+
+use poppet::cont::Settings;
+use poppet::equilibria::hopf::hopf_points;
+use poppet::model::{Valve, ValveParams};
+use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::curves::{curve, Condition};
+use poppet::orbits::{
+    attracting_orbit, continue_orbit, fixed_point, OrbitKind, OrbitPoint, Section,
+};
+use poppet::sim::SimOptions;
+use poppet::sweep::WindowSettings;
+
+fn valve(q: f64, delta: f64) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+fn opts() -> SimOptions {
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-11;
+    o.stepper.atol = 1e-11;
+    o
+}
+
+/// The grazing point of the Hopf cycle at fixed δ, by one-parameter continuation.
+fn grazing_at(delta: f64) -> OrbitPoint {
+    let (hs, _) = hopf_points(
+        &valve(0.05, delta),
+        "q",
+        200.0,
+        None,
+        &Settings {
+            max_step: 5.0,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let h = &hs[0];
+    let qh = h.parameters.iter().find(|(n, _)| n == "q").unwrap().1;
+    let (m1, y) = hopf_cycle(
+        &valve(qh, delta),
+        &[h.y[0], h.y[1], h.y[2]],
+        "q",
+        1e-3,
+        &opts(),
+    )
+    .unwrap();
+    let s = Settings {
+        step: 0.01,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    let b = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 0.01, &opts(), &s).unwrap();
+    let last = b.last().unwrap().clone();
+    assert_eq!(last.label.as_deref(), Some("grazing"), "δ = {delta}");
+    last
+}
+
+#[test]
+fn grazing_curve_matches_one_parameter_grazing_points() {
+    let g = grazing_at(10.0);
+    let start = valve(g.param, 10.0);
+    let y = [g.state[0], g.state[1], g.state[2]];
+    let settings = Settings {
+        step: 0.05,
+        max_step: 1.0,
+        ..Settings::default()
+    };
+    let c = curve(
+        &start,
+        OrbitKind::Smooth,
+        Condition::Grazing,
+        &y,
+        "q",
+        "delta",
+        (0.0, 1e3),
+        (4.0, 25.0),
+        &opts(),
+        &settings,
+    )
+    .unwrap();
+    assert!(c.len() > 10);
+    // Re-solve at the δ of curve points near 5 and 20 (no interpolation).
+    for target in [5.0, 20.0] {
+        let p = c
+            .iter()
+            .min_by(|a, b| (a.p2 - target).abs().total_cmp(&(b.p2 - target).abs()))
+            .unwrap();
+        let q1 = grazing_at(p.p2).param;
+        assert!(
+            (p.p1 - q1).abs() < 1e-6 * q1,
+            "δ = {}: curve q = {} vs re-solved {q1}",
+            p.p2,
+            p.p1
+        );
+    }
+}
+
+#[test]
+fn period_doubling_curve_matches_one_parameter_doublings() {
+    // The lower doubling of the period-1 impacting orbit at δ = 10.
+    let v = valve(2.0, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    let y = [orbit.point[0], orbit.point[1], orbit.point[2]];
+    let s1 = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        stop_at: vec!["period-doubling".into()],
+        ..Settings::default()
+    };
+    let b = continue_orbit(&v, OrbitKind::Impacting(1), &y, "q", 0.5, &opts(), &s1).unwrap();
+    let pd = b.last().unwrap();
+    assert_eq!(pd.label.as_deref(), Some("period-doubling"));
+    let start = valve(pd.param, 10.0);
+    let ypd = [pd.state[0], pd.state[1], pd.state[2]];
+    let settings = Settings {
+        step: 0.05,
+        max_step: 0.5,
+        ..Settings::default()
+    };
+    let c = curve(
+        &start,
+        OrbitKind::Impacting(1),
+        Condition::PeriodDoubling,
+        &ypd,
+        "q",
+        "delta",
+        (0.05, 50.0),
+        (8.0, 12.0),
+        &opts(),
+        &settings,
+    )
+    .unwrap();
+    // Re-solve at the δ of a curve point near 12 with the one-parameter tools: the period-1
+    // orbit near the curve, continued in q until it doubles.
+    let near = c
+        .iter()
+        .min_by(|a, b| (a.p2 - 11.5).abs().total_cmp(&(b.p2 - 11.5).abs()))
+        .unwrap();
+    let delta = near.p2;
+    let m = valve(near.p1 * 1.05, delta);
+    let seed = [0.0, near.state[1], near.state[2]];
+    let o1 = fixed_point(&m, Section::Impact, &seed, 1, &opts()).unwrap();
+    let y1 = [o1.point[0], o1.point[1], o1.point[2]];
+    let b = continue_orbit(&m, OrbitKind::Impacting(1), &y1, "q", 0.5, &opts(), &s1).unwrap();
+    let pd12 = b.last().unwrap();
+    assert_eq!(pd12.label.as_deref(), Some("period-doubling"));
+    assert!(
+        (near.p1 - pd12.param).abs() < 1e-6 * pd12.param,
+        "curve q = {} vs re-solved {}",
+        near.p1,
+        pd12.param
+    );
+}
