@@ -3,6 +3,7 @@
 
 mod bench;
 mod continuation;
+mod curve;
 mod equilibrium;
 mod error;
 mod figures;
@@ -40,6 +41,8 @@ enum Command {
     Orbit(orbit::OrbitArgs),
     /// A branch of periodic orbits in one parameter, from the Hopf cycle or the attracting orbit.
     Continue(continuation::ContinueArgs),
+    /// A two-parameter curve in (q, δ): grazing of the Hopf cycle, or period doubling.
+    Curve(curve::CurveArgs),
     /// A one-parameter brute-force bifurcation diagram (up/down sweeps show hysteresis).
     Sweep(sweep::SweepArgs),
     /// A two-parameter map of attractor classes (parallel, resumable, shardable).
@@ -63,6 +66,7 @@ fn main() {
         Command::HopfCurve(a) => hopf::run_curve(&a),
         Command::Orbit(a) => orbit::run(&a),
         Command::Continue(a) => continuation::run(&a),
+        Command::Curve(a) => curve::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Merge(a) => map::merge(&a),

@@ -722,3 +722,87 @@ fn continue_from_hopf_and_from_orbit() {
         .iter()
         .any(|s| s["kind"] == "sticking-onset"));
 }
+
+#[test]
+fn curve_commands_write_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("g");
+    let out = poppet(&[
+        "curve",
+        "grazing",
+        "--delta",
+        "10",
+        "--delta-min",
+        "8",
+        "--delta-max",
+        "12",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["kind"], "grazing");
+    assert!(v["points"].as_array().unwrap().len() > 3);
+    for f in ["curve.csv", "summary.json", "curve.png", "curve.svg"] {
+        assert!(o.join(f).exists(), "{f}");
+    }
+    let o = dir.path().join("pd");
+    let out = poppet(&[
+        "curve",
+        "period-doubling",
+        "--q",
+        "2",
+        "--delta",
+        "10",
+        "--delta-min",
+        "9",
+        "--delta-max",
+        "11",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+        "--no-figures",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    fails_cleanly(
+        &[
+            "curve",
+            "grazing",
+            "--delta",
+            "10",
+            "--delta-min",
+            "20",
+            "--delta-max",
+            "30",
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        "δ range",
+    );
+    fails_cleanly(
+        &[
+            "curve",
+            "period-doubling",
+            "--q",
+            "0.1",
+            "--delta",
+            "20",
+            "--delta-min",
+            "10",
+            "--delta-max",
+            "30",
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        "impacting orbit",
+    );
+}

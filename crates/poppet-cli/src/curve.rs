@@ -1,0 +1,242 @@
+//! `poppet curve grazing|period-doubling`: a two-parameter curve in (q, δ) started from the
+//! special point located by one-parameter continuation at the given δ, as CSV, JSON and a
+//! figure with the Hopf curve for reference.
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{prepare_dir, write_atomic, Table};
+use crate::valve_args::ValveArgs;
+use clap::{Args, ValueEnum};
+use poppet::cont::Settings;
+use poppet::equilibria::hopf::hopf_points;
+use poppet::equilibria::hopf_curve::hopf_curve;
+use poppet::model::Parameters;
+use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::curves::{curve, Condition};
+use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
+use poppet::sim::SimOptions;
+use poppet::sweep::WindowSettings;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Which curve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CurveKind {
+    /// Where the cycle born at the Hopf point grazes the seat.
+    Grazing,
+    /// Where the attracting impacting orbit (at the given q, δ) doubles its period.
+    PeriodDoubling,
+}
+
+/// Flags of `poppet curve`.
+#[derive(Args, Debug, Clone)]
+pub struct CurveArgs {
+    /// The curve.
+    #[arg(value_enum)]
+    pub kind: CurveKind,
+    /// Valve parameters: δ is where the curve starts; q is the attracting orbit's flow for
+    /// period-doubling curves.
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// Look for the period doubling towards smaller (down) or larger (up) q.
+    #[arg(long, default_value = "down")]
+    pub direction: String,
+    /// Lower end of the δ range.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub delta_min: f64,
+    /// Upper end of the δ range.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub delta_max: f64,
+    /// Integration tolerance.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Output folder (curve.csv, summary.json, curve.png/svg).
+    #[arg(long, default_value = "out/curve")]
+    pub out: PathBuf,
+    /// Skip the figure.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `poppet curve`.
+pub fn run(a: &CurveArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    let d0 = valve.p.delta;
+    if !(a.delta_min < a.delta_max && a.delta_min <= d0 && d0 <= a.delta_max) {
+        return Err(CliError(format!(
+            "δ range: need delta-min <= δ = {d0} <= delta-max with min < max"
+        )));
+    }
+    if !(a.tol > 0.0 && a.tol < 1.0) {
+        return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
+    }
+    let mut o = SimOptions::default();
+    o.stepper.rtol = a.tol;
+    o.stepper.atol = a.tol;
+    let clock = std::time::Instant::now();
+    let (start, kind, condition, y) = match a.kind {
+        CurveKind::Grazing => {
+            let lo = valve.with_param("q", 1e-3)?;
+            let (hs, _) = hopf_points(
+                &lo,
+                "q",
+                1e3,
+                None,
+                &Settings {
+                    max_step: 20.0,
+                    ..Settings::default()
+                },
+            )?;
+            let h = hs
+                .first()
+                .ok_or_else(|| CliError(format!("no Hopf point for δ = {d0}")))?;
+            let qh = h
+                .parameters
+                .iter()
+                .find(|(n, _)| n == "q")
+                .map(|p| p.1)
+                .unwrap_or(f64::NAN);
+            let (m1, y) = hopf_cycle(
+                &valve.with_param("q", qh)?,
+                &[h.y[0], h.y[1], h.y[2]],
+                "q",
+                1e-3,
+                &o,
+            )?;
+            let s = Settings {
+                step: 0.01,
+                max_step: 0.2,
+                ..Settings::default()
+            };
+            let b = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 1e-3, &o, &s)?;
+            let g = b
+                .last()
+                .filter(|p| p.label.as_deref() == Some("grazing"))
+                .ok_or_else(|| CliError(format!("the Hopf cycle at δ = {d0} does not graze")))?;
+            (
+                valve.with_param("q", g.param)?,
+                OrbitKind::Smooth,
+                Condition::Grazing,
+                [g.state[0], g.state[1], g.state[2]],
+            )
+        }
+        CurveKind::PeriodDoubling => {
+            let orb = attracting_orbit(&valve, [0.1, 0.0, d0], &o, &WindowSettings::default())?;
+            if orb.sticks || orb.section != Section::Impact {
+                return Err(CliError("period-doubling curves start from an impacting orbit: choose q, δ where the attractor impacts".into()));
+            }
+            let to = match a.direction.as_str() {
+                "down" => 1e-3,
+                "up" => 1e3,
+                d => return Err(CliError(format!("--direction {d}: choose down or up"))),
+            };
+            let s = Settings {
+                step: 0.02,
+                max_step: 0.2,
+                stop_at: vec!["period-doubling".into()],
+                ..Settings::default()
+            };
+            let m = orb.impacts_per_period;
+            let b = continue_orbit(
+                &valve,
+                OrbitKind::Impacting(m),
+                &[orb.point[0], orb.point[1], orb.point[2]],
+                "q",
+                to,
+                &o,
+                &s,
+            )?;
+            let pd = b
+                .last()
+                .filter(|p| p.label.as_deref() == Some("period-doubling"))
+                .ok_or_else(|| {
+                    CliError("no period doubling on the branch in that direction".into())
+                })?;
+            (
+                valve.with_param("q", pd.param)?,
+                OrbitKind::Impacting(m),
+                Condition::PeriodDoubling,
+                [pd.state[0], pd.state[1], pd.state[2]],
+            )
+        }
+    };
+    prepare_dir(&a.out)?;
+    let settings = Settings {
+        step: 0.05,
+        max_step: 1.0,
+        ..Settings::default()
+    };
+    let c = curve(
+        &start,
+        kind,
+        condition,
+        &y,
+        "q",
+        "delta",
+        (0.0, 1e4),
+        (a.delta_min, a.delta_max),
+        &o,
+        &settings,
+    )?;
+    let wall = clock.elapsed().as_secs_f64();
+    let mut t = Table::create(&a.out.join("curve.csv"), &["q", "delta", "label"])?;
+    for p in &c {
+        t.row([
+            p.p1.to_string(),
+            p.p2.to_string(),
+            p.label.clone().unwrap_or_default(),
+        ])?;
+    }
+    t.finish()?;
+    let name = match condition {
+        Condition::Grazing => "grazing",
+        Condition::PeriodDoubling => "period-doubling",
+        Condition::Fold => "fold",
+    };
+    let special: Vec<serde_json::Value> = c
+        .iter()
+        .filter_map(|p| {
+            p.label
+                .as_ref()
+                .map(|l| json!({"kind": l, "q": p.p1, "delta": p.p2}))
+        })
+        .collect();
+    let summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+        "kind": name, "delta_range": [a.delta_min, a.delta_max], "wall_s": wall,
+        "points": c.iter().map(|p| json!({"q": p.p1, "delta": p.p2})).collect::<Vec<_>>(),
+        "special": special,
+    });
+    write_atomic(
+        &a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if !a.no_figures {
+        let hopf = hopf_curve(
+            &valve.with_param("q", 1e-3)?,
+            "q",
+            "delta",
+            (0.0, 1e4),
+            (a.delta_min.min(d0), a.delta_max),
+            &Settings::default(),
+        )
+        .ok();
+        figures::curves(&a.out, name, &c, hopf.as_ref())?;
+    }
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{name} curve: {} points for δ in [{}, {}] in {wall:.2} s, written to {}",
+            c.len(),
+            a.delta_min,
+            a.delta_max,
+            a.out.display()
+        );
+    }
+    Ok(())
+}
