@@ -196,31 +196,51 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
     let n = ax.n * ay.n;
     let pb = progress::bar(n as u64, "basins", a.quiet);
     let clock = std::time::Instant::now();
-    let cells: Vec<CliResult<BasinCell>> = (0..n)
-        .into_par_iter()
-        .map(|idx| {
-            let (i, j) = (idx / ay.n, idx % ay.n);
-            let (y2, y3) = (ax.value(i), ay.value(j));
-            let f = fate(&valve, y2, y3, a.tol)?;
-            pb.inc(1);
-            Ok((i, j, y2, y3, f.name(), f.impacts()))
-        })
-        .collect();
-    pb.finish_and_clear();
-    let cells: Vec<BasinCell> = cells.into_iter().collect::<CliResult<_>>()?;
-    let basin_wall = clock.elapsed().as_secs_f64();
+    // Rows are streamed to basins.csv.part as points finish (renamed when complete).
     let mut t = Table::create(&a.out.join("basins.csv"), &["y2", "y3", "fate", "impacts"])?;
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-    for c in &cells {
-        t.row([
-            c.2.to_string(),
-            c.3.to_string(),
-            c.4.to_string(),
-            c.5.to_string(),
-        ])?;
-        *counts.entry(c.4).or_insert(0) += 1;
+    let mut cells: Vec<BasinCell> = Vec::with_capacity(n);
+    let (tx, rx) = std::sync::mpsc::channel::<CliResult<BasinCell>>();
+    let mut failure = None;
+    std::thread::scope(|scope| {
+        let (ax, ay, valve) = (&ax, &ay, &valve);
+        scope.spawn(move || {
+            (0..n).into_par_iter().for_each_with(tx, |tx, idx| {
+                let (i, j) = (idx / ay.n, idx % ay.n);
+                let (y2, y3) = (ax.value(i), ay.value(j));
+                let r = fate(valve, y2, y3, a.tol)
+                    .map(|f| (i, j, y2, y3, f.name(), f.impacts()))
+                    .map_err(CliError::from);
+                let _ = tx.send(r);
+            });
+        });
+        for r in rx {
+            match r {
+                Ok(c) => {
+                    if let Err(e) = t.row([
+                        c.2.to_string(),
+                        c.3.to_string(),
+                        c.4.to_string(),
+                        c.5.to_string(),
+                    ]) {
+                        failure.get_or_insert(e);
+                    }
+                    *counts.entry(c.4).or_insert(0) += 1;
+                    cells.push(c);
+                }
+                Err(e) => {
+                    failure.get_or_insert(e);
+                }
+            }
+            pb.inc(1);
+        }
+    });
+    pb.finish_and_clear();
+    if let Some(e) = failure {
+        return Err(e);
     }
     t.finish()?;
+    let basin_wall = clock.elapsed().as_secs_f64();
     let clock = std::time::Instant::now();
     let pts = if a.preimages > 0 {
         compute_preimages(&valve, a.preimages, None, 200, Section::Impact)?
