@@ -2,6 +2,7 @@
 //! library's analyses and writes their results (CSV, JSON, figures). It holds no numerics.
 
 mod bench;
+mod chart;
 mod continuation;
 mod curve;
 mod equilibrium;
@@ -41,6 +42,8 @@ enum Command {
     Orbit(orbit::OrbitArgs),
     /// A branch of periodic orbits in one parameter, from the Hopf cycle or the attracting orbit.
     Continue(continuation::ContinueArgs),
+    /// The stability chart in (q, δ): Hopf, grazing and period-doubling curves over the map.
+    Chart(chart::ChartArgs),
     /// A two-parameter curve in (q, δ): grazing of the Hopf cycle, or period doubling.
     Curve(curve::CurveArgs),
     /// A one-parameter brute-force bifurcation diagram (up/down sweeps show hysteresis).
@@ -67,6 +70,7 @@ fn main() {
         Command::Orbit(a) => orbit::run(&a),
         Command::Continue(a) => continuation::run(&a),
         Command::Curve(a) => curve::run(&a),
+        Command::Chart(a) => chart::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Merge(a) => map::merge(&a),

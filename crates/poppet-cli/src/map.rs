@@ -433,8 +433,18 @@ fn recover(path: &Path, head: &str, len: usize, shard: Shard) -> CliResult<(Vec<
     Ok((done, n))
 }
 
-/// Runs `poppet map`.
-pub fn run(a: &MapArgs) -> CliResult<()> {
+/// The study and cells of a finished map folder (for overlays such as `poppet chart`).
+pub fn load(dir: &Path) -> CliResult<(Study, Cells)> {
+    let text = fs::read_to_string(dir.join("study.json"))?;
+    let f: StudyFile = serde_json::from_str(&text)?;
+    let head = header(&f.study).join(",");
+    let cells = finalize(&dir.join("map.csv"), &head, f.study.grid.len())?;
+    Ok((f.study, cells))
+}
+
+/// Computes a map (resuming what is done) without printing: points of the shard, points
+/// computed now, and the wall time.
+pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
     let (study, shard) = parse_study(a)?;
     prepare_dir(&a.out)?;
     let file = StudyFile {
@@ -500,19 +510,30 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
     if !a.no_figures && shard == Shard::ALL {
         figures::map(&a.out, &study, &cells)?;
     }
+    Ok((total, todo.len(), wall))
+}
+
+/// Runs `poppet map`.
+pub fn run(a: &MapArgs) -> CliResult<()> {
+    let (total, computed, wall) = compute_map(a)?;
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::ALL,
+    };
+    let csv_path = a.out.join("map.csv");
     if a.json {
         println!(
             "{}",
-            serde_json::json!({"points": total, "computed": todo.len(), "wall_s": wall,
+            serde_json::json!({"points": total, "computed": computed, "wall_s": wall,
                                "shard": shard, "out": a.out})
         );
     } else {
         println!(
             "{} of {} points computed in {:.2} s ({} resumed), written to {}",
-            todo.len(),
+            computed,
             total,
             wall,
-            total - todo.len(),
+            total - computed,
             csv_path.display()
         );
     }

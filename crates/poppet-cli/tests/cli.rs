@@ -806,3 +806,54 @@ fn curve_commands_write_their_files() {
         "impacting orbit",
     );
 }
+
+#[test]
+fn chart_draws_curves_over_the_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("c");
+    let out = poppet(&[
+        "chart",
+        "--n",
+        "12",
+        "--quiet",
+        "--out",
+        o.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let kinds: Vec<&str> = v["curves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["kind"].as_str().unwrap())
+        .collect();
+    for k in ["hopf", "grazing", "period-doubling"] {
+        assert!(kinds.contains(&k), "{kinds:?}");
+    }
+    for c in v["curves"].as_array().unwrap() {
+        assert!(c["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p.get("q").is_some() && p.get("delta").is_some()));
+        assert!(c.get("special").is_some());
+    }
+    for f in [
+        "chart.png",
+        "chart.svg",
+        "curves.csv",
+        "summary.json",
+        "map/map.csv",
+    ] {
+        assert!(o.join(f).exists(), "{f}");
+    }
+    fails_cleanly(
+        &["chart", "--q-range", "5:1", "--out", o.to_str().unwrap()],
+        "q-range",
+    );
+}
