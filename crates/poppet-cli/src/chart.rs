@@ -9,10 +9,9 @@ use crate::output::{prepare_dir, write_atomic, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;
-use poppet::equilibria::hopf::hopf_points;
 use poppet::equilibria::hopf_curve::hopf_curve;
 use poppet::model::Parameters;
-use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::branch::hopf_cycle_grazing;
 use poppet::orbits::curves::{curve, Condition};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
@@ -123,41 +122,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     // Grazing curve of the Hopf cycle, started at the middle δ.
     let grazing = (|| -> CliResult<ChartCurve> {
         let v = base.with_param("delta", dm)?;
-        let (hs, _) = hopf_points(
-            &v.with_param("q", 1e-3)?,
-            "q",
-            1e3,
-            None,
-            &Settings {
-                max_step: 20.0,
-                ..Settings::default()
-            },
-        )?;
-        let h = hs.first().ok_or_else(|| CliError("no Hopf point".into()))?;
-        let (m1, y) = hopf_cycle(
-            &v.with_param("q", val(h, "q"))?,
-            &[h.y[0], h.y[1], h.y[2]],
-            "q",
-            1e-3,
-            &o,
-        )?;
-        let b = continue_orbit(
-            &m1,
-            OrbitKind::Smooth,
-            &y,
-            "q",
-            1e-3,
-            &o,
-            &Settings {
-                step: 0.01,
-                max_step: 0.2,
-                ..Settings::default()
-            },
-        )?;
-        let g = b
-            .last()
-            .filter(|p| p.label.as_deref() == Some("grazing"))
-            .ok_or_else(|| CliError("no grazing".into()))?;
+        let g = hopf_cycle_grazing(&v.with_param("q", 1e-3)?, "q", 1e3, 1e-3, &o)?;
         let c = curve(
             &v.with_param("q", g.param)?,
             OrbitKind::Smooth,

@@ -8,9 +8,9 @@ use crate::output::{prepare_dir, write_atomic, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
-use poppet::equilibria::{self, hopf::hopf_points};
+use poppet::equilibria;
 use poppet::model::Parameters;
-use poppet::orbits::branch::{hopf_cycle, switch_at_period_doubling};
+use poppet::orbits::branch::{cycle_from_hopf, switch_at_period_doubling};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
 use poppet::sweep::WindowSettings;
@@ -79,28 +79,16 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
     let (start, kind, y0) = match a.from {
         From::Hopf => {
             let lo = valve.with_param(&a.param, 1e-3)?;
-            let (hs, _) = hopf_points(
-                &lo,
+            let (m1, y, h) = cycle_from_hopf(&lo, &a.param, 1e3, &o)?;
+            let m = valve.with_param(
                 &a.param,
-                1e3,
-                None,
-                &Settings {
-                    max_step: 20.0,
-                    ..Settings::default()
-                },
+                h.parameters
+                    .iter()
+                    .find(|(n, _)| *n == a.param)
+                    .map(|p| p.1)
+                    .unwrap_or(f64::NAN),
             )?;
-            let h = hs
-                .first()
-                .ok_or_else(|| CliError(format!("no Hopf point in {} up to 1000", a.param)))?;
-            let at = h
-                .parameters
-                .iter()
-                .find(|(n, _)| *n == a.param)
-                .map(|p| p.1)
-                .unwrap_or(f64::NAN);
-            let m = valve.with_param(&a.param, at)?;
             hopf_at = Some((m.p.q, m.p.delta, 2.0 * std::f64::consts::PI / h.omega));
-            let (m1, y) = hopf_cycle(&m, &[h.y[0], h.y[1], h.y[2]], &a.param, 1e-3, &o)?;
             (m1, OrbitKind::Smooth, y)
         }
         From::Orbit => {

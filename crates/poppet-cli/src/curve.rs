@@ -8,10 +8,9 @@ use crate::output::{prepare_dir, write_atomic, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
-use poppet::equilibria::hopf::hopf_points;
 use poppet::equilibria::hopf_curve::hopf_curve;
 use poppet::model::Parameters;
-use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::branch::hopf_cycle_grazing;
 use poppet::orbits::curves::{curve, Condition};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
@@ -79,43 +78,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
     let clock = std::time::Instant::now();
     let (start, kind, condition, y) = match a.kind {
         CurveKind::Grazing => {
-            let lo = valve.with_param("q", 1e-3)?;
-            let (hs, _) = hopf_points(
-                &lo,
-                "q",
-                1e3,
-                None,
-                &Settings {
-                    max_step: 20.0,
-                    ..Settings::default()
-                },
-            )?;
-            let h = hs
-                .first()
-                .ok_or_else(|| CliError(format!("no Hopf point for δ = {d0}")))?;
-            let qh = h
-                .parameters
-                .iter()
-                .find(|(n, _)| n == "q")
-                .map(|p| p.1)
-                .unwrap_or(f64::NAN);
-            let (m1, y) = hopf_cycle(
-                &valve.with_param("q", qh)?,
-                &[h.y[0], h.y[1], h.y[2]],
-                "q",
-                1e-3,
-                &o,
-            )?;
-            let s = Settings {
-                step: 0.01,
-                max_step: 0.2,
-                ..Settings::default()
-            };
-            let b = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 1e-3, &o, &s)?;
-            let g = b
-                .last()
-                .filter(|p| p.label.as_deref() == Some("grazing"))
-                .ok_or_else(|| CliError(format!("the Hopf cycle at δ = {d0} does not graze")))?;
+            let g = hopf_cycle_grazing(&valve.with_param("q", 1e-3)?, "q", 1e3, 1e-3, &o)?;
             (
                 valve.with_param("q", g.param)?,
                 OrbitKind::Smooth,

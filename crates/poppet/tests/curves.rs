@@ -2,9 +2,8 @@
 //! independently at fixed δ with the one-parameter tools.
 
 use poppet::cont::Settings;
-use poppet::equilibria::hopf::hopf_points;
 use poppet::model::{Valve, ValveParams};
-use poppet::orbits::branch::hopf_cycle;
+use poppet::orbits::branch::hopf_cycle_grazing;
 use poppet::orbits::curves::{curve, Condition};
 use poppet::orbits::{
     attracting_orbit, continue_orbit, fixed_point, OrbitKind, OrbitPoint, Section,
@@ -30,36 +29,7 @@ fn opts() -> SimOptions {
 
 /// The grazing point of the Hopf cycle at fixed δ, by one-parameter continuation.
 fn grazing_at(delta: f64) -> OrbitPoint {
-    let (hs, _) = hopf_points(
-        &valve(0.05, delta),
-        "q",
-        200.0,
-        None,
-        &Settings {
-            max_step: 5.0,
-            ..Settings::default()
-        },
-    )
-    .unwrap();
-    let h = &hs[0];
-    let qh = h.parameters.iter().find(|(n, _)| n == "q").unwrap().1;
-    let (m1, y) = hopf_cycle(
-        &valve(qh, delta),
-        &[h.y[0], h.y[1], h.y[2]],
-        "q",
-        1e-3,
-        &opts(),
-    )
-    .unwrap();
-    let s = Settings {
-        step: 0.01,
-        max_step: 0.2,
-        ..Settings::default()
-    };
-    let b = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 0.01, &opts(), &s).unwrap();
-    let last = b.last().unwrap().clone();
-    assert_eq!(last.label.as_deref(), Some("grazing"), "δ = {delta}");
-    last
+    hopf_cycle_grazing(&valve(0.05, delta), "q", 200.0, 0.01, &opts()).unwrap()
 }
 
 #[test]

@@ -437,3 +437,57 @@ pub fn switch_at_period_doubling<M: ImpactingSystem<N>, const N: usize>(
         "no doubled orbit found next to the period-doubling point".into(),
     ))
 }
+
+/// The cycle born at the first Hopf point met when `param` goes from the model's current value
+/// to `search_to`: the model at the seed's parameter, the seed on the section of maxima, and the
+/// Hopf point.
+pub fn cycle_from_hopf<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    param: &str,
+    search_to: f64,
+    opts: &SimOptions,
+) -> Result<(M, [f64; N], crate::equilibria::hopf::HopfPoint), Error> {
+    use crate::equilibria::hopf::hopf_points;
+    let from = model.param(param)?;
+    let sweep = Settings {
+        max_step: ((search_to - from).abs() / 50.0).max(0.01),
+        ..Settings::default()
+    };
+    let (hs, _) = hopf_points(model, param, search_to, None, &sweep)?;
+    let h = hs.into_iter().next().ok_or_else(|| {
+        Error::NoSolution(format!(
+            "no Hopf point for {param} from {from} to {search_to}"
+        ))
+    })?;
+    let at = h
+        .parameters
+        .iter()
+        .find(|(n, _)| n == param)
+        .map(|p| p.1)
+        .ok_or_else(|| Error::NoSolution("Hopf point without the parameter".into()))?;
+    let mut yh = [0.0; N];
+    yh.copy_from_slice(&h.y[..N]);
+    let (m1, y) = hopf_cycle(&model.with_param(param, at)?, &yh, param, 1e-3, opts)?;
+    Ok((m1, y, h))
+}
+
+/// The point where the cycle born at the Hopf point (found as in [`cycle_from_hopf`]) grazes
+/// the seat, following it towards `to`.
+pub fn hopf_cycle_grazing<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    param: &str,
+    search_to: f64,
+    to: f64,
+    opts: &SimOptions,
+) -> Result<OrbitPoint, Error> {
+    let (m1, y, _) = cycle_from_hopf(model, param, search_to, opts)?;
+    let s = Settings {
+        step: 0.01,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    continue_orbit(&m1, OrbitKind::Smooth, &y, param, to, opts, &s)?
+        .pop()
+        .filter(|p| p.label.as_deref() == Some("grazing"))
+        .ok_or_else(|| Error::NoSolution("the Hopf cycle does not graze in that range".into()))
+}
