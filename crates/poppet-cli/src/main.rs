@@ -61,6 +61,13 @@ enum Command {
 }
 
 fn main() {
+    // A reader that closes the pipe early (`poppet ... | head`) is not an error: stop quietly.
+    std::panic::set_hook(Box::new(|info| {
+        if info.to_string().contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        eprintln!("poppet: internal error: {info}");
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(&a),

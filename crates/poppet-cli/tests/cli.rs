@@ -857,3 +857,31 @@ fn chart_draws_curves_over_the_map() {
         "q-range",
     );
 }
+
+#[test]
+fn a_reader_closing_the_pipe_early_is_not_a_panic() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_poppet"))
+        .args([
+            "hopf-curve",
+            "--delta-min",
+            "0.01",
+            "--delta-max",
+            "100",
+            "--no-figures",
+            "--out",
+        ])
+        .arg(tempfile::tempdir().unwrap().path().join("h"))
+        .arg("--json")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read a little, then close the pipe.
+    let mut buf = [0u8; 16];
+    let _ = child.stdout.take().unwrap().read(&mut buf);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}
