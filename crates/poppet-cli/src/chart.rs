@@ -5,7 +5,7 @@
 use crate::error::{CliError, CliResult};
 use crate::figures;
 use crate::map::{self, MapArgs};
-use crate::output::{prepare_dir, write_atomic, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;
@@ -260,10 +260,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
             "special": sp.iter().map(|(k, q, d)| json!({"kind": k, "q": q, "delta": d})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if a.json {
         println!("{summary}");
     } else {

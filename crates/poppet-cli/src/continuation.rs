@@ -4,7 +4,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_atomic, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
@@ -132,22 +132,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
         OrbitKind::Impacting(m) => m,
         OrbitKind::Smooth => 0,
     };
-    let mut t = Table::create(
-        &a.out.join("branch.csv"),
-        &[
-            a.param.as_str(),
-            "period",
-            "amplitude",
-            "min_y1",
-            "impacts_per_period",
-            "mu1_re",
-            "mu1_im",
-            "mu2_re",
-            "mu2_im",
-            "stable",
-            "label",
-        ],
-    )?;
+    let mut t = branch_table(a)?;
     let mut special = Vec::new();
     for p in &branch {
         let mu = |i: usize, k: usize| {
@@ -264,10 +249,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
         "kind": kind, "points": branch.len(), "special": special, "doubled_special": doubled_special,
         "wall_s": wall,
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         let lo = branch.iter().map(|p| p.param).fold(f64::INFINITY, f64::min);
         let hi = branch
@@ -315,22 +297,7 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
     let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
     let branch = continue_sticking(valve, &a.param, a.to, 100, &release, o, 1e4)?;
     let wall = clock.elapsed().as_secs_f64();
-    let mut t = Table::create(
-        &a.out.join("branch.csv"),
-        &[
-            a.param.as_str(),
-            "period",
-            "amplitude",
-            "min_y1",
-            "impacts_per_period",
-            "mu1_re",
-            "mu1_im",
-            "mu2_re",
-            "mu2_im",
-            "stable",
-            "label",
-        ],
-    )?;
+    let mut t = branch_table(a)?;
     let mut special = Vec::new();
     for p in &branch {
         t.row([
@@ -359,10 +326,7 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
         "points": branch.len(), "special": special, "wall_s": wall,
         "note": "orbits with sticking all leave from the release point: the section map is constant, multipliers 0",
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if a.json {
         println!("{summary}");
     } else {
@@ -376,4 +340,24 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
         }
     }
     Ok(())
+}
+
+/// `branch.csv` with its header (the continued parameter under its own name).
+fn branch_table(a: &ContinueArgs) -> CliResult<Table> {
+    Table::create(
+        &a.out.join("branch.csv"),
+        &[
+            a.param.as_str(),
+            "period",
+            "amplitude",
+            "min_y1",
+            "impacts_per_period",
+            "mu1_re",
+            "mu1_im",
+            "mu2_re",
+            "mu2_im",
+            "stable",
+            "label",
+        ],
+    )
 }

@@ -4,7 +4,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_atomic, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
@@ -174,10 +174,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
         "points": c.iter().map(|p| json!({"q": p.p1, "delta": p.p2})).collect::<Vec<_>>(),
         "special": special,
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         let hopf = hopf_curve(
             &valve.with_param("q", 1e-3)?,

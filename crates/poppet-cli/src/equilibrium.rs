@@ -2,7 +2,7 @@
 //! parameter (CSV) with located special points.
 
 use crate::error::{CliError, CliResult};
-use crate::output::{prepare_dir, write_atomic, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;
@@ -114,10 +114,7 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
         "param": param, "from": from, "to": to, "points": branch.points.len(),
         "special": special, "stop": branch.stop, "settings": settings,
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if a.json {
         println!("{summary}");
     } else {

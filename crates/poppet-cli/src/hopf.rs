@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_atomic, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;
@@ -173,10 +173,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
         "ends": curve.ends.iter().map(|(_, ps)| pair(ps)).collect::<Vec<_>>(),
         "folds": curve.folds.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         figures::hopf_curve(&a.out, &base, &curve)?;
     }

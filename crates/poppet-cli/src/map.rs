@@ -4,7 +4,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_atomic};
+use crate::output::{prepare_dir, write_json};
 use crate::progress;
 use clap::Args;
 use poppet::model::{Valve, ValveParams};
@@ -462,7 +462,7 @@ pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
             )));
         }
     } else {
-        write_atomic(&study_path, serde_json::to_string_pretty(&file)?.as_bytes())?;
+        write_json(&study_path, &file)?;
     }
     let head = header(&study).join(",");
     let csv_path = a.out.join("map.csv");
@@ -606,10 +606,7 @@ pub fn merge(a: &MergeArgs) -> CliResult<()> {
         study: study.clone(),
         shard: Shard::ALL,
     };
-    write_atomic(
-        &a.out.join("study.json"),
-        serde_json::to_string_pretty(&file)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("study.json"), &file)?;
     if !a.no_figures {
         figures::map(&a.out, &study, &cells)?;
     }

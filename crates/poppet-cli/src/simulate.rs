@@ -2,7 +2,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_atomic, Decimated, RunWriter, Table};
+use crate::output::{prepare_dir, write_json, Decimated, RunWriter, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;
@@ -193,10 +193,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     let wall = start.elapsed().as_secs_f64();
     let (samples, events) = w.finish()?;
     let s = summary(&valve, &opts, &y0, &stats, wall);
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&s)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &s)?;
     if !a.no_figures {
         let p = valve.p;
         let title = format!(

@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_atomic, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::progress;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
@@ -210,10 +210,7 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
         "directions": runs.iter().map(|d| d.name()).collect::<Vec<_>>(),
         "window": window, "tol": a.tol, "y0": y0, "wall_s": wall, "classes": counts,
     });
-    write_atomic(
-        &a.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         figures::sweep(&a.out, &a.param, &plot)?;
     }

@@ -860,7 +860,6 @@ fn chart_draws_curves_over_the_map() {
 
 #[test]
 fn a_reader_closing_the_pipe_early_is_not_a_panic() {
-    use std::io::Read;
     use std::process::Stdio;
     let mut child = Command::new(env!("CARGO_BIN_EXE_poppet"))
         .args([
@@ -878,10 +877,11 @@ fn a_reader_closing_the_pipe_early_is_not_a_panic() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Read a little, then close the pipe.
-    let mut buf = [0u8; 16];
-    let _ = child.stdout.take().unwrap().read(&mut buf);
+    // Close the pipe before the child writes: its first write then fails with a broken pipe,
+    // however little it prints.
+    drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success(), "{:?}: {err}", out.status);
 }
