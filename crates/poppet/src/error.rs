@@ -23,6 +23,9 @@ pub enum Error {
         /// Comma-separated list of the model's parameter names.
         known: String,
     },
+    /// A physical quantity with a missing or wrong unit, or a physical valve that cannot exist.
+    #[error("{0}")]
+    Units(String),
     /// An initial state outside the physical region.
     #[error("invalid initial state: {0}")]
     InvalidState(String),

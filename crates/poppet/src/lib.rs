@@ -27,5 +27,6 @@ pub mod model;
 pub mod orbits;
 pub mod sim;
 pub mod sweep;
+pub mod units;
 
 pub use error::Error;
