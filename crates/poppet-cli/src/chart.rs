@@ -222,11 +222,12 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     // The brute-force map with coexistence probed.
     let map_dir = a.out.join("map");
     let m = MapArgs {
-        q: format!("{q0}:{q1}:{}", a.n),
-        delta: format!("{d0}:{d1}:{}", a.n),
-        kappa: base.p.kappa.to_string(),
-        beta: base.p.beta.to_string(),
-        r: base.p.r.to_string(),
+        valve: None,
+        q: Some(format!("{q0}:{q1}:{}", a.n)),
+        delta: Some(format!("{d0}:{d1}:{}", a.n)),
+        kappa: Some(base.p.kappa.to_string()),
+        beta: Some(base.p.beta.to_string()),
+        r: Some(base.p.r.to_string()),
         transient: 100.0,
         window: 50.0,
         tol: 1e-8,
@@ -248,7 +249,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     }
     t.finish()?;
     figures::chart(&a.out, &study, &cells, &curves, (q0, q1), (d0, d1))?;
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta").collect::<std::collections::BTreeMap<_, _>>(),
         "q_range": [q0, q1], "delta_range": [d0, d1], "n": a.n,
@@ -260,6 +261,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
             "special": sp.iter().map(|(k, q, d)| json!({"kind": k, "q": q, "delta": d})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if a.json {
         println!("{summary}");

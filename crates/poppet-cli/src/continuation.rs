@@ -242,13 +242,14 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             }
         }
     }
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": start.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "from": format!("{:?}", a.from).to_lowercase(), "param": a.param, "to": a.to,
         "kind": kind, "points": branch.len(), "special": special, "doubled_special": doubled_special,
         "wall_s": wall,
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         let lo = branch.iter().map(|p| p.param).fold(f64::INFINITY, f64::min);
@@ -319,13 +320,14 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
         }
     }
     t.finish()?;
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "from": "orbit", "param": a.param, "to": a.to, "kind": "sticking",
         "points": branch.len(), "special": special, "wall_s": wall,
         "note": "orbits with sticking all leave from the release point: the section map is constant, multipliers 0",
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if a.json {
         println!("{summary}");

@@ -167,13 +167,14 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
                 .map(|l| json!({"kind": l, "q": p.p1, "delta": p.p2}))
         })
         .collect();
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "kind": name, "delta_range": [a.delta_min, a.delta_max], "wall_s": wall,
         "points": c.iter().map(|p| json!({"q": p.p1, "delta": p.p2})).collect::<Vec<_>>(),
         "special": special,
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         let hopf = hopf_curve(

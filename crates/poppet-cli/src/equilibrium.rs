@@ -44,13 +44,26 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
             .unwrap_or([0.0, 0.0, valve.p.delta]);
         let y = equilibria::find(&valve, &guess)?;
         let e = analyse(&valve, &y);
+        let mut v = json!({
+            "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+            "y": e.y, "eigenvalues": eig_json(&e.eigenvalues), "stable": e.stable,
+        });
+        crate::physical::attach(&mut v, &a.valve, |u| {
+            json!({
+                "lift_mm": u.mm(y[0]), "pressure_bar": u.bar(y[2]),
+                "eigenvalues_per_s": e.eigenvalues.iter().map(|z| json!([z[0] / u.s(1.0), z[1] / u.s(1.0)])).collect::<Vec<_>>(),
+                "oscillation_hz": e.eigenvalues.iter().map(|z| u.hz(z[1].abs())).fold(0.0, f64::max),
+            })
+        })?;
         if a.json {
-            let v = json!({
-                "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
-                "y": e.y, "eigenvalues": eig_json(&e.eigenvalues), "stable": e.stable,
-            });
             println!("{v}");
         } else {
+            if let Some(ph) = v.get("physical") {
+                println!(
+                    "equilibrium lift {:.6} mm, pressure {:.6} bar (valve file)",
+                    ph["lift_mm"], ph["pressure_bar"]
+                );
+            }
             println!("equilibrium y = ({:.12}, {:.3e}, {:.12})", y[0], y[1], y[2]);
             for z in &e.eigenvalues {
                 println!("  eigenvalue {:+.9} {:+.9}i", z[0], z[1]);
@@ -108,12 +121,13 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
         }
     }
     t.finish()?;
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "param": param, "from": from, "to": to, "points": branch.points.len(),
         "special": special, "stop": branch.stop, "settings": settings,
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if a.json {
         println!("{summary}");

@@ -137,11 +137,12 @@ pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
     let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples, section)?;
     let wall = clock.elapsed().as_secs_f64();
     write_preimages(&a.out.join("preimages.csv"), &pts)?;
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
         "section": a.section, "k": a.k, "points_per_k": per_k(&pts), "wall_s": wall,
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         figures::geometry(
@@ -248,12 +249,13 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
     if !pts.is_empty() {
         write_preimages(&a.out.join("preimages.csv"), &pts)?;
     }
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
         "y2": ax, "y3": ay, "tol": a.tol, "counts": counts,
         "points_per_k": per_k(&pts), "basins_wall_s": basin_wall, "preimages_wall_s": pre_wall,
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         figures::geometry(

@@ -89,12 +89,17 @@ pub fn run_points(a: &HopfArgs) -> CliResult<()> {
     };
     let (points, _) = hopf_points(&valve, "q", a.q_max, None, &settings)?;
     let delta = valve.p.delta;
+    let mut out = json!({"delta": delta, "q_range": [a.q_min, a.q_max],
+                         "points": points.iter().map(point_json).collect::<Vec<_>>()});
+    crate::physical::attach(&mut out, &a.valve, |u| {
+        json!({"points": points.iter().map(|p| json!({
+            "flow_l_per_min": u.l_per_min(value(p, "q")),
+            "set_pressure_bar": u.bar(value(p, "delta")),
+            "frequency_hz": u.hz(p.omega),
+        })).collect::<Vec<_>>()})
+    })?;
     if a.json {
-        println!(
-            "{}",
-            json!({"delta": delta, "q_range": [a.q_min, a.q_max],
-                   "points": points.iter().map(point_json).collect::<Vec<_>>()})
-        );
+        println!("{out}");
     } else if points.is_empty() {
         println!(
             "no Hopf point for δ = {delta} with q in [{}, {}]",
@@ -109,6 +114,16 @@ pub fn run_points(a: &HopfArgs) -> CliResult<()> {
                 p.l1,
                 p.kind.name()
             );
+        }
+        if let Some(ph) = out.get("physical") {
+            for p in ph["points"].as_array().into_iter().flatten() {
+                println!(
+                    "  physical: flow {:.4} l/min, set pressure {:.4} bar, frequency {:.4} Hz",
+                    p["flow_l_per_min"].as_f64().unwrap_or(f64::NAN),
+                    p["set_pressure_bar"].as_f64().unwrap_or(f64::NAN),
+                    p["frequency_hz"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
         }
     }
     Ok(())
@@ -163,7 +178,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
         };
         json!({"q": get("q"), "delta": get("delta")})
     };
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta")
             .collect::<std::collections::BTreeMap<_, _>>(),
@@ -173,6 +188,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
         "ends": curve.ends.iter().map(|(_, ps)| pair(ps)).collect::<Vec<_>>(),
         "folds": curve.folds.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         figures::hopf_curve(&a.out, &base, &curve)?;

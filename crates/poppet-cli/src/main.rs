@@ -13,6 +13,7 @@ mod hopf;
 mod map;
 mod orbit;
 mod output;
+mod physical;
 mod progress;
 mod simulate;
 mod sweep;
@@ -58,6 +59,8 @@ enum Command {
     Basins(geometry::BasinArgs),
     /// Measure speed on the reference cases (events/s, wall time).
     Bench(bench::BenchArgs),
+    /// Convert a physical valve file (TOML with units) to dimensionless parameters, or back.
+    Units(physical::UnitsArgs),
 }
 
 fn main() {
@@ -84,6 +87,7 @@ fn main() {
         Command::Preimages(a) => geometry::run_preimages(&a),
         Command::Basins(a) => geometry::run_basins(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Units(a) => physical::run(&a),
     };
     if let Err(e) = result {
         eprintln!("poppet: error: {e}");

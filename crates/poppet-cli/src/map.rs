@@ -22,21 +22,25 @@ use std::sync::mpsc;
 /// be axes.
 #[derive(Args, Debug, Clone)]
 pub struct MapArgs {
-    /// Flow rate q: a value or an axis A:B:N.
-    #[arg(long, default_value = "2", allow_hyphen_values = true)]
-    pub q: String,
-    /// Precompression δ: a value or an axis A:B:N.
-    #[arg(long, default_value = "10", allow_hyphen_values = true)]
-    pub delta: String,
-    /// Damping κ: a value or an axis A:B:N.
-    #[arg(long, default_value = "1.25", allow_hyphen_values = true)]
-    pub kappa: String,
-    /// Compressibility β: a value or an axis A:B:N.
-    #[arg(long, default_value = "20", allow_hyphen_values = true)]
-    pub beta: String,
-    /// Restitution r: a value or an axis A:B:N.
-    #[arg(long, default_value = "0.8", allow_hyphen_values = true)]
-    pub r: String,
+    /// A physical valve file: the parameters that are not axes take its values, and the summary
+    /// gives the axes in physical units (flow in l/min, set pressure in bar).
+    #[arg(long, value_name = "FILE")]
+    pub valve: Option<PathBuf>,
+    /// Flow rate q: a value or an axis A:B:N [default: 2, or the valve file's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: Option<String>,
+    /// Precompression δ: a value or an axis A:B:N [default: 10, or the valve file's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub delta: Option<String>,
+    /// Damping κ: a value or an axis A:B:N [default: 1.25, or the valve file's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub kappa: Option<String>,
+    /// Compressibility β: a value or an axis A:B:N [default: 20, or the valve file's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: Option<String>,
+    /// Restitution r: a value or an axis A:B:N [default: 0.8, or the valve file's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub r: Option<String>,
     /// Time discarded before classifying.
     #[arg(long, default_value_t = 100.0)]
     pub transient: f64,
@@ -111,10 +115,21 @@ pub struct StudyFile {
 const NAMES: [&str; 5] = ["q", "delta", "kappa", "beta", "r"];
 
 fn parse_study(a: &MapArgs) -> CliResult<(Study, Shard)> {
-    let specs = [&a.q, &a.delta, &a.kappa, &a.beta, &a.r];
+    let base = crate::valve_args::ValveArgs {
+        valve: a.valve.clone(),
+        ..Default::default()
+    }
+    .params()?;
+    let given = [&a.q, &a.delta, &a.kappa, &a.beta, &a.r];
+    let defaults = [base.q, base.delta, base.kappa, base.beta, base.r];
+    let specs: Vec<String> = given
+        .iter()
+        .zip(defaults)
+        .map(|(g, d)| g.as_ref().cloned().unwrap_or_else(|| d.to_string()))
+        .collect();
     let mut fixed = BTreeMap::new();
     let mut axes = Vec::new();
-    for (name, spec) in NAMES.iter().zip(specs) {
+    for (name, spec) in NAMES.iter().zip(&specs) {
         if spec.contains(':') {
             axes.push(Axis::parse(name, spec)?);
         } else {
@@ -521,12 +536,29 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
         None => Shard::ALL,
     };
     let csv_path = a.out.join("map.csv");
+    let mut out = serde_json::json!({"points": total, "computed": computed, "wall_s": wall,
+                                     "shard": shard, "out": a.out});
+    let args = crate::valve_args::ValveArgs {
+        valve: a.valve.clone(),
+        ..Default::default()
+    };
+    crate::physical::attach(&mut out, &args, |u| {
+        let (study, _) = parse_study(a).unwrap_or_else(|_| unreachable!("checked by compute_map"));
+        let axes: Vec<serde_json::Value> = [&study.grid.first, &study.grid.second]
+            .iter()
+            .map(|ax| match ax.name.as_str() {
+                "q" => serde_json::json!({"axis": "q", "flow_l_per_min": [u.l_per_min(ax.from), u.l_per_min(ax.to)]}),
+                "delta" => serde_json::json!({"axis": "delta", "set_pressure_bar": [u.bar(ax.from), u.bar(ax.to)]}),
+                n => serde_json::json!({"axis": n}),
+            })
+            .collect();
+        serde_json::json!({ "axes": axes })
+    })?;
+    if let Some(ph) = out.get("physical") {
+        write_json(&a.out.join("physical.json"), ph)?;
+    }
     if a.json {
-        println!(
-            "{}",
-            serde_json::json!({"points": total, "computed": computed, "wall_s": wall,
-                               "shard": shard, "out": a.out})
-        );
+        println!("{out}");
     } else {
         println!(
             "{} of {} points computed in {:.2} s ({} resumed), written to {}",

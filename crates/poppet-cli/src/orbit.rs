@@ -45,18 +45,28 @@ pub fn run(a: &OrbitArgs) -> CliResult<()> {
         ..WindowSettings::default()
     };
     let orbit = attracting_orbit(&valve, y0, &o, &w)?;
+    let mut out = json!({
+        "q": valve.p.q, "delta": valve.p.delta,
+        "period": orbit.period, "impacts_per_period": orbit.impacts_per_period,
+        "sticks": orbit.sticks,
+        "multipliers": orbit.multipliers.iter().map(|m| json!([m[0], m[1]])).collect::<Vec<_>>(),
+        "stable": orbit.stable, "section": orbit.section, "point": orbit.point,
+    });
+    crate::physical::attach(
+        &mut out,
+        &a.valve,
+        |u| json!({"period_s": u.s(orbit.period), "frequency_hz": u.hz_of_period(orbit.period)}),
+    )?;
     if a.json {
-        println!(
-            "{}",
-            json!({
-                "q": valve.p.q, "delta": valve.p.delta,
-                "period": orbit.period, "impacts_per_period": orbit.impacts_per_period,
-                "sticks": orbit.sticks,
-                "multipliers": orbit.multipliers.iter().map(|m| json!([m[0], m[1]])).collect::<Vec<_>>(),
-                "stable": orbit.stable, "section": orbit.section, "point": orbit.point,
-            })
-        );
+        println!("{out}");
     } else {
+        if let Some(ph) = out.get("physical") {
+            println!(
+                "physical: period {:.6} ms, frequency {:.4} Hz",
+                ph["period_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
+                ph["frequency_hz"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
         println!(
             "periodic orbit: period {:.10}, {} impact(s) per period{}, {}",
             orbit.period,

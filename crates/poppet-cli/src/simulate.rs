@@ -192,7 +192,28 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     let stats = sim.run(0.0, y0, a.t_end, &mut w)?;
     let wall = start.elapsed().as_secs_f64();
     let (samples, events) = w.finish()?;
-    let s = summary(&valve, &opts, &y0, &stats, wall);
+    let mut s = summary(&valve, &opts, &y0, &stats, wall);
+    crate::physical::attach(&mut s, &a.valve, |u| {
+        let (mut lift, mut pmin, mut pmax) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
+        for (_, y) in &samples.points {
+            lift = lift.max(y[0]);
+            pmin = pmin.min(y[2]);
+            pmax = pmax.max(y[2]);
+        }
+        let speed = events
+            .points
+            .iter()
+            .filter(|e| e.0 == "impact")
+            .map(|e| e.2[1].abs())
+            .fold(0.0, f64::max);
+        json!({
+            "duration_s": u.s(stats.t_end),
+            "max_lift_mm": u.mm(lift),
+            "pressure_range_bar": [u.bar(pmin), u.bar(pmax)],
+            "max_impact_velocity_m_per_s": u.m_per_s(speed),
+            "end_state": {"lift_mm": u.mm(stats.y_end[0]), "velocity_m_per_s": u.m_per_s(stats.y_end[1]), "pressure_bar": u.bar(stats.y_end[2])},
+        })
+    })?;
     write_json(&a.out.join("summary.json"), &s)?;
     if !a.no_figures {
         let p = valve.p;

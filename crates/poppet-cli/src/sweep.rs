@@ -203,13 +203,14 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
     }
     samples.finish()?;
     classes.finish()?;
-    let summary = json!({
+    let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().filter(|(n, _)| *n != a.param).collect::<std::collections::BTreeMap<_, _>>(),
         "param": a.param, "from": a.from, "to": a.to, "n": a.n,
         "directions": runs.iter().map(|d| d.name()).collect::<Vec<_>>(),
         "window": window, "tol": a.tol, "y0": y0, "wall_s": wall, "classes": counts,
     });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
     write_json(&a.out.join("summary.json"), &summary)?;
     if !a.no_figures {
         figures::sweep(&a.out, &a.param, &plot)?;

@@ -1,34 +1,91 @@
-//! The valve's parameter flags, shared by every command.
+//! The valve's parameter flags, shared by every command: dimensionless values, or a physical
+//! valve file (`--valve`) whose dimensionless values the flags may override one by one.
 
-use crate::error::CliResult;
+use crate::error::{CliError, CliResult};
 use clap::Args;
 use poppet::model::{Valve, ValveParams};
+use poppet::units::{PhysicalValve, Scales};
+use std::path::{Path, PathBuf};
 
-/// Parameters of the relief valve (dimensionless).
-#[derive(Args, Debug, Clone)]
+/// Parameters of the relief valve (dimensionless, or from a physical valve file).
+#[derive(Args, Debug, Clone, Default)]
 pub struct ValveArgs {
-    /// Pump flow rate q (>= 0).
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
-    pub q: f64,
-    /// Spring precompression δ (> 0).
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
-    pub delta: f64,
-    /// Damping κ (>= 0).
-    #[arg(long, default_value_t = 1.25, allow_negative_numbers = true)]
-    pub kappa: f64,
-    /// Compressibility β (> 0).
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    pub beta: f64,
-    /// Restitution coefficient r in [0, 1).
-    #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
-    pub r: f64,
+    /// A physical valve file (TOML with units, see examples/): sets κ, δ, β, q and r, and adds
+    /// results in physical units (mm, bar, Hz, m/s, l/min) to every summary.
+    #[arg(long, value_name = "FILE")]
+    pub valve: Option<PathBuf>,
+    /// Pump flow rate q >= 0 [default: 2, or the valve file's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub q: Option<f64>,
+    /// Spring precompression δ > 0 [default: 10, or the valve file's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub delta: Option<f64>,
+    /// Damping κ >= 0 [default: 1.25, or the valve file's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub kappa: Option<f64>,
+    /// Compressibility β > 0 [default: 20, or the valve file's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub beta: Option<f64>,
+    /// Restitution coefficient r in [0, 1) [default: 0.8, or the valve file's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub r: Option<f64>,
+}
+
+/// The reference parameters: κ = 1.25, δ = 10, β = 20, q = 2, r = 0.8.
+pub fn reference() -> ValveParams {
+    ValveParams {
+        kappa: 1.25,
+        delta: 10.0,
+        beta: 20.0,
+        q: 2.0,
+        r: 0.8,
+    }
+}
+
+/// Reads and checks a physical valve file; TOML errors carry the line and column.
+pub fn load_physical(path: &Path) -> CliResult<PhysicalValve> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError(format!("cannot read valve file {}: {e}", path.display())))?;
+    let v: PhysicalValve = toml::from_str(&text)
+        .map_err(|e| CliError(format!("valve file {}: {e}", path.display())))?;
+    v.validate()
+        .map_err(|e| CliError(format!("valve file {}: {e}", path.display())))?;
+    Ok(v)
 }
 
 impl ValveArgs {
+    /// The physical valve and its scales, when `--valve` is given.
+    pub fn physical(&self) -> CliResult<Option<(PhysicalValve, Scales)>> {
+        match &self.valve {
+            None => Ok(None),
+            Some(path) => {
+                let v = load_physical(path)?;
+                let sc = v.scales()?;
+                Ok(Some((v, sc)))
+            }
+        }
+    }
+
+    /// The parameters before validation: flags over the valve file over the reference.
+    pub fn params(&self) -> CliResult<ValveParams> {
+        let base = match &self.valve {
+            None => reference(),
+            Some(path) => load_physical(path)?.dimensionless()?.0,
+        };
+        Ok(ValveParams {
+            kappa: self.kappa.unwrap_or(base.kappa),
+            delta: self.delta.unwrap_or(base.delta),
+            beta: self.beta.unwrap_or(base.beta),
+            q: self.q.unwrap_or(base.q),
+            r: self.r.unwrap_or(base.r),
+        })
+    }
+
     /// The validated valve.
     pub fn valve(&self) -> CliResult<Valve> {
+        let p = self.params()?;
         Ok(Valve::new(ValveParams::new(
-            self.kappa, self.delta, self.beta, self.q, self.r,
+            p.kappa, p.delta, p.beta, p.q, p.r,
         )?)?)
     }
 }

@@ -7,7 +7,9 @@ use poppet::units::{FlowRate, Length, PhysicalValve, Pressure, Scaling};
 use std::path::Path;
 
 fn example(name: &str) -> PhysicalValve {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name);
     let text = std::fs::read_to_string(&path).unwrap();
     toml::from_str(&text).unwrap()
 }
@@ -51,14 +53,26 @@ fn round_trip_is_the_identity() {
         let back = v.with_dimensionless(&p).unwrap();
         let (a, b) = (&v.poppet, &back.poppet);
         assert!(close(b.damping.value(), a.damping.value(), 1e-13), "{name}");
-        assert!(close(b.precompression.value(), a.precompression.value(), 1e-13));
-        assert!(close(back.chamber.volume.value(), v.chamber.volume.value(), 1e-13));
+        assert!(close(
+            b.precompression.value(),
+            a.precompression.value(),
+            1e-13
+        ));
+        assert!(close(
+            back.chamber.volume.value(),
+            v.chamber.volume.value(),
+            1e-13
+        ));
         assert!(close(back.pump.flow.value(), v.pump.flow.value(), 1e-13));
         assert_eq!(b.restitution, a.restitution);
         assert_eq!(back.scaling, Scaling::Lift(sc.lift));
         // and dimensionless → physical → dimensionless, at another point
         let target = ValveParams::new(0.7, 25.0, 8.0, 0.3, 0.5).unwrap();
-        let (p3, sc3) = v.with_dimensionless(&target).unwrap().dimensionless().unwrap();
+        let (p3, sc3) = v
+            .with_dimensionless(&target)
+            .unwrap()
+            .dimensionless()
+            .unwrap();
         for (x, y) in [
             (p3.kappa, target.kappa),
             (p3.delta, target.delta),
@@ -79,7 +93,11 @@ fn default_scaling_is_the_reference_beta() {
     let (p, sc) = v.dimensionless().unwrap();
     assert!(close(p.beta, 20.0, 1e-12));
     // δ is the set pressure in units of P, q the flow in units of K X √P.
-    assert!(close(sc.delta_of_set_pressure(v.set_pressure()), p.delta, 1e-12));
+    assert!(close(
+        sc.delta_of_set_pressure(v.set_pressure()),
+        p.delta,
+        1e-12
+    ));
     assert!(close(sc.q_of(v.pump.flow), p.q, 1e-12));
     assert!(close(sc.flow_of(p.q).in_unit("l/min").unwrap(), 5.0, 1e-12));
 }
@@ -87,7 +105,11 @@ fn default_scaling_is_the_reference_beta() {
 #[test]
 fn units_are_checked_when_parsed() {
     assert_eq!("12 mm".parse::<Length>().unwrap().value(), 0.012);
-    assert!(close("20 l/min".parse::<FlowRate>().unwrap().value(), 20e-3 / 60.0, 1e-15));
+    assert!(close(
+        "20 l/min".parse::<FlowRate>().unwrap().value(),
+        20e-3 / 60.0,
+        1e-15
+    ));
     assert_eq!("2.5bar".parse::<Pressure>().unwrap().value(), 2.5e5);
     for bad in ["12", "12 bar", "mm", "1e400 mm", "NaN mm", ""] {
         let e = bad.parse::<Length>().unwrap_err().to_string();
@@ -102,7 +124,11 @@ fn bad_physical_values_are_rejected() {
     let v = example("oil-valve.toml");
     let mut w = v.clone();
     w.poppet.restitution = 1.0;
-    assert!(w.dimensionless().unwrap_err().to_string().contains("restitution"));
+    assert!(w
+        .dimensionless()
+        .unwrap_err()
+        .to_string()
+        .contains("restitution"));
     let mut w = v.clone();
     w.poppet.mass = poppet::units::Mass::si(-1.0);
     assert!(w.dimensionless().unwrap_err().to_string().contains("mass"));
@@ -113,7 +139,9 @@ fn bad_physical_values_are_rejected() {
     w.pump.flow = FlowRate::si(f64::INFINITY);
     assert!(w.dimensionless().is_err());
     let text = "name = 'x'\n[poppet]\nmass = '1 kg'\nbogus = 1\n";
-    let e = toml::from_str::<PhysicalValve>(text).unwrap_err().to_string();
+    let e = toml::from_str::<PhysicalValve>(text)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("line 4"), "{e}");
 }
 

@@ -38,8 +38,8 @@
 //! X directly.
 
 use super::quantity::{
-    Area, Damping, Density, FlowRate, Frequency, Length, Mass, Pressure, Stiffness, Time,
-    Velocity, Volume,
+    Area, Damping, Density, FlowRate, Frequency, Length, Mass, Pressure, Stiffness, Time, Velocity,
+    Volume,
 };
 use crate::model::ValveParams;
 use crate::Error;
@@ -163,7 +163,9 @@ fn positive(name: &str, v: f64) -> Result<(), Error> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(Error::Units(format!("{name} must be positive and finite, got {v}")))
+        Err(Error::Units(format!(
+            "{name} must be positive and finite, got {v}"
+        )))
     }
 }
 

@@ -144,11 +144,21 @@ fn factor<D: Dimension>(unit: &str) -> Result<f64, Error> {
         .iter()
         .find(|(u, _)| *u == unit)
         .map(|(_, f)| *f)
-        .ok_or_else(|| Error::Units(format!("'{unit}' is not a unit of {} (use one of {})", D::NAME, accepted::<D>())))
+        .ok_or_else(|| {
+            Error::Units(format!(
+                "'{unit}' is not a unit of {} (use one of {})",
+                D::NAME,
+                accepted::<D>()
+            ))
+        })
 }
 
 fn accepted<D: Dimension>() -> String {
-    D::UNITS.iter().map(|(u, _)| *u).collect::<Vec<_>>().join(", ")
+    D::UNITS
+        .iter()
+        .map(|(u, _)| *u)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Parses `"<number> <unit>"` into SI. The unit is required: a bare number is ambiguous.
@@ -184,7 +194,14 @@ fn parse<D: Dimension>(s: &str) -> Result<f64, Error> {
 }
 
 fn example<D: Dimension>() -> String {
-    format!("1.5 {}", D::UNITS.get(1).or(D::UNITS.first()).map(|u| u.0).unwrap_or(D::SI))
+    format!(
+        "1.5 {}",
+        D::UNITS
+            .get(1)
+            .or(D::UNITS.first())
+            .map(|u| u.0)
+            .unwrap_or(D::SI)
+    )
 }
 
 struct QuantityVisitor<D>(std::marker::PhantomData<D>);
@@ -192,7 +209,13 @@ struct QuantityVisitor<D>(std::marker::PhantomData<D>);
 impl<'de, D: Dimension> Visitor<'de> for QuantityVisitor<D> {
     type Value = f64;
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "a {} such as \"{}\" (units: {})", D::NAME, example::<D>(), accepted::<D>())
+        write!(
+            f,
+            "a {} such as \"{}\" (units: {})",
+            D::NAME,
+            example::<D>(),
+            accepted::<D>()
+        )
     }
     fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
         parse::<D>(v).map_err(E::custom)
