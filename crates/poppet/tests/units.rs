@@ -158,7 +158,7 @@ fn scaling_symmetry_holds_along_trajectories() {
     let opts = SimOptions::default();
     let impacts = |v: &Valve, y0: [f64; 3]| {
         let mut rec = Recorder::default();
-        Simulator::new(v, opts.clone())
+        Simulator::new(v, opts)
             .unwrap()
             .run(0.0, y0, 30.0, &mut rec)
             .unwrap();
