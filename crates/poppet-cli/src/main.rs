@@ -16,6 +16,7 @@ mod output;
 mod physical;
 mod progress;
 mod simulate;
+mod study;
 mod sweep;
 mod valve_args;
 
@@ -24,13 +25,13 @@ use clap::{Parser, Subcommand};
 /// poppet: dynamics of impacting systems (the pressure relief valve of Hős & Champneys).
 #[derive(Parser, Debug)]
 #[command(name = "poppet", version, about, long_about = None)]
-struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
-    command: Command,
+    pub(crate) command: Command,
 }
 
-#[derive(Subcommand, Debug)]
-enum Command {
+#[derive(Subcommand, Debug, Clone)]
+pub(crate) enum Command {
     /// Simulate the valve: trajectory, events, summary and figures into a folder.
     Simulate(simulate::SimulateArgs),
     /// The equilibrium and its eigenvalues, or its branch in one parameter.
@@ -59,6 +60,8 @@ enum Command {
     Basins(geometry::BasinArgs),
     /// Measure speed on the reference cases (events/s, wall time).
     Bench(bench::BenchArgs),
+    /// Run the analyses described in a study file (TOML).
+    Run(study::RunArgs),
     /// Convert a physical valve file (TOML with units) to dimensionless parameters, or back.
     Units(physical::UnitsArgs),
 }
@@ -72,7 +75,16 @@ fn main() {
         eprintln!("poppet: internal error: {info}");
     }));
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = dispatch(cli.command);
+    if let Err(e) = result {
+        eprintln!("poppet: error: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// Runs one parsed command (also used by study files).
+pub(crate) fn dispatch(command: Command) -> error::CliResult<()> {
+    match command {
         Command::Simulate(a) => simulate::run(&a),
         Command::Equilibrium(a) => equilibrium::run(&a),
         Command::Hopf(a) => hopf::run_points(&a),
@@ -87,10 +99,7 @@ fn main() {
         Command::Preimages(a) => geometry::run_preimages(&a),
         Command::Basins(a) => geometry::run_basins(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Run(a) => study::run(&a),
         Command::Units(a) => physical::run(&a),
-    };
-    if let Err(e) = result {
-        eprintln!("poppet: error: {e}");
-        std::process::exit(2);
     }
 }
