@@ -9,14 +9,14 @@ use std::sync::Once;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
 }
 
-fn fig_err<E: std::fmt::Display>(e: E) -> CliError {
+pub(crate) fn fig_err<E: std::fmt::Display>(e: E) -> CliError {
     CliError(format!("figure: {e}"))
 }
 
@@ -586,11 +586,12 @@ fn draw_sweep<DB: DrawingBackend>(
         ("down", RGBColor(214, 39, 40)),
         ("fresh", RGBColor(40, 40, 40)),
     ] {
-        let pts: Vec<(f64, f64)> = points
+        let all: Vec<(f64, f64)> = points
             .iter()
             .filter(|p| p.1 == dir)
             .map(|p| (p.0, p.2))
             .collect();
+        let pts: Vec<(f64, f64)> = crate::report::diagram::thin(&all, (x0, x1), (y0, y1)).collect();
         if pts.is_empty() {
             continue;
         }

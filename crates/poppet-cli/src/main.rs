@@ -15,6 +15,7 @@ mod orbit;
 mod output;
 mod physical;
 mod progress;
+mod report;
 mod simulate;
 mod study;
 mod sweep;
@@ -60,6 +61,8 @@ pub(crate) enum Command {
     Basins(geometry::BasinArgs),
     /// Measure speed on the reference cases (events/s, wall time).
     Bench(bench::BenchArgs),
+    /// Reproduce the paper's analyses into a folder with a self-contained HTML report.
+    Reproduce(report::ReproduceArgs),
     /// Run the analyses described in a study file (TOML).
     Run(study::RunArgs),
     /// Convert a physical valve file (TOML with units) to dimensionless parameters, or back.
@@ -100,6 +103,7 @@ pub(crate) fn dispatch(command: Command) -> error::CliResult<()> {
         Command::Basins(a) => geometry::run_basins(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Run(a) => study::run(&a),
+        Command::Reproduce(a) => report::run(&a),
         Command::Units(a) => physical::run(&a),
     }
 }

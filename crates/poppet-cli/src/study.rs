@@ -15,7 +15,7 @@ use toml::Spanned;
 /// Flags of `poppet run`.
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
-    /// The study file (TOML): an optional [study] table and one [[run]] table per analysis.
+    /// The study file (TOML): an optional `[study]` table and one `[[run]]` table per analysis.
     pub file: PathBuf,
     /// Check the file and list the runs without running them.
     #[arg(long)]

@@ -861,6 +861,8 @@ fn chart_draws_curves_over_the_map() {
 #[test]
 fn a_reader_closing_the_pipe_early_is_not_a_panic() {
     use std::process::Stdio;
+    // The folder must outlive the child (a temporary TempDir would be removed while it runs).
+    let dir = tempfile::tempdir().unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_poppet"))
         .args([
             "hopf-curve",
@@ -871,7 +873,7 @@ fn a_reader_closing_the_pipe_early_is_not_a_panic() {
             "--no-figures",
             "--out",
         ])
-        .arg(tempfile::tempdir().unwrap().path().join("h"))
+        .arg(dir.path().join("h"))
         .arg("--json")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

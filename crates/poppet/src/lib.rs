@@ -12,6 +12,12 @@
 //! * [`sim`]: the hybrid simulator, the one owner of event semantics (impacts, grazing, chatter,
 //!   sticking, release, section crossings), emitting typed records to an observer.
 //!
+//! * [`equilibria`], [`orbits`], [`cont`], [`sweep`], [`geometry`]: the analyses, all built on the
+//!   simulator's flows and their derivatives;
+//! * [`units`]: the physical valve, the derivation of the dimensionless model and the scales.
+//!
+//! Start with the [`guide`]: the valve as chapter one, your own model as chapter two.
+//!
 //! Library code never prints and never panics on user input: every fallible call returns a typed
 //! [`Error`].
 
@@ -23,6 +29,7 @@ pub mod equilibria;
 pub mod error;
 pub mod flow;
 pub mod geometry;
+pub mod guide;
 pub mod model;
 pub mod orbits;
 pub mod sim;
