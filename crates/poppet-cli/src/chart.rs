@@ -79,6 +79,81 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     let base = a.valve.valve()?;
     prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
+    let (curves, warnings) = chart_curves(&base, (q0, q1), (d0, d1))?;
+    for w in &warnings {
+        eprintln!("poppet: warning: {w}");
+    }
+
+    let curves_wall = clock.elapsed().as_secs_f64();
+    // The brute-force map with coexistence probed.
+    let map_dir = a.out.join("map");
+    let m = MapArgs {
+        valve: None,
+        q: Some(format!("{q0}:{q1}:{}", a.n)),
+        delta: Some(format!("{d0}:{d1}:{}", a.n)),
+        kappa: Some(base.p.kappa.to_string()),
+        beta: Some(base.p.beta.to_string()),
+        r: Some(base.p.r.to_string()),
+        transient: 100.0,
+        window: 50.0,
+        tol: 1e-8,
+        probe: true,
+        shard: None,
+        out: map_dir.clone(),
+        quiet: a.quiet,
+        no_figures: true,
+        json: false,
+    };
+    map::compute_map(&m)?;
+    let (study, cells) = map::load(&map_dir)?;
+    let wall = clock.elapsed().as_secs_f64();
+    let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta"])?;
+    for (name, pts, _) in &curves {
+        for (q, d) in pts {
+            t.row([name.clone(), q.to_string(), d.to_string()])?;
+        }
+    }
+    t.finish()?;
+    figures::chart(&a.out, &study, &cells, &curves, (q0, q1), (d0, d1))?;
+    let mut summary = json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta").collect::<std::collections::BTreeMap<_, _>>(),
+        "q_range": [q0, q1], "delta_range": [d0, d1], "n": a.n,
+        "curves_wall_s": curves_wall, "wall_s": wall,
+        "curves": curves.iter().map(|(k, pts, sp)| json!({
+            "kind": if k.starts_with("hopf") { "hopf" } else { k.as_str() },
+            "part": k,
+            "points": pts.iter().map(|(q, d)| json!({"q": q, "delta": d})).collect::<Vec<_>>(),
+            "special": sp.iter().map(|(k, q, d)| json!({"kind": k, "q": q, "delta": d})).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    });
+    crate::physical::attach_points(&mut summary, &a.valve)?;
+    write_json(&a.out.join("summary.json"), &summary)?;
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "chart: {} curves in {curves_wall:.2} s, map {}×{} in {:.2} s, written to {}",
+            curves.len(),
+            a.n,
+            a.n,
+            wall - curves_wall,
+            a.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// The chart's curves over `q` × `δ` for the valve `base`: the Hopf curve (super- and
+/// subcritical parts, Bautin points), the grazing curve of the Hopf cycle and the
+/// period-doubling curves of the period-1 impacting orbit. Curves that cannot be started are
+/// left out with a warning.
+pub fn chart_curves(
+    base: &poppet::model::Valve,
+    (q0, q1): (f64, f64),
+    (d0, d1): (f64, f64),
+) -> CliResult<(Vec<ChartCurve>, Vec<String>)> {
+    let mut warnings = Vec::new();
     let mut o = SimOptions::default();
     o.stepper.rtol = 1e-10;
     o.stepper.atol = 1e-10;
@@ -147,7 +222,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     })();
     match grazing {
         Ok(c) => curves.push(c),
-        Err(e) => eprintln!("poppet: warning: no grazing curve ({e})"),
+        Err(e) => warnings.push(format!("no grazing curve ({e})")),
     }
     // Period-doubling curves of the period-1 impacting orbit found at a moderate flow.
     let pd = (|| -> CliResult<Vec<ChartCurve>> {
@@ -216,64 +291,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     })();
     match pd {
         Ok(cs) => curves.extend(cs),
-        Err(e) => eprintln!("poppet: warning: no period-doubling curve ({e})"),
+        Err(e) => warnings.push(format!("no period-doubling curve ({e})")),
     }
-    let curves_wall = clock.elapsed().as_secs_f64();
-    // The brute-force map with coexistence probed.
-    let map_dir = a.out.join("map");
-    let m = MapArgs {
-        valve: None,
-        q: Some(format!("{q0}:{q1}:{}", a.n)),
-        delta: Some(format!("{d0}:{d1}:{}", a.n)),
-        kappa: Some(base.p.kappa.to_string()),
-        beta: Some(base.p.beta.to_string()),
-        r: Some(base.p.r.to_string()),
-        transient: 100.0,
-        window: 50.0,
-        tol: 1e-8,
-        probe: true,
-        shard: None,
-        out: map_dir.clone(),
-        quiet: a.quiet,
-        no_figures: true,
-        json: false,
-    };
-    map::compute_map(&m)?;
-    let (study, cells) = map::load(&map_dir)?;
-    let wall = clock.elapsed().as_secs_f64();
-    let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta"])?;
-    for (name, pts, _) in &curves {
-        for (q, d) in pts {
-            t.row([name.clone(), q.to_string(), d.to_string()])?;
-        }
-    }
-    t.finish()?;
-    figures::chart(&a.out, &study, &cells, &curves, (q0, q1), (d0, d1))?;
-    let mut summary = json!({
-        "poppet_version": env!("CARGO_PKG_VERSION"),
-        "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta").collect::<std::collections::BTreeMap<_, _>>(),
-        "q_range": [q0, q1], "delta_range": [d0, d1], "n": a.n,
-        "curves_wall_s": curves_wall, "wall_s": wall,
-        "curves": curves.iter().map(|(k, pts, sp)| json!({
-            "kind": if k.starts_with("hopf") { "hopf" } else { k.as_str() },
-            "part": k,
-            "points": pts.iter().map(|(q, d)| json!({"q": q, "delta": d})).collect::<Vec<_>>(),
-            "special": sp.iter().map(|(k, q, d)| json!({"kind": k, "q": q, "delta": d})).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
-    });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
-    if a.json {
-        println!("{summary}");
-    } else {
-        println!(
-            "chart: {} curves in {curves_wall:.2} s, map {}×{} in {:.2} s, written to {}",
-            curves.len(),
-            a.n,
-            a.n,
-            wall - curves_wall,
-            a.out.display()
-        );
-    }
-    Ok(())
+    Ok((curves, warnings))
 }

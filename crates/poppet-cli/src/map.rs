@@ -9,7 +9,7 @@ use crate::progress;
 use clap::Args;
 use poppet::model::{Valve, ValveParams};
 use poppet::sim::SimOptions;
-use poppet::sweep::{attractor, Attractor, Axis, Class, Grid, Shard, WindowSettings};
+use poppet::sweep::{Attractor, Axis, Grid, Shard, WindowSettings};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -247,9 +247,7 @@ fn compute(study: &Study, index: usize) -> Row {
     o.stepper.rtol = study.tol;
     o.stepper.atol = study.tol;
     o.max_steps = 20_000_000;
-    let delta = valve.p.delta;
-    // The large excursion: closed at half the opening pressure.
-    let far = attractor(&valve, [0.0, 0.0, 0.5 * delta], &o, &study.window);
+    let pr = poppet::sweep::probe(&valve, &o, &study.window, study.probe);
     let push = |f: &mut Vec<String>, a: &Attractor| {
         f.push(a.class.name());
         f.push(opt(a.period));
@@ -258,7 +256,7 @@ fn compute(study: &Study, index: usize) -> Row {
         f.push(a.impacts.to_string());
         f.push(a.sticks.to_string());
     };
-    match &far {
+    match &pr.far {
         Ok(a) => push(&mut fields, a),
         Err(e) => {
             fields.push("failed".into());
@@ -272,26 +270,13 @@ fn compute(study: &Study, index: usize) -> Row {
             eprintln_once(&format!("point {index}: {e}"));
         }
     }
-    if study.probe {
-        let y1 = valve.equilibrium_lift();
-        let near = attractor(
-            &valve,
-            [y1 * 1.001 + 1e-4, 0.0, y1 + delta],
-            &o,
-            &study.window,
-        );
-        let near_class = near.as_ref().map(|a| a.class).ok();
+    if let Some(near) = &pr.near {
         fields.push(
-            near_class
+            near.as_ref()
                 .map(|c| c.name())
-                .unwrap_or_else(|| "failed".into()),
+                .unwrap_or_else(|_| "failed".into()),
         );
-        let coexist = matches!(near_class, Some(Class::Equilibrium))
-            && far
-                .as_ref()
-                .map(|a| a.class != Class::Equilibrium)
-                .unwrap_or(false);
-        fields.push(coexist.to_string());
+        fields.push(pr.coexistence().to_string());
     }
     Row { index, fields }
 }

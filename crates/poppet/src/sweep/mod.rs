@@ -8,8 +8,10 @@
 
 pub mod classify;
 pub mod grid;
+pub mod probe;
 pub mod sweep1d;
 
 pub use classify::{attractor, Attractor, Class, SampleKind, SectionSample, WindowSettings};
 pub use grid::{Axis, Grid, Shard};
+pub use probe::{probe, Probe};
 pub use sweep1d::{sweep, Direction, SweepPoint};
