@@ -16,6 +16,7 @@ mod output;
 mod physical;
 mod progress;
 mod report;
+mod serve;
 mod simulate;
 mod study;
 mod sweep;
@@ -63,6 +64,8 @@ pub(crate) enum Command {
     Bench(bench::BenchArgs),
     /// Reproduce the paper's analyses into a folder with a self-contained HTML report.
     Reproduce(report::ReproduceArgs),
+    /// The interactive explorer in the browser (local web server).
+    Serve(serve::ServeArgs),
     /// Run the analyses described in a study file (TOML).
     Run(study::RunArgs),
     /// Convert a physical valve file (TOML with units) to dimensionless parameters, or back.
@@ -103,6 +106,7 @@ pub(crate) fn dispatch(command: Command) -> error::CliResult<()> {
         Command::Basins(a) => geometry::run_basins(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Run(a) => study::run(&a),
+        Command::Serve(a) => serve::run(&a),
         Command::Reproduce(a) => report::run(&a),
         Command::Units(a) => physical::run(&a),
     }

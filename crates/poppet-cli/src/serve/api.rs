@@ -1,0 +1,795 @@
+//! The explorer's API: request and response types and the computations behind them, as plain
+//! synchronous functions over the library. Every request is validated with the library's
+//! parameter checks and bounded (horizon, samples, grid size, a deadline) before any work.
+
+use crate::report::diagram::thin;
+use poppet::cont::Settings;
+use poppet::equilibria;
+use poppet::model::{Parameters, Valve, ValveParams};
+use poppet::orbits::branch::cycle_from_hopf;
+use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
+use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
+use poppet::sweep::sweep1d::{sweep, Direction};
+use poppet::sweep::{attractor, Axis, Class, SampleKind, WindowSettings};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+/// Limits on one request's work.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Limits {
+    /// Longest simulated time.
+    pub t_end: f64,
+    /// Most trajectory samples returned.
+    pub samples: usize,
+    /// Most events returned.
+    pub events: usize,
+    /// Largest chart resolution (n × n points).
+    pub chart_n: usize,
+    /// Most sweep values in a bifurcation diagram.
+    pub sweep_n: usize,
+    /// Wall-time limit of one request.
+    pub seconds: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            t_end: 2000.0,
+            samples: 20_000,
+            events: 20_000,
+            chart_n: 128,
+            sweep_n: 400,
+            seconds: 60.0,
+        }
+    }
+}
+
+/// A request error: HTTP status and a one-line message.
+#[derive(Debug)]
+pub struct ApiError {
+    /// 400 for bad input, 422 when no answer exists, 504 past the deadline.
+    pub status: u16,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl ApiError {
+    fn bad(m: impl Into<String>) -> Self {
+        ApiError {
+            status: 400,
+            message: m.into(),
+        }
+    }
+    fn timeout() -> Self {
+        ApiError {
+            status: 504,
+            message:
+                "time limit of the request exceeded: ask for less (a shorter run, a coarser grid)"
+                    .into(),
+        }
+    }
+}
+
+impl From<poppet::Error> for ApiError {
+    fn from(e: poppet::Error) -> Self {
+        let status = match e {
+            poppet::Error::NoSolution(_) => 422,
+            _ => 400,
+        };
+        ApiError {
+            status,
+            message: e.to_string(),
+        }
+    }
+}
+
+type ApiResult<T> = Result<T, ApiError>;
+
+/// The valve's parameters in a request (the reference values when absent).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsReq {
+    /// Flow rate.
+    #[serde(default = "d_q")]
+    pub q: f64,
+    /// Precompression.
+    #[serde(default = "d_delta")]
+    pub delta: f64,
+    /// Damping.
+    #[serde(default = "d_kappa")]
+    pub kappa: f64,
+    /// Compressibility.
+    #[serde(default = "d_beta")]
+    pub beta: f64,
+    /// Restitution.
+    #[serde(default = "d_r")]
+    pub r: f64,
+}
+
+fn d_q() -> f64 {
+    2.0
+}
+fn d_delta() -> f64 {
+    10.0
+}
+fn d_kappa() -> f64 {
+    1.25
+}
+fn d_beta() -> f64 {
+    20.0
+}
+fn d_r() -> f64 {
+    0.8
+}
+
+impl ParamsReq {
+    fn valve(&self) -> ApiResult<Valve> {
+        Ok(Valve::new(ValveParams::new(
+            self.kappa, self.delta, self.beta, self.q, self.r,
+        )?)?)
+    }
+}
+
+fn check_range(name: &str, r: [f64; 2], lo: f64) -> ApiResult<(f64, f64)> {
+    if !(r[0].is_finite() && r[1].is_finite() && r[0] >= lo && r[0] < r[1]) {
+        return Err(ApiError::bad(format!(
+            "{name} range [{}, {}]: need finite values with {lo} <= min < max",
+            r[0], r[1]
+        )));
+    }
+    Ok((r[0], r[1]))
+}
+
+/// `POST /api/simulate`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateReq {
+    /// Parameters.
+    #[serde(flatten)]
+    pub p: ParamsReq,
+    /// Initial state (default `(0.1, 0, δ)`).
+    #[serde(default)]
+    pub y0: Option<[f64; 3]>,
+    /// End time (default 200).
+    #[serde(default = "d_t_end")]
+    pub t_end: f64,
+    /// Trajectory samples (default 2000).
+    #[serde(default = "d_samples")]
+    pub samples: usize,
+}
+
+fn d_t_end() -> f64 {
+    200.0
+}
+fn d_samples() -> usize {
+    2000
+}
+
+/// One event for the plots.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventOut {
+    /// `impact`, `graze`, `chatter`, `stick`, `release`.
+    pub kind: &'static str,
+    /// Time (the start for a chatter sequence).
+    pub t: f64,
+    /// End time of a chatter sequence (else equal to `t`).
+    pub t_end: f64,
+    /// State.
+    pub y: [f64; 3],
+}
+
+/// The regime the motion settles on.
+#[derive(Debug, Clone, Serialize)]
+pub struct Regime {
+    /// Class name (`equilibrium`, `periodic`, `impacting-periodic-k`, `chatter-sticking`,
+    /// `irregular`).
+    pub class: String,
+    /// A sentence for the readout.
+    pub label: String,
+    /// Period, when periodic.
+    pub period: Option<f64>,
+}
+
+/// The answer to `/api/simulate`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulateResp {
+    /// Sample times: uniform, plus the states at events (both sides of each impact), in order.
+    pub t: Vec<f64>,
+    /// Samples `[y1, y2, y3]`.
+    pub y: Vec<[f64; 3]>,
+    /// Events (at most the limit; `events_dropped` counts the rest).
+    pub events: Vec<EventOut>,
+    /// Events not returned.
+    pub events_dropped: u64,
+    /// The regime.
+    pub regime: Regime,
+    /// Counts.
+    pub impacts: u64,
+    /// Impacts summed inside chatter sequences.
+    pub impacts_summed: u64,
+    /// Sticking intervals.
+    pub sticks: u64,
+    /// Wall time of the request's computation, ms.
+    pub wall_ms: f64,
+}
+
+struct Collect {
+    t: Vec<f64>,
+    y: Vec<[f64; 3]>,
+    events: Vec<EventOut>,
+    cap: usize,
+    dropped: u64,
+}
+
+impl Observer<3> for Collect {
+    fn sample(&mut self, t: f64, y: &[f64; 3]) {
+        self.t.push(t);
+        self.y.push(*y);
+    }
+    fn event(&mut self, e: &Event<3>) {
+        let out = match e {
+            Event::Impact { t, before, .. } => Some(("impact", *t, *t, *before)),
+            Event::Graze { t, y } => Some(("graze", *t, *t, *y)),
+            Event::Chatter {
+                t_start, t_end, y, ..
+            } => Some(("chatter", *t_start, *t_end, *y)),
+            Event::Stick { t, y, .. } => Some(("stick", *t, *t, *y)),
+            Event::Release { t, y } => Some(("release", *t, *t, *y)),
+            _ => None,
+        };
+        // The states at events join the samples, so the curves reach the seat exactly.
+        match e {
+            Event::Impact {
+                t, before, after, ..
+            } => {
+                self.sample(*t, before);
+                self.sample(*t, after);
+            }
+            Event::Chatter { t_end, y, .. } => self.sample(*t_end, y),
+            Event::Stick { t, y, .. } | Event::Release { t, y } | Event::Graze { t, y } => {
+                self.sample(*t, y)
+            }
+            _ => {}
+        }
+        if let Some((kind, t, t_end, y)) = out {
+            if self.events.len() < self.cap {
+                self.events.push(EventOut { kind, t, t_end, y });
+            } else {
+                self.dropped += 1;
+            }
+        }
+    }
+}
+
+fn regime_label(class: Class, period: Option<f64>) -> String {
+    let per = period
+        .map(|p| format!(", period {p:.4}"))
+        .unwrap_or_default();
+    match class {
+        Class::Equilibrium => "stable equilibrium: the valve settles open".into(),
+        Class::Periodic => format!("oscillation without impacts{per}"),
+        Class::ImpactingPeriodic(k) => format!(
+            "impacting orbit with {k} impact{} per period{per}",
+            if k == 1 { "" } else { "s" }
+        ),
+        Class::ChatterSticking => format!("chatter with sticking on the seat{per}"),
+        Class::Irregular => "irregular motion (no period found)".into(),
+    }
+}
+
+/// Runs one simulation and classifies where it settles.
+pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
+    let clock = Instant::now();
+    let valve = req.p.valve()?;
+    if !(req.t_end.is_finite() && req.t_end > 0.0 && req.t_end <= lim.t_end) {
+        return Err(ApiError::bad(format!(
+            "t_end {} must lie in (0, {}]",
+            req.t_end, lim.t_end
+        )));
+    }
+    if req.samples < 2 || req.samples > lim.samples {
+        return Err(ApiError::bad(format!(
+            "samples {} must lie in [2, {}]",
+            req.samples, lim.samples
+        )));
+    }
+    let y0 = req.y0.unwrap_or([0.1, 0.0, valve.p.delta]);
+    let opts = SimOptions {
+        sampling: Sampling::Every(req.t_end / (req.samples - 1) as f64),
+        max_steps: 5_000_000,
+        max_events: 5_000_000,
+        ..SimOptions::default()
+    };
+    let mut c = Collect {
+        t: Vec::with_capacity(req.samples + 1),
+        y: Vec::with_capacity(req.samples + 1),
+        events: Vec::new(),
+        cap: lim.events,
+        dropped: 0,
+    };
+    let stats = Simulator::new(&valve, opts)?.run(0.0, y0, req.t_end, &mut c)?;
+    if let Stop::Failed(e) = &stats.stop {
+        return Err(ApiError::bad(format!(
+            "the run stopped at t = {}: {e}",
+            stats.t_end
+        )));
+    }
+    // Where the motion settles: classified from the end of this run, so the readout describes
+    // the long-time behaviour and costs one window.
+    let window = WindowSettings {
+        transient: 0.0,
+        window: 60.0,
+        ..WindowSettings::default()
+    };
+    let base = SimOptions {
+        max_steps: 5_000_000,
+        max_events: 5_000_000,
+        ..SimOptions::default()
+    };
+    let regime = match attractor(&valve, stats.y_end, &base, &window) {
+        Ok(a) => Regime {
+            class: a.class.name(),
+            label: regime_label(a.class, a.period),
+            period: a.period,
+        },
+        Err(e) => Regime {
+            class: "unknown".into(),
+            label: format!("not classified: {e}"),
+            period: None,
+        },
+    };
+    Ok(SimulateResp {
+        t: c.t,
+        y: c.y,
+        events: c.events,
+        events_dropped: c.dropped,
+        regime,
+        impacts: stats.impacts,
+        impacts_summed: stats.impacts_summed,
+        sticks: stats.sticks,
+        wall_ms: clock.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// `POST /api/chart`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChartReq {
+    /// Parameters other than q and δ (their q and δ are ignored).
+    #[serde(flatten)]
+    pub p: ParamsReq,
+    /// q range.
+    pub q_range: [f64; 2],
+    /// δ range.
+    pub delta_range: [f64; 2],
+    /// Resolution n (n × n points).
+    pub n: usize,
+    /// Also compute the curves (Hopf, grazing, period doubling).
+    #[serde(default)]
+    pub curves: bool,
+    /// Probe coexistence with a second start per point.
+    #[serde(default = "d_true")]
+    pub probe: bool,
+}
+
+fn d_true() -> bool {
+    true
+}
+
+/// A chart curve.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurveOut {
+    /// `hopf-supercritical`, `hopf-subcritical`, `grazing`, `period-doubling`.
+    pub kind: String,
+    /// Points `[q, δ]`.
+    pub points: Vec<[f64; 2]>,
+    /// Special points.
+    pub special: Vec<SpecialOut>,
+}
+
+/// A labelled point.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpecialOut {
+    /// Kind.
+    pub kind: String,
+    /// x (q).
+    pub x: f64,
+    /// y (δ, or the plotted value).
+    pub y: f64,
+}
+
+/// The answer to `/api/chart`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChartResp {
+    /// Resolution.
+    pub n: usize,
+    /// q values of the columns.
+    pub q: Vec<f64>,
+    /// δ values of the rows.
+    pub delta: Vec<f64>,
+    /// Class names, row by row (δ slow, q fast).
+    pub classes: Vec<String>,
+    /// Coexistence marks, same order.
+    pub coexistence: Vec<bool>,
+    /// Curves, when asked for.
+    pub curves: Vec<CurveOut>,
+    /// Curves that could not be computed.
+    pub warnings: Vec<String>,
+    /// Wall time, ms.
+    pub wall_ms: f64,
+}
+
+/// Computes the brute-force map (and the curves when asked).
+pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
+    let clock = Instant::now();
+    let deadline = clock + Duration::from_secs_f64(lim.seconds);
+    let (q0, q1) = check_range("q", req.q_range, 0.0)?;
+    let (d0, d1) = check_range("delta", req.delta_range, 0.0)?;
+    if d0 <= 0.0 {
+        return Err(ApiError::bad("delta range must start above 0"));
+    }
+    if req.n < 2 || req.n > lim.chart_n {
+        return Err(ApiError::bad(format!(
+            "n {} must lie in [2, {}]",
+            req.n, lim.chart_n
+        )));
+    }
+    let base = req.p.valve()?;
+    let qa = Axis::new("q", q0, q1, req.n)?;
+    let da = Axis::new("delta", d0, d1, req.n)?;
+    let window = WindowSettings::default();
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-8;
+    o.stepper.atol = 1e-8;
+    let cells: Vec<Option<(String, bool)>> = (0..req.n * req.n)
+        .into_par_iter()
+        .map(|i| {
+            if Instant::now() > deadline {
+                return None;
+            }
+            let (di, qi) = (i / req.n, i % req.n);
+            let v = base
+                .with_param("q", qa.value(qi))
+                .and_then(|v| v.with_param("delta", da.value(di)));
+            Some(match v {
+                Ok(v) => {
+                    let pr = poppet::sweep::probe(&v, &o, &window, req.probe);
+                    let class = pr
+                        .far
+                        .as_ref()
+                        .map(|a| a.class.name())
+                        .unwrap_or_else(|_| "failed".into());
+                    (class, pr.coexistence())
+                }
+                Err(_) => ("failed".into(), false),
+            })
+        })
+        .collect();
+    if cells.iter().any(Option::is_none) {
+        return Err(ApiError::timeout());
+    }
+    let (classes, coexistence) = cells.into_iter().flatten().unzip();
+    let (mut curves, mut warnings) = (Vec::new(), Vec::new());
+    if req.curves {
+        let (cs, ws) = crate::chart::chart_curves(&base, (q0, q1), (d0, d1))
+            .map_err(|e| ApiError::bad(e.0))?;
+        warnings = ws;
+        curves = cs
+            .into_iter()
+            .map(|(kind, pts, sp)| CurveOut {
+                kind,
+                points: pts.into_iter().map(|(q, d)| [q, d]).collect(),
+                special: sp
+                    .into_iter()
+                    .map(|(kind, x, y)| SpecialOut { kind, x, y })
+                    .collect(),
+            })
+            .collect();
+    }
+    if Instant::now() > deadline {
+        return Err(ApiError::timeout());
+    }
+    Ok(ChartResp {
+        n: req.n,
+        q: (0..req.n).map(|i| qa.value(i)).collect(),
+        delta: (0..req.n).map(|i| da.value(i)).collect(),
+        classes,
+        coexistence,
+        curves,
+        warnings,
+        wall_ms: clock.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// `POST /api/diagram`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiagramReq {
+    /// Parameters (q is where the impacting branch is looked for first).
+    #[serde(flatten)]
+    pub p: ParamsReq,
+    /// q range.
+    pub q_range: [f64; 2],
+    /// Sweep values.
+    #[serde(default = "d_sweep_n")]
+    pub n: usize,
+}
+
+fn d_sweep_n() -> usize {
+    120
+}
+
+/// A branch for the diagram: points `[q, value, stable (0/1)]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct BranchOut {
+    /// Legend.
+    pub label: String,
+    /// `equilibrium` and `smooth` go in the lift panel, `impacting` in the impact panel.
+    pub panel: &'static str,
+    /// Points.
+    pub points: Vec<[f64; 3]>,
+    /// Special points (`x` = q, `y` = plotted value).
+    pub special: Vec<SpecialOut>,
+}
+
+/// The answer to `/api/diagram`.
+#[derive(Debug, Clone, Serialize)]
+pub struct DiagramResp {
+    /// Brute-force lift maxima `[q, y1]` (thinned to the plot's pixels).
+    pub cloud_max: Vec<[f64; 2]>,
+    /// Brute-force impact speeds `[q, |y2|]`.
+    pub cloud_impact: Vec<[f64; 2]>,
+    /// Continuation branches.
+    pub branches: Vec<BranchOut>,
+    /// What could not be computed.
+    pub warnings: Vec<String>,
+    /// Wall time, ms.
+    pub wall_ms: f64,
+}
+
+/// The one-parameter diagram in q at the request's δ.
+pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
+    let clock = Instant::now();
+    let deadline = clock + Duration::from_secs_f64(lim.seconds);
+    let late = || Instant::now() > deadline;
+    let (q0, q1) = check_range("q", req.q_range, 0.0)?;
+    if req.n < 2 || req.n > lim.sweep_n {
+        return Err(ApiError::bad(format!(
+            "n {} must lie in [2, {}]",
+            req.n, lim.sweep_n
+        )));
+    }
+    let valve = req.p.valve()?;
+    let delta = valve.p.delta;
+    // The tolerance of `poppet continue`: at 1e-9 the impacting branch was seen to wander
+    // past its grazing end instead of stopping there.
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-10;
+    o.stepper.atol = 1e-10;
+    let window = WindowSettings {
+        transient: 60.0,
+        window: 40.0,
+        ..WindowSettings::default()
+    };
+    // Brute force, up and down.
+    let axis = Axis::new("q", q0, q1, req.n)?;
+    let (mut maxima, mut impacts) = (Vec::new(), Vec::new());
+    for d in [Direction::Up, Direction::Down] {
+        let start = valve.with_param("q", if d == Direction::Up { q0 } else { q1 })?;
+        let mut timed_out = false;
+        sweep(&start, &axis, d, [0.1, 0.0, delta], &o, &window, &mut |p| {
+            for s in &p.attractor.samples {
+                match s.kind {
+                    SampleKind::Maximum => maxima.push((p.value, s.value)),
+                    SampleKind::Impact => impacts.push((p.value, s.value.abs())),
+                }
+            }
+            timed_out |= late();
+        })?;
+        if timed_out || late() {
+            return Err(ApiError::timeout());
+        }
+    }
+    let ymax = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(1e-9, f64::max) * 1.05;
+    let cloud_max = thin(&maxima, (q0, q1), (0.0, ymax(&maxima)))
+        .map(|p| [p.0, p.1])
+        .collect();
+    let cloud_impact = thin(&impacts, (q0, q1), (0.0, ymax(&impacts)))
+        .map(|p| [p.0, p.1])
+        .collect();
+    let mut branches = Vec::new();
+    let mut warnings = Vec::new();
+    // The equilibrium branch.
+    let settings = Settings {
+        max_step: ((q1 - q0) / 50.0).max(1e-3),
+        ..Settings::default()
+    };
+    match equilibria::branch(&valve.with_param("q", q0)?, "q", q1, None, &settings) {
+        Ok(b) => {
+            let mut out = BranchOut {
+                label: "equilibrium".into(),
+                panel: "equilibrium",
+                points: Vec::new(),
+                special: Vec::new(),
+            };
+            for p in &b.points {
+                let y = [p.x[0], p.x[1], p.x[2]];
+                let stable = valve
+                    .with_param("q", p.x[3])
+                    .map(|m| equilibria::analyse(&m, &y).stable)
+                    .unwrap_or(false);
+                out.points
+                    .push([p.x[3], p.x[0], f64::from(u8::from(stable))]);
+                if p.label.as_deref() == Some("hopf") {
+                    out.special.push(SpecialOut {
+                        kind: "hopf".into(),
+                        x: p.x[3],
+                        y: p.x[0],
+                    });
+                }
+            }
+            branches.push(out);
+        }
+        Err(e) => warnings.push(format!("no equilibrium branch ({e})")),
+    }
+    let orbit_settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    let to_branch =
+        |label: &str, panel: &'static str, pts: &[poppet::orbits::OrbitPoint]| BranchOut {
+            label: label.into(),
+            panel,
+            points: pts
+                .iter()
+                .map(|p| [p.param, p.amplitude, f64::from(u8::from(p.stable))])
+                .collect(),
+            special: pts
+                .iter()
+                .filter_map(|p| {
+                    let l = p.label.as_deref()?;
+                    (l != "boundary").then(|| SpecialOut {
+                        kind: l.into(),
+                        x: p.param,
+                        y: p.amplitude,
+                    })
+                })
+                .collect(),
+        };
+    // The smooth cycle from the Hopf point, down to grazing.
+    if !late() {
+        let r = (|| -> Result<_, poppet::Error> {
+            let lo = valve.with_param("q", q0.max(1e-3))?;
+            let (m1, y, _) = cycle_from_hopf(&lo, "q", q1.max(q0 + 1e-3) * 10.0, &o)?;
+            continue_orbit(&m1, OrbitKind::Smooth, &y, "q", q0, &o, &orbit_settings)
+        })();
+        match r {
+            Ok(b) => branches.push(to_branch("smooth cycle (max lift)", "smooth", &b)),
+            Err(e) => warnings.push(format!("no smooth cycle from a Hopf point ({e})")),
+        }
+    }
+    // The impacting orbit at the request's q (or a few other flows), both ways.
+    if !late() {
+        let mut found = false;
+        let tries = [valve.p.q, 0.3 * (q0 + q1), 0.2 * (q0 + q1), 0.5 * (q0 + q1)];
+        for qt in tries.into_iter().filter(|q| *q > q0 && *q < q1) {
+            let Ok(m) = valve.with_param("q", qt) else {
+                continue;
+            };
+            let Ok(orb) = attracting_orbit(&m, [0.1, 0.0, delta], &o, &WindowSettings::default())
+            else {
+                continue;
+            };
+            if orb.sticks || orb.section != Section::Impact {
+                continue;
+            }
+            let k = orb.impacts_per_period;
+            let y0 = [orb.point[0], orb.point[1], orb.point[2]];
+            let mut pts = Vec::new();
+            for to in [q0, q1] {
+                if late() {
+                    break;
+                }
+                if let Ok(mut b) = continue_orbit(
+                    &m,
+                    OrbitKind::Impacting(k),
+                    &y0,
+                    "q",
+                    to,
+                    &o,
+                    &orbit_settings,
+                ) {
+                    if to == q0 {
+                        b.reverse();
+                    }
+                    pts.extend(b);
+                }
+            }
+            if !pts.is_empty() {
+                let label = format!(
+                    "impacting orbit, {k} impact{}",
+                    if k == 1 { "" } else { "s" }
+                );
+                branches.push(to_branch(&label, "impacting", &pts));
+                found = true;
+                break;
+            }
+        }
+        if !found {
+            warnings.push("no impacting periodic orbit found to continue".into());
+        }
+    }
+    if late() {
+        warnings.push("time limit reached: some branches are missing".into());
+    }
+    Ok(DiagramResp {
+        cloud_max,
+        cloud_impact,
+        branches,
+        warnings,
+        wall_ms: clock.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// `POST /api/units`: a physical valve file's text.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitsReq {
+    /// The valve file (TOML with units).
+    pub toml: String,
+}
+
+/// The answer to `/api/units`.
+#[derive(Debug, Clone, Serialize)]
+pub struct UnitsResp {
+    /// Dimensionless parameters.
+    pub kappa: f64,
+    /// δ.
+    pub delta: f64,
+    /// β.
+    pub beta: f64,
+    /// q.
+    pub q: f64,
+    /// r.
+    pub r: f64,
+    /// mm per unit of y1.
+    pub lift_mm: f64,
+    /// bar per unit of y3 (and of δ).
+    pub pressure_bar: f64,
+    /// ms per unit of time.
+    pub time_ms: f64,
+    /// m/s per unit of y2.
+    pub velocity_m_per_s: f64,
+    /// l/min per unit of q.
+    pub flow_l_per_min: f64,
+    /// Hz per unit of angular frequency.
+    pub frequency_hz: f64,
+    /// The valve's name.
+    pub name: Option<String>,
+}
+
+/// Converts a physical valve.
+pub fn units(req: &UnitsReq) -> ApiResult<UnitsResp> {
+    if req.toml.len() > 16_384 {
+        return Err(ApiError::bad("valve file longer than 16 KiB"));
+    }
+    let v: poppet::units::PhysicalValve =
+        toml::from_str(&req.toml).map_err(|e| ApiError::bad(format!("valve file: {e}")))?;
+    let (p, sc) = v.dimensionless()?;
+    Ok(UnitsResp {
+        kappa: p.kappa,
+        delta: p.delta,
+        beta: p.beta,
+        q: p.q,
+        r: p.r,
+        lift_mm: sc.lift.value() * 1e3,
+        pressure_bar: sc.pressure.value() / 1e5,
+        time_ms: sc.time.value() * 1e3,
+        velocity_m_per_s: sc.velocity.value(),
+        flow_l_per_min: sc.flow.value() * 6e4,
+        frequency_hz: sc.frequency.value(),
+        name: v.name,
+    })
+}

@@ -1,0 +1,113 @@
+"""End-to-end test of `poppet serve` in a real headless browser (Debian's chromium, driven by
+Playwright): load the page, move the q slider and see the regime readout and the plot change,
+open the chart, click it and land in the simulate view, open the bifurcation diagram and drag
+its q line. Screenshots go to the folder given as the second argument.
+
+Usage: python scripts/e2e_explorer.py PATH/TO/poppet OUT_DIR
+"""
+import os
+import subprocess
+import sys
+import time
+
+from playwright.sync_api import sync_playwright
+
+BIN, OUT = sys.argv[1], sys.argv[2]
+os.makedirs(OUT, exist_ok=True)
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+
+
+def fail(msg):
+    print(f"e2e: FAIL: {msg}", flush=True)
+    sys.exit(1)
+
+
+server = subprocess.Popen([BIN, "serve", "--port", "0"], stdout=subprocess.PIPE, text=True)
+try:
+    line = server.stdout.readline()
+    if "http://" not in line:
+        fail(f"no address printed: {line!r}")
+    url = line.split("http://", 1)[1].split()[0]
+    url = "http://" + url
+    print("e2e: server at", url, flush=True)
+    errors = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1200, "height": 1000})
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.goto(url)
+        # The first simulation (q = 2, δ = 10) runs on load.
+        page.wait_for_function("document.getElementById('regime').textContent.length > 0", timeout=20000)
+        regime0 = page.inner_text("#regime")
+        v0 = int(page.get_attribute("#ts-plot", "data-version"))
+        png0 = page.evaluate("document.getElementById('ts-plot').toDataURL()")
+        print("e2e: regime at q = 2:", regime0, flush=True)
+        if "impacting orbit with 1 impact" not in regime0:
+            fail(f"unexpected regime at q = 2, δ = 10: {regime0}")
+        page.screenshot(path=os.path.join(OUT, "1-simulate-q2.png"))
+        # Move δ to 20, then the q slider to 0.1: chatter with sticking.
+        page.locator("#delta-slider").evaluate(
+            "el => { el.value = '20'; el.dispatchEvent(new Event('input', {bubbles: true})); }"
+        )
+        t0 = time.time()
+        page.locator("#q-slider").evaluate(
+            "el => { el.value = '0.1'; el.dispatchEvent(new Event('input', {bubbles: true})); }"
+        )
+        page.wait_for_function(
+            f"+document.getElementById('ts-plot').dataset.version > {v0} && "
+            "document.getElementById('regime').textContent.includes('chatter')",
+            timeout=20000,
+        )
+        print(f"e2e: slider to readout in {1000 * (time.time() - t0):.0f} ms", flush=True)
+        regime1 = page.inner_text("#regime")
+        png1 = page.evaluate("document.getElementById('ts-plot').toDataURL()")
+        if png1 == png0:
+            fail("the time series did not change when q moved")
+        if page.input_value("#q-num") != "0.1":
+            fail("the q field does not follow the slider")
+        print("e2e: regime at q = 0.1:", regime1, flush=True)
+        page.screenshot(path=os.path.join(OUT, "2-simulate-q0.1.png"))
+        # The chart: computed on opening, refined progressively.
+        page.click("#tab-chart")
+        page.wait_for_function("+document.getElementById('chart-canvas').dataset.ready >= 12", timeout=60000)
+        page.screenshot(path=os.path.join(OUT, "3-chart.png"))
+        box = page.locator("#chart-canvas").bounding_box()
+        # Click in the middle of the plot area.
+        page.mouse.click(box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"])
+        page.wait_for_selector("#view-simulate.active", timeout=5000)
+        q = float(page.input_value("#q-num"))
+        d = float(page.input_value("#delta-num"))
+        if not (0.05 < q < 12 and 1 < d < 20):
+            fail(f"the click landed at q = {q}, δ = {d}, outside the chart")
+        page.wait_for_function("document.getElementById('regime').textContent.length > 0", timeout=20000)
+        print(f"e2e: chart click opened q = {q}, δ = {d}: {page.inner_text('#regime')}", flush=True)
+        page.screenshot(path=os.path.join(OUT, "4-simulate-from-chart.png"))
+        # The bifurcation diagram, and dragging its q line.
+        page.click("#tab-diagram")
+        page.wait_for_function("document.getElementById('diagram-canvas').dataset.ready === '1'", timeout=90000)
+        page.screenshot(path=os.path.join(OUT, "5-diagram.png"))
+        q_before = float(page.input_value("#q-num"))
+        dbox = page.locator("#diagram-canvas").bounding_box()
+        px = page.evaluate(
+            "(() => { const c = document.getElementById('diagram-canvas'); "
+            "const q = window.poppet.P.q; const lo = +document.getElementById('bq0').value, "
+            "hi = +document.getElementById('bq1').value; return 62 + (q - lo) / (hi - lo) * (c.width - 74); })()"
+        )
+        y = dbox["y"] + 150
+        page.mouse.move(dbox["x"] + px, y)
+        page.mouse.down()
+        page.mouse.move(dbox["x"] + px + 80, y, steps=5)
+        page.mouse.up()
+        q_after = float(page.input_value("#q-num"))
+        if not q_after > q_before:
+            fail(f"dragging the q line did not move q ({q_before} -> {q_after})")
+        print(f"e2e: dragged q from {q_before} to {q_after}", flush=True)
+        page.screenshot(path=os.path.join(OUT, "6-diagram-dragged.png"))
+        browser.close()
+    if errors:
+        fail("browser errors: " + "; ".join(errors))
+    print("e2e: 1 passed, 0 failed", flush=True)
+finally:
+    server.terminate()
+    server.wait(timeout=10)
