@@ -68,6 +68,18 @@ try:
             fail("the q field does not follow the slider")
         print("e2e: regime at q = 0.1:", regime1, flush=True)
         page.screenshot(path=os.path.join(OUT, "2-simulate-q0.1.png"))
+        # Time single updates (t = 200): slider moved, request answered, plots redrawn.
+        times = []
+        for q in ["0.12", "0.14", "0.16", "0.18", "0.2"]:
+            v = int(page.get_attribute("#ts-plot", "data-version"))
+            t0 = time.time()
+            page.locator("#q-slider").evaluate(
+                f"el => {{ el.value = '{q}'; el.dispatchEvent(new Event('input', {{bubbles: true}})); }}"
+            )
+            page.wait_for_function(f"+document.getElementById('ts-plot').dataset.version > {v}", timeout=20000)
+            times.append(1000 * (time.time() - t0))
+        times.sort()
+        print(f"e2e: one update (t = 200) takes {times[2]:.0f} ms (median of 5; min {times[0]:.0f}, max {times[-1]:.0f})", flush=True)
         # The chart: computed on opening, refined progressively.
         page.click("#tab-chart")
         page.wait_for_function("+document.getElementById('chart-canvas').dataset.ready >= 12", timeout=60000)

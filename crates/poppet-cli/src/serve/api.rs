@@ -339,9 +339,15 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
             period: None,
         },
     };
+    // Samples inside a summed chatter sequence arrive after its events: put them in order
+    // (a stable sort keeps the two sides of an impact in their order).
+    let mut order: Vec<usize> = (0..c.t.len()).collect();
+    order.sort_by(|&a, &b| c.t[a].total_cmp(&c.t[b]));
+    let t = order.iter().map(|&i| c.t[i]).collect();
+    let y = order.iter().map(|&i| c.y[i]).collect();
     Ok(SimulateResp {
-        t: c.t,
-        y: c.y,
+        t,
+        y,
         events: c.events,
         events_dropped: c.dropped,
         regime,

@@ -125,7 +125,13 @@ where
 }
 
 fn rejected(e: JsonRejection) -> Response {
-    error(400, &format!("bad request: {}", e.body_text()))
+    // 413 for a body over the limit, 415 without a JSON content type, 400 for anything else
+    // (malformed JSON, unknown fields, wrong types).
+    let status = match e.status().as_u16() {
+        s @ (413 | 415) => s,
+        _ => 400,
+    };
+    error(status, &format!("bad request: {}", e.body_text()))
 }
 
 async fn simulate(
@@ -213,4 +219,213 @@ pub fn run(a: &ServeArgs) -> CliResult<()> {
             .await
             .map_err(|e| CliError(format!("server: {e}")))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    //! The API through the router itself (no socket): valid and invalid requests, limits,
+    //! the busy answer and the time limit.
+    use super::*;
+    use axum::body::Body;
+    use axum::http::Request;
+    use serde_json::{json, Value};
+    use tower::ServiceExt;
+
+    async fn call(app: Router, method: &str, uri: &str, body: String) -> (u16, Value, String) {
+        let req = Request::builder()
+            .method(method)
+            .uri(uri)
+            .header("content-type", "application/json")
+            .body(Body::from(body))
+            .unwrap();
+        let resp = app.oneshot(req).await.unwrap();
+        let status = resp.status().as_u16();
+        let ctype = resp
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .map(|v| v.to_str().unwrap_or("").to_string())
+            .unwrap_or_default();
+        let bytes = axum::body::to_bytes(resp.into_body(), usize::MAX)
+            .await
+            .unwrap();
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let v = serde_json::from_str(&text).unwrap_or(Value::Null);
+        let _ = ctype;
+        (status, v, text)
+    }
+
+    fn app() -> Router {
+        router(2, Limits::default())
+    }
+
+    async fn post(app: Router, uri: &str, body: Value) -> (u16, Value) {
+        let (s, v, _) = call(app, "POST", uri, body.to_string()).await;
+        (s, v)
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn the_page_is_embedded_and_self_contained() {
+        let (s, _, text) = call(app(), "GET", "/", String::new()).await;
+        assert_eq!(s, 200);
+        assert!(text.contains("poppet explorer") && text.contains("<script>"));
+        for bad in ["src=\"http", "href=\"http", "src='http", "@import", "<link"] {
+            assert!(
+                !text.contains(bad),
+                "the page loads an external asset: {bad}"
+            );
+        }
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn simulate_answers_with_samples_events_and_the_regime() {
+        let (s, v) = post(
+            app(),
+            "/api/simulate",
+            json!({"q": 0.1, "delta": 20, "t_end": 100, "samples": 500}),
+        )
+        .await;
+        assert_eq!(s, 200, "{v}");
+        assert_eq!(v["regime"]["class"], "chatter-sticking");
+        let t = v["t"].as_array().unwrap();
+        assert!(t.len() >= 500);
+        // Samples are in time order, events states included.
+        let ts: Vec<f64> = t.iter().map(|x| x.as_f64().unwrap()).collect();
+        assert!(ts.windows(2).all(|w| w[1] >= w[0]));
+        assert!(v["sticks"].as_u64().unwrap() >= 1);
+        let kinds: Vec<&str> = v["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["kind"].as_str().unwrap())
+            .collect();
+        for k in ["impact", "chatter", "stick", "release"] {
+            assert!(kinds.contains(&k), "no {k} event");
+        }
+        // Defaults: the reference valve at q = 2 is a period-1 impacting orbit.
+        let (s, v) = post(app(), "/api/simulate", json!({})).await;
+        assert_eq!(s, 200);
+        assert_eq!(v["regime"]["class"], "impacting-periodic-1");
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn invalid_requests_get_400_with_a_message() {
+        let cases = [
+            (json!({"r": 1.5}), "restitution"),
+            (json!({"q": -1}), "q"),
+            (json!({"beta": 0}), "beta"),
+            (json!({"t_end": 1e9}), "t_end"),
+            (json!({"t_end": -1}), "t_end"),
+            (json!({"samples": 10_000_000}), "samples"),
+            (json!({"y0": [-1, 0, 10]}), "state"),
+            (json!({"qq": 1}), "unknown field"),
+            (json!({"q": "two"}), "invalid type"),
+        ];
+        for (body, needle) in cases {
+            let (s, v) = post(app(), "/api/simulate", body.clone()).await;
+            assert_eq!(s, 400, "{body}: {v}");
+            let msg = v["error"].as_str().unwrap_or("");
+            assert!(msg.contains(needle), "{body}: {msg}");
+        }
+        for raw in ["{not json", "{\"q\": 1e400}", "{\"t_end\": NaN}"] {
+            let (s, v, _) = call(app(), "POST", "/api/simulate", raw.into()).await;
+            assert_eq!(s, 400, "{raw}: {v}");
+        }
+        let big = format!("{{\"q\": 1, \"pad\": \"{}\"}}", "x".repeat(40_000));
+        let (s, _, _) = call(app(), "POST", "/api/simulate", big).await;
+        assert_eq!(s, 413, "bodies are limited");
+        for (uri, body) in [
+            (
+                "/api/chart",
+                json!({"q_range": [1, 0], "delta_range": [1, 2], "n": 4}),
+            ),
+            (
+                "/api/chart",
+                json!({"q_range": [0, 1], "delta_range": [0, 2], "n": 4}),
+            ),
+            (
+                "/api/chart",
+                json!({"q_range": [0, 1], "delta_range": [1, 2], "n": 1000}),
+            ),
+            ("/api/diagram", json!({"q_range": [0, 1], "n": 100000})),
+            ("/api/diagram", json!({"q_range": [-1, 1]})),
+            ("/api/units", json!({"toml": "[poppet]\nmass = 3\n"})),
+        ] {
+            let (s, v) = post(app(), uri, body.clone()).await;
+            assert_eq!(s, 400, "{uri} {body}: {v}");
+            assert!(v["error"].as_str().is_some_and(|m| !m.is_empty()));
+        }
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn no_request_names_a_file() {
+        for uri in [
+            "/../../etc/passwd",
+            "/api/../Cargo.toml",
+            "/examples/oil-valve.toml",
+            "/api/load?path=/etc/passwd",
+        ] {
+            let (s, _, text) = call(app(), "GET", uri, String::new()).await;
+            assert_eq!(s, 404, "{uri}");
+            assert!(!text.contains("root:"), "{uri}");
+        }
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn chart_units_and_limits_answer() {
+        let (s, v) = post(
+            app(),
+            "/api/chart",
+            json!({"q_range": [0.5, 10], "delta_range": [2, 20], "n": 4, "probe": false}),
+        )
+        .await;
+        assert_eq!(s, 200, "{v}");
+        assert_eq!(v["classes"].as_array().unwrap().len(), 16);
+        assert_eq!(v["q"].as_array().unwrap().len(), 4);
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/hand-valve.toml"
+        ))
+        .unwrap();
+        let (s, v) = post(app(), "/api/units", json!({ "toml": text })).await;
+        assert_eq!(s, 200, "{v}");
+        assert!((v["q"].as_f64().unwrap() - 2.0).abs() < 1e-12);
+        assert!((v["lift_mm"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+        let (s, _, text) = call(app(), "GET", "/api/limits", String::new()).await;
+        assert_eq!(s, 200);
+        assert!(text.contains("chart_n"));
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_busy_server_says_so_and_work_is_bounded_in_time() {
+        // One permit: while a chart computes, a second request is refused at once.
+        let app1 = router(1, Limits::default());
+        let long = tokio::spawn(post(
+            app1.clone(),
+            "/api/chart",
+            json!({"q_range": [0.05, 12], "delta_range": [1, 20], "n": 24}),
+        ));
+        tokio::time::sleep(std::time::Duration::from_millis(150)).await;
+        let (s, v) = post(app1.clone(), "/api/simulate", json!({})).await;
+        assert_eq!(s, 503, "{v}");
+        let (s, _) = long.await.unwrap();
+        assert_eq!(s, 200);
+        // After it ends, the permit is back.
+        let (s, _) = post(app1, "/api/simulate", json!({})).await;
+        assert_eq!(s, 200);
+        // A tiny time limit stops a large chart with 504.
+        let quick = router(
+            1,
+            Limits {
+                seconds: 0.05,
+                ..Limits::default()
+            },
+        );
+        let (s, v) = post(
+            quick,
+            "/api/chart",
+            json!({"q_range": [0.05, 12], "delta_range": [1, 20], "n": 64}),
+        )
+        .await;
+        assert_eq!(s, 504, "{v}");
+    }
 }
