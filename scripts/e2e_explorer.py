@@ -77,9 +77,11 @@ try:
                 f"el => {{ el.value = '{q}'; el.dispatchEvent(new Event('input', {{bubbles: true}})); }}"
             )
             page.wait_for_function(f"+document.getElementById('ts-plot').dataset.version > {v}", timeout=20000)
-            times.append(1000 * (time.time() - t0))
+            # The page's own clock: from the input event to the end of the redraw.
+            times.append(float(page.get_attribute("#ts-plot", "data-latency")))
+            page.wait_for_timeout(100)
         times.sort()
-        print(f"e2e: one update (t = 200) takes {times[2]:.0f} ms (median of 5; min {times[0]:.0f}, max {times[-1]:.0f})", flush=True)
+        print(f"e2e: one update (t = 200) takes {times[2]:.0f} ms from input to redrawn plots (median of 5; min {times[0]:.0f}, max {times[-1]:.0f})", flush=True)
         # The chart: computed on opening, refined progressively.
         page.click("#tab-chart")
         page.wait_for_function("+document.getElementById('chart-canvas').dataset.ready >= 12", timeout=60000)
@@ -116,6 +118,26 @@ try:
             fail(f"dragging the q line did not move q ({q_before} -> {q_after})")
         print(f"e2e: dragged q from {q_before} to {q_after}", flush=True)
         page.screenshot(path=os.path.join(OUT, "6-diagram-dragged.png"))
+        # Every view's study file runs through `poppet run --check`; the exports download.
+        for view, prefix in [("diagram", "diagram"), ("chart", "chart"), ("simulate", "sim")]:
+            page.click(f"#tab-{view}")
+            page.wait_for_timeout(1200)
+            with page.expect_download() as dl:
+                page.click(f"#{prefix}-study")
+            path = os.path.join(OUT, f"study-{view}.toml")
+            dl.value.save_as(path)
+            chk = subprocess.run([BIN, "run", "--check", path], capture_output=True, text=True)
+            if chk.returncode != 0:
+                fail(f"the {view} view's study file does not check: {chk.stderr.strip()}")
+            for kind in ["csv", "svg", "png"]:
+                page.wait_for_timeout(1200)  # chromium throttles rapid successive downloads
+                with page.expect_download() as dl:
+                    page.click(f"#{prefix}-{kind}")
+                path = os.path.join(OUT, f"export-{view}.{kind}")
+                dl.value.save_as(path)
+                if os.path.getsize(path) < 100:
+                    fail(f"the {view} {kind} export is empty")
+        print("e2e: study files and exports of the three views check", flush=True)
         browser.close()
     if errors:
         fail("browser errors: " + "; ".join(errors))
