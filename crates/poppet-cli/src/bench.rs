@@ -16,7 +16,7 @@ pub struct BenchArgs {
     /// Print one JSON line per case instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Run only this case (a, b, c, d or e).
+    /// Run only this case (a, b, c, d, e or f).
     #[arg(long)]
     pub case: Option<String>,
 }
@@ -174,6 +174,58 @@ fn geometry_case(a: &BenchArgs) -> CliResult<()> {
     Ok(())
 }
 
+/// Case (f): the whole period-1 impacting branch at δ = 10, from the attracting orbit at
+/// q = 2 up to its grazing end and down to q = 0.3 (through both period doublings), with
+/// multipliers and located special points; best wall time of `repeat` runs.
+fn branch_case(a: &BenchArgs) -> CliResult<()> {
+    use poppet::cont::Settings;
+    use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind};
+    use poppet::sweep::WindowSettings;
+    let v = Valve::new(ValveParams {
+        q: 2.0,
+        delta: 10.0,
+        ..ValveParams::default()
+    })?;
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-10;
+    o.stepper.atol = 1e-10;
+    let settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    let (mut best, mut points, mut special) = (f64::INFINITY, 0, Vec::new());
+    for _ in 0..a.repeat.max(1) {
+        let clock = Instant::now();
+        let orb = attracting_orbit(&v, [0.1, 0.0, 10.0], &o, &WindowSettings::default())?;
+        let y0 = [orb.point[0], orb.point[1], orb.point[2]];
+        let up = continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", 10.0, &o, &settings)?;
+        let down = continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", 0.3, &o, &settings)?;
+        best = best.min(clock.elapsed().as_secs_f64());
+        points = up.len() + down.len();
+        special = up
+            .iter()
+            .chain(&down)
+            .filter_map(|p| Some(format!("{} {:.6}", p.label.as_deref()?, p.param)))
+            .collect();
+    }
+    if a.json {
+        println!(
+            "{}",
+            json!({"case": "f", "what": "period-1 impacting branch, delta = 10", "wall_s": best, "points": points, "special": special})
+        );
+    } else {
+        println!(
+            "{:<4} {:<28} {:>10.3} s, {points} orbits: {}",
+            "f",
+            "period-1 impacting branch",
+            best,
+            special.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// Runs the benchmark cases.
 pub fn run(a: &BenchArgs) -> CliResult<()> {
     if !a.json {
@@ -243,6 +295,9 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     }
     if a.case.as_deref().is_none_or(|n| n == "e") {
         geometry_case(a)?;
+    }
+    if a.case.as_deref().is_none_or(|n| n == "f") {
+        branch_case(a)?;
     }
     Ok(())
 }

@@ -386,3 +386,54 @@ fn the_chattering_orbit_from_simulation_is_the_one_continuation_returns() {
     );
     assert!(end.stuck_time < branch[0].stuck_time);
 }
+
+/// The period-1 impacting orbit, continued up in q, ends where its impact speed vanishes: at
+/// the grazing of the smooth cycle. Two independent computations of one point: the smooth
+/// branch located by its minimum-lift event, the impacting branch by the approach in the
+/// impact speed with Richardson extrapolation.
+#[test]
+fn the_impacting_branch_ends_at_the_grazing_of_the_smooth_cycle() {
+    use poppet::cont::Settings;
+    use poppet::orbits::branch::cycle_from_hopf;
+    use poppet::orbits::{continue_orbit, OrbitKind};
+    let o = {
+        let mut o = SimOptions::default();
+        o.stepper.rtol = 1e-10;
+        o.stepper.atol = 1e-10;
+        o
+    };
+    let settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    let (m1, y, _) = cycle_from_hopf(&valve(1e-3, 10.0), "q", 1e3, &o).unwrap();
+    let smooth = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 7.0, &o, &settings).unwrap();
+    let q_smooth = smooth
+        .iter()
+        .find(|p| p.label.as_deref() == Some("grazing"))
+        .expect("the smooth cycle grazes")
+        .param;
+    let v = valve(2.0, 10.0);
+    let orb = attracting_orbit(&v, [0.1, 0.0, 10.0], &o, &WindowSettings::default()).unwrap();
+    assert_eq!(orb.impacts_per_period, 1);
+    let y0 = [orb.point[0], orb.point[1], orb.point[2]];
+    let up = continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", 10.0, &o, &settings).unwrap();
+    let end = up.last().unwrap();
+    assert_eq!(end.label.as_deref(), Some("grazing"));
+    assert!(
+        (end.param - q_smooth).abs() < 1e-5,
+        "impacting branch grazes at {} and the smooth cycle at {q_smooth}",
+        end.param
+    );
+    assert_eq!(end.amplitude, 0.0);
+    // On the way in, the impact speed falls steadily and the period stays that of the cycle.
+    let tail = &up[up.len().saturating_sub(6)..];
+    assert!(tail.windows(2).all(|w| w[1].amplitude < w[0].amplitude));
+    let p_smooth = smooth.last().unwrap().period;
+    assert!(
+        (end.period - p_smooth).abs() < 1e-2 * p_smooth,
+        "{} vs {p_smooth}",
+        end.period
+    );
+}

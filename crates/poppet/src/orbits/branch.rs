@@ -29,6 +29,11 @@ pub struct OrbitProblem<'m, M, const N: usize> {
     kind: OrbitKind,
     param: String,
     opts: SimOptions,
+    /// Impacting orbits: the impact speed at which the `grazing` monitor vanishes. The impact
+    /// map is singular at grazing (speed ∝ √(distance in the parameter)), so arclength
+    /// continuation stops at this speed and [`continue_orbit`] finishes the approach in the
+    /// speed itself.
+    approach: f64,
 }
 
 /// What the section map gives at a point of a branch.
@@ -54,6 +59,7 @@ impl<'m, M: ImpactingSystem<N>, const N: usize> OrbitProblem<'m, M, N> {
             kind,
             param: param.to_string(),
             opts,
+            approach: 0.0,
         })
     }
 
@@ -198,7 +204,7 @@ impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for OrbitProblem<'_, M, 
         } else {
             f64::NAN
         };
-        Ok(vec![fold, pd, torus, e.min_position])
+        Ok(vec![fold, pd, torus, e.min_position - self.approach])
     }
 }
 
@@ -251,11 +257,17 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     let mut s = settings.clone();
     // Residuals carry the integration error: Newton cannot converge below it.
     s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
+    let mut problem = problem;
     if kind == OrbitKind::Smooth {
         // Past grazing the smooth cycle is virtual: the branch ends there.
         s.stop_at.push("grazing".into());
     } else {
-        // The impact map is singular at grazing (impact speed -> 0): do not creep up to it.
+        // Arclength continuation stops where the impact speed has fallen to a twentieth of
+        // its start; the approach to grazing is then made in the speed itself.
+        problem.approach = 0.05 * y0[M::VEL].abs();
+        if problem.approach > 0.0 {
+            s.stop_at.push("grazing".into());
+        }
         s.min_step = s.min_step.max(1e-6);
     }
     let (lo, hi) = if to > from {
@@ -272,13 +284,173 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
             out.push(o);
         }
     }
-    // An impacting branch that ends because its impact speed vanishes ends at grazing.
-    if let (OrbitKind::Impacting(_), cont::BranchStop::StepTooSmall) = (kind, &branch.stop) {
-        let first = out.first().map(|p| p.min_position).unwrap_or(0.0);
-        if let Some(last) = out.last_mut() {
-            if last.min_position < 0.05 * first.abs().max(1e-12) {
-                last.label = Some("grazing".into());
+    if let OrbitKind::Impacting(_) = kind {
+        let reached = matches!(out.last(), Some(p) if p.label.as_deref() == Some("grazing"));
+        if reached {
+            if let Some(last) = out.last_mut() {
+                last.label = None;
             }
+            let tail: Vec<DVector<f64>> = branch
+                .points
+                .iter()
+                .rev()
+                .take(3)
+                .rev()
+                .map(|p| DVector::from_vec(p.x.clone()))
+                .collect();
+            out.extend(approach_grazing(&problem, &tail, &s)?);
+        } else if let cont::BranchStop::StepTooSmall = &branch.stop {
+            // An impacting branch whose steps collapse while its impact speed vanishes has
+            // reached grazing without the approach (it started too close to it).
+            let first = out.first().map(|p| p.min_position).unwrap_or(0.0);
+            if let Some(last) = out.last_mut() {
+                if last.min_position < 0.05 * first.abs().max(1e-12) {
+                    last.label = Some("grazing".into());
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// From the last points `tail` of an impacting branch (free section coordinates and
+/// parameter; the last with a small impact speed), follows the branch with the speed halved
+/// at every step, solving for the other coordinates and the parameter, and extrapolates to
+/// zero speed: the grazing orbit. The branch is smooth in the speed v (on the valve the
+/// parameter distance to grazing is linear in v), but the impact map has a square-root
+/// singularity there, so Newton's method in the parameter loses its way near grazing; at
+/// fixed speed it does not. The last point returned is the grazing point, labelled `grazing`.
+fn approach_grazing<M: ImpactingSystem<N>, const N: usize>(
+    problem: &OrbitProblem<'_, M, N>,
+    tail: &[DVector<f64>],
+    s: &Settings,
+) -> Result<Vec<OrbitPoint>, Error> {
+    let Some(x) = tail.last() else {
+        return Ok(Vec::new());
+    };
+    let d = N - 1;
+    let free = problem.free();
+    let Some(iv) = free.iter().position(|i| *i == M::VEL) else {
+        return Ok(Vec::new());
+    };
+    // The unknowns at fixed speed: every other coordinate and the parameter.
+    let cols: Vec<usize> = (0..=d).filter(|c| *c != iv).collect();
+    // Damped Newton: near grazing the map's derivatives grow like 1/v and a full step can
+    // land on another orbit, so each step is halved until the residual decreases.
+    let solve = |guess: &DVector<f64>| -> Result<DVector<f64>, Error> {
+        let mut x = guess.clone();
+        let mut r = problem.residual(&x)?;
+        for _ in 0..(2 * s.newton_max_iter).max(16) {
+            let j = problem.jacobian(&x)?;
+            let a = DMatrix::from_fn(d, d, |r, c| j[(r, cols[c])]);
+            let dx = a
+                .lu()
+                .solve(&(-&r))
+                .ok_or_else(|| Error::NoSolution("singular system near grazing".into()))?;
+            let mut lambda = 1.0;
+            let mut accepted = None;
+            for _ in 0..12 {
+                let mut xt = x.clone();
+                for (k, c) in cols.iter().enumerate() {
+                    xt[*c] += lambda * dx[k];
+                }
+                if let Ok(rt) = problem.residual(&xt) {
+                    if rt.norm() < r.norm() || rt.norm() <= s.newton_tol {
+                        accepted = Some((xt, rt));
+                        break;
+                    }
+                }
+                lambda *= 0.5;
+            }
+            // The residual cannot fall below the integration error, which the map's 1/v
+            // sensitivity amplifies: stagnation at a small residual is convergence.
+            let Some((xt, rt)) = accepted else {
+                if r.norm() <= 1e4 * s.newton_tol {
+                    return Ok(x);
+                }
+                break;
+            };
+            let step = lambda * dx.norm();
+            x = xt;
+            r = rt;
+            if step <= s.newton_tol * (1.0 + x.norm()) {
+                return Ok(x);
+            }
+        }
+        Err(Error::NoSolution(
+            "Newton's method did not converge near grazing".into(),
+        ))
+    };
+    let mut pts: Vec<DVector<f64>> = tail.to_vec();
+    let mut out = Vec::new();
+    let v0 = x[iv];
+    let mut period = problem
+        .describe(x.as_slice())
+        .map(|o| o.period)
+        .unwrap_or(f64::NAN);
+    for k in 1..=14 {
+        let v = v0 * 0.5f64.powi(k);
+        // Predict by the quadratic in v through the last three points (the pressure at
+        // impact bends like v², the parameter like v), or linearly through two.
+        let guess = match pts.as_slice() {
+            [.., a, b, c] if a[iv] != b[iv] && b[iv] != c[iv] && a[iv] != c[iv] => {
+                let (va, vb, vc) = (a[iv], b[iv], c[iv]);
+                let la = (v - vb) * (v - vc) / ((va - vb) * (va - vc));
+                let lb = (v - va) * (v - vc) / ((vb - va) * (vb - vc));
+                let lc = (v - va) * (v - vb) / ((vc - va) * (vc - vb));
+                let mut g = a * la + b * lb + c * lc;
+                g[iv] = v;
+                g
+            }
+            [.., a, b] if (b[iv] - a[iv]).abs() > 0.0 => {
+                let t = (v - b[iv]) / (b[iv] - a[iv]);
+                let mut g = b + (b - a) * t;
+                g[iv] = v;
+                g
+            }
+            [b] => {
+                let mut g = b.clone();
+                g[iv] = v;
+                g
+            }
+            _ => break,
+        };
+        let Ok(sol) = solve(&guess) else {
+            break;
+        };
+        let Ok(o) = problem.describe(sol.as_slice()) else {
+            break;
+        };
+        // The same orbit, not another one the map also has: its period moves little.
+        if (o.period - period).abs() > 0.1 * period {
+            break;
+        }
+        period = o.period;
+        out.push(o);
+        pts.push(sol);
+    }
+    // Richardson extrapolation to v = 0 over the halvings: with three points (v, v/2, v/4)
+    // the terms in v and v² cancel, with two the term in v.
+    let n = out.len();
+    let limit = match pts.as_slice() {
+        [.., a, b, c] if n >= 3 => Some((c * 8.0 - b * 6.0 + a) / 3.0),
+        [.., b, c] if n >= 2 => Some(c * 2.0 - b),
+        _ => None,
+    };
+    if let Some(g) = limit {
+        {
+            let mut state = problem.state(g.as_slice());
+            state[M::VEL] = 0.0;
+            let mut last = out
+                .last()
+                .cloned()
+                .ok_or_else(|| Error::NoSolution("no orbit found on the way to grazing".into()))?;
+            last.param = g[d];
+            last.state = state.to_vec();
+            last.amplitude = 0.0;
+            last.min_position = 0.0;
+            last.label = Some("grazing".into());
+            out.push(last);
         }
     }
     Ok(out)
