@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
 use poppet::equilibria;
 use poppet::model::Parameters;
-use poppet::orbits::branch::{cycle_from_hopf, switch_at_period_doubling};
+use poppet::orbits::branch::{cycle_from_hopf, impacting_from_grazing, switch_at_period_doubling};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
 use poppet::sweep::WindowSettings;
@@ -48,6 +48,10 @@ pub struct ContinueArgs {
     /// (branch-doubled.csv).
     #[arg(long)]
     pub switch: bool,
+    /// At the grazing point of a smooth cycle, go on along the impacting orbit born there
+    /// (branch-impacting.csv).
+    #[arg(long)]
+    pub through_grazing: bool,
     /// Integration tolerance.
     #[arg(long, default_value_t = 1e-10)]
     pub tol: f64,
@@ -189,46 +193,8 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
                     &o,
                     &settings,
                 )?;
-                let mut t = Table::create(
-                    &a.out.join("branch-doubled.csv"),
-                    &[
-                        a.param.as_str(),
-                        "period",
-                        "amplitude",
-                        "impacts_per_period",
-                        "mu1_re",
-                        "mu1_im",
-                        "mu2_re",
-                        "mu2_im",
-                        "stable",
-                        "label",
-                    ],
-                )?;
-                for p in &d {
-                    let mu = |i: usize, k: usize| {
-                        p.multipliers
-                            .get(i)
-                            .map(|m| m[k].to_string())
-                            .unwrap_or_default()
-                    };
-                    t.row([
-                        p.param.to_string(),
-                        p.period.to_string(),
-                        p.amplitude.to_string(),
-                        (2 * m).to_string(),
-                        mu(0, 0),
-                        mu(0, 1),
-                        mu(1, 0),
-                        mu(1, 1),
-                        p.stable.to_string(),
-                        p.label.clone().unwrap_or_default(),
-                    ])?;
-                    if let Some(l) = &p.label {
-                        let mm = m2.with_param(&a.param, p.param)?;
-                        doubled_special.push(json!({"kind": l, "q": mm.p.q, "delta": mm.p.delta, "period": p.period}));
-                    }
-                }
-                t.finish()?;
+                doubled_special =
+                    write_orbit_table(&a.out.join("branch-doubled.csv"), a, &m2, &d, 2 * m)?;
             }
             (OrbitKind::Smooth, Some(_)) => {
                 return Err(CliError(
@@ -242,11 +208,30 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             }
         }
     }
+    let mut impacting_special = Vec::new();
+    if a.through_grazing {
+        let g = branch
+            .iter()
+            .find(|p| p.label.as_deref() == Some("grazing"));
+        match (kind, g) {
+            (OrbitKind::Smooth, Some(g)) => {
+                let b = impacting_from_grazing(&start, g, &a.param, a.to, &o, &settings)?;
+                impacting_special =
+                    write_orbit_table(&a.out.join("branch-impacting.csv"), a, &start, &b, 1)?;
+            }
+            _ => {
+                return Err(CliError(
+                    "--through-grazing: this branch has no grazing point of a smooth cycle".into(),
+                ))
+            }
+        }
+    }
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": start.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "from": format!("{:?}", a.from).to_lowercase(), "param": a.param, "to": a.to,
         "kind": kind, "points": branch.len(), "special": special, "doubled_special": doubled_special,
+        "impacting_special": impacting_special,
         "wall_s": wall,
     });
     crate::physical::attach_points(&mut summary, &a.valve)?;
@@ -362,4 +347,57 @@ fn branch_table(a: &ContinueArgs) -> CliResult<Table> {
             "label",
         ],
     )
+}
+
+/// Writes an orbit branch as CSV (parameter, period, amplitude, impacts per period,
+/// multipliers, stability, label) and returns its labelled points for the summary.
+fn write_orbit_table(
+    path: &std::path::Path,
+    a: &ContinueArgs,
+    model: &poppet::model::Valve,
+    points: &[poppet::orbits::OrbitPoint],
+    impacts: usize,
+) -> CliResult<Vec<serde_json::Value>> {
+    let mut t = Table::create(
+        path,
+        &[
+            a.param.as_str(),
+            "period",
+            "amplitude",
+            "impacts_per_period",
+            "mu1_re",
+            "mu1_im",
+            "mu2_re",
+            "mu2_im",
+            "stable",
+            "label",
+        ],
+    )?;
+    let mut special = Vec::new();
+    for p in points {
+        let mu = |i: usize, k: usize| {
+            p.multipliers
+                .get(i)
+                .map(|m| m[k].to_string())
+                .unwrap_or_default()
+        };
+        t.row([
+            p.param.to_string(),
+            p.period.to_string(),
+            p.amplitude.to_string(),
+            impacts.to_string(),
+            mu(0, 0),
+            mu(0, 1),
+            mu(1, 0),
+            mu(1, 1),
+            p.stable.to_string(),
+            p.label.clone().unwrap_or_default(),
+        ])?;
+        if let Some(l) = &p.label {
+            let mm = model.with_param(&a.param, p.param)?;
+            special.push(json!({"kind": l, "q": mm.p.q, "delta": mm.p.delta, "period": p.period}));
+        }
+    }
+    t.finish()?;
+    Ok(special)
 }

@@ -887,3 +887,73 @@ fn a_reader_closing_the_pipe_early_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.status.success(), "{:?}: {err}", out.status);
 }
+
+#[test]
+fn continue_through_grazing_reaches_the_branch_found_from_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    let out = poppet(&[
+        "continue",
+        "--from",
+        "hopf",
+        "--to",
+        "1",
+        "--through-grazing",
+        "--no-figures",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = poppet(&[
+        "continue",
+        "--from",
+        "orbit",
+        "--q",
+        "2",
+        "--to",
+        "10",
+        "--no-figures",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap()
+    };
+    let (sa, sb) = (read(&a), read(&b));
+    assert!(a.join("branch-impacting.csv").exists());
+    let q_of = |v: &serde_json::Value, key: &str, kind: &str| -> Vec<f64> {
+        v[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["kind"] == kind)
+            .map(|p| p["q"].as_f64().unwrap())
+            .collect()
+    };
+    // The impacting branch starts at the smooth cycle's grazing point ...
+    let g_smooth = q_of(&sa, "special", "grazing");
+    let g_imp = q_of(&sa, "impacting_special", "grazing");
+    assert_eq!(g_smooth.len(), 1);
+    assert_eq!(g_imp, g_smooth);
+    // ... and is the branch continued from the simulated orbit at q = 2: the same period
+    // doubling, and that branch's own grazing end at the same place.
+    let pd_a = q_of(&sa, "impacting_special", "period-doubling");
+    let pd_b = q_of(&sb, "special", "period-doubling");
+    assert!(
+        pd_b.iter()
+            .all(|q| pd_a.iter().any(|p| (p - q).abs() < 1e-6)),
+        "{pd_a:?} {pd_b:?}"
+    );
+    let g_b = q_of(&sb, "special", "grazing");
+    assert!((g_b[0] - g_smooth[0]).abs() < 1e-5, "{g_b:?} {g_smooth:?}");
+}

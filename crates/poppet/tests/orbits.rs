@@ -437,3 +437,60 @@ fn the_impacting_branch_ends_at_the_grazing_of_the_smooth_cycle() {
         end.period
     );
 }
+
+/// Continued on the impacting side from the smooth cycle's grazing point, the impacting orbit
+/// is the period-1 branch found from simulation at q = 2: the same period doublings.
+#[test]
+fn the_impacting_branch_born_at_grazing_is_the_one_from_simulation() {
+    use poppet::cont::Settings;
+    use poppet::orbits::branch::{cycle_from_hopf, impacting_from_grazing};
+    use poppet::orbits::{continue_orbit, OrbitKind};
+    let o = {
+        let mut o = SimOptions::default();
+        o.stepper.rtol = 1e-10;
+        o.stepper.atol = 1e-10;
+        o
+    };
+    let settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    let (m1, y, _) = cycle_from_hopf(&valve(1e-3, 10.0), "q", 1e3, &o).unwrap();
+    let smooth = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 7.0, &o, &settings).unwrap();
+    let g = smooth
+        .iter()
+        .find(|p| p.label.as_deref() == Some("grazing"))
+        .unwrap();
+    let born = impacting_from_grazing(&valve(2.0, 10.0), g, "q", 1.0, &o, &settings).unwrap();
+    assert_eq!(born[0].label.as_deref(), Some("grazing"));
+    let pds = |b: &[poppet::orbits::OrbitPoint]| -> Vec<f64> {
+        b.iter()
+            .filter(|p| p.label.as_deref() == Some("period-doubling"))
+            .map(|p| p.param)
+            .collect()
+    };
+    let from_grazing = pds(&born);
+    let v = valve(2.0, 10.0);
+    let orb = attracting_orbit(&v, [0.1, 0.0, 10.0], &o, &WindowSettings::default()).unwrap();
+    let y0 = [orb.point[0], orb.point[1], orb.point[2]];
+    let mut from_sim =
+        pds(&continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", 10.0, &o, &settings).unwrap());
+    from_sim.extend(pds(&continue_orbit(
+        &v,
+        OrbitKind::Impacting(1),
+        &y0,
+        "q",
+        1.0,
+        &o,
+        &settings,
+    )
+    .unwrap()));
+    assert_eq!(from_grazing.len(), 2, "{from_grazing:?}");
+    for q in &from_grazing {
+        assert!(
+            from_sim.iter().any(|p| (p - q).abs() < 1e-6),
+            "period doubling at {q} from grazing, {from_sim:?} from simulation"
+        );
+    }
+}

@@ -335,52 +335,7 @@ fn approach_grazing<M: ImpactingSystem<N>, const N: usize>(
     };
     // The unknowns at fixed speed: every other coordinate and the parameter.
     let cols: Vec<usize> = (0..=d).filter(|c| *c != iv).collect();
-    // Damped Newton: near grazing the map's derivatives grow like 1/v and a full step can
-    // land on another orbit, so each step is halved until the residual decreases.
-    let solve = |guess: &DVector<f64>| -> Result<DVector<f64>, Error> {
-        let mut x = guess.clone();
-        let mut r = problem.residual(&x)?;
-        for _ in 0..(2 * s.newton_max_iter).max(16) {
-            let j = problem.jacobian(&x)?;
-            let a = DMatrix::from_fn(d, d, |r, c| j[(r, cols[c])]);
-            let dx = a
-                .lu()
-                .solve(&(-&r))
-                .ok_or_else(|| Error::NoSolution("singular system near grazing".into()))?;
-            let mut lambda = 1.0;
-            let mut accepted = None;
-            for _ in 0..12 {
-                let mut xt = x.clone();
-                for (k, c) in cols.iter().enumerate() {
-                    xt[*c] += lambda * dx[k];
-                }
-                if let Ok(rt) = problem.residual(&xt) {
-                    if rt.norm() < r.norm() || rt.norm() <= s.newton_tol {
-                        accepted = Some((xt, rt));
-                        break;
-                    }
-                }
-                lambda *= 0.5;
-            }
-            // The residual cannot fall below the integration error, which the map's 1/v
-            // sensitivity amplifies: stagnation at a small residual is convergence.
-            let Some((xt, rt)) = accepted else {
-                if r.norm() <= 1e4 * s.newton_tol {
-                    return Ok(x);
-                }
-                break;
-            };
-            let step = lambda * dx.norm();
-            x = xt;
-            r = rt;
-            if step <= s.newton_tol * (1.0 + x.norm()) {
-                return Ok(x);
-            }
-        }
-        Err(Error::NoSolution(
-            "Newton's method did not converge near grazing".into(),
-        ))
-    };
+    let solve = |guess: &DVector<f64>| solve_at_speed(problem, &cols, guess, s);
     let mut pts: Vec<DVector<f64>> = tail.to_vec();
     let mut out = Vec::new();
     let v0 = x[iv];
@@ -453,6 +408,181 @@ fn approach_grazing<M: ImpactingSystem<N>, const N: usize>(
             out.push(last);
         }
     }
+    Ok(out)
+}
+
+/// Damped Newton's method for an impacting orbit at a fixed impact speed: the unknowns are the
+/// columns `cols` of `x` (every section coordinate but the speed, and the parameter). Near
+/// grazing the map's derivatives grow like 1/v and a full step can land on another orbit, so
+/// each step is halved until the residual decreases.
+fn solve_at_speed<M: ImpactingSystem<N>, const N: usize>(
+    problem: &OrbitProblem<'_, M, N>,
+    cols: &[usize],
+    guess: &DVector<f64>,
+    s: &Settings,
+) -> Result<DVector<f64>, Error> {
+    let d = N - 1;
+    let mut x = guess.clone();
+    let mut r = problem.residual(&x)?;
+    for _ in 0..(2 * s.newton_max_iter).max(16) {
+        let j = problem.jacobian(&x)?;
+        let a = DMatrix::from_fn(d, d, |r, c| j[(r, cols[c])]);
+        let dx = a
+            .lu()
+            .solve(&(-&r))
+            .ok_or_else(|| Error::NoSolution("singular system near grazing".into()))?;
+        let mut lambda = 1.0;
+        let mut accepted = None;
+        for _ in 0..12 {
+            let mut xt = x.clone();
+            for (k, c) in cols.iter().enumerate() {
+                xt[*c] += lambda * dx[k];
+            }
+            if let Ok(rt) = problem.residual(&xt) {
+                if rt.norm() < r.norm() || rt.norm() <= s.newton_tol {
+                    accepted = Some((xt, rt));
+                    break;
+                }
+            }
+            lambda *= 0.5;
+        }
+        // The residual cannot fall below the integration error, which the map's 1/v
+        // sensitivity amplifies: stagnation at a small residual is convergence.
+        let Some((xt, rt)) = accepted else {
+            if r.norm() <= 1e4 * s.newton_tol {
+                return Ok(x);
+            }
+            break;
+        };
+        let step = lambda * dx.norm();
+        x = xt;
+        r = rt;
+        if step <= s.newton_tol * (1.0 + x.norm()) {
+            return Ok(x);
+        }
+    }
+    Err(Error::NoSolution(
+        "Newton's method did not converge near grazing".into(),
+    ))
+}
+
+/// The impacting orbit born where the smooth cycle `grazing` (a point of a smooth branch
+/// labelled `grazing`, on the section of maxima) touches the seat, continued in `param`
+/// towards `to`. It leaves the grazing orbit at fixed impact speeds v = 0.02, 0.04, ... (in
+/// units of the cycle's largest lift, solved by damped Newton's method in the other
+/// coordinates and the parameter, keeping the cycle's period within 10%) and goes on by
+/// arclength once the speed is no longer small. The returned branch starts at the grazing
+/// point (speed 0).
+pub fn impacting_from_grazing<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    grazing: &OrbitPoint,
+    param: &str,
+    to: f64,
+    opts: &SimOptions,
+    settings: &Settings,
+) -> Result<Vec<OrbitPoint>, Error> {
+    let d = N - 1;
+    let m = model.with_param(param, grazing.param)?;
+    let mut y = [0.0; N];
+    if grazing.state.len() != N {
+        return Err(Error::NoSolution("the grazing point has no state".into()));
+    }
+    y.copy_from_slice(&grazing.state);
+    let r = smooth_return(&m, &y, opts.stepper.rtol)?;
+    let mut contact = r.min_state;
+    contact[M::POS] = 0.0;
+    contact[M::VEL] = 0.0;
+    let problem = OrbitProblem::<M, N>::new(model, OrbitKind::Impacting(1), param, *opts)?;
+    let free = problem.free();
+    let iv = free
+        .iter()
+        .position(|i| *i == M::VEL)
+        .ok_or_else(|| Error::NoSolution("no velocity coordinate on the section".into()))?;
+    let cols: Vec<usize> = (0..=d).filter(|c| *c != iv).collect();
+    let mut s = settings.clone();
+    s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
+    let mut xg = DVector::zeros(d + 1);
+    for (k, i) in free.iter().enumerate() {
+        xg[k] = contact[*i];
+    }
+    xg[d] = grazing.param;
+    let scale = grazing.max_position.abs().max(1e-3);
+    let mut pts = vec![xg.clone()];
+    let mut out = Vec::new();
+    let mut start = grazing.clone();
+    start.state = contact.to_vec();
+    start.amplitude = 0.0;
+    start.min_position = 0.0;
+    start.label = Some("grazing".into());
+    out.push(start);
+    let period = grazing.period;
+    // The impacting orbit lives where the smooth cycle would cross the seat: the side on
+    // which the cycle's lowest lift becomes negative.
+    let h = 1e-4 * (1.0 + grazing.param.abs());
+    let low = |p: f64| -> Result<f64, Error> {
+        Ok(smooth_return(&model.with_param(param, p)?, &y, opts.stepper.rtol)?.min_position)
+    };
+    let side = if low(grazing.param + h)? < low(grazing.param - h)? {
+        1.0
+    } else {
+        -1.0
+    };
+    // The same orbit as the grazing cycle, not another fixed point of the map (one that goes
+    // round twice, say): its period stays within 10% of the cycle's.
+    let same = |o: &OrbitPoint| (o.period - period).abs() <= 0.1 * period;
+    for k in 0..6 {
+        let v = -0.005 * scale * 2f64.powi(k);
+        let guesses: Vec<DVector<f64>> = match pts.as_slice() {
+            [.., a, b] if a[iv] != b[iv] => {
+                let t = (v - b[iv]) / (b[iv] - a[iv]);
+                let mut g = b + (b - a) * t;
+                g[iv] = v;
+                vec![g]
+            }
+            [.., b] => {
+                // Leaving the grazing orbit the parameter moves in proportion to the speed, at
+                // a rate not known yet: try a range of rates on the impacting side.
+                [0.03, 0.1, 0.3, 1.0, 3.0]
+                    .iter()
+                    .map(|c| {
+                        let mut g = b.clone();
+                        g[iv] = v;
+                        g[d] = b[d] + c * side * v.abs() * (1.0 + b[d].abs()) / scale;
+                        g
+                    })
+                    .collect()
+            }
+            [] => break,
+        };
+        let found = guesses.iter().find_map(|g| {
+            let sol = solve_at_speed(&problem, &cols, g, &s).ok()?;
+            let o = problem.describe(sol.as_slice()).ok()?;
+            same(&o).then_some((sol, o))
+        });
+        let Some((sol, o)) = found else {
+            return Err(Error::NoSolution(format!(
+                "no impacting orbit found next to the grazing orbit at impact speed {}",
+                v.abs()
+            )));
+        };
+        out.push(o);
+        pts.push(sol);
+    }
+    let Some(last) = pts.last() else {
+        return Ok(out);
+    };
+    let m1 = model.with_param(param, last[d])?;
+    let state = problem.state(last.as_slice());
+    let rest = continue_orbit(
+        &m1,
+        OrbitKind::Impacting(1),
+        &state,
+        param,
+        to,
+        opts,
+        settings,
+    )?;
+    out.extend(rest.into_iter().skip(1));
     Ok(out)
 }
 
