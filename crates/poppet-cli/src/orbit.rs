@@ -45,8 +45,24 @@ pub fn run(a: &OrbitArgs) -> CliResult<()> {
         ..WindowSettings::default()
     };
     let orbit = attracting_orbit(&valve, y0, &o, &w)?;
+    // The signature: the ordered segments of one period.
+    let signature: Vec<String> = if orbit.sticks {
+        vec![
+            "flight".into(),
+            format!("impact ×{}", orbit.impacts_per_period),
+            "chatter (summed)".into(),
+            "stick".into(),
+            "release".into(),
+        ]
+    } else if orbit.impacts_per_period == 0 {
+        vec!["flight".into()]
+    } else {
+        (0..orbit.impacts_per_period)
+            .flat_map(|_| ["flight".to_string(), "impact".to_string()])
+            .collect()
+    };
     let mut out = json!({
-        "q": valve.p.q, "delta": valve.p.delta,
+        "q": valve.p.q, "delta": valve.p.delta, "signature": signature,
         "period": orbit.period, "impacts_per_period": orbit.impacts_per_period,
         "sticks": orbit.sticks,
         "multipliers": orbit.multipliers.iter().map(|m| json!([m[0], m[1]])).collect::<Vec<_>>(),
@@ -67,6 +83,7 @@ pub fn run(a: &OrbitArgs) -> CliResult<()> {
                 ph["frequency_hz"].as_f64().unwrap_or(f64::NAN)
             );
         }
+        println!("signature: {}", signature.join(" → "));
         println!(
             "periodic orbit: period {:.10}, {} impact(s) per period{}, {}",
             orbit.period,

@@ -611,6 +611,7 @@ fn orbit_json_has_period_multipliers_and_stability() {
     }
     assert_eq!(v["impacts_per_period"], 1);
     assert_eq!(v["sticks"], false);
+    assert_eq!(v["signature"], serde_json::json!(["flight", "impact"]));
     assert_eq!(v["multipliers"].as_array().unwrap().len(), 3);
     let out = poppet(&["orbit", "--q", "0.1", "--delta", "20", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
