@@ -129,3 +129,110 @@ fn period_doubling_curve_matches_one_parameter_doublings() {
         pd12.param
     );
 }
+
+/// The curves bound the regimes: just either side of a point of each curve, simulation finds
+/// different attractors (stable valve / oscillation across the Hopf curve, oscillation without
+/// / with impacts across the grazing curve, period 1 / period 2 across the period-doubling
+/// curve).
+#[test]
+fn the_curves_bound_the_regimes_simulation_finds() {
+    use poppet::equilibria::hopf::hopf_points;
+    use poppet::sweep::{attractor, Class};
+    let class_at = |q: f64, delta: f64| -> Class {
+        let m = valve(q, delta);
+        attractor(&m, [0.1, 0.0, delta], &opts(), &WindowSettings::default())
+            .unwrap()
+            .class
+    };
+    let near_equilibrium = |q: f64, delta: f64| -> Class {
+        let m = valve(q, delta);
+        let y1 = m.equilibrium_lift();
+        let w = WindowSettings {
+            transient: 2000.0,
+            ..WindowSettings::default()
+        };
+        attractor(&m, [y1 * 1.01, 0.0, y1 + delta], &opts(), &w)
+            .unwrap()
+            .class
+    };
+    // Hopf curve, at a point of the curve (δ = 12).
+    let (hs, _) = hopf_points(&valve(1.0, 12.0), "q", 50.0, None, &Settings::default()).unwrap();
+    let qh = hs[0].parameters.iter().find(|(n, _)| n == "q").unwrap().1;
+    assert_eq!(near_equilibrium(qh * 1.03, 12.0), Class::Equilibrium);
+    assert_eq!(near_equilibrium(qh * 0.97, 12.0), Class::Periodic);
+    // Grazing curve: the point nearest δ = 12 on the curve continued from δ = 10.
+    let g = grazing_at(10.0);
+    let settings = Settings {
+        step: 0.05,
+        max_step: 1.0,
+        ..Settings::default()
+    };
+    let c = curve(
+        &valve(g.param, 10.0),
+        OrbitKind::Smooth,
+        Condition::Grazing,
+        &[g.state[0], g.state[1], g.state[2]],
+        "q",
+        "delta",
+        (0.0, 1e3),
+        (8.0, 14.0),
+        &opts(),
+        &settings,
+    )
+    .unwrap();
+    let p = c
+        .iter()
+        .min_by(|a, b| (a.p2 - 12.0).abs().total_cmp(&(b.p2 - 12.0).abs()))
+        .unwrap();
+    assert_eq!(class_at(p.p1 * 1.01, p.p2), Class::Periodic);
+    // Below it the motion impacts (the impacting orbit born at grazing is unstable there, so
+    // the attractor may be irregular, but it hits the seat).
+    let below = attractor(
+        &valve(p.p1 * 0.99, p.p2),
+        [0.1, 0.0, p.p2],
+        &opts(),
+        &WindowSettings::default(),
+    )
+    .unwrap();
+    assert!(
+        below.impacts > 0 && below.class != Class::Periodic,
+        "below the grazing curve the motion impacts: {:?}",
+        below.class
+    );
+    // Period-doubling curve of the period-1 orbit: the point nearest δ = 11.
+    let v = valve(2.0, 10.0);
+    let orbit =
+        attracting_orbit(&v, [0.1, 0.0, 10.0], &opts(), &WindowSettings::default()).unwrap();
+    let s1 = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        stop_at: vec!["period-doubling".into()],
+        ..Settings::default()
+    };
+    let y = [orbit.point[0], orbit.point[1], orbit.point[2]];
+    let b = continue_orbit(&v, OrbitKind::Impacting(1), &y, "q", 0.5, &opts(), &s1).unwrap();
+    let pd = b.last().unwrap();
+    let c = curve(
+        &valve(pd.param, 10.0),
+        OrbitKind::Impacting(1),
+        Condition::PeriodDoubling,
+        &[pd.state[0], pd.state[1], pd.state[2]],
+        "q",
+        "delta",
+        (0.05, 50.0),
+        (8.0, 12.0),
+        &opts(),
+        &Settings {
+            step: 0.05,
+            max_step: 0.5,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let p = c
+        .iter()
+        .min_by(|a, b| (a.p2 - 11.0).abs().total_cmp(&(b.p2 - 11.0).abs()))
+        .unwrap();
+    assert_eq!(class_at(p.p1 * 1.02, p.p2), Class::ImpactingPeriodic(1));
+    assert_eq!(class_at(p.p1 * 0.98, p.p2), Class::ImpactingPeriodic(2));
+}

@@ -615,13 +615,20 @@ pub fn hopf_cycle<M: ImpactingSystem<N>, const N: usize>(
         - crit(&model.with_param(param, p0 - h)?)?)
         / (2.0 * h);
     // The cycle exists where α = slope Δp has the sign opposite to l1.
-    let dp = -(l1.signum()) * slope.signum() * offset * (1.0 + p0.abs());
-    let m1 = model.with_param(param, p0 + dp)?;
-    let alpha = slope * dp;
-    let radius = (-alpha / l1).sqrt();
+    let mut dp = -(l1.signum()) * slope.signum() * offset * (1.0 + p0.abs());
+    let mut radius = (-(slope * dp) / l1).sqrt();
     if !radius.is_finite() {
         return Err(Error::NoSolution("no cycle near this Hopf point".into()));
     }
+    // Near a Bautin point l1 → 0 and the radius at a fixed offset grows without bound: keep
+    // the seed cycle within a tenth of the distance to the seat (the radius goes like √dp).
+    let limit = 0.1 * y_h[M::POS].abs().max(1e-6);
+    if 2.0 * radius > limit {
+        let f = (limit / (2.0 * radius)).powi(2);
+        dp *= f;
+        radius = (-(slope * dp) / l1).sqrt();
+    }
+    let m1 = model.with_param(param, p0 + dp)?;
     let y1 = find(&m1, y_h)?;
     let a = spectrum::matrix(&m1.jacobian(&y1));
     let ac = a.map(|v| nalgebra::Complex::new(v, 0.0));
