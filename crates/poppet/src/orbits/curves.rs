@@ -165,3 +165,42 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
     }
     Ok(out)
 }
+
+/// Points where two polylines in the plane cross (segment by segment, linear interpolation
+/// on both): for example where the grazing curve meets the Hopf curve. The accuracy is that
+/// of the curves' point spacing (second order in it).
+pub fn crossings(a: &[(f64, f64)], b: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for s in a.windows(2) {
+        for t in b.windows(2) {
+            let (p, r) = (s[0], (s[1].0 - s[0].0, s[1].1 - s[0].1));
+            let (q, u) = (t[0], (t[1].0 - t[0].0, t[1].1 - t[0].1));
+            let den = r.0 * u.1 - r.1 * u.0;
+            if den == 0.0 || !den.is_finite() {
+                continue;
+            }
+            let w = (q.0 - p.0, q.1 - p.1);
+            let ta = (w.0 * u.1 - w.1 * u.0) / den;
+            let tb = (w.0 * r.1 - w.1 * r.0) / den;
+            if (0.0..1.0).contains(&ta) && (0.0..1.0).contains(&tb) {
+                out.push((p.0 + ta * r.0, p.1 + ta * r.1));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::crossings;
+
+    #[test]
+    fn crossings_of_two_lines_and_none_for_parallel_ones() {
+        let a = [(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)];
+        let b = [(0.0, 1.0), (2.0, 0.0)];
+        let c = crossings(&a, &b);
+        assert_eq!(c.len(), 1);
+        assert!((c[0].0 - 2.0 / 3.0).abs() < 1e-15 && (c[0].1 - 2.0 / 3.0).abs() < 1e-15);
+        assert!(crossings(&a, &[(0.0, 1.0), (2.0, 3.0)]).is_empty());
+    }
+}
