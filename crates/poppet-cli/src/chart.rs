@@ -293,6 +293,47 @@ pub fn chart_curves(
         Ok(cs) => curves.extend(cs),
         Err(e) => warnings.push(format!("no period-doubling curve ({e})")),
     }
+    // The fold of cycles, above the Bautin point (δ ≈ 30.3 for the reference valve).
+    if d1 > 31.0 {
+        let df = 0.5 * (d0.max(31.0) + d1);
+        let fold = (|| -> CliResult<ChartCurve> {
+            let v = base.with_param("delta", df)?;
+            let f = poppet::orbits::curves::fold_of_hopf_cycles(
+                &v.with_param("q", 1e-3)?,
+                "q",
+                1e3,
+                &o,
+            )?;
+            let c = curve(
+                &v.with_param("q", f.param)?,
+                OrbitKind::Smooth,
+                Condition::Fold,
+                &[f.state[0], f.state[1], f.state[2]],
+                "q",
+                "delta",
+                (0.0, 1e4),
+                (d0, d1),
+                &o,
+                &Settings {
+                    step: 0.05,
+                    max_step: 1.0,
+                    ..Settings::default()
+                },
+            )?;
+            Ok((
+                "fold".into(),
+                c.iter().map(|p| (p.p1, p.p2)).collect(),
+                c.iter()
+                    .filter(|p| p.label.as_deref() == Some("bautin"))
+                    .map(|p| ("fold-ends-at-bautin".to_string(), p.p1, p.p2))
+                    .collect(),
+            ))
+        })();
+        match fold {
+            Ok(c) => curves.push(c),
+            Err(e) => warnings.push(format!("no fold curve ({e})")),
+        }
+    }
     // Where the grazing curve meets the Hopf curve: beyond it the cycle grazes at flows above
     // the Hopf point, so a large impacting oscillation coexists with the stable equilibrium.
     let hopf: Vec<(f64, f64)> = curves

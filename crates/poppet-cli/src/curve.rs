@@ -1,4 +1,4 @@
-//! `poppet curve grazing|period-doubling`: a two-parameter curve in (q, δ) started from the
+//! `poppet curve grazing|period-doubling|fold`: a two-parameter curve in (q, δ) started from the
 //! special point located by one-parameter continuation at the given δ, as CSV, JSON and a
 //! figure with the Hopf curve for reference.
 
@@ -25,6 +25,10 @@ pub enum CurveKind {
     Grazing,
     /// Where the attracting impacting orbit (at the given q, δ) doubles its period.
     PeriodDoubling,
+    /// Where smooth cycles fold (multiplier +1): the fold of the branch from the Hopf point
+    /// at the given δ (subcritical side of the Bautin point, where the small unstable cycle
+    /// meets the large stable one).
+    Fold,
 }
 
 /// Flags of `poppet curve`.
@@ -123,6 +127,20 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
                 OrbitKind::Impacting(m),
                 Condition::PeriodDoubling,
                 [pd.state[0], pd.state[1], pd.state[2]],
+            )
+        }
+        CurveKind::Fold => {
+            let f = poppet::orbits::curves::fold_of_hopf_cycles(&valve.with_param("q", 1e-3)?, "q", 1e3, &o)
+                .map_err(|_| {
+                    CliError(format!(
+                        "no fold of cycles on the branch from the Hopf point at δ = {d0} (they exist above the Bautin point, δ ≈ 30.33 for the reference valve)"
+                    ))
+                })?;
+            (
+                valve.with_param("q", f.param)?,
+                OrbitKind::Smooth,
+                Condition::Fold,
+                [f.state[0], f.state[1], f.state[2]],
             )
         }
     };

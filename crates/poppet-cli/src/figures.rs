@@ -1152,11 +1152,12 @@ fn draw_chart<DB: DrawingBackend>(
             ))
         }))
         .map_err(fig_err)?;
-    let styles: [(&str, RGBColor, bool); 4] = [
+    let styles: [(&str, RGBColor, bool); 5] = [
         ("hopf-supercritical", RGBColor(20, 60, 160), false),
         ("hopf-subcritical", RGBColor(20, 60, 160), true),
         ("grazing", RGBColor(200, 0, 0), false),
         ("period-doubling", RGBColor(0, 120, 0), false),
+        ("fold", RGBColor(150, 60, 0), true),
     ];
     let mut labelled = std::collections::BTreeSet::new();
     for (name, pts, special) in curves {
@@ -1176,6 +1177,7 @@ fn draw_chart<DB: DrawingBackend>(
             "hopf-supercritical" => "Hopf, supercritical",
             "hopf-subcritical" => "Hopf, subcritical",
             "grazing" => "grazing of the Hopf cycle",
+            "fold" => "fold of cycles (from the Bautin point)",
             _ => "period doubling (period-1 impacting)",
         };
         let s = if *dashed {

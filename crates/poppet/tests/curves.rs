@@ -236,3 +236,83 @@ fn the_curves_bound_the_regimes_simulation_finds() {
     assert_eq!(class_at(p.p1 * 1.02, p.p2), Class::ImpactingPeriodic(1));
     assert_eq!(class_at(p.p1 * 0.98, p.p2), Class::ImpactingPeriodic(2));
 }
+
+/// The fold of smooth cycles above the Bautin point: started from the fold on the branch
+/// from the Hopf point at δ = 35, the fold curve ends at the Bautin point of the Hopf curve,
+/// and a point of it re-solved at its δ with the one-parameter tools is the fold found there.
+#[test]
+fn the_fold_curve_of_cycles_emanates_from_the_bautin_point() {
+    use poppet::equilibria::hopf_curve::hopf_curve;
+    let o = {
+        let mut o = SimOptions::default();
+        o.stepper.rtol = 1e-10;
+        o.stepper.atol = 1e-10;
+        o
+    };
+    let fold_at = |delta: f64| -> OrbitPoint {
+        poppet::orbits::curves::fold_of_hopf_cycles(&valve(1e-3, delta), "q", 1e3, &o).unwrap()
+    };
+    let f = fold_at(35.0);
+    let c = curve(
+        &valve(f.param, 35.0),
+        OrbitKind::Smooth,
+        Condition::Fold,
+        &[f.state[0], f.state[1], f.state[2]],
+        "q",
+        "delta",
+        (0.0, 1e4),
+        (5.0, 50.0),
+        &o,
+        &Settings {
+            step: 0.05,
+            max_step: 1.0,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let hc = hopf_curve(
+        &valve(1e-3, 10.0),
+        "q",
+        "delta",
+        (0.0, 1e4),
+        (1.0, 50.0),
+        &Settings::default(),
+    )
+    .unwrap();
+    let b = &hc.bautin[0];
+    let (qb, db) = (
+        b.parameters.iter().find(|(n, _)| n == "q").unwrap().1,
+        b.parameters.iter().find(|(n, _)| n == "delta").unwrap().1,
+    );
+    // Followed down from δ = 35 the fold turns near δ = 20 (a second fold of cycles comes
+    // back up) and ends where its cycles vanish: at the Bautin point.
+    let end = c
+        .iter()
+        .find(|p| p.label.as_deref() == Some("bautin"))
+        .expect("the fold curve ends where its cycles vanish");
+    // The curve stops where the cycles have shrunk to 1% of their size at the start; their
+    // size goes like the square root of the distance to the Bautin point, so that is about
+    // 0.04 short of it (2% stops 0.15 short: a factor 4, as the square root says).
+    assert!(
+        (end.p1 - qb).abs() < 0.05 && (end.p2 - db).abs() < 0.05,
+        "the fold curve ends at ({}, {}), the Bautin point is ({qb}, {db})",
+        end.p1,
+        end.p2
+    );
+    assert!(
+        c.iter().any(|p| p.label.as_deref() == Some("fold")),
+        "it turns in δ"
+    );
+    // A point of the curve near δ = 40, re-solved with the one-parameter tools at its δ.
+    let p = c
+        .iter()
+        .min_by(|x, y| (x.p2 - 40.0).abs().total_cmp(&(y.p2 - 40.0).abs()))
+        .unwrap();
+    let f40 = fold_at(p.p2);
+    assert!(
+        (f40.param - p.p1).abs() < 1e-5 * p.p1,
+        "curve q = {} vs re-solved {}",
+        p.p1,
+        f40.param
+    );
+}

@@ -31,6 +31,11 @@ pub struct CurveProblem<'m, M, const N: usize> {
     p1: String,
     p2: String,
     opts: SimOptions,
+    /// Fold curves of smooth cycles: the cycle size (largest minus smallest lift) at which the
+    /// `vanishing` monitor is zero. A fold of cycles ends where the cycles shrink to nothing,
+    /// at a Bautin point of the Hopf curve; past it the condition would follow vanishing
+    /// cycles along the Hopf curve.
+    vanish: f64,
 }
 
 impl<'m, M: ImpactingSystem<N>, const N: usize> CurveProblem<'m, M, N> {
@@ -59,6 +64,7 @@ impl<'m, M: ImpactingSystem<N>, const N: usize> CurveProblem<'m, M, N> {
             p1: p1.to_string(),
             p2: p2.to_string(),
             opts,
+            vanish: 0.0,
         })
     }
 
@@ -97,6 +103,20 @@ impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for CurveProblem<'_, M, 
             |i, _| if i < d { e.residual[i] } else { c },
         ))
     }
+
+    fn monitor_names(&self) -> Vec<&'static str> {
+        vec!["vanishing"]
+    }
+
+    fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
+        if self.vanish <= 0.0 {
+            return Ok(vec![f64::NAN]);
+        }
+        let (m, inner_x) = self.split(x)?;
+        let problem = OrbitProblem::<M, N>::new(&m, self.kind, &self.p1, self.opts)?;
+        let e = problem.evaluate(&inner_x)?;
+        Ok(vec![e.max_position - e.min_position - self.vanish])
+    }
 }
 
 /// One point of a two-parameter curve.
@@ -108,7 +128,8 @@ pub struct CurvePoint {
     pub p2: f64,
     /// The orbit's state on its section.
     pub state: Vec<f64>,
-    /// Label (`boundary`, `fold` with respect to `p2`).
+    /// Label (`boundary`, `fold` with respect to `p2`, `bautin` where a fold of cycles ends
+    /// because its cycles vanish).
     pub label: Option<String>,
 }
 
@@ -127,7 +148,7 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
     opts: &SimOptions,
     settings: &Settings,
 ) -> Result<Vec<CurvePoint>, Error> {
-    let problem = CurveProblem::<M, N>::new(model, kind, condition, p1, p2, *opts)?;
+    let mut problem = CurveProblem::<M, N>::new(model, kind, condition, p1, p2, *opts)?;
     let d = N - 1;
     let inner = OrbitProblem::<M, N>::new(model, kind, p1, *opts)?;
     let mut x0 = DVector::zeros(d + 2);
@@ -137,6 +158,11 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
     x0[d] = model.param(p1)?;
     x0[d + 1] = model.param(p2)?;
     let mut s = settings.clone();
+    if (condition, kind) == (Condition::Fold, OrbitKind::Smooth) {
+        let e = inner.evaluate(&x0.rows(0, d + 1).into_owned())?;
+        problem.vanish = 1e-2 * (e.max_position - e.min_position).abs();
+        s.stop_at.push("vanishing".into());
+    }
     s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
     s.bounds.push((d, p1_range.0, p1_range.1));
     s.bounds.push((d + 1, p2_range.0, p2_range.1));
@@ -150,11 +176,16 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
     let mut out = Vec::new();
     let mut push = |x: &[f64], label: &Option<String>| {
         let st = inner.state(&x[..d + 1]);
+        // Where a fold of cycles ends because the cycles vanish: at the Bautin point.
+        let label = match label.as_deref() {
+            Some("vanishing") => Some("bautin".to_string()),
+            _ => label.clone(),
+        };
         out.push(CurvePoint {
             p1: x[d],
             p2: x[d + 1],
             state: st.to_vec(),
-            label: label.clone(),
+            label,
         });
     };
     for p in halves[0].points.iter().rev() {
@@ -164,6 +195,35 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
         push(&p.x, &p.label);
     }
     Ok(out)
+}
+
+/// The fold of the cycles born at the first Hopf point of `model` in `param` (searched
+/// from its current value up to `search_to`): the largest cycle among the folds of that
+/// branch (zeros of det(DP − I) right at the Hopf point belong to vanishing cycles and are
+/// left out). On the valve such folds exist above the Bautin point.
+pub fn fold_of_hopf_cycles<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    param: &str,
+    search_to: f64,
+    opts: &SimOptions,
+) -> Result<crate::orbits::OrbitPoint, Error> {
+    use crate::orbits::branch::{continue_orbit, cycle_from_hopf};
+    let (m1, y, _) = cycle_from_hopf(model, param, search_to, opts)?;
+    let s = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    let b = continue_orbit(&m1, OrbitKind::Smooth, &y, param, search_to, opts, &s)?;
+    b.into_iter()
+        .filter(|p| p.label.as_deref() == Some("fold"))
+        .filter(|p| p.max_position - p.min_position > 1e-2 * p.max_position.abs())
+        .max_by(|x, y| {
+            (x.max_position - x.min_position).total_cmp(&(y.max_position - y.min_position))
+        })
+        .ok_or_else(|| {
+            Error::NoSolution("no fold of cycles on the branch from the Hopf point".into())
+        })
 }
 
 /// Points where two polylines in the plane cross (segment by segment, linear interpolation
