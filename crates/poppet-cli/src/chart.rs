@@ -334,6 +334,26 @@ pub fn chart_curves(
             Err(e) => warnings.push(format!("no fold curve ({e})")),
         }
     }
+    // Where sticking ends: located at 16 values of δ where chatter with sticking exists.
+    let (s0, s1) = (d0.max(12.0), d1);
+    if s1 > s0 {
+        let values: Vec<f64> = (0..16).map(|i| s0 + (s1 - s0) * i as f64 / 15.0).collect();
+        let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
+        match poppet::orbits::sticking::sticking_onset_curve(
+            base,
+            "q",
+            "delta",
+            &values,
+            &[0.0025, 0.001, 0.0005],
+            0.05,
+            &release,
+            &o,
+        ) {
+            Ok(pts) if pts.len() >= 2 => curves.push(("sticking-onset".into(), pts, Vec::new())),
+            Ok(_) => warnings.push("no sticking-onset curve (no sticking found)".into()),
+            Err(e) => warnings.push(format!("no sticking-onset curve ({e})")),
+        }
+    }
     // Where the grazing curve meets the Hopf curve: beyond it the cycle grazes at flows above
     // the Hopf point, so a large impacting oscillation coexists with the stable equilibrium.
     let hopf: Vec<(f64, f64)> = curves

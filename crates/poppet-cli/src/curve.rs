@@ -11,7 +11,7 @@ use poppet::cont::Settings;
 use poppet::equilibria::hopf_curve::hopf_curve;
 use poppet::model::Parameters;
 use poppet::orbits::branch::hopf_cycle_grazing;
-use poppet::orbits::curves::{curve, Condition};
+use poppet::orbits::curves::{curve, Condition, CurvePoint};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
 use poppet::sweep::WindowSettings;
@@ -25,6 +25,9 @@ pub enum CurveKind {
     Grazing,
     /// Where the attracting impacting orbit (at the given q, δ) doubles its period.
     PeriodDoubling,
+    /// Where sticking ends (chatter accumulating exactly at release), located at 40 values of
+    /// δ: a curve of located points, since past it the accumulation point no longer exists.
+    StickingOnset,
     /// Where smooth cycles fold (multiplier +1): the fold of the branch from the Hopf point
     /// at the given δ (subcritical side of the Bautin point, where the small unstable cycle
     /// meets the large stable one).
@@ -41,6 +44,11 @@ pub struct CurveArgs {
     /// period-doubling curves.
     #[command(flatten)]
     pub valve: ValveArgs,
+    /// Where the curve starts: `hopf` (the cycle born at the Hopf point at δ: grazing and
+    /// fold curves), `orbit` (the attracting orbit at q, δ: period-doubling curves), or a
+    /// point `Q,DELTA` (sets q and δ for either). Default: the one that fits the curve.
+    #[arg(long, value_name = "LABEL|Q,DELTA")]
+    pub from: Option<String>,
     /// Look for the period doubling towards smaller (down) or larger (up) q.
     #[arg(long, default_value = "down")]
     pub direction: String,
@@ -66,7 +74,38 @@ pub struct CurveArgs {
 
 /// Runs `poppet curve`.
 pub fn run(a: &CurveArgs) -> CliResult<()> {
-    let valve = a.valve.valve()?;
+    let mut valve = a.valve.valve()?;
+    match a.from.as_deref().map(str::trim) {
+        None => {}
+        Some("hopf") if matches!(a.kind, CurveKind::Grazing | CurveKind::Fold) => {}
+        Some("orbit") if a.kind == CurveKind::PeriodDoubling => {}
+        Some(l @ ("hopf" | "orbit")) => {
+            return Err(CliError(format!(
+                "--from {l} does not start a {} curve (grazing and fold curves start from hopf, period-doubling curves from orbit)",
+                match a.kind {
+                    CurveKind::Grazing => "grazing",
+                    CurveKind::PeriodDoubling => "period-doubling",
+                    CurveKind::Fold => "fold",
+                    CurveKind::StickingOnset => "sticking-onset",
+                }
+            )))
+        }
+        Some(point) => {
+            let parts: Vec<&str> = point.split(',').map(str::trim).collect();
+            let bad = || {
+                CliError(format!(
+                    "--from '{point}': give hopf, orbit or a point Q,DELTA"
+                ))
+            };
+            if parts.len() != 2 {
+                return Err(bad());
+            }
+            let q: f64 = parts[0].parse().map_err(|_| bad())?;
+            let d: f64 = parts[1].parse().map_err(|_| bad())?;
+            valve = valve.with_param("q", q)?.with_param("delta", d)?;
+        }
+    }
+    let valve = valve;
     let d0 = valve.p.delta;
     if !(a.delta_min < a.delta_max && a.delta_min <= d0 && d0 <= a.delta_max) {
         return Err(CliError(format!(
@@ -80,6 +119,39 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
     o.stepper.rtol = a.tol;
     o.stepper.atol = a.tol;
     let clock = std::time::Instant::now();
+    if a.kind == CurveKind::StickingOnset {
+        let values: Vec<f64> = (0..40)
+            .map(|i| a.delta_min + (a.delta_max - a.delta_min) * i as f64 / 39.0)
+            .collect();
+        let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
+        let pts = poppet::orbits::sticking::sticking_onset_curve(
+            &valve,
+            "q",
+            "delta",
+            &values,
+            &[0.0025, 0.001, 0.0005],
+            0.05,
+            &release,
+            &o,
+        )?;
+        let c: Vec<CurvePoint> = pts
+            .iter()
+            .map(|&(q, d)| CurvePoint {
+                p1: q,
+                p2: d,
+                state: Vec::new(),
+                label: None,
+            })
+            .collect();
+        return finish(
+            a,
+            &valve,
+            d0,
+            "sticking-onset",
+            &c,
+            clock.elapsed().as_secs_f64(),
+        );
+    }
     let (start, kind, condition, y) = match a.kind {
         CurveKind::Grazing => {
             let g = hopf_cycle_grazing(&valve.with_param("q", 1e-3)?, "q", 1e3, 1e-3, &o)?;
@@ -129,6 +201,11 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
                 [pd.state[0], pd.state[1], pd.state[2]],
             )
         }
+        CurveKind::StickingOnset => {
+            return Err(CliError(
+                "sticking-onset curves are located point by point".into(),
+            ))
+        }
         CurveKind::Fold => {
             let f = poppet::orbits::curves::fold_of_hopf_cycles(&valve.with_param("q", 1e-3)?, "q", 1e3, &o)
                 .map_err(|_| {
@@ -163,8 +240,26 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
         &settings,
     )?;
     let wall = clock.elapsed().as_secs_f64();
+    let name = match condition {
+        Condition::Grazing => "grazing",
+        Condition::PeriodDoubling => "period-doubling",
+        Condition::Fold => "fold",
+    };
+    finish(a, &valve, d0, name, &c, wall)
+}
+
+/// Writes a curve (CSV, summary, figure) and prints its line.
+fn finish(
+    a: &CurveArgs,
+    valve: &poppet::model::Valve,
+    d0: f64,
+    name: &str,
+    c: &[CurvePoint],
+    wall: f64,
+) -> CliResult<()> {
+    prepare_dir(&a.out)?;
     let mut t = Table::create(&a.out.join("curve.csv"), &["q", "delta", "label"])?;
-    for p in &c {
+    for p in c {
         t.row([
             p.p1.to_string(),
             p.p2.to_string(),
@@ -172,11 +267,6 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
         ])?;
     }
     t.finish()?;
-    let name = match condition {
-        Condition::Grazing => "grazing",
-        Condition::PeriodDoubling => "period-doubling",
-        Condition::Fold => "fold",
-    };
     let special: Vec<serde_json::Value> = c
         .iter()
         .filter_map(|p| {
@@ -204,7 +294,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
             &Settings::default(),
         )
         .ok();
-        figures::curves(&a.out, name, &c, hopf.as_ref())?;
+        figures::curves(&a.out, name, c, hopf.as_ref())?;
     }
     if a.json {
         println!("{summary}");

@@ -1152,12 +1152,13 @@ fn draw_chart<DB: DrawingBackend>(
             ))
         }))
         .map_err(fig_err)?;
-    let styles: [(&str, RGBColor, bool); 5] = [
+    let styles: [(&str, RGBColor, bool); 6] = [
         ("hopf-supercritical", RGBColor(20, 60, 160), false),
         ("hopf-subcritical", RGBColor(20, 60, 160), true),
         ("grazing", RGBColor(200, 0, 0), false),
         ("period-doubling", RGBColor(0, 120, 0), false),
         ("fold", RGBColor(150, 60, 0), true),
+        ("sticking-onset", RGBColor(90, 0, 120), false),
     ];
     let mut labelled = std::collections::BTreeSet::new();
     for (name, pts, special) in curves {
@@ -1178,6 +1179,7 @@ fn draw_chart<DB: DrawingBackend>(
             "hopf-subcritical" => "Hopf, subcritical",
             "grazing" => "grazing of the Hopf cycle",
             "fold" => "fold of cycles (from the Bautin point)",
+            "sticking-onset" => "end of sticking (located points)",
             _ => "period doubling (period-1 impacting)",
         };
         let s = if *dashed {

@@ -958,3 +958,72 @@ fn continue_through_grazing_reaches_the_branch_found_from_simulation() {
     let g_b = q_of(&sb, "special", "grazing");
     assert!((g_b[0] - g_smooth[0]).abs() < 1e-5, "{g_b:?} {g_smooth:?}");
 }
+
+#[test]
+fn fold_and_sticking_onset_curves_and_curve_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("fold");
+    let out = poppet(&[
+        "curve",
+        "fold",
+        "--from",
+        "hopf",
+        "--delta",
+        "35",
+        "--delta-min",
+        "15",
+        "--delta-max",
+        "40",
+        "--no-figures",
+        "--json",
+        "--out",
+        f.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["kind"], "fold");
+    assert!(v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|p| p["kind"] == "bautin"));
+    let s = dir.path().join("stick");
+    let out = poppet(&[
+        "curve",
+        "sticking-onset",
+        "--delta",
+        "20",
+        "--delta-min",
+        "20",
+        "--delta-max",
+        "30",
+        "--no-figures",
+        "--json",
+        "--out",
+        s.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 40);
+    // The ends: the one-parameter sticking ends at δ = 20 and 30.
+    assert!((pts[0]["q"].as_f64().unwrap() - 0.10911).abs() < 1e-4);
+    assert!((pts[39]["q"].as_f64().unwrap() - 0.22449).abs() < 1e-4);
+    fails_cleanly(
+        &["curve", "grazing", "--from", "orbit"],
+        "does not start a grazing curve",
+    );
+    fails_cleanly(
+        &["curve", "period-doubling", "--from", "x,1"],
+        "give hopf, orbit or a point",
+    );
+    fails_cleanly(&["curve", "fold", "--delta", "10"], "no fold of cycles");
+}

@@ -494,3 +494,40 @@ fn the_impacting_branch_born_at_grazing_is_the_one_from_simulation() {
         );
     }
 }
+
+/// The sticking-onset curve: at each of its points, simulation sticks just below it in q and
+/// no longer sticks just above.
+#[test]
+fn the_sticking_onset_curve_bounds_chatter_with_sticking() {
+    use poppet::orbits::sticking::sticking_onset_curve;
+    use poppet::sweep::attractor;
+    let o = {
+        let mut o = SimOptions::default();
+        o.stepper.rtol = 1e-10;
+        o.stepper.atol = 1e-10;
+        o
+    };
+    let release = |m: &Valve| [0.0, 0.0, m.p.delta];
+    let c = sticking_onset_curve(
+        &valve(0.05, 20.0),
+        "q",
+        "delta",
+        &[15.0, 20.0, 30.0],
+        &[0.0025, 0.001],
+        0.05,
+        &release,
+        &o,
+    )
+    .unwrap();
+    assert_eq!(c.len(), 3, "{c:?}");
+    // δ = 20 and 30: the one-parameter ends found by `poppet continue` (q ≈ 0.10911, 0.22449).
+    assert!((c[1].0 - 0.10911).abs() < 1e-4, "{c:?}");
+    assert!((c[2].0 - 0.22449).abs() < 1e-4, "{c:?}");
+    for (q, d) in c {
+        let w = WindowSettings::default();
+        let below = attractor(&valve(q * 0.99, d), [0.0, 0.0, d], &o, &w).unwrap();
+        let above = attractor(&valve(q * 1.01, d), [0.0, 0.0, d], &o, &w).unwrap();
+        assert!(below.sticks > 0, "δ = {d}: no sticking just below q = {q}");
+        assert_eq!(above.sticks, 0, "δ = {d}: sticking just above q = {q}");
+    }
+}
