@@ -416,34 +416,66 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
             let s = summary(out, "equilibria/branch");
             let mut rows = Vec::new();
             for p in s["special"].as_array().into_iter().flatten() {
+                // The first Lyapunov coefficient at the Hopf point, from exact derivatives.
+                let (mut omega, mut l1, mut kind) = (String::new(), String::new(), String::new());
+                if p["kind"] == "hopf" {
+                    let y = [p["y"][0].as_f64(), p["y"][1].as_f64(), p["y"][2].as_f64()];
+                    if let ([Some(a), Some(b), Some(c)], Some(q)) = (y, p["q"].as_f64()) {
+                        let v = crate::valve_args::ValveArgs {
+                            q: Some(q),
+                            ..Default::default()
+                        }
+                        .valve()?;
+                        if let Ok((w, l)) = poppet::equilibria::hopf::first_lyapunov(&v, &[a, b, c])
+                        {
+                            omega = format!("{w:.6}");
+                            l1 = format!("{l:.4e}");
+                            kind = if l < 0.0 {
+                                "supercritical"
+                            } else {
+                                "subcritical"
+                            }
+                            .into();
+                        }
+                    }
+                }
                 rows.push(vec![
                     fmt(&p["kind"]),
                     fmt(&p["q"]),
                     fmt(&p["y"][0]),
                     fmt(&p["y"][2]),
-                    fmt(&p["eigenvalues"][0][1]),
+                    omega,
+                    l1,
+                    kind,
                 ]);
             }
             b.push(Block::Table {
-                head: ["point (δ = 10)", "q", "y1", "y3", "Im λ"]
+                head: ["point (δ = 10)", "q", "y1", "y3", "ω", "l1", "type"]
                     .map(String::from)
                     .to_vec(),
                 rows,
             });
             let c = summary(out, "equilibria/hopf-curve");
             let mut rows = Vec::new();
-            for p in c["special"].as_array().into_iter().flatten() {
+            for p in c["bautin"].as_array().into_iter().flatten() {
                 rows.push(vec![
-                    fmt(&p["kind"]),
+                    "Bautin point (l1 = 0)".into(),
                     fmt(&p["q"]),
                     fmt(&p["delta"]),
                     fmt(&p["omega"]),
-                    fmt(&p["l1"]),
+                ]);
+            }
+            for p in c["ends"].as_array().into_iter().flatten() {
+                rows.push(vec![
+                    "end of the computed curve".into(),
+                    fmt(&p["q"]),
+                    fmt(&p["delta"]),
+                    String::new(),
                 ]);
             }
             if !rows.is_empty() {
                 b.push(Block::Table {
-                    head: ["Hopf curve point", "q", "δ", "ω", "l1"]
+                    head: ["Hopf curve point", "q", "δ", "ω"]
                         .map(String::from)
                         .to_vec(),
                     rows,
