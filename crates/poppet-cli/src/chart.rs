@@ -198,22 +198,7 @@ pub fn chart_curves(
     let grazing = (|| -> CliResult<ChartCurve> {
         let v = base.with_param("delta", dm)?;
         let g = hopf_cycle_grazing(&v.with_param("q", 1e-3)?, "q", 1e3, 1e-3, &o)?;
-        let c = curve(
-            &v.with_param("q", g.param)?,
-            OrbitKind::Smooth,
-            Condition::Grazing,
-            &[g.state[0], g.state[1], g.state[2]],
-            "q",
-            "delta",
-            (0.0, 1e4),
-            (d0, d1),
-            &o,
-            &Settings {
-                step: 0.05,
-                max_step: 1.0,
-                ..Settings::default()
-            },
-        )?;
+        let c = smooth_curve(&v, Condition::Grazing, &g, (d0, d1), &o)?;
         Ok((
             "grazing".into(),
             c.iter().map(|p| (p.p1, p.p2)).collect(),
@@ -304,22 +289,7 @@ pub fn chart_curves(
                 1e3,
                 &o,
             )?;
-            let c = curve(
-                &v.with_param("q", f.param)?,
-                OrbitKind::Smooth,
-                Condition::Fold,
-                &[f.state[0], f.state[1], f.state[2]],
-                "q",
-                "delta",
-                (0.0, 1e4),
-                (d0, d1),
-                &o,
-                &Settings {
-                    step: 0.05,
-                    max_step: 1.0,
-                    ..Settings::default()
-                },
-            )?;
+            let c = smooth_curve(&v, Condition::Fold, &f, (d0, d1), &o)?;
             Ok((
                 "fold".into(),
                 c.iter().map(|p| (p.p1, p.p2)).collect(),
@@ -369,4 +339,31 @@ pub fn chart_curves(
         }
     }
     Ok((curves, warnings))
+}
+
+/// The two-parameter curve in (q, δ) of `condition` for smooth cycles, started from the
+/// one-parameter point `p` of `v`'s branch, over δ ∈ `range`.
+fn smooth_curve(
+    v: &poppet::model::Valve,
+    condition: Condition,
+    p: &poppet::orbits::OrbitPoint,
+    range: (f64, f64),
+    o: &SimOptions,
+) -> CliResult<Vec<poppet::orbits::curves::CurvePoint>> {
+    Ok(curve(
+        &v.with_param("q", p.param)?,
+        OrbitKind::Smooth,
+        condition,
+        &[p.state[0], p.state[1], p.state[2]],
+        "q",
+        "delta",
+        (0.0, 1e4),
+        range,
+        o,
+        &Settings {
+            step: 0.05,
+            max_step: 1.0,
+            ..Settings::default()
+        },
+    )?)
 }
