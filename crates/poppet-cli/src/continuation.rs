@@ -209,6 +209,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
         }
     }
     let mut impacting_special = Vec::new();
+    let mut impacting_branch = None;
     if a.through_grazing {
         let g = branch
             .iter()
@@ -218,6 +219,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
                 let b = impacting_from_grazing(&start, g, &a.param, a.to, &o, &settings)?;
                 impacting_special =
                     write_orbit_table(&a.out.join("branch-impacting.csv"), a, &start, &b, 1)?;
+                impacting_branch = Some(b);
             }
             _ => {
                 return Err(CliError(
@@ -259,6 +261,9 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             None
         };
         figures::branch_diagram(&a.out, &a.param, &branch, eq.as_ref())?;
+        if let Some(imp) = &impacting_branch {
+            through_grazing_figure(a, &start, &branch, imp, eq.as_ref())?;
+        }
     }
     if a.json {
         println!("{summary}");
@@ -400,4 +405,107 @@ fn write_orbit_table(
     }
     t.finish()?;
     Ok(special)
+}
+
+/// `branch-through-grazing.{png,svg}`: the smooth cycle (with the equilibrium) and the
+/// impacting orbit born at its grazing point, in the two panels of a bifurcation diagram.
+fn through_grazing_figure(
+    a: &ContinueArgs,
+    model: &poppet::model::Valve,
+    smooth: &[poppet::orbits::OrbitPoint],
+    impacting: &[poppet::orbits::OrbitPoint],
+    eq: Option<&poppet::cont::Branch>,
+) -> CliResult<()> {
+    use crate::report::diagram::{self, Curve, Diagram, Mark};
+    use plotters::style::RGBColor;
+    let curve = |label: &str, pts: &[poppet::orbits::OrbitPoint], colour| Curve {
+        label: label.into(),
+        points: pts
+            .iter()
+            .map(|p| (p.param, p.amplitude, p.stable))
+            .collect(),
+        colour,
+    };
+    let mut top = vec![curve(
+        "smooth cycle (max lift)",
+        smooth,
+        RGBColor(31, 119, 180),
+    )];
+    let (lo, hi) = smooth
+        .iter()
+        .chain(impacting)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+            (l.min(p.param), h.max(p.param))
+        });
+    // The equilibrium over the whole range of both branches (the one passed in covers the
+    // smooth branch only).
+    let wide = (a.param == "q" && hi > lo)
+        .then(|| {
+            equilibria::branch(
+                &model.with_param("q", lo.max(1e-3)).ok()?,
+                "q",
+                hi * 1.1,
+                None,
+                &Settings {
+                    max_step: (hi - lo) / 30.0,
+                    ..Settings::default()
+                },
+            )
+            .ok()
+        })
+        .flatten();
+    if let Some(b) = wide.as_ref().or(eq) {
+        let mut points = Vec::new();
+        for p in b.points.iter().filter(|p| p.x[3] >= lo && p.x[3] <= hi) {
+            let y = [p.x[0], p.x[1], p.x[2]];
+            let stable = model
+                .with_param(&a.param, p.x[3])
+                .map(|m| equilibria::analyse(&m, &y).stable)
+                .unwrap_or(false);
+            points.push((p.x[3], p.x[0], stable));
+        }
+        top.insert(
+            0,
+            Curve {
+                label: "equilibrium".into(),
+                points,
+                colour: RGBColor(40, 40, 40),
+            },
+        );
+    }
+    let bottom = vec![curve(
+        "impacting orbit born at grazing",
+        impacting,
+        RGBColor(214, 39, 40),
+    )];
+    let marks: Vec<Mark> = smooth
+        .iter()
+        .map(|p| (p, 0))
+        .chain(impacting.iter().map(|p| (p, 1)))
+        .filter_map(|(p, panel)| {
+            let l = p.label.as_deref()?;
+            (l != "boundary").then(|| Mark {
+                x: p.param,
+                y: p.amplitude,
+                label: format!("{l} {:.4}", p.param),
+                panel,
+            })
+        })
+        .collect();
+    diagram::write(
+        &a.out,
+        "branch-through-grazing",
+        &Diagram {
+            param: &a.param,
+            cloud_max: &[],
+            cloud_impact: &[],
+            top: &top,
+            bottom: &bottom,
+            marks: &marks,
+            captions: [
+                "the smooth cycle from the Hopf point to grazing (max lift), with the equilibrium",
+                "the impacting orbit born at grazing (impact speed)",
+            ],
+        },
+    )
 }

@@ -44,6 +44,8 @@ pub struct Diagram<'a> {
     pub bottom: &'a [Curve],
     /// Special points.
     pub marks: &'a [Mark],
+    /// Captions of the two panels.
+    pub captions: [&'a str; 2],
 }
 
 /// The points of `cloud` with at most one per pixel of a 1200 × 500 plot (the figure looks the
@@ -71,19 +73,9 @@ fn panel<DB: DrawingBackend>(
     x: (f64, f64),
 ) -> CliResult<()> {
     let (cloud, curves, caption, ydesc) = if which == 0 {
-        (
-            d.cloud_max,
-            d.top,
-            "lift: maxima of y1 (brute force, dots) with the equilibrium and the smooth cycle",
-            "y1",
-        )
+        (d.cloud_max, d.top, d.captions[0], "y1")
     } else {
-        (
-            d.cloud_impact,
-            d.bottom,
-            "impacts: |y2| at impact (brute force, dots) with the impacting orbits",
-            "|y2| at impact",
-        )
+        (d.cloud_impact, d.bottom, d.captions[1], "|y2| at impact")
     };
     let (_, y1) = range(
         cloud
@@ -108,11 +100,13 @@ fn panel<DB: DrawingBackend>(
         .map_err(fig_err)?;
     // The cloud first, the branches over it.
     let grey = RGBColor(150, 150, 150);
-    chart
-        .draw_series(thin(cloud, x, (0.0, y1)).map(|p| Circle::new(p, 1, grey.filled())))
-        .map_err(fig_err)?
-        .label("brute force (up and down sweeps)")
-        .legend(move |(x, y)| Circle::new((x + 8, y), 3, grey.filled()));
+    if !cloud.is_empty() {
+        chart
+            .draw_series(thin(cloud, x, (0.0, y1)).map(|p| Circle::new(p, 1, grey.filled())))
+            .map_err(fig_err)?
+            .label("brute force (up and down sweeps)")
+            .legend(move |(x, y)| Circle::new((x + 8, y), 3, grey.filled()));
+    }
     for c in curves {
         let col = c.colour;
         let mut labelled = false;
@@ -188,14 +182,14 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, d: &Diagram) -> CliRes
     root.present().map_err(fig_err)
 }
 
-/// Writes `diagram.{png,svg}` into `dir`.
-pub fn write(dir: &Path, d: &Diagram) -> CliResult<()> {
+/// Writes `<stem>.{png,svg}` into `dir`.
+pub fn write(dir: &Path, stem: &str, d: &Diagram) -> CliResult<()> {
     register_font();
-    let png = dir.join("diagram.png");
+    let png = dir.join(format!("{stem}.png"));
     draw(
         BitMapBackend::new(&png, (1200, 1100)).into_drawing_area(),
         d,
     )?;
-    let svg = dir.join("diagram.svg");
+    let svg = dir.join(format!("{stem}.svg"));
     draw(SVGBackend::new(&svg, (1200, 1100)).into_drawing_area(), d)
 }

@@ -325,6 +325,7 @@ fn combined_diagram(out: &Path) -> CliResult<Vec<Vec<String>>> {
     }
     diagram::write(
         &d,
+        "diagram",
         &Diagram {
             param: "q",
             cloud_max: &cloud_max,
@@ -332,6 +333,10 @@ fn combined_diagram(out: &Path) -> CliResult<Vec<Vec<String>>> {
             top: &top,
             bottom: &bottom,
             marks: &marks,
+            captions: [
+                "lift: maxima of y1 (brute force, dots) with the equilibrium and the smooth cycle",
+                "impacts: |y2| at impact (brute force, dots) with the impacting orbits",
+            ],
         },
     )?;
     Ok(specials)
