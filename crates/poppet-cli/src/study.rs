@@ -119,7 +119,7 @@ fn check_run(
     let allowed: Vec<String> = root
         .get_subcommands()
         .map(|c| c.get_name().to_string())
-        .filter(|n| n != "run" && n != "reproduce")
+        .filter(|n| !["run", "reproduce", "serve", "help"].contains(&n.as_str()))
         .collect();
     let Some(sub) = root
         .get_subcommands()
