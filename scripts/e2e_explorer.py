@@ -97,6 +97,16 @@ try:
         page.wait_for_function("document.getElementById('regime').textContent.length > 0", timeout=20000)
         print(f"e2e: chart click opened q = {q}, δ = {d}: {page.inner_text('#regime')}", flush=True)
         page.screenshot(path=os.path.join(OUT, "4-simulate-from-chart.png"))
+        # Loading a chart's output files (read in the browser, no file path sent anywhere).
+        files = os.path.join(OUT, "chart-files")
+        subprocess.run([BIN, "chart", "--n", "6", "--quiet", "--out", files], check=True, capture_output=True)
+        page.click("#tab-chart")
+        page.set_input_files("#map-file", os.path.join(files, "map", "map.csv"))
+        page.wait_for_function("document.getElementById('chart-status').textContent.includes('loaded a 6')", timeout=10000)
+        page.set_input_files("#map-file", os.path.join(files, "curves.csv"))
+        page.wait_for_function("document.getElementById('chart-status').textContent.includes('curves')", timeout=10000)
+        print("e2e: loaded map.csv and curves.csv of poppet chart:", page.inner_text("#chart-status"), flush=True)
+        page.screenshot(path=os.path.join(OUT, "4b-chart-loaded.png"))
         # The bifurcation diagram, and dragging its q line.
         page.click("#tab-diagram")
         page.wait_for_function("document.getElementById('diagram-canvas').dataset.ready === '1'", timeout=90000)

@@ -107,10 +107,11 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     map::compute_map(&m)?;
     let (study, cells) = map::load(&map_dir)?;
     let wall = clock.elapsed().as_secs_f64();
-    let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta"])?;
-    for (name, pts, _) in &curves {
+    // `part` numbers the curves, so two curves of one kind stay apart.
+    let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta", "part"])?;
+    for (k, (name, pts, _)) in curves.iter().enumerate() {
         for (q, d) in pts {
-            t.row([name.clone(), q.to_string(), d.to_string()])?;
+            t.row([name.clone(), q.to_string(), d.to_string(), k.to_string()])?;
         }
     }
     t.finish()?;
