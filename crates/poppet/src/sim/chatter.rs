@@ -489,7 +489,24 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
         } else {
             f64::INFINITY
         };
-        if tail <= 1e-3 * tol || v_new <= 0.0 || impacts >= MAX_IMPACTS {
+        // The geometric tail is exact but for the flights' relative corrections (the
+        // first-order term, of size `correction`, shrinking with the speed) and the drift of
+        // the acceleration over the tail (J·tail/A): once the time they can move is below
+        // the budget, sum the tail instead of iterating to the end.
+        let drift = (fl.jerk * tail / -m.rhs(&state)[M::VEL]).abs();
+        let tail_error = tail * (fl.correction.abs() / (1.0 - r * r) + drift);
+        if tail <= 1e-3 * tol
+            || (tail_error.is_finite() && tail_error <= 1e-3 * tol)
+            || v_new <= 0.0
+            || impacts >= MAX_IMPACTS
+        {
+            // The tail's own error: a hundredth of it when it is negligible anyway, else
+            // the bound above.
+            let tail_bound = if tail <= 1e-3 * tol || !tail_error.is_finite() {
+                0.01 * tail
+            } else {
+                tail_error.max(0.01 * tail.min(1e-3 * tol))
+            };
             let tail = if tail.is_finite() { tail } else { 0.0 };
             let f = m.rhs(&state);
             for i in 0..N {
@@ -503,7 +520,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
                     t: t + elapsed + tail,
                     y: state,
                     impacts,
-                    error: error + 0.01 * tail,
+                    error: error + tail_bound,
                 },
                 estimate,
             );
