@@ -6,8 +6,10 @@
 //! small root of the cubic Taylor polynomial of the position, `v + A τ/2 + J τ²/6 = 0` (to
 //! first order `τ = τ0 (1 + 2 J v / (3 A²))`, `τ0 = -2 v / A`); the return velocity is
 //! `w = v + A τ + J τ²/2` and the other components follow `y + τ f + τ²/2 Df f`. The impact
-//! law turns `w` into the next `v`. Iterating this map until the remaining flights sum to a
-//! negligible time and adding that geometric tail gives the accumulation time.
+//! law turns `w` into the next `v`. Iterating this map until the rest of the sequence is
+//! geometric to within the budget (its flights' corrections and the drift of the acceleration
+//! over it bounded and added to the estimate) and adding that geometric tail gives the
+//! accumulation time.
 //!
 //! Before that, while the flights are still too long for the cubic map, models that supply
 //! Taylor series of their flow ([`ImpactingSystem::taylor`]) have each flight solved from the
