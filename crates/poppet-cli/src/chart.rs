@@ -327,12 +327,11 @@ pub fn chart_curves(
     }
     // Where the grazing curve meets the Hopf curve: beyond it the cycle grazes at flows above
     // the Hopf point, so a large impacting oscillation coexists with the stable equilibrium.
-    let hopf: Vec<(f64, f64)> = curves
+    let mut hopf_sorted: Vec<(f64, f64)> = curves
         .iter()
         .filter(|c| c.0.starts_with("hopf"))
         .flat_map(|c| c.1.iter().copied())
         .collect();
-    let mut hopf_sorted = hopf.clone();
     hopf_sorted.sort_by(|a, b| a.1.total_cmp(&b.1));
     for c in curves.iter_mut().filter(|c| c.0 == "grazing") {
         for (q, d) in poppet::orbits::curves::crossings(&c.1, &hopf_sorted) {

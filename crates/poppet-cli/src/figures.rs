@@ -39,6 +39,24 @@ pub fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Marker style of an event kind.
+/// The points of `cloud` with at most one per pixel of a 1200 × 500 plot (the figure looks the
+/// same; the SVG stays small).
+pub fn thin(
+    cloud: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let mut seen = std::collections::HashSet::new();
+    let (sx, sy) = (
+        1200.0 / (x.1 - x.0).max(1e-300),
+        500.0 / (y.1 - y.0).max(1e-300),
+    );
+    cloud
+        .iter()
+        .copied()
+        .filter(move |p| seen.insert((((p.0 - x.0) * sx) as i64, ((p.1 - y.0) * sy) as i64)))
+}
+
 fn marker(kind: &str) -> Option<(RGBColor, &'static str)> {
     match kind {
         "impact" => Some((RGBColor(214, 39, 40), "impact")),
@@ -591,7 +609,7 @@ fn draw_sweep<DB: DrawingBackend>(
             .filter(|p| p.1 == dir)
             .map(|p| (p.0, p.2))
             .collect();
-        let pts: Vec<(f64, f64)> = crate::report::diagram::thin(&all, (x0, x1), (y0, y1)).collect();
+        let pts: Vec<(f64, f64)> = thin(&all, (x0, x1), (y0, y1)).collect();
         if pts.is_empty() {
             continue;
         }

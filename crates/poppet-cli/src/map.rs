@@ -527,8 +527,8 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
         valve: a.valve.clone(),
         ..Default::default()
     };
+    let (study, _) = parse_study(a)?;
     crate::physical::attach(&mut out, &args, |u| {
-        let (study, _) = parse_study(a).unwrap_or_else(|_| unreachable!("checked by compute_map"));
         let axes: Vec<serde_json::Value> = [&study.grid.first, &study.grid.second]
             .iter()
             .map(|ax| match ax.name.as_str() {

@@ -194,12 +194,11 @@ fn check_run(
         let vals = values(v.get_ref(), arg.is_positional())
             .map_err(|e| loc.err(v.span(), format!("`{key}`: {e}")))?;
         // Valve parameters are checked here so the message points at the key.
-        if let (Some(x), true) = (
-            v.get_ref()
-                .as_float()
-                .or(v.get_ref().as_integer().map(|i| i as f64)),
-            true,
-        ) {
+        let number = v
+            .get_ref()
+            .as_float()
+            .or(v.get_ref().as_integer().map(|i| i as f64));
+        if let Some(x) = number {
             match id.as_str() {
                 "q" => params.q = x,
                 "delta" => params.delta = x,
@@ -225,19 +224,12 @@ fn check_run(
             }
         }
     }
-    if let (Some(base), false, true) = (
-        &header.out,
-        has_out,
-        sub.get_arguments().any(|a| a.get_long() == Some("out")),
-    ) {
+    let takes = |flag: &str| sub.get_arguments().any(|a| a.get_long() == Some(flag));
+    if let (Some(base), false, true) = (&header.out, has_out, takes("out")) {
         argv.push("--out".into());
         argv.push(base.join(&label).into());
     }
-    if let (Some(valve), false, true) = (
-        &header.valve,
-        has_valve,
-        sub.get_arguments().any(|a| a.get_long() == Some("valve")),
-    ) {
+    if let (Some(valve), false, true) = (&header.valve, has_valve, takes("valve")) {
         argv.push("--valve".into());
         argv.push(valve.clone().into());
     }

@@ -26,6 +26,22 @@ fn opts() -> SimOptions {
     o
 }
 
+/// The tolerance and steps that `poppet continue` uses for branches.
+fn branch_opts() -> SimOptions {
+    let mut o = SimOptions::default();
+    o.stepper.rtol = 1e-10;
+    o.stepper.atol = 1e-10;
+    o
+}
+
+fn branch_settings() -> poppet::cont::Settings {
+    poppet::cont::Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..poppet::cont::Settings::default()
+    }
+}
+
 fn max_rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).amax() / (1.0 + a.amax())
 }
@@ -393,20 +409,10 @@ fn the_chattering_orbit_from_simulation_is_the_one_continuation_returns() {
 /// impact speed with Richardson extrapolation.
 #[test]
 fn the_impacting_branch_ends_at_the_grazing_of_the_smooth_cycle() {
-    use poppet::cont::Settings;
     use poppet::orbits::branch::cycle_from_hopf;
     use poppet::orbits::{continue_orbit, OrbitKind};
-    let o = {
-        let mut o = SimOptions::default();
-        o.stepper.rtol = 1e-10;
-        o.stepper.atol = 1e-10;
-        o
-    };
-    let settings = Settings {
-        step: 0.02,
-        max_step: 0.2,
-        ..Settings::default()
-    };
+    let o = branch_opts();
+    let settings = branch_settings();
     let (m1, y, _) = cycle_from_hopf(&valve(1e-3, 10.0), "q", 1e3, &o).unwrap();
     let smooth = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 7.0, &o, &settings).unwrap();
     let q_smooth = smooth
@@ -442,20 +448,10 @@ fn the_impacting_branch_ends_at_the_grazing_of_the_smooth_cycle() {
 /// is the period-1 branch found from simulation at q = 2: the same period doublings.
 #[test]
 fn the_impacting_branch_born_at_grazing_is_the_one_from_simulation() {
-    use poppet::cont::Settings;
     use poppet::orbits::branch::{cycle_from_hopf, impacting_from_grazing};
     use poppet::orbits::{continue_orbit, OrbitKind};
-    let o = {
-        let mut o = SimOptions::default();
-        o.stepper.rtol = 1e-10;
-        o.stepper.atol = 1e-10;
-        o
-    };
-    let settings = Settings {
-        step: 0.02,
-        max_step: 0.2,
-        ..Settings::default()
-    };
+    let o = branch_opts();
+    let settings = branch_settings();
     let (m1, y, _) = cycle_from_hopf(&valve(1e-3, 10.0), "q", 1e3, &o).unwrap();
     let smooth = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 7.0, &o, &settings).unwrap();
     let g = smooth
@@ -501,12 +497,7 @@ fn the_impacting_branch_born_at_grazing_is_the_one_from_simulation() {
 fn the_sticking_onset_curve_bounds_chatter_with_sticking() {
     use poppet::orbits::sticking::sticking_onset_curve;
     use poppet::sweep::attractor;
-    let o = {
-        let mut o = SimOptions::default();
-        o.stepper.rtol = 1e-10;
-        o.stepper.atol = 1e-10;
-        o
-    };
+    let o = branch_opts();
     let release = |m: &Valve| [0.0, 0.0, m.p.delta];
     let c = sticking_onset_curve(
         &valve(0.05, 20.0),

@@ -3,7 +3,7 @@
 //! equilibrium and the smooth cycle, and the impact speeds with the impacting orbits.
 
 use crate::error::CliResult;
-use crate::figures::{fig_err, range, register_font};
+use crate::figures::{fig_err, range, register_font, thin};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -46,24 +46,6 @@ pub struct Diagram<'a> {
     pub marks: &'a [Mark],
     /// Captions of the two panels.
     pub captions: [&'a str; 2],
-}
-
-/// The points of `cloud` with at most one per pixel of a 1200 × 500 plot (the figure looks the
-/// same; the SVG stays small).
-pub fn thin(
-    cloud: &[(f64, f64)],
-    x: (f64, f64),
-    y: (f64, f64),
-) -> impl Iterator<Item = (f64, f64)> + '_ {
-    let mut seen = std::collections::HashSet::new();
-    let (sx, sy) = (
-        1200.0 / (x.1 - x.0).max(1e-300),
-        500.0 / (y.1 - y.0).max(1e-300),
-    );
-    cloud
-        .iter()
-        .copied()
-        .filter(move |p| seen.insert((((p.0 - x.0) * sx) as i64, ((p.1 - y.0) * sy) as i64)))
 }
 
 fn panel<DB: DrawingBackend>(

@@ -2,7 +2,7 @@
 //! synchronous functions over the library. Every request is validated with the library's
 //! parameter checks and bounded (horizon, samples, grid size, a deadline) before any work.
 
-use crate::report::diagram::thin;
+use crate::figures::thin;
 use poppet::cont::Settings;
 use poppet::equilibria;
 use poppet::model::{Parameters, Valve, ValveParams};
@@ -228,29 +228,30 @@ impl Observer<3> for Collect {
         self.y.push(*y);
     }
     fn event(&mut self, e: &Event<3>) {
-        let out = match e {
-            Event::Impact { t, before, .. } => Some(("impact", *t, *t, *before)),
-            Event::Graze { t, y } => Some(("graze", *t, *t, *y)),
-            Event::Chatter {
-                t_start, t_end, y, ..
-            } => Some(("chatter", *t_start, *t_end, *y)),
-            Event::Stick { t, y, .. } => Some(("stick", *t, *t, *y)),
-            Event::Release { t, y } => Some(("release", *t, *t, *y)),
-            _ => None,
-        };
         // The states at events join the samples, so the curves reach the seat exactly.
-        match e {
+        let out = match e {
             Event::Impact {
                 t, before, after, ..
             } => {
                 self.sample(*t, before);
                 self.sample(*t, after);
+                Some(("impact", *t, *t, *before))
             }
-            Event::Chatter { t_end, y, .. } => self.sample(*t_end, y),
-            Event::Stick { t, y, .. } | Event::Release { t, y } | Event::Graze { t, y } => {
-                self.sample(*t, y)
+            Event::Graze { t, y } => Some(("graze", *t, *t, *y)),
+            Event::Chatter {
+                t_start, t_end, y, ..
+            } => {
+                self.sample(*t_end, y);
+                Some(("chatter", *t_start, *t_end, *y))
             }
-            _ => {}
+            Event::Stick { t, y, .. } => Some(("stick", *t, *t, *y)),
+            Event::Release { t, y } => Some(("release", *t, *t, *y)),
+            _ => None,
+        };
+        if let Some((kind, t, _, y)) = out {
+            if kind != "impact" && kind != "chatter" {
+                self.sample(t, &y);
+            }
         }
         if let Some((kind, t, t_end, y)) = out {
             if self.events.len() < self.cap {

@@ -357,12 +357,7 @@ fn approach_grazing<M: ImpactingSystem<N>, const N: usize>(
                 g[iv] = v;
                 g
             }
-            [.., a, b] if (b[iv] - a[iv]).abs() > 0.0 => {
-                let t = (v - b[iv]) / (b[iv] - a[iv]);
-                let mut g = b + (b - a) * t;
-                g[iv] = v;
-                g
-            }
+            [.., a, b] if a[iv] != b[iv] => at_speed(a, b, iv, v),
             [b] => {
                 let mut g = b.clone();
                 g[iv] = v;
@@ -409,6 +404,14 @@ fn approach_grazing<M: ImpactingSystem<N>, const N: usize>(
         }
     }
     Ok(out)
+}
+
+/// The point at speed `v` (component `iv`) on the line through branch points `a` and `b`.
+fn at_speed(a: &DVector<f64>, b: &DVector<f64>, iv: usize, v: f64) -> DVector<f64> {
+    let t = (v - b[iv]) / (b[iv] - a[iv]);
+    let mut g = b + (b - a) * t;
+    g[iv] = v;
+    g
 }
 
 /// Damped Newton's method for an impacting orbit at a fixed impact speed: the unknowns are the
@@ -533,12 +536,7 @@ pub fn impacting_from_grazing<M: ImpactingSystem<N>, const N: usize>(
     for k in 0..6 {
         let v = -0.005 * scale * 2f64.powi(k);
         let guesses: Vec<DVector<f64>> = match pts.as_slice() {
-            [.., a, b] if a[iv] != b[iv] => {
-                let t = (v - b[iv]) / (b[iv] - a[iv]);
-                let mut g = b + (b - a) * t;
-                g[iv] = v;
-                vec![g]
-            }
+            [.., a, b] if a[iv] != b[iv] => vec![at_speed(a, b, iv, v)],
             [.., b] => {
                 // Leaving the grazing orbit the parameter moves in proportion to the speed, at
                 // a rate not known yet: try a range of rates on the impacting side.
