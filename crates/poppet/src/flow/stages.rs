@@ -3,50 +3,46 @@
 //! outside the model's domain (`None`) ends the trial step.
 #![allow(clippy::excessive_precision, clippy::unreadable_literal)]
 
+use super::field::Field;
 use super::vector::Vector;
 
 /// Stages 1..12 and the new state; `k[0]` must hold `f(y)`. Returns `y1`.
 #[inline(always)]
-pub fn step_stages<V: Vector, F: Fn(&V) -> Option<V>>(
-    f: &F,
-    y: &V,
-    h: f64,
-    k: &mut [V; 16],
-) -> Option<V> {
+pub fn step_stages<V: Vector, F: Field<V>>(f: &F, y: &V, h: f64, k: &mut [V; 16]) -> Option<V> {
     let mut ys = *y;
     ys.axpy(h * 0.05260015195876773, &k[0]);
-    k[1] = f(&ys)?;
+    k[1] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.0197250569845379, &k[0]);
     ys.axpy(h * 0.0591751709536137, &k[1]);
-    k[2] = f(&ys)?;
+    k[2] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.02958758547680685, &k[0]);
     ys.axpy(h * 0.08876275643042054, &k[2]);
-    k[3] = f(&ys)?;
+    k[3] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.2413651341592667, &k[0]);
     ys.axpy(h * -0.8845494793282861, &k[2]);
     ys.axpy(h * 0.924834003261792, &k[3]);
-    k[4] = f(&ys)?;
+    k[4] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.037037037037037035, &k[0]);
     ys.axpy(h * 0.17082860872947386, &k[3]);
     ys.axpy(h * 0.12546768756682242, &k[4]);
-    k[5] = f(&ys)?;
+    k[5] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.037109375, &k[0]);
     ys.axpy(h * 0.17025221101954405, &k[3]);
     ys.axpy(h * 0.06021653898045596, &k[4]);
     ys.axpy(h * -0.017578125, &k[5]);
-    k[6] = f(&ys)?;
+    k[6] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.03709200011850479, &k[0]);
     ys.axpy(h * 0.17038392571223998, &k[3]);
     ys.axpy(h * 0.10726203044637328, &k[4]);
     ys.axpy(h * -0.015319437748624402, &k[5]);
     ys.axpy(h * 0.008273789163814023, &k[6]);
-    k[7] = f(&ys)?;
+    k[7] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.6241109587160757, &k[0]);
     ys.axpy(h * -3.3608926294469414, &k[3]);
@@ -54,7 +50,7 @@ pub fn step_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * 27.59209969944671, &k[5]);
     ys.axpy(h * 20.154067550477894, &k[6]);
     ys.axpy(h * -43.48988418106996, &k[7]);
-    k[8] = f(&ys)?;
+    k[8] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.47766253643826434, &k[0]);
     ys.axpy(h * -2.4881146199716677, &k[3]);
@@ -63,7 +59,7 @@ pub fn step_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * 15.279233632882423, &k[6]);
     ys.axpy(h * -33.28821096898486, &k[7]);
     ys.axpy(h * -0.020331201708508627, &k[8]);
-    k[9] = f(&ys)?;
+    k[9] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * -0.9371424300859873, &k[0]);
     ys.axpy(h * 5.186372428844064, &k[3]);
@@ -73,7 +69,7 @@ pub fn step_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * 22.739487099350505, &k[7]);
     ys.axpy(h * 2.4936055526796523, &k[8]);
     ys.axpy(h * -3.0467644718982196, &k[9]);
-    k[10] = f(&ys)?;
+    k[10] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 2.273310147516538, &k[0]);
     ys.axpy(h * -10.53449546673725, &k[3]);
@@ -84,7 +80,7 @@ pub fn step_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * -8.87285693353063, &k[8]);
     ys.axpy(h * 12.360567175794303, &k[9]);
     ys.axpy(h * 0.6433927460157636, &k[10]);
-    k[11] = f(&ys)?;
+    k[11] = f.eval(&ys)?;
     let mut y1 = *y;
     y1.axpy(h * 0.054293734116568765, &k[0]);
     y1.axpy(h * 4.450312892752409, &k[5]);
@@ -99,12 +95,7 @@ pub fn step_stages<V: Vector, F: Fn(&V) -> Option<V>>(
 
 /// The dense-output stages 13..15; `k[12]` must hold `f(y1)`.
 #[inline(always)]
-pub fn dense_stages<V: Vector, F: Fn(&V) -> Option<V>>(
-    f: &F,
-    y: &V,
-    h: f64,
-    k: &mut [V; 16],
-) -> Option<()> {
+pub fn dense_stages<V: Vector, F: Field<V>>(f: &F, y: &V, h: f64, k: &mut [V; 16]) -> Option<()> {
     let mut ys = *y;
     ys.axpy(h * 0.056167502283047954, &k[0]);
     ys.axpy(h * 0.25350021021662483, &k[6]);
@@ -114,7 +105,7 @@ pub fn dense_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * 0.00820105229563469, &k[10]);
     ys.axpy(h * 0.007567897660545699, &k[11]);
     ys.axpy(h * -0.008298, &k[12]);
-    k[13] = f(&ys)?;
+    k[13] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * 0.03183464816350214, &k[0]);
     ys.axpy(h * 0.028300909672366776, &k[5]);
@@ -124,7 +115,7 @@ pub fn dense_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * 0.0003825710908356584, &k[11]);
     ys.axpy(h * -0.00034046500868740456, &k[12]);
     ys.axpy(h * 0.1413124436746325, &k[13]);
-    k[14] = f(&ys)?;
+    k[14] = f.eval(&ys)?;
     let mut ys = *y;
     ys.axpy(h * -0.42889630158379194, &k[0]);
     ys.axpy(h * -4.697621415361164, &k[5]);
@@ -134,7 +125,7 @@ pub fn dense_stages<V: Vector, F: Fn(&V) -> Option<V>>(
     ys.axpy(h * -0.0013990241651590145, &k[12]);
     ys.axpy(h * 2.9475147891527724, &k[13]);
     ys.axpy(h * -9.15095847217987, &k[14]);
-    k[15] = f(&ys)?;
+    k[15] = f.eval(&ys)?;
     Some(())
 }
 

@@ -2,6 +2,7 @@
 //! control, rejection of trial stages outside the model's domain, and dense output on demand.
 
 use super::dense::Dense;
+use super::field::Field;
 use super::stages::{dense_coefficient, dense_stages, error_components, step_stages};
 use super::tableau::{STAGES, STAGES_DENSE};
 use super::vector::Vector;
@@ -117,7 +118,7 @@ impl<V: Vector> Dop853<V> {
     }
 
     /// A starting step length for `y' = f(y)` at `y` (Hairer's heuristic for order 8).
-    pub fn initial_step<F: Fn(&V) -> Option<V>>(&mut self, f: &F, y: &V, fy: &V) -> f64 {
+    pub fn initial_step<F: Field<V>>(&mut self, f: &F, y: &V, fy: &V) -> f64 {
         let n = V::CONTROLLED;
         let (mut d0, mut d1) = (0.0, 0.0);
         for i in 0..n {
@@ -135,7 +136,7 @@ impl<V: Vector> Dop853<V> {
         let mut y1 = *y;
         y1.axpy(h0, fy);
         self.nfev += 1;
-        let Some(f1) = f(&y1) else {
+        let Some(f1) = f.eval(&y1) else {
             return (h0 * 1e-3).max(self.opts.min_step * 10.0);
         };
         let mut d2 = 0.0;
@@ -154,17 +155,11 @@ impl<V: Vector> Dop853<V> {
 
     /// One trial step of length `h` from `y` (with `fy = f(y)`): the new state, the vector field
     /// there and the scaled error norm. `None` when a stage leaves the model's domain.
-    pub fn attempt<F: Fn(&V) -> Option<V>>(
-        &mut self,
-        f: &F,
-        y: &V,
-        fy: &V,
-        h: f64,
-    ) -> Option<(V, V, f64)> {
+    pub fn attempt<F: Field<V>>(&mut self, f: &F, y: &V, fy: &V, h: f64) -> Option<(V, V, f64)> {
         self.k[0] = *fy;
         self.nfev += STAGES as u64;
         let y1 = step_stages(f, y, h, &mut self.k)?;
-        let f1 = f(&y1)?;
+        let f1 = f.eval(&y1)?;
         if !y1.all_finite() || !f1.all_finite() {
             return None;
         }
@@ -186,7 +181,7 @@ impl<V: Vector> Dop853<V> {
 
     /// Advances from `(t, y)` by one accepted step of at most `h_try` (and not past `t_max`),
     /// adapting the step to the tolerances. Trial stages outside the domain reject the step.
-    pub fn advance<F: Fn(&V) -> Option<V>>(
+    pub fn advance<F: Field<V>>(
         &mut self,
         f: &F,
         t: f64,
@@ -248,7 +243,7 @@ impl<V: Vector> Dop853<V> {
 
     /// The dense output of the step most recently accepted by [`advance`](Self::advance)
     /// (call it before the next step). `None` if an extra stage leaves the domain.
-    pub fn dense<F: Fn(&V) -> Option<V>>(&mut self, f: &F, step: &Step<V>) -> Option<Dense<V>> {
+    pub fn dense<F: Field<V>>(&mut self, f: &F, step: &Step<V>) -> Option<Dense<V>> {
         let h = step.h;
         self.nfev += (STAGES_DENSE - STAGES - 1) as u64;
         dense_stages(f, &step.y0, h, &mut self.k)?;
@@ -276,7 +271,7 @@ impl<V: Vector> Dop853<V> {
 
 /// Integrates a smooth `y' = f(y)` from `(t0, y0)` to `t1 > t0` with adaptive steps. Returns
 /// the final value and the stepper (for its counters).
-pub fn integrate<V: Vector, F: Fn(&V) -> Option<V>>(
+pub fn integrate<V: Vector, F: Field<V>>(
     f: &F,
     t0: f64,
     y0: V,
@@ -289,7 +284,9 @@ pub fn integrate<V: Vector, F: Fn(&V) -> Option<V>>(
     }
     let mut st = Dop853::new(opts);
     st.nfev += 1;
-    let mut fy = f(&y0).ok_or_else(|| Error::InvalidState("outside the model's domain".into()))?;
+    let mut fy = f
+        .eval(&y0)
+        .ok_or_else(|| Error::InvalidState("outside the model's domain".into()))?;
     let mut h = st.initial_step(f, &y0, &fy);
     let (mut t, mut y) = (t0, y0);
     while t < t1 {

@@ -168,7 +168,9 @@ impl VectorField<3> for Valve {
         [
             y[1],
             -p.kappa * y[1] - (y[0] + p.delta) + y[2],
-            p.beta * (p.q - y[0] * y[2].sqrt()),
+            // β q − (β y1) √y3: the square root is the slow operation, so only one
+            // multiply-add waits for it.
+            p.beta * p.q - (p.beta * y[0]) * y[2].sqrt(),
         ]
     }
 
@@ -182,6 +184,7 @@ impl VectorField<3> for Valve {
         ]
     }
 
+    #[inline]
     fn in_domain(&self, y: &[f64; 3]) -> bool {
         y[0].is_finite() && y[1].is_finite() && y[2].is_finite() && y[2] > 0.0
     }

@@ -192,6 +192,9 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
             Attempt::TooShort { hopeless } => {
                 memory.failed[index] = memory.failed[index].min(tau_guess);
                 if hopeless {
+                    // No order is tried on this flight: remember that for the longer ones.
+                    let top = SERIES_ORDERS.len() - 1;
+                    memory.failed[top] = memory.failed[top].min(tau_guess);
                     return None;
                 }
             }
@@ -258,12 +261,13 @@ fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
             break;
         }
     }
+    // A series that gives no root near the cubic's, or a root that is not the first return
+    // to the seat, does not describe this flight: it is far too long for the series.
     if !converged {
-        return Attempt::Invalid;
+        return Attempt::TooShort { hopeless: true };
     }
-    // The flight must stay above the seat before tau.
     if q(0.25 * tau).0 <= 0.0 || q(0.5 * tau).0 <= 0.0 || q(0.75 * tau).0 <= 0.0 {
-        return Attempt::Invalid;
+        return Attempt::TooShort { hopeless: true };
     }
     let mut y_pre = [0.0; N];
     let (mut powk, mut pow_last) = (1.0, 1.0);

@@ -4,7 +4,7 @@ use super::chatter::{self, Outcome};
 use super::contact;
 use super::events::{Event, Observer};
 use super::options::{ChatterMode, Sampling, SimOptions};
-use crate::flow::{Dense, Dop853};
+use crate::flow::{Dense, Dop853, FreeFlight};
 use crate::model::ImpactingSystem;
 use crate::Error;
 use serde::Serialize;
@@ -279,13 +279,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         let model = self.sim.model;
         let opts = self.sim.opts;
         let (pos, vel) = (M::POS, M::VEL);
-        let f = |y: &[f64; N]| {
-            if model.in_domain(y) {
-                Some(model.rhs(y))
-            } else {
-                None
-            }
-        };
+        let f = FreeFlight(model);
         let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
         let mut fy = model.rhs(&self.y);
         st.nfev += 1;
