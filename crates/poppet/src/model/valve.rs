@@ -235,27 +235,48 @@ impl ImpactingSystem<3> for Valve {
 
     fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
         // Series arithmetic: s = sqrt(y3) from s² = y3, then the outflow from the product
-        // y1·s. K is a constant, so the loops unroll.
-        if K == 0 || y[2] <= 0.0 {
+        // y1·s. K is a constant, so the loops unroll. Each new coefficient waits on the one
+        // before, so the sums are ordered to add the terms with the newest coefficients last:
+        // the older terms are ready early, and only a multiply-add or two per coefficient is
+        // left on the chain (this halved the cost; the chatter map calls it on every flight).
+        if K == 0 || y[2].is_nan() || y[2] <= 0.0 {
             return false;
         }
         let pr = &self.p;
         let mut s = [0.0; K];
+        // The lift's coefficients, contiguous for the product.
+        let mut x = [0.0; K];
         c[0] = *y;
+        x[0] = y[0];
         s[0] = y[2].sqrt();
         let half_inv_s0 = 0.5 / s[0];
         for k in 0..K - 1 {
             if k > 0 {
-                let mut cross = 0.0;
-                for j in 1..k {
-                    cross += s[j] * s[k - j];
+                // sum_{j=1}^{k-1} s_j s_{k-j}, folded in half; s_{k-1} is the newest.
+                let mut old = 0.0;
+                for j in 2..=(k - 1) / 2 {
+                    old += s[j] * s[k - j];
+                }
+                let mut cross = if k >= 3 {
+                    2.0 * (old + s[1] * s[k - 1])
+                } else {
+                    0.0
+                };
+                if k % 2 == 0 {
+                    cross += s[k / 2] * s[k / 2];
                 }
                 s[k] = (c[k][2] - cross) * half_inv_s0;
             }
-            let mut prod = 0.0;
-            for j in 0..=k {
-                prod += c[j][0] * s[k - j];
+            // sum_{j=0}^{k} x_j s_{k-j}; s_k and then s_{k-1} are the newest.
+            let mut old = 0.0;
+            for j in (2..=k).rev() {
+                old += x[j] * s[k - j];
             }
+            let prod = if k >= 1 {
+                old + x[1] * s[k - 1] + x[0] * s[k]
+            } else {
+                x[0] * s[0]
+            };
             let inv = 1.0 / (k + 1) as f64;
             let (forcing, inflow) = if k == 0 { (pr.delta, pr.q) } else { (0.0, 0.0) };
             let ck = c[k];
@@ -264,7 +285,56 @@ impl ImpactingSystem<3> for Valve {
                 (-pr.kappa * ck[1] - ck[0] - forcing + ck[2]) * inv,
                 pr.beta * (inflow - prod) * inv,
             ];
+            x[k + 1] = c[k + 1][0];
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flow::{integrate, StepperOptions};
+
+    /// The Taylor series of a flight from the seat, summed at short times, against the
+    /// integrator at a tight tolerance (an independent computation).
+    #[test]
+    fn taylor_series_agrees_with_the_integrator() {
+        let v = Valve::new(ValveParams {
+            q: 0.1,
+            delta: 20.0,
+            ..ValveParams::default()
+        })
+        .unwrap();
+        let opts = StepperOptions {
+            rtol: 1e-14,
+            atol: 1e-15,
+            ..StepperOptions::default()
+        };
+        for y0 in [[0.0, 0.2, 17.5], [0.0, 0.01, 19.8], [0.3, -0.4, 12.0]] {
+            let mut c = [[0.0; 3]; 27];
+            assert!(v.taylor(&y0, &mut c));
+            for t in [0.01, 0.05, 0.1] {
+                let (exact, _) =
+                    integrate(&|y: &[f64; 3]| Some(v.rhs(y)), 0.0, y0, t, opts).unwrap();
+                let mut sum = [0.0; 3];
+                let mut tk = 1.0;
+                for ck in &c {
+                    for i in 0..3 {
+                        sum[i] += ck[i] * tk;
+                    }
+                    tk *= t;
+                }
+                for i in 0..3 {
+                    let scale = 1.0 + exact[i].abs();
+                    assert!(
+                        (sum[i] - exact[i]).abs() < 1e-13 * scale,
+                        "y0 {y0:?} t {t} component {i}: series {} vs integrator {}",
+                        sum[i],
+                        exact[i]
+                    );
+                }
+            }
+        }
     }
 }

@@ -113,8 +113,11 @@ fn jerk_at<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> f64 {
     (0..N).map(|k| jac[M::VEL][k] * f[k]).sum()
 }
 
-/// Share of the chatter tolerance allowed for one flight solved from the series.
-const SERIES_SHARE: f64 = 1e-3;
+/// Share of the chatter tolerance for all the flights solved from the series in one sequence
+/// (the cubic map and its tail have the rest). Flight `n` (from 0) may use
+/// `SERIES_SHARE tol / ((n + 1)(n + 2))`, a telescoping series that sums to the share: the
+/// first, longest flights, which need the highest orders, get the largest allowances.
+const SERIES_SHARE: f64 = 0.25;
 
 /// Receives an impact solved individually: (time, state before the law, state after).
 pub type ImpactSink<'a, const N: usize> = dyn FnMut(f64, &[f64; N], &[f64; N]) + 'a;
@@ -229,12 +232,21 @@ fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
     }
     // Q(tau) = P(tau) / tau for the position series P; its root is the flight time.
     let q = |tau: f64| {
-        let (mut val, mut der) = (0.0, 0.0);
+        let mut val = 0.0;
         for k in (1..K).rev() {
+            val = val * tau + c[k][pos];
+        }
+        val
+    };
+    // Q with its first two derivatives, for Halley's iteration.
+    let q2 = |tau: f64| {
+        let (mut val, mut der, mut sec) = (0.0, 0.0, 0.0);
+        for k in (1..K).rev() {
+            sec = sec * tau + der;
             der = der * tau + val;
             val = val * tau + c[k][pos];
         }
-        (val, der)
+        (val, der, 2.0 * sec)
     };
     // Start from the root of the cubic Taylor polynomial.
     let (c2, c3) = (c[2][pos], c[3][pos]);
@@ -247,26 +259,28 @@ fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
     } else {
         -v / c2
     };
+    // Halley's iteration converges cubically: once a correction is below 1e-6 of the root,
+    // the error left after it is of the order of its cube, far below rounding, so no further
+    // iteration is needed to confirm it.
     let mut converged = false;
     for _ in 0..40 {
-        let (val, der) = q(tau);
-        let next = tau - val / der;
+        let (val, der, sec) = q2(tau);
+        // tau - 2 Q Q' / (2 Q'² - Q Q''): one division on the chain.
+        let next = tau - 2.0 * val * der / (2.0 * der * der - val * sec);
         if !(next.is_finite() && next > 0.0) {
             break;
         }
-        let done = (next - tau).abs() <= 4.0 * f64::EPSILON * next;
+        let done = (next - tau).abs() <= 1e-6 * next;
         tau = next;
         if done {
             converged = true;
             break;
         }
     }
-    // A series that gives no root near the cubic's, or a root that is not the first return
-    // to the seat, does not describe this flight: it is far too long for the series.
     if !converged {
         return Attempt::TooShort { hopeless: true };
     }
-    if q(0.25 * tau).0 <= 0.0 || q(0.5 * tau).0 <= 0.0 || q(0.75 * tau).0 <= 0.0 {
+    if q(0.25 * tau) <= 0.0 || q(0.5 * tau) <= 0.0 || q(0.75 * tau) <= 0.0 {
         return Attempt::TooShort { hopeless: true };
     }
     let mut y_pre = [0.0; N];
@@ -322,7 +336,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     loop {
         let v = state[vel];
         let outcome = if v <= next_cubic_check {
-            let (outcome, estimate) = cubic_sum(m, t_now, &state, tol);
+            let (outcome, estimate) = cubic_sum(m, t_now, &state, (1.0 - SERIES_SHARE) * tol);
             if estimate.is_finite() && estimate > tol {
                 next_cubic_check = v * (tol / estimate).cbrt();
             }
@@ -375,7 +389,9 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             }
         };
         let tail_factor = r_guess / (1.0 - r_guess);
-        match series_flight(m, &state, tail_factor, SERIES_SHARE * tol, memory) {
+        let n = resolved as f64;
+        let allowance = SERIES_SHARE * tol / ((n + 1.0) * (n + 2.0));
+        match series_flight(m, &state, tail_factor, allowance, memory) {
             Some((tau, y_pre, e)) if resolved < MAX_IMPACTS => {
                 t_now += tau;
                 error += e;
