@@ -19,6 +19,9 @@ pub struct BenchArgs {
     /// Run only this case (a, b, c, d, e or f).
     #[arg(long)]
     pub case: Option<String>,
+    /// Sum every chatter sequence afresh (no reuse of recurring sequences).
+    #[arg(long)]
+    pub no_chatter_reuse: bool,
 }
 
 struct Case {
@@ -247,6 +250,7 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         opts.stepper.rtol = 1e-10;
         opts.stepper.atol = 1e-10;
         opts.maxima = false;
+        opts.reuse_chatter = !a.no_chatter_reuse;
         let sim = Simulator::new(&valve, opts)?;
         let y0 = [0.1, 0.0, c.delta];
         let mut best = f64::INFINITY;
@@ -270,6 +274,7 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
                     "t_end": c.t_end, "rtol": 1e-10, "atol": 1e-10, "wall_s": best,
                     "nfev": s.nfev, "steps": s.steps, "impacts": s.impacts,
                     "impacts_summed": s.impacts_summed, "sticks": s.sticks,
+                    "chatters_reused": s.chatters_reused,
                     "events_per_s": events as f64 / best, "y_end": s.y_end,
                 })
             );

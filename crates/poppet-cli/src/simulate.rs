@@ -39,6 +39,10 @@ pub struct SimulateArgs {
     /// Resolve every chatter impact down to the velocity floor instead of summing the sequence.
     #[arg(long)]
     pub resolve_chatter: bool,
+    /// Sum every chatter sequence afresh instead of taking one that recurs from the last
+    /// nearby one (with its linearisation error in the estimate).
+    #[arg(long)]
+    pub no_chatter_reuse: bool,
     /// Error bound on chatter accumulation times for the chatter map.
     #[arg(long, default_value_t = 1e-11, allow_negative_numbers = true)]
     pub chatter_tol: f64,
@@ -102,6 +106,7 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
             ChatterMode::Sum { tol: a.chatter_tol }
         },
         velocity_floor: a.velocity_floor,
+        reuse_chatter: !a.no_chatter_reuse,
         sampling: match a.dt {
             Some(dt) => Sampling::Every(dt),
             None => Sampling::Steps,
@@ -153,6 +158,7 @@ pub fn summary(
         "impacts_summed": stats.impacts_summed,
         "grazes": stats.grazes,
         "chatters": stats.chatters,
+        "chatters_reused": stats.chatters_reused,
         "sticks": stats.sticks,
         "releases": stats.releases,
         "maxima": stats.maxima,

@@ -428,3 +428,129 @@ proptest! {
         }
     }
 }
+
+/// Periodic chatter with sticking (q = 0.1, δ = 20): once the motion has settled, every
+/// cycle's sequence starts within 1e-6 of the last one and is taken from it. The impacts and
+/// sticking times must agree with summing every sequence afresh to within the two runs'
+/// error estimates, accumulated over the cycles (the absolute times carry each cycle's
+/// error on to the next).
+#[test]
+fn recurring_chatter_taken_from_the_last_sequence_agrees_with_summing_afresh() {
+    let v = valve(0.1, 20.0);
+    let y0 = [0.1, 0.0, 20.0];
+    let go = |reuse: bool| {
+        let mut o = tol(1e-10);
+        o.reuse_chatter = reuse;
+        let mut rec = Recorder::default();
+        let stats = Simulator::new(&v, o)
+            .unwrap()
+            .run(0.0, y0, 400.0, &mut rec)
+            .unwrap();
+        (rec, stats)
+    };
+    let (fresh, fresh_stats) = go(false);
+    let (reused, reused_stats) = go(true);
+    assert_eq!(fresh_stats.chatters_reused, 0);
+    assert!(
+        reused_stats.chatters_reused + 4 >= reused_stats.sticks && reused_stats.sticks > 100,
+        "{} of {} sequences reused",
+        reused_stats.chatters_reused,
+        reused_stats.sticks
+    );
+    assert_eq!(fresh.events.len(), reused.events.len());
+    let (mut budget, mut worst, mut checked) = (0.0, 0.0f64, 0);
+    for (a, b) in fresh.events.iter().zip(&reused.events) {
+        match (a, b) {
+            (Event::Chatter { error: ea, .. }, Event::Chatter { error: eb, .. }) => {
+                budget += ea + eb;
+            }
+            (Event::Stick { t: ta, .. }, Event::Stick { t: tb, .. })
+            | (Event::Impact { t: ta, .. }, Event::Impact { t: tb, .. })
+            | (Event::Release { t: ta, .. }, Event::Release { t: tb, .. })
+            | (Event::Maximum { t: ta, .. }, Event::Maximum { t: tb, .. }) => {
+                // Rounding of the absolute times: a few ulps per cycle.
+                let rounding = 1e-14 * ta.abs() * (1.0 + checked as f64 / 100.0);
+                let d = (ta - tb).abs();
+                assert!(
+                    d <= budget + rounding,
+                    "event at t = {ta}: differs by {d:e}, estimates allow {budget:e}"
+                );
+                worst = worst.max(d / (budget + rounding));
+                checked += 1;
+            }
+            (a, b) => panic!("events differ in kind: {a:?} vs {b:?}"),
+        }
+    }
+    assert!(checked > 5_000, "{checked}");
+    eprintln!("worst difference / allowance: {worst:.3}");
+}
+
+/// The reuse itself: a sequence taken from a kept one at a start moved inside the probed box
+/// agrees with summing it afresh there to within the two estimates, while the move changes
+/// the accumulation time by far more than that (so the derivatives do the work).
+#[test]
+fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
+    use poppet::sim::chatter::{self, Outcome, SeriesMemory};
+    use poppet::sim::recurrence::{Recurrence, REACH};
+    let v = valve(0.1, 20.0);
+    let tol = 1e-11;
+    let end = |o: &Outcome<3>| match *o {
+        Outcome::Complete { t, y, error, .. } => (t, y, error),
+        ref other => panic!("not a complete sequence: {other:?}"),
+    };
+    let fresh = |y: &[f64; 3]| {
+        let mut impacts = Vec::new();
+        let out = chatter::sum(
+            &v,
+            0.0,
+            y,
+            tol,
+            &mut SeriesMemory::default(),
+            &mut |t, _: &[f64; 3], after: &[f64; 3]| impacts.push((t, *after)),
+        );
+        (end(&out), impacts)
+    };
+    let start = [0.0, 0.05, 18.0];
+    let mut rec = Recurrence::default();
+    let mut memory = SeriesMemory::default();
+    let mut ignore = |_: f64, _: &[f64; 3], _: &[f64; 3]| {};
+    // A first visit is remembered; a second one close by keeps the sequence with derivatives.
+    rec.sum(&v, 0.0, &start, tol, &mut memory, &mut ignore);
+    let mut again = start;
+    again[1] *= 1.0 + 1e-9;
+    rec.sum(&v, 0.0, &again, tol, &mut memory, &mut ignore);
+    assert_eq!(rec.reused, 0);
+    let ((t_kept, _, _), _) = fresh(&again);
+    for (dv, dp) in [(0.3, 0.0), (0.0, -0.3), (-0.2, 0.2), (0.15, 0.15)] {
+        let mut y = again;
+        y[1] += dv * REACH * (again[1] + REACH);
+        y[2] += dp * REACH * (again[2] + REACH);
+        let mut impacts = Vec::new();
+        let before = rec.reused;
+        let out = rec.sum(
+            &v,
+            0.0,
+            &y,
+            tol,
+            &mut memory,
+            &mut |t, _: &[f64; 3], after: &[f64; 3]| impacts.push((t, *after)),
+        );
+        assert_eq!(rec.reused, before + 1, "not reused at ({dv}, {dp})");
+        let (t, y_end, e) = end(&out);
+        let ((t_ref, y_ref, e_ref), impacts_ref) = fresh(&y);
+        assert!(
+            (t - t_ref).abs() <= e + e_ref,
+            "({dv}, {dp}): {t} vs {t_ref}, estimates {e:e} + {e_ref:e}"
+        );
+        assert!((y_end[2] - y_ref[2]).abs() <= 1e-9 * y_ref[2]);
+        assert!(
+            (t_ref - t_kept).abs() > 100.0 * (e + e_ref),
+            "the move is too small to test the derivatives"
+        );
+        assert_eq!(impacts.len(), impacts_ref.len());
+        for ((ta, ya), (tb, yb)) in impacts.iter().zip(&impacts_ref) {
+            assert!((ta - tb).abs() <= e + e_ref, "impact at {tb}: {ta}");
+            assert!((ya[1] - yb[1]).abs() <= 1e-9 * yb[1].abs().max(1e-6));
+        }
+    }
+}

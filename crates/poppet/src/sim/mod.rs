@@ -2,7 +2,8 @@
 //!
 //! It integrates the free flow with [`crate::flow::Dop853`], scans every step that might touch
 //! the seat on its dense output ([`contact`]), applies the impact law, sums chatter with the
-//! local chatter map ([`chatter`]) or resolves it impact by impact, holds the system on the seat
+//! local chatter map ([`chatter`]; a sequence that recurs is taken from the last one,
+//! [`recurrence`]) or resolves it impact by impact, holds the system on the seat
 //! while the seat force is negative and releases it when the force reaches zero. Everything it
 //! does is reported as [`Event`] records and samples to an [`Observer`].
 
@@ -10,6 +11,7 @@ pub mod chatter;
 pub mod contact;
 pub mod events;
 pub mod options;
+pub mod recurrence;
 mod simulator;
 
 pub use events::{Discard, Event, Observer, Recorder};

@@ -57,6 +57,11 @@ pub struct SimOptions {
     /// stops early. Near a stable equilibrium explicit steps are stability-limited, so this
     /// saves sweeps most of their time there.
     pub settle_tol: Option<f64>,
+    /// Take a chatter sequence that starts close to one already summed in this run from that
+    /// one's result and derivatives (see [`recurrence`](super::recurrence)), with the
+    /// linearisation's error in the estimate. On a periodic motion with chatter this saves
+    /// most of the summing; `false` sums every sequence afresh.
+    pub reuse_chatter: bool,
 }
 
 impl Default for SimOptions {
@@ -71,6 +76,7 @@ impl Default for SimOptions {
             max_steps: 100_000_000,
             max_events: 100_000_000,
             settle_tol: None,
+            reuse_chatter: true,
         }
     }
 }

@@ -4,6 +4,7 @@ use super::chatter::{self, Outcome};
 use super::contact;
 use super::events::{Event, Observer};
 use super::options::{ChatterMode, Sampling, SimOptions};
+use super::recurrence::Recurrence;
 use crate::flow::{Dense, Dop853, FreeFlight};
 use crate::model::ImpactingSystem;
 use crate::Error;
@@ -59,6 +60,9 @@ pub struct RunStats<const N: usize> {
     pub maxima: u64,
     /// Largest error estimate of a chatter accumulation or sticking time.
     pub max_chatter_error: f64,
+    /// Chatter sequences taken from an earlier, nearby one instead of being summed again
+    /// (see [`SimOptions::reuse_chatter`](super::SimOptions::reuse_chatter)).
+    pub chatters_reused: u64,
 }
 
 fn state<S: serde::Serializer, const N: usize>(a: &[f64; N], s: S) -> Result<S::Ok, S::Error> {
@@ -93,6 +97,7 @@ struct Run<'a, 'm, M, O, const N: usize> {
     next_sample: f64,
     events: u64,
     series: chatter::SeriesMemory,
+    recurrence: Recurrence<N>,
     settled: bool,
 }
 
@@ -165,6 +170,7 @@ impl<'m, M> Simulator<'m, M> {
                 releases: 0,
                 maxima: 0,
                 max_chatter_error: 0.0,
+                chatters_reused: 0,
             },
             t: t0,
             y: y0,
@@ -173,6 +179,7 @@ impl<'m, M> Simulator<'m, M> {
             next_sample: t0,
             events: 0,
             series: chatter::SeriesMemory::default(),
+            recurrence: Recurrence::default(),
             settled: false,
         };
         if let Err(e) = run.go() {
@@ -429,6 +436,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             if let ChatterMode::Sum { tol } = opts.chatter {
                 let mut failure = None;
                 let mut memory = std::mem::take(&mut self.series);
+                let mut recurrence = std::mem::take(&mut self.recurrence);
                 let outcome = {
                     let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
                         if failure.is_none() {
@@ -445,9 +453,15 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                             self.sample_point(ti, after);
                         }
                     };
-                    chatter::sum(model, t, &after, tol, &mut memory, &mut on_impact)
+                    if opts.reuse_chatter {
+                        recurrence.sum(model, t, &after, tol, &mut memory, &mut on_impact)
+                    } else {
+                        chatter::sum(model, t, &after, tol, &mut memory, &mut on_impact)
+                    }
                 };
                 self.series = memory;
+                self.stats.chatters_reused = recurrence.reused;
+                self.recurrence = recurrence;
                 if let Some(e) = failure {
                     return Err(e);
                 }
