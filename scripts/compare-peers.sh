@@ -22,6 +22,9 @@ best_peer() { # q delta
   echo "$best"
 }
 ours=$(./target/release/poppet bench --json --repeat "$repeat")
+# Case (b) again with every chatter sequence summed afresh (no reuse of recurring ones).
+fresh=$(./target/release/poppet bench --json --repeat "$repeat" --case b --no-chatter-reuse |
+  sed 's/"case":"b"/"case":"b-fresh"/')
 pa=$(best_peer 2 10)
 pb=$(best_peer 0.1 20)
 pd=1e9
@@ -32,12 +35,13 @@ for _ in $(seq "$repeat"); do
 done
 python3 - "$pa" "$pb" "$pd" <<PY
 import json, sys
-peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2]), "d": float(sys.argv[3])}
-print(f"{'case':<5}{'poppet wall_s':>15}{'peer wall_s':>14}{'speed-up':>10}{'impacts':>10}{'summed':>9}{'sticks':>8}")
-for line in """$ours""".splitlines():
+peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2]), "b-fresh": float(sys.argv[2]), "d": float(sys.argv[3])}
+print(f"{'case':<8}{'poppet wall_s':>15}{'peer wall_s':>14}{'speed-up':>10}{'impacts':>10}{'summed':>9}{'sticks':>8}")
+for line in """$ours
+$fresh""".splitlines():
     c = json.loads(line)
     n = c["case"]
     if n not in peer:
         continue
-    print(f"{n:<5}{c['wall_s']:>15.4f}{peer[n]:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c.get('impacts', c.get('window_impacts', 0)):>10}{c.get('impacts_summed', ''):>9}{c.get('sticks', ''):>8}")
+    print(f"{n:<8}{c['wall_s']:>15.4f}{peer[n]:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c.get('impacts', c.get('window_impacts', 0)):>10}{c.get('impacts_summed', ''):>9}{c.get('sticks', ''):>8}")
 PY

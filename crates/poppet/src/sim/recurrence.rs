@@ -14,7 +14,9 @@
 //! - the linearisation's error, half the second differences times the distance squared.
 //!
 //! Sequences whose probes change shape (another number of impacts solved individually, or
-//! another outcome) are marked and always summed afresh.
+//! another outcome) are marked and always summed afresh. A new sequence is kept only when the
+//! reuses so far have paid for the probes of those kept before, so a motion that drifts
+//! (never quite recurring) costs at most one set of probes more than summing afresh.
 
 use super::chatter::{self, ImpactSink, Outcome, SeriesMemory};
 use crate::model::ImpactingSystem;
@@ -105,7 +107,12 @@ pub struct Recurrence<const N: usize> {
     recent: Vec<[f64; N]>,
     /// Sequences taken from a kept one instead of being summed.
     pub reused: u64,
+    /// Sequences kept (each cost [`PROBES`] extra sums per probed component).
+    pub kept: u64,
 }
+
+/// Extra sums per kept sequence and probed component (one on each side).
+pub const PROBES: u64 = 2;
 
 fn reach_of<const N: usize>(y: &[f64; N], pos: usize) -> [f64; N] {
     let mut r = [0.0; N];
@@ -162,7 +169,13 @@ impl<const N: usize> Recurrence<N> {
             return outcome;
         };
         let reach = reach_of(y, M::POS);
-        if self.recent.iter().any(|r| inside(y, r, &reach)) {
+        // Keeping costs the probes: a motion that drifts (each start near the last but never
+        // inside a kept box) must not pay that on every sequence, so a new sequence is kept
+        // only when the reuses so far have paid for the ones kept before.
+        let probed = reach.iter().filter(|&&r| r > 0.0).count() as u64;
+        let paid = self.kept * PROBES * probed <= self.reused + PROBES * probed;
+        if paid && self.recent.iter().any(|r| inside(y, r, &reach)) {
+            self.kept += 1;
             let model = Self::probe(m, t, y, &reach, tol, memory, base);
             self.recent.retain(|r| !inside(y, r, &reach));
             if self.entries.len() >= CAPACITY {
