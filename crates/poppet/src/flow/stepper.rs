@@ -93,8 +93,8 @@ pub struct Dop853<V: Vector> {
     pub accepted: u64,
     /// Rejected trial steps so far (error too large or a stage outside the domain).
     pub rejected: u64,
-    /// Error of the last accepted step (for the PI controller).
-    err_old: f64,
+    /// `SAFETY err_old^BETA` from the last accepted step (for the PI controller).
+    old_factor: f64,
 }
 
 const SAFETY: f64 = 0.9;
@@ -113,7 +113,7 @@ impl<V: Vector> Dop853<V> {
             nfev: 0,
             accepted: 0,
             rejected: 0,
-            err_old: 1e-4,
+            old_factor: SAFETY * 0.6918309709189365, // 1e-4^BETA
         }
     }
 
@@ -204,15 +204,17 @@ impl<V: Vector> Dop853<V> {
             match self.attempt(f, y, fy, h) {
                 Some((y1, f1, err)) if err <= 1.0 => {
                     self.accepted += 1;
-                    // PI control: err^(1/8 - 0.2 beta) / err_old^beta.
-                    let fac11 = err.powf(0.125 - 0.2 * BETA);
-                    let fac = fac11 / self.err_old.powf(BETA);
-                    self.err_old = err.max(1e-4);
-                    let mut fac = (fac / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                    // PI control: the step grows by SAFETY err_old^beta / err^(1/8 - 0.2 beta),
+                    // within [FAC_MIN, FAC_MAX]. The factor of the previous error was computed
+                    // at the previous step, so one power and no division lie between this
+                    // step's error and the next step's length.
+                    let mut growth =
+                        (self.old_factor * err.powf(-(0.125 - 0.2 * BETA))).clamp(FAC_MIN, FAC_MAX);
+                    self.old_factor = SAFETY * err.max(1e-4).powf(BETA);
                     if was_rejected {
-                        fac = fac.max(1.0);
+                        growth = growth.min(1.0);
                     }
-                    let h_next = (h / fac).min(self.opts.max_step);
+                    let h_next = (h * growth).min(self.opts.max_step);
                     return Ok(Step {
                         t0: t,
                         h,
