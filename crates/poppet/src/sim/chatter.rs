@@ -128,16 +128,16 @@ pub type ImpactSink<'a, const N: usize> = dyn FnMut(f64, &[f64; N], &[f64; N]) +
 #[derive(Debug, Clone)]
 pub struct SeriesMemory {
     /// Largest predicted flight time handled by each order.
-    ok: [f64; 4],
+    ok: [f64; SERIES_ORDERS.len()],
     /// Smallest predicted flight time that failed with each order.
-    failed: [f64; 4],
+    failed: [f64; SERIES_ORDERS.len()],
 }
 
 impl Default for SeriesMemory {
     fn default() -> Self {
         SeriesMemory {
-            ok: [0.0; 4],
-            failed: [f64::INFINITY; 4],
+            ok: [0.0; SERIES_ORDERS.len()],
+            failed: [f64::INFINITY; SERIES_ORDERS.len()],
         }
     }
 }
@@ -159,7 +159,10 @@ impl SeriesMemory {
 }
 
 /// Orders of the Taylor series tried for one flight, cheapest first.
-const SERIES_ORDERS: [usize; 4] = [6, 10, 16, 26];
+/// The cost grows as the order squared, so the ladder is fine enough that a flight seldom
+/// takes a much higher order than it needs (from [6, 10, 16, 26]: case b summed afresh ~7%
+/// faster).
+const SERIES_ORDERS: [usize; 7] = [6, 8, 10, 13, 16, 20, 26];
 // (flight_of_order is instantiated with K = order + 1 coefficients for each of these.)
 
 /// One flight from the seat solved from the model's Taylor series: the flight time, the state
@@ -183,8 +186,11 @@ fn series_flight<M: ImpactingSystem<N>, const N: usize>(
     for index in first..SERIES_ORDERS.len() {
         let attempt = match index {
             0 => flight_of_order::<M, N, 7>(m, y, tail_factor, tol),
-            1 => flight_of_order::<M, N, 11>(m, y, tail_factor, tol),
-            2 => flight_of_order::<M, N, 17>(m, y, tail_factor, tol),
+            1 => flight_of_order::<M, N, 9>(m, y, tail_factor, tol),
+            2 => flight_of_order::<M, N, 11>(m, y, tail_factor, tol),
+            3 => flight_of_order::<M, N, 14>(m, y, tail_factor, tol),
+            4 => flight_of_order::<M, N, 17>(m, y, tail_factor, tol),
+            5 => flight_of_order::<M, N, 21>(m, y, tail_factor, tol),
             _ => flight_of_order::<M, N, 27>(m, y, tail_factor, tol),
         };
         match attempt {
