@@ -554,3 +554,31 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
         }
     }
 }
+
+/// A motion whose chatter starts drift (each near the last) must not pay for probes on every
+/// sequence: a sequence is kept only once reuses have paid for those kept before.
+#[test]
+fn a_drifting_start_pays_for_its_probes() {
+    use poppet::sim::chatter::SeriesMemory;
+    use poppet::sim::recurrence::{Recurrence, PROBES, REACH};
+    let v = valve(0.1, 20.0);
+    for step in [0.5, 0.9, 1.5] {
+        let mut rec = Recurrence::default();
+        let mut memory = SeriesMemory::default();
+        let mut ignore = |_: f64, _: &[f64; 3], _: &[f64; 3]| {};
+        let mut y = [0.0, 0.05, 18.0];
+        for _ in 0..60 {
+            rec.sum(&v, 0.0, &y, 1e-11, &mut memory, &mut ignore);
+            y[2] += step * REACH * (y[2] + REACH);
+        }
+        // Two probed components (velocity and pressure), PROBES sums each.
+        let cost = 2 * PROBES;
+        assert!(
+            rec.kept <= 1 || cost * (rec.kept - 1) <= rec.reused,
+            "step {step}: kept {} for {} reuses",
+            rec.kept,
+            rec.reused
+        );
+        eprintln!("step {step}: kept {} reused {}", rec.kept, rec.reused);
+    }
+}

@@ -173,7 +173,7 @@ impl<const N: usize> Recurrence<N> {
         // inside a kept box) must not pay that on every sequence, so a new sequence is kept
         // only when the reuses so far have paid for the ones kept before.
         let probed = reach.iter().filter(|&&r| r > 0.0).count() as u64;
-        let paid = self.kept * PROBES * probed <= self.reused + PROBES * probed;
+        let paid = self.kept == 0 || self.kept * PROBES * probed <= self.reused;
         if paid && self.recent.iter().any(|r| inside(y, r, &reach)) {
             self.kept += 1;
             let model = Self::probe(m, t, y, &reach, tol, memory, base);
