@@ -32,3 +32,21 @@ impl<M: crate::model::VectorField<N>, const N: usize> Field<[f64; N]> for FreeFl
         }
     }
 }
+
+/// A model's free flight with its variational equations as a [`Field`]: the state and its
+/// state-transition matrix, refused outside the model's domain.
+#[derive(Debug, Clone, Copy)]
+pub struct TangentFlight<'a, M>(pub &'a M);
+
+impl<M: crate::model::ImpactingSystem<N>, const N: usize> Field<super::Tangent<N>>
+    for TangentFlight<'_, M>
+{
+    #[inline(always)]
+    fn eval(&self, s: &super::Tangent<N>) -> Option<super::Tangent<N>> {
+        if self.0.in_domain(&s.y) {
+            Some(super::variational_rhs(self.0, s))
+        } else {
+            None
+        }
+    }
+}

@@ -18,7 +18,7 @@ pub mod variational;
 pub mod vector;
 
 pub use dense::Dense;
-pub use field::{Field, FreeFlight};
+pub use field::{Field, FreeFlight, TangentFlight};
 pub use stepper::{integrate, Dop853, Step, StepperOptions};
 pub use variational::{variational_rhs, Tangent};
 pub use vector::Vector;

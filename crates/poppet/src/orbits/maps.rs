@@ -8,7 +8,7 @@
 //! grazing arrival (`f'[POS] = y[VEL] → 0`) is reported as an error, never divided by.
 //! Section coordinates are the state components other than the one the section fixes.
 
-use crate::flow::{integrate, variational_rhs, StepperOptions, Tangent};
+use crate::flow::{integrate, StepperOptions, Tangent, TangentFlight};
 use crate::model::ImpactingSystem;
 use crate::sim::{Event, Recorder, Sampling, SimOptions, Simulator};
 use crate::Error;
@@ -61,13 +61,7 @@ pub fn flow_jacobian<M: ImpactingSystem<N>, const N: usize>(
     t: f64,
     tol: f64,
 ) -> Result<([f64; N], DMatrix<f64>), Error> {
-    let f = |s: &Tangent<N>| {
-        if model.in_domain(&s.y) {
-            Some(variational_rhs(model, s))
-        } else {
-            None
-        }
-    };
+    let f = TangentFlight(model);
     let opts = StepperOptions {
         rtol: tol,
         atol: tol,

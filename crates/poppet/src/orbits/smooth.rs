@@ -3,7 +3,7 @@
 //! virtual orbit of the unconstrained flow, which is what lets the grazing monitor (the minimum
 //! position over the cycle) change sign and be located.
 
-use crate::flow::{variational_rhs, Dop853, StepperOptions, Tangent};
+use crate::flow::{Dop853, Field, StepperOptions, Tangent, TangentFlight};
 use crate::model::ImpactingSystem;
 use crate::sim::contact::bracketed_root;
 use crate::Error;
@@ -34,13 +34,7 @@ pub fn smooth_return<M: ImpactingSystem<N>, const N: usize>(
     tol: f64,
 ) -> Result<SmoothReturn<N>, Error> {
     let (pos, vel) = (M::POS, M::VEL);
-    let f = |s: &Tangent<N>| {
-        if model.in_domain(&s.y) {
-            Some(variational_rhs(model, s))
-        } else {
-            None
-        }
-    };
+    let f = TangentFlight(model);
     let opts = StepperOptions {
         rtol: tol,
         atol: tol,
@@ -48,7 +42,9 @@ pub fn smooth_return<M: ImpactingSystem<N>, const N: usize>(
     };
     let mut st: Dop853<Tangent<N>> = Dop853::new(opts);
     let (mut t, mut s) = (0.0, Tangent::identity(*y));
-    let mut fs = f(&s).ok_or_else(|| Error::InvalidState("outside the model's domain".into()))?;
+    let mut fs = f
+        .eval(&s)
+        .ok_or_else(|| Error::InvalidState("outside the model's domain".into()))?;
     let mut h = st.initial_step(&f, &s, &fs);
     let mut min_position = f64::INFINITY;
     let mut min_state = *y;
