@@ -60,8 +60,14 @@ pub struct SimOptions {
     /// Take a chatter sequence that starts close to one already summed in this run from that
     /// one's result and derivatives (see [`recurrence`](super::recurrence)), with the
     /// linearisation's error in the estimate. On a periodic motion with chatter this saves
-    /// most of the summing; `false` sums every sequence afresh.
+    /// most of the summing; `false` sums every sequence afresh. Absent from older option
+    /// files, it reads as `true`.
+    #[serde(default = "reuse_by_default")]
     pub reuse_chatter: bool,
+}
+
+fn reuse_by_default() -> bool {
+    true
 }
 
 impl Default for SimOptions {
