@@ -98,9 +98,7 @@ fn w2_case(a: &BenchArgs) -> CliResult<()> {
         window: 200.0,
         ..WindowSettings::default()
     };
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-8;
-    o.stepper.atol = 1e-8;
+    let o = SimOptions::at_tolerance(1e-8);
     let mut best = f64::INFINITY;
     let mut impacts = 0;
     for _ in 0..a.repeat.max(1) {
@@ -189,9 +187,7 @@ fn branch_case(a: &BenchArgs) -> CliResult<()> {
         delta: 10.0,
         ..ValveParams::default()
     })?;
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-10;
-    o.stepper.atol = 1e-10;
+    let o = SimOptions::at_tolerance(1e-10);
     let settings = Settings {
         step: 0.02,
         max_step: 0.2,
@@ -246,9 +242,7 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
             delta: c.delta,
             ..ValveParams::default()
         })?;
-        let mut opts = SimOptions::default();
-        opts.stepper.rtol = 1e-10;
-        opts.stepper.atol = 1e-10;
+        let mut opts = SimOptions::at_tolerance(1e-10);
         opts.maxima = false;
         opts.reuse_chatter = !a.no_chatter_reuse;
         let sim = Simulator::new(&valve, opts)?;

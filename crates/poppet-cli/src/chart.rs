@@ -5,7 +5,7 @@
 use crate::error::{CliError, CliResult};
 use crate::figures;
 use crate::map::{self, MapArgs};
-use crate::output::{prepare_dir, write_json, Table};
+use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;
@@ -128,8 +128,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
             "special": sp.iter().map(|(k, q, d)| json!({"kind": k, "q": q, "delta": d})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if a.json {
         println!("{summary}");
     } else {
@@ -155,9 +154,7 @@ pub fn chart_curves(
     (d0, d1): (f64, f64),
 ) -> CliResult<(Vec<ChartCurve>, Vec<String>)> {
     let mut warnings = Vec::new();
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-10;
-    o.stepper.atol = 1e-10;
+    let o = SimOptions::at_tolerance(1e-10);
     let mut curves: Vec<ChartCurve> = Vec::new();
     // Hopf curve, split into super- and subcritical parts.
     let dm = 0.5 * (d0 + d1);

@@ -4,7 +4,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_json, Table};
+use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
@@ -76,9 +76,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
     if !(a.tol > 0.0 && a.tol < 1.0) {
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
-    let mut o = SimOptions::default();
-    o.stepper.rtol = a.tol;
-    o.stepper.atol = a.tol;
+    let o = SimOptions::at_tolerance(a.tol);
     let mut hopf_at = None;
     let (start, kind, y0) = match a.from {
         From::Hopf => {
@@ -236,8 +234,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
         "impacting_special": impacting_special,
         "wall_s": wall,
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
         let lo = branch.iter().map(|p| p.param).fold(f64::INFINITY, f64::min);
         let hi = branch
@@ -317,8 +314,7 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
         "points": branch.len(), "special": special, "wall_s": wall,
         "note": "orbits with sticking all leave from the release point: the section map is constant, multipliers 0",
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if a.json {
         println!("{summary}");
     } else {

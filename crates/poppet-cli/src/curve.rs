@@ -4,7 +4,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_json, Table};
+use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
@@ -115,9 +115,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
     if !(a.tol > 0.0 && a.tol < 1.0) {
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
-    let mut o = SimOptions::default();
-    o.stepper.rtol = a.tol;
-    o.stepper.atol = a.tol;
+    let o = SimOptions::at_tolerance(a.tol);
     let clock = std::time::Instant::now();
     if a.kind == CurveKind::StickingOnset {
         let values: Vec<f64> = (0..40)
@@ -282,8 +280,7 @@ fn finish(
         "points": c.iter().map(|p| json!({"q": p.p1, "delta": p.p2})).collect::<Vec<_>>(),
         "special": special,
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
         let hopf = hopf_curve(
             &valve.with_param("q", 1e-3)?,

@@ -2,7 +2,7 @@
 //! parameter (CSV) with located special points.
 
 use crate::error::{CliError, CliResult};
-use crate::output::{prepare_dir, write_json, Table};
+use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;
@@ -127,8 +127,7 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
         "param": param, "from": from, "to": to, "points": branch.points.len(),
         "special": special, "stop": branch.stop, "settings": settings,
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if a.json {
         println!("{summary}");
     } else {

@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_json, Table};
+use crate::output::{prepare_dir, Table};
 use crate::progress;
 use crate::valve_args::ValveArgs;
 use clap::Args;
@@ -142,8 +142,7 @@ pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
         "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
         "section": a.section, "k": a.k, "points_per_k": per_k(&pts), "wall_s": wall,
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
         figures::geometry(
             &a.out,
@@ -255,8 +254,7 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
         "y2": ax, "y3": ay, "tol": a.tol, "counts": counts,
         "points_per_k": per_k(&pts), "basins_wall_s": basin_wall, "preimages_wall_s": pre_wall,
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
         figures::geometry(
             &a.out,

@@ -243,9 +243,7 @@ fn compute(study: &Study, index: usize) -> Row {
             return Row { index, fields };
         }
     };
-    let mut o = SimOptions::default();
-    o.stepper.rtol = study.tol;
-    o.stepper.atol = study.tol;
+    let mut o = SimOptions::at_tolerance(study.tol);
     o.max_steps = 20_000_000;
     let pr = poppet::sweep::probe(&valve, &o, &study.window, study.probe);
     let push = |f: &mut Vec<String>, a: &Attractor| {

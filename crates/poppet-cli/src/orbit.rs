@@ -36,9 +36,7 @@ pub fn run(a: &OrbitArgs) -> CliResult<()> {
         Some(s) => crate::simulate::parse_state(s)?,
         None => [0.1, 0.0, valve.p.delta],
     };
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-11;
-    o.stepper.atol = 1e-11;
+    let o = SimOptions::at_tolerance(1e-11);
     let w = WindowSettings {
         transient: a.transient,
         window: a.window,

@@ -94,8 +94,19 @@ impl Units<'_> {
     }
 }
 
+/// Attaches the physical block of the summary's labelled points (see [`attach_points`]) and
+/// writes the summary to `dir/summary.json`.
+pub fn write_summary(
+    dir: &std::path::Path,
+    summary: &mut Value,
+    args: &ValveArgs,
+) -> CliResult<()> {
+    attach_points(summary, args)?;
+    crate::output::write_json(&dir.join("summary.json"), summary)
+}
+
 /// [`attach`] with the physical values of the summary's labelled points.
-pub fn attach_points(summary: &mut Value, args: &ValveArgs) -> CliResult<()> {
+fn attach_points(summary: &mut Value, args: &ValveArgs) -> CliResult<()> {
     let points = summary_points(summary);
     attach(summary, args, |u| u.points(&points))
 }

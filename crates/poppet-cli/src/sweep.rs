@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{prepare_dir, write_json, Table};
+use crate::output::{prepare_dir, Table};
 use crate::progress;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
@@ -94,9 +94,7 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
         Some(s) => crate::simulate::parse_state(s)?,
         None => [0.1, 0.0, valve.p.delta],
     };
-    let mut o = SimOptions::default();
-    o.stepper.rtol = a.tol;
-    o.stepper.atol = a.tol;
+    let o = SimOptions::at_tolerance(a.tol);
     prepare_dir(&a.out)?;
     let mut samples = Table::create(
         &a.out.join("samples.csv"),
@@ -210,8 +208,7 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
         "directions": runs.iter().map(|d| d.name()).collect::<Vec<_>>(),
         "window": window, "tol": a.tol, "y0": y0, "wall_s": wall, "classes": counts,
     });
-    crate::physical::attach_points(&mut summary, &a.valve)?;
-    write_json(&a.out.join("summary.json"), &summary)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
         figures::sweep(&a.out, &a.param, &plot)?;
     }

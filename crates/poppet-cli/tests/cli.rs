@@ -11,6 +11,22 @@ fn poppet(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// Runs the binary and requires success (showing its stderr otherwise).
+fn succeeds(args: &[&str]) -> Output {
+    let out = poppet(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Runs the binary, requires success and parses its standard output as JSON.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&succeeds(args).stdout).expect("JSON on stdout")
+}
+
 fn fails_cleanly(args: &[&str], needle: &str) {
     let out = poppet(args);
     assert_eq!(out.status.code(), Some(2), "{args:?} should exit with 2");
@@ -27,7 +43,7 @@ fn fails_cleanly(args: &[&str], needle: &str) {
 fn simulate_writes_data_summary_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("run");
-    let out = poppet(&[
+    let out = succeeds(&[
         "simulate",
         "--q",
         "0.1",
@@ -39,11 +55,6 @@ fn simulate_writes_data_summary_and_figures() {
         out_dir.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let line = String::from_utf8(out.stdout).unwrap();
     let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
     for key in [
@@ -200,7 +211,7 @@ fn no_hopf_point_is_an_answer_not_an_error() {
 fn hopf_curve_writes_csv_figure_and_json_with_the_bautin_point() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("hc");
-    let out = poppet(&[
+    let v = json_of(&[
         "hopf-curve",
         "--delta-min",
         "0.01",
@@ -210,12 +221,6 @@ fn hopf_curve_writes_csv_figure_and_json_with_the_bautin_point() {
         o.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let b = v["bautin"].as_array().unwrap();
     assert_eq!(b.len(), 1);
     assert!(b[0]["q"].as_f64().unwrap() > 0.0 && b[0]["delta"].as_f64().unwrap() > 0.0);
@@ -243,7 +248,7 @@ fn equilibrium_point_and_branch() {
     assert_eq!(v["stable"], false);
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("eq");
-    let out = poppet(&[
+    let v = json_of(&[
         "equilibrium",
         "--param",
         "q",
@@ -253,12 +258,6 @@ fn equilibrium_point_and_branch() {
         o.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let kinds: Vec<&str> = v["special"]
         .as_array()
         .unwrap()
@@ -466,7 +465,7 @@ fn bad_map_and_sweep_input() {
 fn sweep_writes_classes_samples_and_figure() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("s");
-    let out = poppet(&[
+    succeeds(&[
         "sweep",
         "--delta",
         "10",
@@ -480,11 +479,6 @@ fn sweep_writes_classes_samples_and_figure() {
         "--out",
         o.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let classes = std::fs::read_to_string(o.join("classes.csv")).unwrap();
     let mut lines = classes.lines();
     assert_eq!(
@@ -501,7 +495,7 @@ fn sweep_writes_classes_samples_and_figure() {
 fn preimages_and_basins_write_their_files() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("p");
-    let out = poppet(&[
+    let v = json_of(&[
         "preimages",
         "--q",
         "0.1",
@@ -515,18 +509,12 @@ fn preimages_and_basins_write_their_files() {
         p.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["points_per_k"]["3"].as_u64().unwrap() > 0);
     let csv = std::fs::read_to_string(p.join("preimages.csv")).unwrap();
     assert!(csv.starts_with("k,branch,y1,y2,y3\n"));
     assert!(p.join("preimages.png").exists() && p.join("preimages.svg").exists());
     let b = dir.path().join("b");
-    let out = poppet(&[
+    let v = json_of(&[
         "basins",
         "--q",
         "0.1",
@@ -543,12 +531,6 @@ fn preimages_and_basins_write_their_files() {
         b.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let counts = v["counts"].as_object().unwrap();
     assert!(
         counts.contains_key("complete") && counts.contains_key("incomplete"),
@@ -593,13 +575,7 @@ fn preimages_and_basins_write_their_files() {
 
 #[test]
 fn orbit_json_has_period_multipliers_and_stability() {
-    let out = poppet(&["orbit", "--q", "2", "--delta", "10", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&["orbit", "--q", "2", "--delta", "10", "--json"]);
     for key in [
         "period",
         "impacts_per_period",
@@ -626,7 +602,7 @@ fn orbit_json_has_period_multipliers_and_stability() {
 fn continue_from_hopf_and_from_orbit() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("h");
-    let out = poppet(&[
+    let v = json_of(&[
         "continue",
         "--from",
         "hopf",
@@ -638,12 +614,6 @@ fn continue_from_hopf_and_from_orbit() {
         o.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let kinds: Vec<&str> = v["special"]
         .as_array()
         .unwrap()
@@ -660,7 +630,7 @@ fn continue_from_hopf_and_from_orbit() {
         assert!(o.join(f).exists(), "{f}");
     }
     let o = dir.path().join("o");
-    let out = poppet(&[
+    let v = json_of(&[
         "continue",
         "--from",
         "orbit",
@@ -674,12 +644,6 @@ fn continue_from_hopf_and_from_orbit() {
         o.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["special"]
         .as_array()
         .unwrap()
@@ -699,7 +663,7 @@ fn continue_from_hopf_and_from_orbit() {
     );
     // An orbit with sticking is followed to where sticking ends.
     let o3 = dir.path().join("st");
-    let out = poppet(&[
+    let v = json_of(&[
         "continue",
         "--q",
         "0.1",
@@ -711,12 +675,6 @@ fn continue_from_hopf_and_from_orbit() {
         o3.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["special"]
         .as_array()
         .unwrap()
@@ -728,7 +686,7 @@ fn continue_from_hopf_and_from_orbit() {
 fn curve_commands_write_their_files() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("g");
-    let out = poppet(&[
+    let v = json_of(&[
         "curve",
         "grazing",
         "--delta",
@@ -741,19 +699,13 @@ fn curve_commands_write_their_files() {
         o.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["kind"], "grazing");
     assert!(v["points"].as_array().unwrap().len() > 3);
     for f in ["curve.csv", "summary.json", "curve.png", "curve.svg"] {
         assert!(o.join(f).exists(), "{f}");
     }
     let o = dir.path().join("pd");
-    let out = poppet(&[
+    succeeds(&[
         "curve",
         "period-doubling",
         "--q",
@@ -769,11 +721,6 @@ fn curve_commands_write_their_files() {
         "--json",
         "--no-figures",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     fails_cleanly(
         &[
             "curve",
@@ -812,7 +759,7 @@ fn curve_commands_write_their_files() {
 fn chart_draws_curves_over_the_map() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("c");
-    let out = poppet(&[
+    let v = json_of(&[
         "chart",
         "--n",
         "12",
@@ -821,12 +768,6 @@ fn chart_draws_curves_over_the_map() {
         o.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let kinds: Vec<&str> = v["curves"]
         .as_array()
         .unwrap()
@@ -894,7 +835,7 @@ fn continue_through_grazing_reaches_the_branch_found_from_simulation() {
     let dir = tempfile::tempdir().unwrap();
     let a = dir.path().join("a");
     let b = dir.path().join("b");
-    let out = poppet(&[
+    succeeds(&[
         "continue",
         "--from",
         "hopf",
@@ -905,12 +846,7 @@ fn continue_through_grazing_reaches_the_branch_found_from_simulation() {
         "--out",
         a.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = poppet(&[
+    succeeds(&[
         "continue",
         "--from",
         "orbit",
@@ -922,11 +858,6 @@ fn continue_through_grazing_reaches_the_branch_found_from_simulation() {
         "--out",
         b.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let read = |p: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap()
     };
@@ -963,7 +894,7 @@ fn continue_through_grazing_reaches_the_branch_found_from_simulation() {
 fn fold_and_sticking_onset_curves_and_curve_starts() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("fold");
-    let out = poppet(&[
+    let v = json_of(&[
         "curve",
         "fold",
         "--from",
@@ -979,12 +910,6 @@ fn fold_and_sticking_onset_curves_and_curve_starts() {
         "--out",
         f.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["kind"], "fold");
     assert!(v["special"]
         .as_array()
@@ -992,7 +917,7 @@ fn fold_and_sticking_onset_curves_and_curve_starts() {
         .iter()
         .any(|p| p["kind"] == "bautin"));
     let s = dir.path().join("stick");
-    let out = poppet(&[
+    let v = json_of(&[
         "curve",
         "sticking-onset",
         "--delta",
@@ -1006,12 +931,6 @@ fn fold_and_sticking_onset_curves_and_curve_starts() {
         "--out",
         s.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let pts = v["points"].as_array().unwrap();
     assert_eq!(pts.len(), 40);
     // The ends: the one-parameter sticking ends at δ = 20 and 30.

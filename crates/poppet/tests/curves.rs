@@ -21,10 +21,7 @@ fn valve(q: f64, delta: f64) -> Valve {
 }
 
 fn opts() -> SimOptions {
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-11;
-    o.stepper.atol = 1e-11;
-    o
+    SimOptions::at_tolerance(1e-11)
 }
 
 /// The grazing point of the Hopf cycle at fixed δ, by one-parameter continuation.
@@ -243,12 +240,7 @@ fn the_curves_bound_the_regimes_simulation_finds() {
 #[test]
 fn the_fold_curve_of_cycles_emanates_from_the_bautin_point() {
     use poppet::equilibria::hopf_curve::hopf_curve;
-    let o = {
-        let mut o = SimOptions::default();
-        o.stepper.rtol = 1e-10;
-        o.stepper.atol = 1e-10;
-        o
-    };
+    let o = SimOptions::at_tolerance(1e-10);
     let fold_at = |delta: f64| -> OrbitPoint {
         poppet::orbits::curves::fold_of_hopf_cycles(&valve(1e-3, delta), "q", 1e3, &o).unwrap()
     };

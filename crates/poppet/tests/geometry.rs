@@ -69,9 +69,7 @@ fn preimages_reach_the_grazing_set_after_exactly_k_impacts() {
             // Forward: the impact at t = 0 is the first of k; after the k-th impact the next
             // flight touches the seat tangentially at y3 = g.
             let mut rec = Recorder::default();
-            let mut o = SimOptions::default();
-            o.stepper.rtol = 1e-12;
-            o.stepper.atol = 1e-12;
+            let mut o = SimOptions::at_tolerance(1e-12);
             o.max_events = 100;
             o.maxima = false;
             let sim = Simulator::new(&v, o).unwrap();
@@ -262,9 +260,7 @@ fn preimages_on_the_plane_y2_zero_reach_the_grazing_set_after_k_impacts() {
         for p in ks.iter().step_by((ks.len() / 5).max(1)) {
             assert!(p.y[0] > 0.0 && p.y[1] == 0.0);
             let mut rec = Recorder::default();
-            let mut o = SimOptions::default();
-            o.stepper.rtol = 1e-12;
-            o.stepper.atol = 1e-12;
+            let mut o = SimOptions::at_tolerance(1e-12);
             o.max_events = 100;
             o.maxima = false;
             Simulator::new(&v, o)

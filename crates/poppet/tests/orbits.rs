@@ -20,18 +20,12 @@ fn valve(q: f64, delta: f64) -> Valve {
 }
 
 fn opts() -> SimOptions {
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-12;
-    o.stepper.atol = 1e-12;
-    o
+    SimOptions::at_tolerance(1e-12)
 }
 
 /// The tolerance and steps that `poppet continue` uses for branches.
 fn branch_opts() -> SimOptions {
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-10;
-    o.stepper.atol = 1e-10;
-    o
+    SimOptions::at_tolerance(1e-10)
 }
 
 fn branch_settings() -> poppet::cont::Settings {

@@ -18,10 +18,7 @@ fn valve(q: f64, delta: f64) -> Valve {
 }
 
 fn tol(rtol: f64) -> SimOptions {
-    let mut o = SimOptions::default();
-    o.stepper.rtol = rtol;
-    o.stepper.atol = rtol;
-    o
+    SimOptions::at_tolerance(rtol)
 }
 
 fn run(v: &Valve, opts: SimOptions, y0: [f64; 3], t_end: f64) -> Recorder<3> {
@@ -430,10 +427,11 @@ proptest! {
 }
 
 /// Periodic chatter with sticking (q = 0.1, δ = 20): once the motion has settled, every
-/// cycle's sequence starts within 1e-6 of the last one and is taken from it. The impacts and
-/// sticking times must agree with summing every sequence afresh to within the two runs'
-/// error estimates, accumulated over the cycles (the absolute times carry each cycle's
-/// error on to the next).
+/// cycle's sequence starts within 1e-7 of the last one and is taken from it. Every release
+/// restarts from the same state, so within a cycle the times since the last release must
+/// agree with summing every sequence afresh to within the two runs' largest chatter error
+/// estimates. (The starts differ only by rounding here: this checks that reused sequences
+/// are replayed and placed in time correctly; the derivatives are checked by the next test.)
 #[test]
 fn recurring_chatter_taken_from_the_last_sequence_agrees_with_summing_afresh() {
     let v = valve(0.1, 20.0);
@@ -458,27 +456,29 @@ fn recurring_chatter_taken_from_the_last_sequence_agrees_with_summing_afresh() {
         reused_stats.sticks
     );
     assert_eq!(fresh.events.len(), reused.events.len());
-    let (mut budget, mut worst, mut checked) = (0.0, 0.0f64, 0);
+    let bound = fresh_stats.max_chatter_error + reused_stats.max_chatter_error;
+    let (mut release_a, mut release_b) = (0.0, 0.0);
+    let (mut worst, mut checked) = (0.0f64, 0);
     for (a, b) in fresh.events.iter().zip(&reused.events) {
-        match (a, b) {
-            (Event::Chatter { error: ea, .. }, Event::Chatter { error: eb, .. }) => {
-                budget += ea + eb;
-            }
-            (Event::Stick { t: ta, .. }, Event::Stick { t: tb, .. })
+        let (ta, tb) = match (a, b) {
+            (Event::Chatter { t_end: ta, .. }, Event::Chatter { t_end: tb, .. })
+            | (Event::Stick { t: ta, .. }, Event::Stick { t: tb, .. })
             | (Event::Impact { t: ta, .. }, Event::Impact { t: tb, .. })
             | (Event::Release { t: ta, .. }, Event::Release { t: tb, .. })
-            | (Event::Maximum { t: ta, .. }, Event::Maximum { t: tb, .. }) => {
-                // Rounding of the absolute times: a few ulps per cycle.
-                let rounding = 1e-14 * ta.abs() * (1.0 + checked as f64 / 100.0);
-                let d = (ta - tb).abs();
-                assert!(
-                    d <= budget + rounding,
-                    "event at t = {ta}: differs by {d:e}, estimates allow {budget:e}"
-                );
-                worst = worst.max(d / (budget + rounding));
-                checked += 1;
-            }
+            | (Event::Maximum { t: ta, .. }, Event::Maximum { t: tb, .. }) => (*ta, *tb),
             (a, b) => panic!("events differ in kind: {a:?} vs {b:?}"),
+        };
+        // Rounding of the absolute times the relative ones are added to.
+        let allowance = bound + 8.0 * f64::EPSILON * ta.abs();
+        let d = ((ta - release_a) - (tb - release_b)).abs();
+        assert!(
+            d <= allowance,
+            "event at t = {ta}: {d:e} apart since the release, estimates allow {bound:e}"
+        );
+        worst = worst.max(d / allowance);
+        checked += 1;
+        if matches!(a, Event::Release { .. }) {
+            (release_a, release_b) = (ta, tb);
         }
     }
     assert!(checked > 5_000, "{checked}");

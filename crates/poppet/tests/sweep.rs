@@ -17,10 +17,7 @@ fn valve(q: f64, delta: f64) -> Valve {
 }
 
 fn opts() -> SimOptions {
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-10;
-    o.stepper.atol = 1e-10;
-    o
+    SimOptions::at_tolerance(1e-10)
 }
 
 /// Events of a plain run from `y0` over [0, t_end] (the independent record).

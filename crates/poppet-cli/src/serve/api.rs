@@ -446,9 +446,7 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let qa = Axis::new("q", q0, q1, req.n)?;
     let da = Axis::new("delta", d0, d1, req.n)?;
     let window = WindowSettings::default();
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-8;
-    o.stepper.atol = 1e-8;
+    let o = SimOptions::at_tolerance(1e-8);
     let cells: Vec<Option<(String, bool)>> = (0..req.n * req.n)
         .into_par_iter()
         .map(|i| {
@@ -571,9 +569,7 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
     let delta = valve.p.delta;
     // The tolerance of `poppet continue`: at 1e-9 the impacting branch was seen to wander
     // past its grazing end instead of stopping there.
-    let mut o = SimOptions::default();
-    o.stepper.rtol = 1e-10;
-    o.stepper.atol = 1e-10;
+    let o = SimOptions::at_tolerance(1e-10);
     let window = WindowSettings {
         transient: 60.0,
         window: 40.0,

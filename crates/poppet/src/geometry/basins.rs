@@ -99,9 +99,7 @@ pub fn fate(valve: &Valve, y2: f64, y3: f64, tol: f64) -> Result<Fate, Error> {
     if y3 >= p.delta {
         return Ok(Fate::NoChatter);
     }
-    let mut o = SimOptions::default();
-    o.stepper.rtol = tol;
-    o.stepper.atol = tol;
+    let mut o = SimOptions::at_tolerance(tol);
     o.max_events = 1_000_000;
     o.maxima = false;
     // Steps of at most 0.01 so the pressure maximum is seen to that resolution.

@@ -130,9 +130,7 @@ pub fn preimages(valve: &Valve, s: &PreimageSettings) -> Result<Vec<PreimagePoin
         ));
     }
     let rev = ReversedValve::new(*valve)?;
-    let mut o = SimOptions::default();
-    o.stepper.rtol = s.tol;
-    o.stepper.atol = s.tol;
+    let mut o = SimOptions::at_tolerance(s.tol);
     o.maxima = s.section == Section::VelocityZero;
     o.max_events = (8 * s.k_max + 16) as u64;
     o.chatter = crate::sim::ChatterMode::Resolve;

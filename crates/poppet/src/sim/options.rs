@@ -88,6 +88,14 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
+    /// The default options with the stepper's relative and absolute tolerances both `tol`.
+    pub fn at_tolerance(tol: f64) -> Self {
+        let mut o = SimOptions::default();
+        o.stepper.rtol = tol;
+        o.stepper.atol = tol;
+        o
+    }
+
     /// Checks every setting.
     pub fn validate(&self) -> Result<(), Error> {
         self.stepper.validate()?;

@@ -25,60 +25,82 @@ use crate::model::ImpactingSystem;
 pub const REACH: f64 = 1e-7;
 /// Sequences kept, and recent starts remembered, at most.
 const CAPACITY: usize = 16;
-
-/// The shape of a summed sequence: which outcome, how many impacts solved one by one.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Shape {
-    Complete(usize),
-    Incomplete(usize),
-}
+/// Extra sums per kept sequence and probed component (one on each side).
+pub const PROBES: u64 = 2;
 
 /// A summed sequence laid out flat, times relative to its start: `[t_start, t_end, y_end…]`
-/// then `[t, before…, after…]` for each impact solved individually.
+/// then `[t, before…, after…]` for each impact solved individually. Two sequences have the
+/// same shape when both are complete (or both not) and their layouts have the same length.
 struct Flat {
-    shape: Shape,
+    complete: bool,
     /// Impacts summed by the cubic map (reported, not differenced).
     summed: u64,
     values: Vec<f64>,
     error: f64,
 }
 
-fn flatten<const N: usize>(
-    t0: f64,
-    impacts: &[(f64, [f64; N], [f64; N])],
-    outcome: &Outcome<N>,
-) -> Option<Flat> {
-    let (shape, t_start, t_end, y, summed, error) = match *outcome {
-        Outcome::NotApplicable => return None,
+impl Flat {
+    fn same_shape(&self, other: &Flat) -> bool {
+        self.complete == other.complete && self.values.len() == other.values.len()
+    }
+}
+
+/// Length of the head of a flat layout, and of each impact's record in it.
+const fn layout<const N: usize>() -> (usize, usize) {
+    (2 + N, 1 + 2 * N)
+}
+
+/// [`chatter::sum`] at `y`, laid out flat (`None` when the map does not apply). Every impact
+/// solved individually also goes to `forward`, if given.
+fn sum_flat<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    t: f64,
+    y: &[f64; N],
+    tol: f64,
+    memory: &mut SeriesMemory,
+    mut forward: Option<&mut ImpactSink<'_, N>>,
+) -> (Outcome<N>, Option<Flat>) {
+    let (head, record) = layout::<N>();
+    let mut values = vec![0.0; head];
+    let outcome = {
+        let mut keep = |ti: f64, before: &[f64; N], after: &[f64; N]| {
+            values.push(ti - t);
+            values.extend(before);
+            values.extend(after);
+            if let Some(f) = forward.as_mut() {
+                f(ti, before, after);
+            }
+        };
+        chatter::sum(m, t, y, tol, memory, &mut keep)
+    };
+    debug_assert_eq!((values.len() - head) % record, 0);
+    let (complete, t_start, t_end, y_end, summed, error) = match outcome {
+        Outcome::NotApplicable => return (outcome, None),
         Outcome::Complete {
             t_start,
             t,
             y,
-            impacts: n,
+            impacts,
             error,
-        } => (Shape::Complete(impacts.len()), t_start, t, y, n, error),
+        } => (true, t_start, t, y, impacts, error),
         Outcome::Incomplete {
             t_start,
             t,
             y,
-            impacts: n,
+            impacts,
             error,
-        } => (Shape::Incomplete(impacts.len()), t_start, t, y, n, error),
+        } => (false, t_start, t, y, impacts, error),
     };
-    let mut values = Vec::with_capacity(2 + N + impacts.len() * (1 + 2 * N));
-    values.extend([t_start - t0, t_end - t0]);
-    values.extend(y);
-    for (t, before, after) in impacts {
-        values.push(t - t0);
-        values.extend(before);
-        values.extend(after);
-    }
-    Some(Flat {
-        shape,
+    values[0] = t_start - t;
+    values[1] = t_end - t;
+    values[2..head].copy_from_slice(&y_end);
+    let flat = Flat {
+        complete,
         summed,
         values,
         error,
-    })
+    };
+    (outcome, Some(flat))
 }
 
 /// A kept sequence with its derivatives.
@@ -111,9 +133,6 @@ pub struct Recurrence<const N: usize> {
     pub kept: u64,
 }
 
-/// Extra sums per kept sequence and probed component (one on each side).
-pub const PROBES: u64 = 2;
-
 fn reach_of<const N: usize>(y: &[f64; N], pos: usize) -> [f64; N] {
     let mut r = [0.0; N];
     for i in 0..N {
@@ -134,6 +153,14 @@ fn inside<const N: usize>(y: &[f64; N], start: &[f64; N], reach: &[f64; N]) -> b
     })
 }
 
+/// Pushes `item`, dropping the oldest beyond [`CAPACITY`].
+fn push_bounded<T>(list: &mut Vec<T>, item: T) {
+    if list.len() >= CAPACITY {
+        list.remove(0);
+    }
+    list.push(item);
+}
+
 impl<const N: usize> Recurrence<N> {
     /// Sums the chatter sequence that starts with the post-impact state `y` at time `t`, as
     /// [`chatter::sum`] does, taking it from a kept sequence when one starts close enough.
@@ -146,51 +173,37 @@ impl<const N: usize> Recurrence<N> {
         memory: &mut SeriesMemory,
         on_impact: &mut ImpactSink<'_, N>,
     ) -> Outcome<N> {
-        let found = self
-            .entries
-            .iter()
-            .position(|e| inside(y, &e.start, &e.reach));
-        if let Some(k) = found {
-            if let Some(out) = self.entries[k].reuse(t, y, tol, on_impact) {
+        if let Some(e) = self.entries.iter().find(|e| inside(y, &e.start, &e.reach)) {
+            if let Some(out) = e.reuse(t, y, tol, on_impact) {
                 self.reused += 1;
                 return out;
             }
             return chatter::sum(m, t, y, tol, memory, on_impact);
         }
-        let mut impacts = Vec::new();
-        let outcome = {
-            let mut record = |ti: f64, before: &[f64; N], after: &[f64; N]| {
-                impacts.push((ti, *before, *after));
-                on_impact(ti, before, after);
-            };
-            chatter::sum(m, t, y, tol, memory, &mut record)
-        };
-        let Some(base) = flatten(t, &impacts, &outcome) else {
-            return outcome;
-        };
         let reach = reach_of(y, M::POS);
         // Keeping costs the probes: a motion that drifts (each start near the last but never
         // inside a kept box) must not pay that on every sequence, so a new sequence is kept
         // only when the reuses so far have paid for the ones kept before.
         let probed = reach.iter().filter(|&&r| r > 0.0).count() as u64;
         let paid = self.kept == 0 || self.kept * PROBES * probed <= self.reused;
-        if paid && self.recent.iter().any(|r| inside(y, r, &reach)) {
+        if !(paid && self.recent.iter().any(|r| inside(y, r, &reach))) {
+            let outcome = chatter::sum(m, t, y, tol, memory, on_impact);
+            if !matches!(outcome, Outcome::NotApplicable) {
+                push_bounded(&mut self.recent, *y);
+            }
+            return outcome;
+        }
+        let (outcome, base) = sum_flat(m, t, y, tol, memory, Some(on_impact));
+        if let Some(base) = base {
             self.kept += 1;
             let model = Self::probe(m, t, y, &reach, tol, memory, base);
             self.recent.retain(|r| !inside(y, r, &reach));
-            if self.entries.len() >= CAPACITY {
-                self.entries.remove(0);
-            }
-            self.entries.push(Entry {
+            let entry = Entry {
                 start: *y,
                 reach,
                 model,
-            });
-        } else {
-            if self.recent.len() >= CAPACITY {
-                self.recent.remove(0);
-            }
-            self.recent.push(*y);
+            };
+            push_bounded(&mut self.entries, entry);
         }
         outcome
     }
@@ -216,14 +229,9 @@ impl<const N: usize> Recurrence<N> {
             let mut side = |sign: f64| {
                 let mut z = *y;
                 z[i] += sign * h;
-                let mut impacts = Vec::new();
-                let outcome = {
-                    let mut record = |ti: f64, before: &[f64; N], after: &[f64; N]| {
-                        impacts.push((ti, *before, *after));
-                    };
-                    chatter::sum(m, t, &z, tol, memory, &mut record)
-                };
-                flatten(t, &impacts, &outcome).filter(|f| f.shape == base.shape)
+                sum_flat(m, t, &z, tol, memory, None)
+                    .1
+                    .filter(|f| f.same_shape(&base))
             };
             let plus = side(1.0)?;
             let minus = side(-1.0)?;
@@ -278,29 +286,28 @@ impl<const N: usize> Entry<N> {
             }
         }
         let state = |at: usize| -> [f64; N] { std::array::from_fn(|j| values[at + j]) };
-        let count = match lin.base.shape {
-            Shape::Complete(n) | Shape::Incomplete(n) => n,
-        };
-        for k in 0..count {
-            let at = 2 + N + k * (1 + 2 * N);
+        let (head, record) = layout::<N>();
+        for at in (head..values.len()).step_by(record) {
             on_impact(t + values[at], &state(at + 1), &state(at + 1 + N));
         }
         let (t_start, t_end, y_end) = (t + values[0], t + values[1], state(2));
-        Some(match lin.base.shape {
-            Shape::Complete(_) => Outcome::Complete {
+        let (impacts, complete) = (lin.base.summed, lin.base.complete);
+        Some(if complete {
+            Outcome::Complete {
                 t_start,
                 t: t_end,
                 y: y_end,
-                impacts: lin.base.summed,
+                impacts,
                 error,
-            },
-            Shape::Incomplete(_) => Outcome::Incomplete {
+            }
+        } else {
+            Outcome::Incomplete {
                 t_start,
                 t: t_end,
                 y: y_end,
-                impacts: lin.base.summed,
+                impacts,
                 error,
-            },
+            }
         })
     }
 }

@@ -189,6 +189,7 @@ impl<'m, M> Simulator<'m, M> {
         }
         run.stats.t_end = run.t;
         run.stats.y_end = run.y;
+        run.stats.chatters_reused = run.recurrence.reused;
         Ok(run.stats)
     }
 }
@@ -460,7 +461,6 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     }
                 };
                 self.series = memory;
-                self.stats.chatters_reused = recurrence.reused;
                 self.recurrence = recurrence;
                 if let Some(e) = failure {
                     return Err(e);
