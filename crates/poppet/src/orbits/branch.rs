@@ -194,7 +194,11 @@ impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for OrbitProblem<'_, M, 
         let d = N - 1;
         let j = &e.jacobian;
         let id = DMatrix::identity(d, d);
-        let fold = (j - &id).determinant();
+        let fold = match self.kind {
+            // Smooth cycles: folds are located on the tangent (see `continue_orbit_along`).
+            OrbitKind::Smooth => f64::NAN,
+            OrbitKind::Impacting(_) => (j - &id).determinant(),
+        };
         let pd = (j + &id).determinant();
         // det(J) − 1 vanishes where the product of the multipliers is 1: a torus when they
         // are a complex pair (a neutral saddle otherwise; kept for 2 × 2 maps only).
@@ -233,6 +237,15 @@ pub struct OrbitPoint {
     pub label: Option<String>,
 }
 
+/// An orbit branch with the reason it ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OrbitBranch {
+    /// The points in order along the branch (special points labelled).
+    pub points: Vec<OrbitPoint>,
+    /// Why the branch ended: [`BranchStop::Event`] at grazing or a `stop_at` event.
+    pub stop: cont::BranchStop,
+}
+
 /// Continues the orbit of `kind` through the section state `y0` (at the model's current
 /// parameter value) in `param` towards `to`. Stops at grazing for smooth cycles.
 pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
@@ -244,16 +257,51 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     opts: &SimOptions,
     settings: &Settings,
 ) -> Result<Vec<OrbitPoint>, Error> {
+    let from = model.param(param)?;
+    let mut dir = vec![0.0; N];
+    dir[N - 1] = (to - from).signum();
+    let range = if to > from {
+        (f64::NEG_INFINITY, to)
+    } else {
+        (to, f64::INFINITY)
+    };
+    Ok(continue_orbit_along(model, kind, y0, param, &dir, range, opts, settings)?.points)
+}
+
+/// Continues the orbit of `kind` through the section state `y0` (at the model's current
+/// parameter value), leaving along `direction` (the section's free coordinates, then the
+/// parameter: `N` components), with `param` held within `range`. Smooth cycles end at
+/// grazing; impacting orbits end at grazing by the fixed-speed approach.
+#[allow(clippy::too_many_arguments)]
+pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    kind: OrbitKind,
+    y0: &[f64; N],
+    param: &str,
+    direction: &[f64],
+    range: (f64, f64),
+    opts: &SimOptions,
+    settings: &Settings,
+) -> Result<OrbitBranch, Error> {
     let problem = OrbitProblem::<M, N>::new(model, kind, param, *opts)?;
     let d = N - 1;
     let from = model.param(param)?;
+    if direction.len() != N || direction.iter().all(|v| *v == 0.0) {
+        return Err(Error::setting(
+            "direction",
+            direction.len() as f64,
+            "needs one non-zero vector of the section's free coordinates and the parameter",
+        ));
+    }
+    if range.0.is_nan() || range.1.is_nan() || range.0 >= range.1 {
+        return Err(Error::setting(param, range.0, "the range needs low < high"));
+    }
     let mut x0 = DVector::zeros(d + 1);
     for (k, i) in problem.free().iter().enumerate() {
         x0[k] = y0[*i];
     }
     x0[d] = from;
-    let mut dir = DVector::zeros(d + 1);
-    dir[d] = (to - from).signum();
+    let dir = DVector::from_column_slice(direction);
     let mut s = settings.clone();
     // Residuals carry the integration error: Newton cannot converge below it.
     s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
@@ -261,6 +309,9 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     if kind == OrbitKind::Smooth {
         // Past grazing the smooth cycle is virtual: the branch ends there.
         s.stop_at.push("grazing".into());
+        // Folds of cycles where the branch turns in the parameter: det(DP − I) also vanishes
+        // as the cycle shrinks to its Hopf point, where its sign is noise.
+        s.fold = Some(d);
     } else {
         // Arclength continuation stops where the impact speed has fallen to a twentieth of
         // its start; the approach to grazing is then made in the speed itself.
@@ -270,13 +321,9 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
         }
         s.min_step = s.min_step.max(1e-6);
     }
-    let (lo, hi) = if to > from {
-        (f64::NEG_INFINITY, to)
-    } else {
-        (to, f64::INFINITY)
-    };
-    s.bounds.push((d, lo, hi));
+    s.bounds.push((d, range.0, range.1));
     let branch = cont::continuation(&problem, &x0, &dir, &s)?;
+    let mut stop = branch.stop.clone();
     let mut out: Vec<OrbitPoint> = Vec::new();
     for p in &branch.points {
         if let Ok(mut o) = problem.describe(&p.x) {
@@ -299,6 +346,9 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
                 .map(|p| DVector::from_vec(p.x.clone()))
                 .collect();
             out.extend(approach_grazing(&problem, &tail, &s)?);
+            if !matches!(out.last(), Some(p) if p.label.as_deref() == Some("grazing")) {
+                stop = cont::BranchStop::StepTooSmall;
+            }
         } else if let cont::BranchStop::StepTooSmall = &branch.stop {
             // An impacting branch whose steps collapse while its impact speed vanishes has
             // reached grazing without the approach (it started too close to it).
@@ -306,11 +356,12 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
             if let Some(last) = out.last_mut() {
                 if last.min_position < 0.05 * first.abs().max(1e-12) {
                     last.label = Some("grazing".into());
+                    stop = cont::BranchStop::Event;
                 }
             }
         }
     }
-    Ok(out)
+    Ok(OrbitBranch { points: out, stop })
 }
 
 /// From the last points `tail` of an impacting branch (free section coordinates and
@@ -745,15 +796,12 @@ pub fn switch_at_period_doubling<M: ImpactingSystem<N>, const N: usize>(
     ))
 }
 
-/// The cycle born at the first Hopf point met when `param` goes from the model's current value
-/// to `search_to`: the model at the seed's parameter, the seed on the section of maxima, and the
-/// Hopf point.
-pub fn cycle_from_hopf<M: ImpactingSystem<N>, const N: usize>(
+/// The first Hopf point met when `param` goes from the model's current value to `search_to`.
+pub fn first_hopf<M: ImpactingSystem<N>, const N: usize>(
     model: &M,
     param: &str,
     search_to: f64,
-    opts: &SimOptions,
-) -> Result<(M, [f64; N], crate::equilibria::hopf::HopfPoint), Error> {
+) -> Result<crate::equilibria::hopf::HopfPoint, Error> {
     use crate::equilibria::hopf::hopf_points;
     let from = model.param(param)?;
     let sweep = Settings {
@@ -761,25 +809,31 @@ pub fn cycle_from_hopf<M: ImpactingSystem<N>, const N: usize>(
         ..Settings::default()
     };
     let (hs, _) = hopf_points(model, param, search_to, None, &sweep)?;
-    let h = hs.into_iter().next().ok_or_else(|| {
+    hs.into_iter().next().ok_or_else(|| {
         Error::NoSolution(format!(
             "no Hopf point for {param} from {from} to {search_to}"
         ))
-    })?;
-    let at = h
-        .parameters
-        .iter()
-        .find(|(n, _)| n == param)
-        .map(|p| p.1)
-        .ok_or_else(|| Error::NoSolution("Hopf point without the parameter".into()))?;
-    let mut yh = [0.0; N];
-    yh.copy_from_slice(&h.y[..N]);
-    let (m1, y) = hopf_cycle(&model.with_param(param, at)?, &yh, param, 1e-3, opts)?;
-    Ok((m1, y, h))
+    })
+}
+
+/// The cycle born at the first Hopf point met when `param` goes from the model's current value
+/// to `search_to`: the model at the seed's parameter, the seed on the section of maxima, and the
+/// Hopf point. The seed is solved at a small fixed amplitude ([`super::from_hopf::hopf_seed`]),
+/// so it exists on whichever side of the Hopf point the cycle does.
+pub fn cycle_from_hopf<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    param: &str,
+    search_to: f64,
+    opts: &SimOptions,
+) -> Result<(M, [f64; N], crate::equilibria::hopf::HopfPoint), Error> {
+    let h = first_hopf(model, param, search_to)?;
+    let seed = super::from_hopf::hopf_seed(model, &h, param, opts)?;
+    Ok((seed.model, seed.state, h))
 }
 
 /// The point where the cycle born at the Hopf point (found as in [`cycle_from_hopf`]) grazes
-/// the seat, following it towards `to`.
+/// the seat, followed with its amplitude growing, with `param` between the model's value,
+/// `search_to` and `to`.
 pub fn hopf_cycle_grazing<M: ImpactingSystem<N>, const N: usize>(
     model: &M,
     param: &str,
@@ -787,14 +841,22 @@ pub fn hopf_cycle_grazing<M: ImpactingSystem<N>, const N: usize>(
     to: f64,
     opts: &SimOptions,
 ) -> Result<OrbitPoint, Error> {
-    let (m1, y, _) = cycle_from_hopf(model, param, search_to, opts)?;
-    let s = Settings {
-        step: 0.01,
-        max_step: 0.2,
-        ..Settings::default()
-    };
-    continue_orbit(&m1, OrbitKind::Smooth, &y, param, to, opts, &s)?
-        .pop()
-        .filter(|p| p.label.as_deref() == Some("grazing"))
-        .ok_or_else(|| Error::NoSolution("the Hopf cycle does not graze in that range".into()))
+    let from = model.param(param)?;
+    let h = first_hopf(model, param, search_to)?;
+    let lo = from.min(search_to).min(to);
+    let hi = from.max(search_to).max(to);
+    let b = super::from_hopf::hopf_cycle_branch(
+        model,
+        &h,
+        param,
+        (lo, hi),
+        opts,
+        &super::from_hopf::branch_settings(),
+    )?;
+    super::from_hopf::grazing_of(&b).cloned().ok_or_else(|| {
+        Error::NoSolution(format!(
+            "the Hopf cycle does not graze in that range (its branch ended: {:?})",
+            b.stop
+        ))
+    })
 }
