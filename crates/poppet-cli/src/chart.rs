@@ -8,14 +8,8 @@ use crate::map::{self, MapArgs};
 use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::cont::Settings;
-use poppet::equilibria::hopf_curve::hopf_curve;
 use poppet::model::Parameters;
-use poppet::orbits::branch::hopf_cycle_grazing;
-use poppet::orbits::curves::{curve, Condition};
-use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
-use poppet::sim::SimOptions;
-use poppet::sweep::WindowSettings;
+use poppet::study::{ChartCurvesStudy, Quiet};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -51,6 +45,10 @@ pub struct ChartArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Exit 0 even when a curve could not be computed (it is still listed in summary.json
+    /// under `failures` and named on stderr).
+    #[arg(long)]
+    pub allow_missing: bool,
 }
 
 fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
@@ -66,9 +64,6 @@ fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
     Ok((a, b))
 }
 
-/// A named curve of the chart: kind, points (q, δ), special points.
-pub type ChartCurve = (String, Vec<(f64, f64)>, Vec<(String, f64, f64)>);
-
 /// Runs `poppet chart`.
 pub fn run(a: &ChartArgs) -> CliResult<()> {
     let (q0, q1) = range(&a.q_range, "q-range")?;
@@ -79,10 +74,13 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     let base = a.valve.valve()?;
     prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
-    let (curves, warnings) = chart_curves(&base, (q0, q1), (d0, d1))?;
-    for w in &warnings {
-        eprintln!("poppet: warning: {w}");
-    }
+    let study = ChartCurvesStudy {
+        q_range: (q0, q1),
+        delta_range: (d0, d1),
+        ..ChartCurvesStudy::default()
+    };
+    let result = study.compute(&base, &Quiet)?;
+    let curves = &result.curves;
 
     let curves_wall = clock.elapsed().as_secs_f64();
     // The brute-force map with coexistence probed.
@@ -105,28 +103,35 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
         json: false,
     };
     map::compute_map(&m)?;
-    let (study, cells) = map::load(&map_dir)?;
+    let (map_study, cells) = map::load(&map_dir)?;
     let wall = clock.elapsed().as_secs_f64();
     // `part` numbers the curves, so two curves of one kind stay apart.
     let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta", "part"])?;
-    for (k, (name, pts, _)) in curves.iter().enumerate() {
-        for (q, d) in pts {
-            t.row([name.clone(), q.to_string(), d.to_string(), k.to_string()])?;
+    for (k, c) in curves.iter().enumerate() {
+        for (q, d) in &c.points {
+            t.row([
+                c.kind.name().to_string(),
+                q.to_string(),
+                d.to_string(),
+                k.to_string(),
+            ])?;
         }
     }
     t.finish()?;
-    figures::chart(&a.out, &study, &cells, &curves, (q0, q1), (d0, d1))?;
+    figures::chart(&a.out, &map_study, &cells, curves, (q0, q1), (d0, d1))?;
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta").collect::<std::collections::BTreeMap<_, _>>(),
         "q_range": [q0, q1], "delta_range": [d0, d1], "n": a.n,
         "curves_wall_s": curves_wall, "wall_s": wall,
-        "curves": curves.iter().map(|(k, pts, sp)| json!({
-            "kind": if k.starts_with("hopf") { "hopf" } else { k.as_str() },
-            "part": k,
-            "points": pts.iter().map(|(q, d)| json!({"q": q, "delta": d})).collect::<Vec<_>>(),
-            "special": sp.iter().map(|(k, q, d)| json!({"kind": k, "q": q, "delta": d})).collect::<Vec<_>>(),
+        "curves": curves.iter().map(|c| json!({
+            "kind": c.kind.family(),
+            "part": c.kind.name(),
+            "points": c.points.iter().map(|(q, d)| json!({"q": q, "delta": d})).collect::<Vec<_>>(),
+            "special": c.special.iter().map(|s| json!({"kind": s.kind.name(), "q": s.q, "delta": s.delta})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
+        "failures": result.failures,
+        "study": result.study,
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if a.json {
@@ -141,226 +146,23 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
             a.out.display()
         );
     }
-    Ok(())
-}
-
-/// The chart's curves over `q` × `δ` for the valve `base`: the Hopf curve (super- and
-/// subcritical parts, Bautin points), the grazing curve of the Hopf cycle and the
-/// period-doubling curves of the period-1 impacting orbit. Curves that cannot be started are
-/// left out with a warning.
-pub fn chart_curves(
-    base: &poppet::model::Valve,
-    (q0, q1): (f64, f64),
-    (d0, d1): (f64, f64),
-) -> CliResult<(Vec<ChartCurve>, Vec<String>)> {
-    let mut warnings = Vec::new();
-    let o = SimOptions::at_tolerance(1e-10);
-    let mut curves: Vec<ChartCurve> = Vec::new();
-    // Hopf curve, split into super- and subcritical parts.
-    let dm = 0.5 * (d0 + d1);
-    let hc = hopf_curve(
-        &base.with_param("delta", dm)?.with_param("q", 1e-3)?,
-        "q",
-        "delta",
-        (0.0, 1e4),
-        (d0, d1),
-        &Settings::default(),
-    )?;
-    let val = |p: &poppet::equilibria::hopf::HopfPoint, n: &str| {
-        p.parameters
+    if !result.failures.is_empty() {
+        let list: Vec<String> = result
+            .failures
             .iter()
-            .find(|(k, _)| k == n)
-            .map(|v| v.1)
-            .unwrap_or(f64::NAN)
-    };
-    for (name, kind) in [
-        ("hopf-supercritical", "supercritical"),
-        ("hopf-subcritical", "subcritical"),
-    ] {
-        let pts: Vec<(f64, f64)> = hc
-            .points
-            .iter()
-            .filter(|p| p.kind.name() == kind)
-            .map(|p| (val(p, "q"), val(p, "delta")))
+            .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
             .collect();
-        if !pts.is_empty() {
-            let sp = hc
-                .bautin
-                .iter()
-                .map(|b| ("bautin".to_string(), val(b, "q"), val(b, "delta")))
-                .collect();
-            curves.push((name.into(), pts, sp));
-        }
-    }
-    // Grazing curve of the Hopf cycle, started at the middle δ.
-    let grazing = (|| -> CliResult<ChartCurve> {
-        let v = base.with_param("delta", dm)?;
-        let g = hopf_cycle_grazing(&v.with_param("q", 1e-3)?, "q", 1e3, 1e-3, &o)?;
-        let c = smooth_curve(&v, Condition::Grazing, &g, (d0, d1), &o)?;
-        Ok((
-            "grazing".into(),
-            c.iter().map(|p| (p.p1, p.p2)).collect(),
-            Vec::new(),
-        ))
-    })();
-    match grazing {
-        Ok(c) => curves.push(c),
-        Err(e) => warnings.push(format!("no grazing curve ({e})")),
-    }
-    // Period-doubling curves of the period-1 impacting orbit found at a moderate flow.
-    let pd = (|| -> CliResult<Vec<ChartCurve>> {
-        let v = base.with_param("delta", dm)?;
-        let qs = [0.2, 0.3, 0.15, 0.4].map(|f| q0 + f * (q1 - q0));
-        for qt in qs {
-            let m = v.with_param("q", qt)?;
-            let Ok(orb) = attracting_orbit(&m, [0.1, 0.0, dm], &o, &WindowSettings::default())
-            else {
-                continue;
-            };
-            if orb.sticks || orb.section != Section::Impact || orb.impacts_per_period != 1 {
-                continue;
+        if a.allow_missing {
+            for l in &list {
+                eprintln!("poppet: missing: {l}");
             }
-            let mut out = Vec::new();
-            for to in [1e-3, 1e3] {
-                let s = Settings {
-                    step: 0.02,
-                    max_step: 0.2,
-                    stop_at: vec!["period-doubling".into()],
-                    ..Settings::default()
-                };
-                let Ok(b) = continue_orbit(
-                    &m,
-                    OrbitKind::Impacting(1),
-                    &[orb.point[0], orb.point[1], orb.point[2]],
-                    "q",
-                    to,
-                    &o,
-                    &s,
-                ) else {
-                    continue;
-                };
-                let Some(p) = b
-                    .last()
-                    .filter(|p| p.label.as_deref() == Some("period-doubling"))
-                else {
-                    continue;
-                };
-                if let Ok(c) = curve(
-                    &v.with_param("q", p.param)?,
-                    OrbitKind::Impacting(1),
-                    Condition::PeriodDoubling,
-                    &[p.state[0], p.state[1], p.state[2]],
-                    "q",
-                    "delta",
-                    (0.0, 1e4),
-                    (d0, d1),
-                    &o,
-                    &Settings {
-                        step: 0.05,
-                        max_step: 0.5,
-                        ..Settings::default()
-                    },
-                ) {
-                    out.push((
-                        "period-doubling".to_string(),
-                        c.iter().map(|p| (p.p1, p.p2)).collect(),
-                        Vec::new(),
-                    ));
-                }
-            }
-            return Ok(out);
-        }
-        Ok(Vec::new())
-    })();
-    match pd {
-        Ok(cs) => curves.extend(cs),
-        Err(e) => warnings.push(format!("no period-doubling curve ({e})")),
-    }
-    // The fold of cycles, above the Bautin point (δ ≈ 30.3 for the reference valve).
-    if d1 > 31.0 {
-        let df = 0.5 * (d0.max(31.0) + d1);
-        let fold = (|| -> CliResult<ChartCurve> {
-            let v = base.with_param("delta", df)?;
-            let f = poppet::orbits::curves::fold_of_hopf_cycles(
-                &v.with_param("q", 1e-3)?,
-                "q",
-                1e3,
-                &o,
-            )?;
-            let c = smooth_curve(&v, Condition::Fold, &f, (d0, d1), &o)?;
-            Ok((
-                "fold".into(),
-                c.iter().map(|p| (p.p1, p.p2)).collect(),
-                c.iter()
-                    .filter(|p| p.label.as_deref() == Some("bautin"))
-                    .map(|p| ("fold-ends-at-bautin".to_string(), p.p1, p.p2))
-                    .collect(),
-            ))
-        })();
-        match fold {
-            Ok(c) => curves.push(c),
-            Err(e) => warnings.push(format!("no fold curve ({e})")),
+        } else {
+            return Err(CliError(format!(
+                "{} (the rest is written to {}; --allow-missing to accept)",
+                list.join("; "),
+                a.out.display()
+            )));
         }
     }
-    // Where sticking ends: located at 16 values of δ where chatter with sticking exists.
-    let (s0, s1) = (d0.max(12.0), d1);
-    if s1 > s0 {
-        let values: Vec<f64> = (0..16).map(|i| s0 + (s1 - s0) * i as f64 / 15.0).collect();
-        let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
-        match poppet::orbits::sticking::sticking_onset_curve(
-            base,
-            "q",
-            "delta",
-            &values,
-            &[0.0025, 0.001, 0.0005],
-            0.05,
-            &release,
-            &o,
-        ) {
-            Ok(pts) if pts.len() >= 2 => curves.push(("sticking-onset".into(), pts, Vec::new())),
-            Ok(_) => warnings.push("no sticking-onset curve (no sticking found)".into()),
-            Err(e) => warnings.push(format!("no sticking-onset curve ({e})")),
-        }
-    }
-    // Where the grazing curve meets the Hopf curve: beyond it the cycle grazes at flows above
-    // the Hopf point, so a large impacting oscillation coexists with the stable equilibrium.
-    let mut hopf_sorted: Vec<(f64, f64)> = curves
-        .iter()
-        .filter(|c| c.0.starts_with("hopf"))
-        .flat_map(|c| c.1.iter().copied())
-        .collect();
-    hopf_sorted.sort_by(|a, b| a.1.total_cmp(&b.1));
-    for c in curves.iter_mut().filter(|c| c.0 == "grazing") {
-        for (q, d) in poppet::orbits::curves::crossings(&c.1, &hopf_sorted) {
-            c.2.push(("hopf-grazing".to_string(), q, d));
-        }
-    }
-    Ok((curves, warnings))
-}
-
-/// The two-parameter curve in (q, δ) of `condition` for smooth cycles, started from the
-/// one-parameter point `p` of `v`'s branch, over δ ∈ `range`.
-fn smooth_curve(
-    v: &poppet::model::Valve,
-    condition: Condition,
-    p: &poppet::orbits::OrbitPoint,
-    range: (f64, f64),
-    o: &SimOptions,
-) -> CliResult<Vec<poppet::orbits::curves::CurvePoint>> {
-    Ok(curve(
-        &v.with_param("q", p.param)?,
-        OrbitKind::Smooth,
-        condition,
-        &[p.state[0], p.state[1], p.state[2]],
-        "q",
-        "delta",
-        (0.0, 1e4),
-        range,
-        o,
-        &Settings {
-            step: 0.05,
-            max_step: 1.0,
-            ..Settings::default()
-        },
-    )?)
+    Ok(())
 }

@@ -1105,7 +1105,7 @@ fn draw_chart<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &crate::map::Study,
     cells: &crate::map::Cells,
-    curves: &[crate::chart::ChartCurve],
+    curves: &[poppet::study::chart::ChartCurve],
     (q0, q1): (f64, f64),
     (d0, d1): (f64, f64),
 ) -> CliResult<()> {
@@ -1179,7 +1179,8 @@ fn draw_chart<DB: DrawingBackend>(
         ("sticking-onset", RGBColor(90, 0, 120), false),
     ];
     let mut labelled = std::collections::BTreeSet::new();
-    for (name, pts, special) in curves {
+    for c in curves {
+        let (name, pts, special) = (c.kind.name(), &c.points, &c.special);
         let Some((_, colour, dashed)) = styles.iter().find(|s| s.0 == name) else {
             continue;
         };
@@ -1192,7 +1193,7 @@ fn draw_chart<DB: DrawingBackend>(
         if inside.len() < 2 {
             continue;
         }
-        let label = match name.as_str() {
+        let label = match name {
             "hopf-supercritical" => "Hopf, supercritical",
             "hopf-subcritical" => "Hopf, subcritical",
             "grazing" => "grazing of the Hopf cycle",
@@ -1214,12 +1215,13 @@ fn draw_chart<DB: DrawingBackend>(
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
             });
         }
-        for (k, q, d) in special {
-            if *q >= q0 && *q <= q1 && *d >= d0 && *d <= d1 {
+        for sp in special {
+            let (q, d) = (sp.q, sp.delta);
+            if q >= q0 && q <= q1 && d >= d0 && d <= d1 {
                 chart
-                    .draw_series([EmptyElement::at((*q, *d))
+                    .draw_series([EmptyElement::at((q, d))
                         + Circle::new((0, 0), 6, BLACK.filled())
-                        + Text::new(k.clone(), (8, -14), ("sans-serif", 14))])
+                        + Text::new(sp.kind.name(), (8, -14), ("sans-serif", 14))])
                     .map_err(fig_err)?;
             }
         }
@@ -1261,7 +1263,7 @@ pub fn chart(
     dir: &Path,
     study: &crate::map::Study,
     cells: &crate::map::Cells,
-    curves: &[crate::chart::ChartCurve],
+    curves: &[poppet::study::chart::ChartCurve],
     q: (f64, f64),
     d: (f64, f64),
 ) -> CliResult<()> {

@@ -14,6 +14,7 @@
 //!
 //! * [`equilibria`], [`orbits`], [`cont`], [`sweep`], [`geometry`]: the analyses, all built on the
 //!   simulator's flows and their derivatives;
+//! * [`study`]: the analyses a user names, with their recipes, typed results and failures;
 //! * [`units`]: the physical valve, the derivation of the dimensionless model and the scales.
 //!
 //! Start with the [`guide`]: the valve as chapter one, your own model as chapter two.
@@ -33,6 +34,7 @@ pub mod guide;
 pub mod model;
 pub mod orbits;
 pub mod sim;
+pub mod study;
 pub mod sweep;
 pub mod units;
 

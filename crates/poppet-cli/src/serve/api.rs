@@ -477,17 +477,35 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let (classes, coexistence) = cells.into_iter().flatten().unzip();
     let (mut curves, mut warnings) = (Vec::new(), Vec::new());
     if req.curves {
-        let (cs, ws) = crate::chart::chart_curves(&base, (q0, q1), (d0, d1))
-            .map_err(|e| ApiError::bad(e.0))?;
-        warnings = ws;
-        curves = cs
+        let study = poppet::study::ChartCurvesStudy {
+            q_range: (q0, q1),
+            delta_range: (d0, d1),
+            ..Default::default()
+        };
+        let r = study.compute(&base, &poppet::study::Deadline::at(deadline))?;
+        if r.interrupted {
+            return Err(ApiError::timeout());
+        }
+        // A curve that could not be computed is named in the answer (the page shows it).
+        warnings = r
+            .failures
+            .iter()
+            .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
+            .collect();
+        curves = r
+            .curves
             .into_iter()
-            .map(|(kind, pts, sp)| CurveOut {
-                kind,
-                points: pts.into_iter().map(|(q, d)| [q, d]).collect(),
-                special: sp
+            .map(|c| CurveOut {
+                kind: c.kind.name().to_string(),
+                points: c.points.into_iter().map(|(q, d)| [q, d]).collect(),
+                special: c
+                    .special
                     .into_iter()
-                    .map(|(kind, x, y)| SpecialOut { kind, x, y })
+                    .map(|s| SpecialOut {
+                        kind: s.kind.name().to_string(),
+                        x: s.q,
+                        y: s.delta,
+                    })
                     .collect(),
             })
             .collect();

@@ -40,6 +40,8 @@ pub enum BranchStop {
     StepTooSmall,
     /// An event listed in `Settings::stop_at` was reached (it is the last point).
     Event,
+    /// The run's watch (deadline or cancellation) stopped it; the points so far are kept.
+    Interrupted,
 }
 
 /// A continued branch.

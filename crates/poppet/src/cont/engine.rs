@@ -32,6 +32,38 @@ pub struct Settings {
     pub fold: Option<usize>,
     /// Events (monitor names) at which the branch ends (the located point is its last).
     pub stop_at: Vec<String>,
+    /// Checked before every point: past its deadline, or once cancelled, the branch ends with
+    /// [`BranchStop::Interrupted`] and keeps the points it has.
+    #[serde(skip)]
+    pub watch: Watch,
+}
+
+/// A deadline and a cancellation flag that long computations check between steps.
+#[derive(Debug, Clone, Default)]
+pub struct Watch {
+    /// Stop once this instant has passed.
+    pub deadline: Option<std::time::Instant>,
+    /// Stop once this flag is raised.
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+impl Watch {
+    /// Whether the computation must stop now.
+    pub fn stopped(&self) -> bool {
+        self.deadline
+            .is_some_and(|t| std::time::Instant::now() >= t)
+            || self
+                .cancel
+                .as_ref()
+                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+/// Watches compare equal: they are not part of a computation's settings.
+impl PartialEq for Watch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Default for Settings {
@@ -47,6 +79,7 @@ impl Default for Settings {
             bounds: Vec::new(),
             fold: None,
             stop_at: Vec::new(),
+            watch: Watch::default(),
         }
     }
 }
@@ -331,6 +364,10 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
     let mut arc = 0.0;
     let mut h = s.step;
     while branch.points.len() < s.max_points {
+        if s.watch.stopped() {
+            branch.stop = BranchStop::Interrupted;
+            return Ok(branch);
+        }
         let xp = &cur.x + &cur.t * h;
         // A predictor past a bound: land on the bound exactly and end the branch there.
         if let Some(&(idx, lo, hi)) = s

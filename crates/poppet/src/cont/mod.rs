@@ -13,5 +13,5 @@ pub mod engine;
 pub mod problem;
 
 pub use branch::{Branch, BranchStop, Point, SpecialPoint};
-pub use engine::{continuation, correct, Settings};
+pub use engine::{continuation, correct, Settings, Watch};
 pub use problem::{fd_jacobian, ZeroProblem};

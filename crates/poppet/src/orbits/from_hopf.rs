@@ -117,10 +117,12 @@ pub fn hopf_seed<M: ImpactingSystem<N>, const N: usize>(
                             amplitude: amp,
                         });
                     }
-                    Ok(o) => last = Some(Error::NoSolution(format!(
+                    Ok(o) => {
+                        last = Some(Error::NoSolution(format!(
                         "the seed converged to another orbit (period {} against 2π/ω = {period})",
                         o.period
-                    ))),
+                    )))
+                    }
                     Err(err) => last = Some(err),
                 },
                 Err(err) => last = Some(err),

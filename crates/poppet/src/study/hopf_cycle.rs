@@ -1,0 +1,104 @@
+//! The cycle born at a Hopf point, as a study: the Hopf point is found on the equilibrium
+//! branch, the cycle is seeded at a small fixed amplitude (so super- and subcritical points,
+//! Bautin points and folding branches need no hint of direction) and followed with its
+//! amplitude growing until it grazes the seat.
+
+use super::observer::Observer;
+use crate::cont::{BranchStop, Settings};
+use crate::equilibria::hopf::HopfPoint;
+use crate::model::ImpactingSystem;
+use crate::orbits::branch::first_hopf;
+use crate::orbits::from_hopf::{branch_settings, grazing_of, hopf_cycle_branch};
+use crate::orbits::OrbitPoint;
+use crate::sim::SimOptions;
+use crate::Error;
+use serde::Serialize;
+
+/// The recipe: the parameter, where to look for the Hopf point, the range of the branch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HopfCycleStudy {
+    /// The continued parameter.
+    pub param: String,
+    /// The Hopf point is the first met from the model's value of `param` to this value.
+    pub search_to: f64,
+    /// The branch stays within this range of `param`.
+    pub range: (f64, f64),
+    /// Integration tolerance.
+    pub tol: f64,
+}
+
+/// The result: the Hopf point, the branch, why it ended, and its grazing point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HopfCycle {
+    /// The study as run.
+    pub study: HopfCycleStudy,
+    /// poppet's version.
+    pub poppet_version: &'static str,
+    /// The Hopf point the cycle is born at.
+    pub hopf: HopfPoint,
+    /// The cycles, from the small seed to the end.
+    pub points: Vec<OrbitPoint>,
+    /// Why the branch ended ([`BranchStop::Event`]: at grazing).
+    pub stop: BranchStop,
+    /// The grazing cycle, where the branch reached it.
+    pub grazing: Option<OrbitPoint>,
+}
+
+impl HopfCycleStudy {
+    /// The cycle in `param`, the Hopf point searched up to `search_to`, the branch anywhere
+    /// in `range`.
+    pub fn new(param: &str, search_to: f64, range: (f64, f64)) -> Self {
+        HopfCycleStudy {
+            param: param.to_string(),
+            search_to,
+            range,
+            tol: 1e-10,
+        }
+    }
+
+    /// Checks the recipe.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !self.search_to.is_finite() {
+            return Err(Error::setting(
+                "search_to",
+                self.search_to,
+                "must be finite",
+            ));
+        }
+        let (lo, hi) = self.range;
+        if lo.is_nan() || hi.is_nan() || lo >= hi {
+            return Err(Error::setting("range", lo, "need low < high"));
+        }
+        if !(self.tol > 0.0 && self.tol < 1e-3) {
+            return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
+        }
+        Ok(())
+    }
+
+    /// Computes the branch for `model` (its value of `param` is where the Hopf search starts).
+    pub fn compute<M: ImpactingSystem<N>, const N: usize>(
+        &self,
+        model: &M,
+        obs: &dyn Observer,
+    ) -> Result<HopfCycle, Error> {
+        self.validate()?;
+        obs.progress("hopf", 0, 2);
+        let hopf = first_hopf(model, &self.param, self.search_to)?;
+        obs.progress("cycle", 1, 2);
+        let o = SimOptions::at_tolerance(self.tol);
+        let s = Settings {
+            watch: obs.watch(),
+            ..branch_settings()
+        };
+        let b = hopf_cycle_branch(model, &hopf, &self.param, self.range, &o, &s)?;
+        let grazing = grazing_of(&b).cloned();
+        Ok(HopfCycle {
+            study: self.clone(),
+            poppet_version: env!("CARGO_PKG_VERSION"),
+            hopf,
+            points: b.points,
+            stop: b.stop,
+            grazing,
+        })
+    }
+}

@@ -1,0 +1,16 @@
+//! Studies: the analyses a user names, as values with `compute`, holding the recipe that makes
+//! them work (where to start, which seeds and settings, what to try when a start fails).
+//! Each returns a typed, serialisable result carrying its settings and version, reports to an
+//! [`Observer`] that can also stop it, and lists a part it could not compute as a failure of
+//! the result instead of leaving it out.
+//!
+//! * [`hopf_cycle`]: the cycle born at a Hopf point, followed to grazing (any model);
+//! * [`chart`]: the curves of the valve's stability chart in (q, δ).
+
+pub mod chart;
+pub mod hopf_cycle;
+pub mod observer;
+
+pub use chart::{ChartCurves, ChartCurvesStudy};
+pub use hopf_cycle::{HopfCycle, HopfCycleStudy};
+pub use observer::{Deadline, Observer, Quiet};
