@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
 use poppet::equilibria;
 use poppet::model::Parameters;
-use poppet::orbits::branch::{cycle_from_hopf, impacting_from_grazing, switch_at_period_doubling};
+use poppet::orbits::branch::{impacting_from_grazing, switch_at_period_doubling};
 use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::SimOptions;
 use poppet::sweep::WindowSettings;
@@ -38,9 +38,10 @@ pub struct ContinueArgs {
     /// The continued parameter.
     #[arg(long, default_value = "q")]
     pub param: String,
-    /// End value of the parameter.
+    /// End value of the parameter (required with --from orbit; with --from hopf the branch
+    /// follows the cycle to its grazing whichever way it runs, and --to only bounds it).
     #[arg(long, allow_negative_numbers = true)]
-    pub to: f64,
+    pub to: Option<f64>,
     /// Also end the branch at these events (comma-separated: fold, period-doubling, torus).
     #[arg(long, default_value = "")]
     pub stop_at: String,
@@ -69,19 +70,32 @@ pub struct ContinueArgs {
 /// Runs `poppet continue`.
 pub fn run(a: &ContinueArgs) -> CliResult<()> {
     let valve = a.valve.valve()?;
-    valve.param(&a.param)?;
-    if !a.to.is_finite() {
-        return Err(CliError(format!("--to {} must be finite", a.to)));
+    let from_value = valve.param(&a.param)?;
+    if a.from == From::Orbit && a.to.is_none() {
+        return Err(CliError("--to is needed with --from orbit".into()));
+    }
+    if let Some(to) = a.to {
+        if !to.is_finite() {
+            return Err(CliError(format!("--to {to} must be finite")));
+        }
     }
     if !(a.tol > 0.0 && a.tol < 1.0) {
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
     let o = SimOptions::at_tolerance(a.tol);
     let mut hopf_at = None;
+    let mut hopf_branch = None;
     let (start, kind, y0) = match a.from {
         From::Hopf => {
+            // The Hopf point is searched from a small value of the parameter upwards; the
+            // branch is bounded by --to when given.
             let lo = valve.with_param(&a.param, 1e-3)?;
-            let (m1, y, h) = cycle_from_hopf(&lo, &a.param, 1e3, &o)?;
+            let study = poppet::study::HopfCycleStudy {
+                tol: a.tol,
+                ..poppet::study::HopfCycleStudy::new(&a.param, 1e4, a.to)
+            };
+            let hc = study.compute(&lo, &poppet::study::Quiet)?;
+            let h = &hc.hopf;
             let m = valve.with_param(
                 &a.param,
                 h.parameters
@@ -91,6 +105,13 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
                     .unwrap_or(f64::NAN),
             )?;
             hopf_at = Some((m.p.q, m.p.delta, 2.0 * std::f64::consts::PI / h.omega));
+            let first = hc
+                .points
+                .first()
+                .ok_or_else(|| CliError("the branch from the Hopf point has no point".into()))?;
+            let m1 = valve.with_param(&a.param, first.param)?;
+            let y = [first.state[0], first.state[1], first.state[2]];
+            hopf_branch = Some(hc);
             (m1, OrbitKind::Smooth, y)
         }
         From::Orbit => {
@@ -128,7 +149,32 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
     }
     prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
-    let branch = continue_orbit(&start, kind, &y0, &a.param, a.to, &o, &settings)?;
+    let to = a.to.unwrap_or(f64::NAN);
+    let (branch, stop) = match hopf_branch {
+        Some(hc) if settings.stop_at.is_empty() => (hc.points, hc.stop),
+        _ => {
+            let Some(to) = a.to else {
+                return Err(CliError(
+                    "--to is needed (with --from hopf, only when --stop-at is given)".into(),
+                ));
+            };
+            let range = if to > from_value {
+                (f64::NEG_INFINITY, to)
+            } else {
+                (to, f64::INFINITY)
+            };
+            let mut dir = vec![0.0; 3];
+            dir[2] = (to - start.param(&a.param)?).signum();
+            if kind == OrbitKind::Smooth && a.from == From::Hopf {
+                // Away from the Hopf point: the amplitude grows.
+                dir = vec![1.0, 0.0, 0.0];
+            }
+            let b = poppet::orbits::continue_orbit_along(
+                &start, kind, &y0, &a.param, &dir, range, &o, &settings,
+            )?;
+            (b.points, b.stop)
+        }
+    };
     let wall = clock.elapsed().as_secs_f64();
     let impacts = match kind {
         OrbitKind::Impacting(m) => m,
@@ -187,7 +233,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
                     OrbitKind::Impacting(2 * m),
                     &y2,
                     &a.param,
-                    a.to,
+                    to,
                     &o,
                     &settings,
                 )?;
@@ -214,7 +260,12 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             .find(|p| p.label.as_deref() == Some("grazing"));
         match (kind, g) {
             (OrbitKind::Smooth, Some(g)) => {
-                let b = impacting_from_grazing(&start, g, &a.param, a.to, &o, &settings)?;
+                let Some(to) = a.to else {
+                    return Err(CliError(
+                        "--through-grazing needs --to (where the impacting branch ends)".into(),
+                    ));
+                };
+                let b = impacting_from_grazing(&start, g, &a.param, to, &o, &settings)?;
                 impacting_special =
                     write_orbit_table(&a.out.join("branch-impacting.csv"), a, &start, &b, 1)?;
                 impacting_branch = Some(b);
@@ -230,7 +281,7 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": start.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "from": format!("{:?}", a.from).to_lowercase(), "param": a.param, "to": a.to,
-        "kind": kind, "points": branch.len(), "special": special, "doubled_special": doubled_special,
+        "kind": kind, "points": branch.len(), "stop": stop, "special": special, "doubled_special": doubled_special,
         "impacting_special": impacting_special,
         "wall_s": wall,
     });
@@ -283,7 +334,9 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
     prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
     let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
-    let branch = continue_sticking(valve, &a.param, a.to, 100, &release, o, 1e4)?;
+    let to =
+        a.to.ok_or_else(|| CliError("--to is needed with --from orbit".into()))?;
+    let branch = continue_sticking(valve, &a.param, to, 100, &release, o, 1e4)?;
     let wall = clock.elapsed().as_secs_f64();
     let mut t = branch_table(a)?;
     let mut special = Vec::new();
@@ -310,7 +363,7 @@ fn run_sticking(a: &ContinueArgs, valve: &poppet::model::Valve, o: &SimOptions) 
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
-        "from": "orbit", "param": a.param, "to": a.to, "kind": "sticking",
+        "from": "orbit", "param": a.param, "to": to, "kind": "sticking",
         "points": branch.len(), "special": special, "wall_s": wall,
         "note": "orbits with sticking all leave from the release point: the section map is constant, multipliers 0",
     });

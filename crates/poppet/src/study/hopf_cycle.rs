@@ -21,8 +21,9 @@ pub struct HopfCycleStudy {
     pub param: String,
     /// The Hopf point is the first met from the model's value of `param` to this value.
     pub search_to: f64,
-    /// The branch stays within this range of `param`.
-    pub range: (f64, f64),
+    /// Where the branch ends if it has not grazed: it stays on the Hopf point's side of this
+    /// value of `param` (none: anywhere).
+    pub to: Option<f64>,
     /// Integration tolerance.
     pub tol: f64,
 }
@@ -45,13 +46,13 @@ pub struct HopfCycle {
 }
 
 impl HopfCycleStudy {
-    /// The cycle in `param`, the Hopf point searched up to `search_to`, the branch anywhere
-    /// in `range`.
-    pub fn new(param: &str, search_to: f64, range: (f64, f64)) -> Self {
+    /// The cycle in `param`, the Hopf point searched up to `search_to`, the branch bounded
+    /// by `to` if given.
+    pub fn new(param: &str, search_to: f64, to: Option<f64>) -> Self {
         HopfCycleStudy {
             param: param.to_string(),
             search_to,
-            range,
+            to,
             tol: 1e-10,
         }
     }
@@ -65,9 +66,10 @@ impl HopfCycleStudy {
                 "must be finite",
             ));
         }
-        let (lo, hi) = self.range;
-        if lo.is_nan() || hi.is_nan() || lo >= hi {
-            return Err(Error::setting("range", lo, "need low < high"));
+        if let Some(to) = self.to {
+            if !to.is_finite() {
+                return Err(Error::setting("to", to, "must be finite"));
+            }
         }
         if !(self.tol > 0.0 && self.tol < 1e-3) {
             return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
@@ -90,7 +92,25 @@ impl HopfCycleStudy {
             watch: obs.watch(),
             ..branch_settings()
         };
-        let b = hopf_cycle_branch(model, &hopf, &self.param, self.range, &o, &s)?;
+        let at = hopf
+            .parameters
+            .iter()
+            .find(|(n, _)| *n == self.param)
+            .map(|p| p.1)
+            .unwrap_or(f64::NAN);
+        let range = match self.to {
+            Some(to) if to > at => (f64::NEG_INFINITY, to),
+            Some(to) if to < at => (to, f64::INFINITY),
+            Some(to) => {
+                return Err(Error::setting(
+                    "to",
+                    to,
+                    "is the Hopf point itself: the branch would be empty",
+                ))
+            }
+            None => (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        let b = hopf_cycle_branch(model, &hopf, &self.param, range, &o, &s)?;
         let grazing = grazing_of(&b).cloned();
         Ok(HopfCycle {
             study: self.clone(),

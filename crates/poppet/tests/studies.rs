@@ -1,0 +1,233 @@
+//! Studies off the beaten path: the cycle born at the Hopf point is followed to grazing at 200
+//! values of δ over [0.05, 100] (both sides of the Bautin point, through the region where its
+//! branch folds), and each grazing point is checked against the two-parameter grazing curve
+//! re-solved independently at that δ; the chart's curves over several ranges, with no failure;
+//! studies stopped by their observer return partial results marked as such.
+
+use poppet::cont::{self, BranchStop, Settings, ZeroProblem};
+use poppet::model::{Valve, ValveParams};
+use poppet::orbits::curves::{curve, Condition, CurvePoint, CurveProblem};
+use poppet::orbits::OrbitKind;
+use poppet::sim::SimOptions;
+use poppet::study::chart::ChartCurveKind;
+use poppet::study::{ChartCurvesStudy, Deadline, HopfCycle, HopfCycleStudy, Observer, Quiet};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+fn valve(q: f64, delta: f64) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+fn hopf_cycle(delta: f64) -> HopfCycle {
+    HopfCycleStudy::new("q", 1e4, None)
+        .compute(&valve(1e-3, delta), &Quiet)
+        .unwrap_or_else(|e| panic!("δ = {delta}: {e}"))
+}
+
+/// 200 values over [0.05, 100]: denser where the branch folds (δ in [20, 31]), both sides of
+/// the Bautin point (δ ≈ 30.33).
+fn deltas() -> Vec<f64> {
+    let mut d: Vec<f64> = (0..100)
+        .map(|i| 0.05 + (100.0 - 0.05) * i as f64 / 99.0)
+        .collect();
+    d.extend((0..100).map(|i| 20.0 + 11.0 * (i as f64 + 0.5) / 100.0));
+    d
+}
+
+/// The grazing curve re-solved at fixed δ = `d` by Newton's method on the extended system
+/// (cycle equations plus zero minimum lift) from the nearest point of `curve`.
+fn resolve_at(c: &[CurvePoint], d: f64, o: &SimOptions) -> f64 {
+    let near = c
+        .iter()
+        .min_by(|a, b| (a.p2 - d).abs().total_cmp(&(b.p2 - d).abs()))
+        .unwrap();
+    let m = valve(near.p1, near.p2);
+    let problem =
+        CurveProblem::<Valve, 3>::new(&m, OrbitKind::Smooth, Condition::Grazing, "q", "delta", *o)
+            .unwrap();
+    assert_eq!(problem.equations(), 3);
+    // Unknowns: the section's free coordinates (y1, y3), q, δ; the hyperplane fixes δ.
+    let x = nalgebra::DVector::from_vec(vec![near.state[0], near.state[2], near.p1, d]);
+    let e = nalgebra::DVector::from_vec(vec![0.0, 0.0, 0.0, 1.0]);
+    let s = Settings {
+        newton_tol: 1e-9,
+        newton_max_iter: 30,
+        ..Settings::default()
+    };
+    let (sol, _) = cont::correct(&problem, &x, &e, &s).unwrap();
+    assert!((sol[3] - d).abs() < 1e-12);
+    sol[2]
+}
+
+#[test]
+fn the_hopf_cycle_reaches_grazing_at_200_values_of_delta_and_agrees_with_the_grazing_curve() {
+    let o = SimOptions::at_tolerance(1e-10);
+    // The grazing curve from one start (δ = 10) over the whole range.
+    let g = hopf_cycle(10.0).grazing.unwrap();
+    let c = curve(
+        &valve(g.param, 10.0),
+        OrbitKind::Smooth,
+        Condition::Grazing,
+        &[g.state[0], g.state[1], g.state[2]],
+        "q",
+        "delta",
+        (0.0, 1e4),
+        (0.04, 101.0),
+        &o,
+        &Settings {
+            step: 0.05,
+            max_step: 1.0,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let lo = c.iter().map(|p| p.p2).fold(f64::INFINITY, f64::min);
+    let hi = c.iter().map(|p| p.p2).fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        lo <= 0.05 && hi >= 100.0,
+        "grazing curve spans [{lo}, {hi}]"
+    );
+    let ds = deltas();
+    let results: Vec<(f64, f64, f64, f64)> = std::thread::scope(|sc| {
+        let hs: Vec<_> = ds
+            .chunks(ds.len() / 2)
+            .map(|chunk| {
+                let c = &c;
+                sc.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|&d| {
+                            let h = hopf_cycle(d);
+                            assert_eq!(h.stop, BranchStop::Event, "δ = {d}: {:?}", h.stop);
+                            let gz = h
+                                .grazing
+                                .unwrap_or_else(|| panic!("δ = {d}: no grazing point"));
+                            assert!(gz.min_position.abs() < 1e-9, "δ = {d}");
+                            let hq = h.hopf.parameters.iter().find(|p| p.0 == "q").unwrap().1;
+                            (d, gz.param, resolve_at(c, d, &o), hq)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        hs.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(results.len(), 200);
+    let mut subcritical_side = 0;
+    for (d, q_branch, q_curve, q_hopf) in results {
+        assert!(
+            (q_branch - q_curve).abs() <= 1e-6 * q_curve.abs().max(1.0),
+            "δ = {d}: grazing at q = {q_branch} on the branch, {q_curve} on the curve"
+        );
+        // Above the point where the grazing curve crosses the Hopf curve (δ ≈ 29.17), the
+        // cycle grazes at flows above the Hopf point.
+        if q_branch > q_hopf {
+            subcritical_side += 1;
+            assert!(d > 29.0, "δ = {d}: grazing above the Hopf flow");
+        }
+    }
+    assert!(subcritical_side > 50);
+}
+
+#[test]
+fn the_chart_has_every_curve_over_several_ranges() {
+    for (dr, expect_fold) in [
+        ((1.0, 40.0), true),
+        ((1.0, 35.0), true),
+        ((1.0, 20.0), false),
+    ] {
+        let r = ChartCurvesStudy {
+            q_range: (0.05, 50.0),
+            delta_range: dr,
+            ..ChartCurvesStudy::default()
+        }
+        .compute(&valve(1.0, 10.0), &Quiet)
+        .unwrap();
+        assert!(r.failures.is_empty(), "{dr:?}: {:?}", r.failures);
+        assert!(!r.interrupted);
+        let has = |k: ChartCurveKind| r.curves.iter().any(|c| c.kind == k);
+        for k in [
+            ChartCurveKind::HopfSupercritical,
+            ChartCurveKind::Grazing,
+            ChartCurveKind::PeriodDoubling,
+            ChartCurveKind::StickingOnset,
+        ] {
+            assert!(has(k), "{dr:?}: no {k:?}");
+        }
+        assert_eq!(has(ChartCurveKind::Fold), expect_fold, "{dr:?}");
+        assert_eq!(has(ChartCurveKind::HopfSubcritical), expect_fold, "{dr:?}");
+        // Grazing points re-solved with the one-parameter tools at sample δ.
+        let gz: Vec<&(f64, f64)> = r
+            .curves
+            .iter()
+            .filter(|c| c.kind == ChartCurveKind::Grazing)
+            .flat_map(|c| c.points.iter())
+            .collect();
+        for &&(q, d) in gz.iter().step_by(gz.len() / 5 + 1) {
+            let g = hopf_cycle(d).grazing.unwrap();
+            assert!(
+                (g.param - q).abs() < 1e-6 * q.max(1.0),
+                "δ = {d}: {q} vs {}",
+                g.param
+            );
+        }
+    }
+}
+
+/// Raises its flag when a named part starts.
+struct StopAt(&'static str, Deadline);
+
+impl Observer for StopAt {
+    fn progress(&self, part: &str, _: usize, _: usize) {
+        if part == self.0 {
+            if let Some(f) = &self.1 .0.cancel {
+                f.store(true, Ordering::Relaxed);
+            }
+        }
+    }
+    fn watch(&self) -> cont::Watch {
+        self.1.watch()
+    }
+}
+
+#[test]
+fn studies_stopped_by_their_observer_return_partial_results() {
+    let flag = Arc::new(AtomicBool::new(false));
+    let obs = StopAt("cycle", Deadline::on(flag.clone()));
+    let h = HopfCycleStudy::new("q", 1e4, None)
+        .compute(&valve(1e-3, 10.0), &obs)
+        .unwrap();
+    assert_eq!(h.stop, BranchStop::Interrupted);
+    assert!(h.grazing.is_none() && !h.points.is_empty());
+
+    let flag = Arc::new(AtomicBool::new(false));
+    let obs = StopAt("grazing", Deadline::on(flag));
+    let r = ChartCurvesStudy {
+        delta_range: (1.0, 40.0),
+        q_range: (0.05, 50.0),
+        ..ChartCurvesStudy::default()
+    }
+    .compute(&valve(1.0, 10.0), &obs)
+    .unwrap();
+    assert!(r.interrupted);
+    // The Hopf curve came before the stop; nothing after it was computed.
+    assert!(r
+        .curves
+        .iter()
+        .any(|c| c.kind == ChartCurveKind::HopfSupercritical));
+    assert!(!r
+        .curves
+        .iter()
+        .any(|c| c.kind == ChartCurveKind::Fold || c.kind == ChartCurveKind::StickingOnset));
+
+    // A deadline already past stops a study at once.
+    let r = ChartCurvesStudy::default()
+        .compute(&valve(1.0, 10.0), &Deadline::at(std::time::Instant::now()))
+        .unwrap();
+    assert!(r.interrupted);
+}
