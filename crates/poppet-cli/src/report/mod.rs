@@ -29,6 +29,10 @@ pub struct ReproduceArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Exit 0 even when a curve or part could not be computed (it is still shown in red and
+    /// listed under `failures` in report.json).
+    #[arg(long)]
+    pub allow_missing: bool,
 }
 
 /// One `poppet` command of a part, writing into `<out>/<dir>`.
@@ -190,7 +194,7 @@ fn parts(quick: bool) -> Vec<Part> {
                    from two starts.",
             jobs: vec![job(
                 "chart",
-                &["chart", "--n", pick("100", "14"), "--q-range", "0.05:14", "--delta-range", "1:40", "--quiet"],
+                &["chart", "--n", pick("100", "14"), "--q-range", "0.05:50", "--delta-range", "1:40", "--quiet", "--allow-missing"],
             )],
         },
         Part {
@@ -605,11 +609,24 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
             }
             pb.inc(1);
         }
+        // Curves the chart could not compute are failures of the report, not warnings in a log.
+        if failed.is_empty() {
+            for j in &p.jobs {
+                let s = summary(&a.out, &j.dir);
+                for f in s["failures"].as_array().into_iter().flatten() {
+                    failed.push(format!(
+                        "no {} curve: {}",
+                        f["curve"].as_str().unwrap_or("?"),
+                        f["error"].as_str().unwrap_or("?")
+                    ));
+                }
+            }
+        }
         let mut content = vec![Block::Text(p.text.to_string())];
         for e in &failed {
             content.push(Block::Failure(e.clone()));
         }
-        if failed.is_empty() {
+        if failed.is_empty() || p.id == "chart" {
             match blocks(&a.out, p.id) {
                 Ok(bs) => content.extend(bs),
                 Err(e) => failed.push(e.0.clone()),
@@ -647,7 +664,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
                 vec!["β (compressibility)".into(), r.beta.to_string()],
                 vec!["r (restitution)".into(), r.r.to_string()],
                 vec!["δ (precompression)".into(), "10 (chatter and geometry: 20; chart: 1 to 40)".into()],
-                vec!["q (flow rate)".into(), "swept 0.05 to 10 (chart: to 14)".into()],
+                vec!["q (flow rate)".into(), "swept 0.05 to 10 (chart: to 50)".into()],
             ],
         },
         Block::Table {
@@ -679,13 +696,16 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
             "failures": failures,
         }),
     )?;
-    if !failures.is_empty() {
+    if !failures.is_empty() && !a.allow_missing {
         return Err(CliError(format!(
             "{} part(s) failed ({}); the report {} shows the rest",
             failures.len(),
             failures.join("; "),
             a.out.join("index.html").display()
         )));
+    }
+    for f in &failures {
+        eprintln!("poppet: missing (--allow-missing): {f}");
     }
     println!(
         "report written to {} in {total:.1} s",
