@@ -946,3 +946,77 @@ fn fold_and_sticking_onset_curves_and_curve_starts() {
     );
     fails_cleanly(&["curve", "fold", "--delta", "10"], "no fold of cycles");
 }
+
+#[test]
+fn a_chart_curve_that_cannot_be_computed_is_an_error_unless_allowed() {
+    // A heavily damped valve: no impacting orbit and no sticking over δ in [1, 2].
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("chart");
+    let o = out.to_str().unwrap();
+    let args = [
+        "chart",
+        "--kappa",
+        "20",
+        "--delta-range",
+        "1:2",
+        "--q-range",
+        "0.05:3",
+        "--n",
+        "4",
+        "--quiet",
+        "--out",
+        o,
+    ];
+    fails_cleanly(&args, "no period-doubling curve");
+    let mut allowed = args.to_vec();
+    allowed.push("--allow-missing");
+    succeeds(&allowed);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let missing: Vec<&str> = s["failures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["curve"].as_str().unwrap())
+        .collect();
+    assert!(missing.contains(&"period-doubling") && missing.contains(&"sticking-onset"));
+    assert!(out.join("chart.png").exists());
+}
+
+#[test]
+fn continue_from_hopf_needs_no_end_value_on_either_side_of_the_bautin_point() {
+    let dir = tempfile::tempdir().unwrap();
+    for d in ["10", "25", "40"] {
+        let o = dir.path().join(d);
+        let v = json_of(&[
+            "continue",
+            "--from",
+            "hopf",
+            "--delta",
+            d,
+            "--json",
+            "--no-figures",
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        assert_eq!(v["stop"], "event", "δ = {d}: {v}");
+        let kinds: Vec<&str> = v["special"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["kind"].as_str().unwrap())
+            .collect();
+        assert_eq!(kinds.first(), Some(&"hopf"), "δ = {d}");
+        assert_eq!(kinds.last(), Some(&"grazing"), "δ = {d}");
+    }
+    fails_cleanly(
+        &[
+            "continue",
+            "--from",
+            "orbit",
+            "--out",
+            dir.path().join("x").to_str().unwrap(),
+        ],
+        "--to is needed",
+    );
+}

@@ -42,6 +42,10 @@ pub enum Error {
     /// An analysis found no solution of the kind asked for (no periodic orbit, Newton failed).
     #[error("{0}")]
     NoSolution(String),
+    /// An iterative method (Newton's corrector, a refinement) did not converge: the input was
+    /// valid, the computation failed.
+    #[error("{0}")]
+    NoConvergence(String),
     /// The run hit its step budget before reaching the end time.
     #[error("step budget of {budget} steps exhausted at t = {t}")]
     StepBudget {
@@ -69,6 +73,19 @@ pub enum Error {
 }
 
 impl Error {
+    /// Whether the error is the input's fault (bad parameter, setting, state, unit) rather
+    /// than a valid computation that failed (no solution, no convergence, a budget).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            Error::InvalidParameter { .. }
+                | Error::UnknownParameter { .. }
+                | Error::Units(_)
+                | Error::InvalidState(_)
+                | Error::InvalidSetting { .. }
+        )
+    }
+
     /// Shorthand for an [`Error::InvalidSetting`].
     pub fn setting(name: &str, value: f64, reason: &str) -> Self {
         Error::InvalidSetting {

@@ -231,3 +231,32 @@ fn studies_stopped_by_their_observer_return_partial_results() {
         .unwrap();
     assert!(r.interrupted);
 }
+
+/// `x0² + 1 = 0` has no solution: the corrector's failure is a failed computation, not bad
+/// input.
+struct NoRoot;
+
+impl ZeroProblem for NoRoot {
+    fn equations(&self) -> usize {
+        1
+    }
+    fn unknown_names(&self) -> Vec<String> {
+        vec!["x".into(), "p".into()]
+    }
+    fn residual(
+        &self,
+        x: &nalgebra::DVector<f64>,
+    ) -> Result<nalgebra::DVector<f64>, poppet::Error> {
+        Ok(nalgebra::DVector::from_element(1, x[0] * x[0] + 1.0))
+    }
+}
+
+#[test]
+fn a_corrector_that_does_not_converge_is_not_bad_input() {
+    let x = nalgebra::DVector::from_vec(vec![0.5, 0.0]);
+    let t = nalgebra::DVector::from_vec(vec![0.0, 1.0]);
+    let e = cont::correct(&NoRoot, &x, &t, &Settings::default()).unwrap_err();
+    assert!(matches!(e, poppet::Error::NoConvergence(_)), "{e:?}");
+    assert!(!e.is_bad_input());
+    assert!(poppet::Error::parameter("q", -1.0, "must be > 0").is_bad_input());
+}

@@ -73,10 +73,8 @@ impl ApiError {
 
 impl From<poppet::Error> for ApiError {
     fn from(e: poppet::Error) -> Self {
-        let status = match e {
-            poppet::Error::NoSolution(_) => 422,
-            _ => 400,
-        };
+        // Bad input is 400; a valid request whose computation failed is 422.
+        let status = if e.is_bad_input() { 400 } else { 422 };
         ApiError {
             status,
             message: e.to_string(),

@@ -356,6 +356,16 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_failed_computation_is_422_and_bad_input_400() {
+        let failed = api::ApiError::from(poppet::Error::NoConvergence("Newton".into()));
+        assert_eq!(failed.status, 422);
+        let failed = api::ApiError::from(poppet::Error::NoSolution("no orbit".into()));
+        assert_eq!(failed.status, 422);
+        let bad = api::ApiError::from(poppet::Error::parameter("q", -1.0, "must be > 0"));
+        assert_eq!(bad.status, 400);
+    }
+
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn no_request_names_a_file() {
         for uri in [

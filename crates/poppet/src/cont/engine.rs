@@ -116,7 +116,7 @@ impl Settings {
 }
 
 fn not_converged() -> Error {
-    Error::InvalidState("Newton corrector did not converge".into())
+    Error::NoConvergence("Newton corrector did not converge".into())
 }
 
 /// Newton's method for `F(x) = 0` on the hyperplane `t · (x - x_pred) = 0`. Returns the

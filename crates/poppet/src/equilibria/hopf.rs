@@ -213,6 +213,8 @@ pub fn hopf_points<M: VectorField<N>, const N: usize>(
         let mut y = [0.0; N];
         y.copy_from_slice(&sp.x[..N]);
         let m = model.with_param(param, sp.x[N])?;
+        // The engine located the point to its event tolerance already; refinement polishes it
+        // where Newton's method converges.
         let (m, y) = refine(&m, param, &y).unwrap_or((m, y));
         if let Ok(h) = HopfPoint::at(&m, &y) {
             points.push(h);
@@ -236,6 +238,9 @@ pub fn refine<M: VectorField<N>, const N: usize>(
     }
     x[N] = model.param(param)?;
     use crate::cont::ZeroProblem;
+    let mut converged = false;
+    let mut last_step = f64::NAN;
+    let mut prev = f64::INFINITY;
     for _ in 0..30 {
         let f = eq.residual(&x)?;
         let g = eq.monitors(&x)?[0];
@@ -255,11 +260,27 @@ pub fn refine<M: VectorField<N>, const N: usize>(
         let dx = jac
             .lu()
             .solve(&r)
-            .ok_or_else(|| Error::InvalidState("singular Hopf system".into()))?;
+            .ok_or_else(|| Error::NoConvergence("singular Hopf system".into()))?;
         x -= &dx;
-        if dx.amax() <= 1e-14 * (1.0 + x.amax()) {
+        last_step = dx.amax();
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(Error::NoConvergence(
+                "Hopf refinement left the finite numbers".into(),
+            ));
+        }
+        // Converged, or stalled at the round-off floor of the differenced test function.
+        let scale = 1.0 + x.amax();
+        if dx.amax() <= 1e-14 * scale || (dx.amax() <= 1e-9 * scale && dx.amax() >= 0.5 * prev) {
+            converged = true;
             break;
         }
+        prev = dx.amax();
+    }
+    if !converged {
+        return Err(Error::NoConvergence(format!(
+            "Hopf refinement did not converge in 30 iterations (last step {:e})",
+            last_step
+        )));
     }
     let m = model.with_param(param, x[N])?;
     let mut out = [0.0; N];
