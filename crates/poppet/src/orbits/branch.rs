@@ -242,7 +242,7 @@ pub struct OrbitPoint {
 pub struct OrbitBranch {
     /// The points in order along the branch (special points labelled).
     pub points: Vec<OrbitPoint>,
-    /// Why the branch ended: [`BranchStop::Event`] at grazing or a `stop_at` event.
+    /// Why the branch ended: [`cont::BranchStop::Event`] at grazing or a `stop_at` event.
     pub stop: cont::BranchStop,
 }
 
