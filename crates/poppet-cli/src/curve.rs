@@ -18,6 +18,10 @@ use poppet::sweep::WindowSettings;
 use serde_json::json;
 use std::path::PathBuf;
 
+/// The largest δ a curve may run to (the chart's curves grow like δ^{3/2} in q; beyond this
+/// a run would take minutes without telling anything new).
+const MAX_DELTA: f64 = 1e4;
+
 /// Which curve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum CurveKind {
@@ -107,6 +111,24 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
     }
     let valve = valve;
     let d0 = valve.p.delta;
+    if !["down", "up"].contains(&a.direction.as_str()) {
+        return Err(CliError(format!(
+            "--direction {}: choose down or up",
+            a.direction
+        )));
+    }
+    if !(a.delta_min.is_finite() && a.delta_min > 0.0) {
+        return Err(CliError(format!(
+            "--delta-min {}: must be finite and > 0",
+            a.delta_min
+        )));
+    }
+    if !(a.delta_max.is_finite() && a.delta_max <= MAX_DELTA) {
+        return Err(CliError(format!(
+            "--delta-max {}: must be finite and at most {MAX_DELTA}",
+            a.delta_max
+        )));
+    }
     if !(a.delta_min < a.delta_max && a.delta_min <= d0 && d0 <= a.delta_max) {
         return Err(CliError(format!(
             "δ range: need delta-min <= δ = {d0} <= delta-max with min < max"

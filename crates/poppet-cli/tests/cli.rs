@@ -1020,3 +1020,32 @@ fn continue_from_hopf_needs_no_end_value_on_either_side_of_the_bautin_point() {
         "--to is needed",
     );
 }
+
+#[test]
+fn curve_ranges_and_directions_are_checked_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("c");
+    let o = o.to_str().unwrap();
+    for (extra, needle) in [
+        (
+            ["--delta-min", "9", "--delta-max", "inf"],
+            "--delta-max inf",
+        ),
+        (["--delta-min", "9", "--delta-max", "1e308"], "at most"),
+        (["--delta-min", "-1", "--delta-max", "30"], "--delta-min -1"),
+        (
+            ["--direction", "sideways", "--delta-max", "30"],
+            "choose down or up",
+        ),
+    ] {
+        let mut args = vec!["curve", "grazing", "--delta", "10", "--out", o];
+        args.extend(extra);
+        let clock = std::time::Instant::now();
+        fails_cleanly(&args, needle);
+        assert!(clock.elapsed().as_secs_f64() < 5.0, "{args:?} took long");
+        assert!(
+            !dir.path().join("c").exists(),
+            "{args:?} created its folder"
+        );
+    }
+}
