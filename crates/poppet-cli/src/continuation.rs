@@ -70,7 +70,7 @@ pub struct ContinueArgs {
 /// Runs `poppet continue`.
 pub fn run(a: &ContinueArgs) -> CliResult<()> {
     let valve = a.valve.valve()?;
-    let from_value = valve.param(&a.param)?;
+    valve.param(&a.param)?;
     if a.from == From::Orbit && a.to.is_none() {
         return Err(CliError("--to is needed with --from orbit".into()));
     }
@@ -83,6 +83,22 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
     let o = SimOptions::at_tolerance(a.tol);
+    let mut settings = Settings {
+        step: 0.02,
+        max_step: 0.2,
+        ..Settings::default()
+    };
+    for e in a
+        .stop_at
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    {
+        if !["fold", "period-doubling", "torus", "grazing"].contains(&e) {
+            return Err(CliError(format!("--stop-at: unknown event '{e}'")));
+        }
+        settings.stop_at.push(e.to_string());
+    }
     let mut hopf_at = None;
     let mut hopf_branch = None;
     let (start, kind, y0) = match a.from {
@@ -92,18 +108,12 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             let lo = valve.with_param(&a.param, 1e-3)?;
             let study = poppet::study::HopfCycleStudy {
                 tol: a.tol,
+                stop_at: settings.stop_at.clone(),
                 ..poppet::study::HopfCycleStudy::new(&a.param, 1e4, a.to)
             };
             let hc = study.compute(&lo, &poppet::study::Quiet)?;
             let h = &hc.hopf;
-            let m = valve.with_param(
-                &a.param,
-                h.parameters
-                    .iter()
-                    .find(|(n, _)| *n == a.param)
-                    .map(|p| p.1)
-                    .unwrap_or(f64::NAN),
-            )?;
+            let m = valve.with_param(&a.param, h.param(&a.param))?;
             hopf_at = Some((m.p.q, m.p.delta, 2.0 * std::f64::consts::PI / h.omega));
             let first = hc
                 .points
@@ -131,50 +141,19 @@ pub fn run(a: &ContinueArgs) -> CliResult<()> {
             (valve, kind, [orb.point[0], orb.point[1], orb.point[2]])
         }
     };
-    let mut settings = Settings {
-        step: 0.02,
-        max_step: 0.2,
-        ..Settings::default()
-    };
-    for e in a
-        .stop_at
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-    {
-        if !["fold", "period-doubling", "torus", "grazing"].contains(&e) {
-            return Err(CliError(format!("--stop-at: unknown event '{e}'")));
-        }
-        settings.stop_at.push(e.to_string());
-    }
     prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
     let to = a.to.unwrap_or(f64::NAN);
-    let (branch, stop) = match hopf_branch {
-        Some(hc) if settings.stop_at.is_empty() => (hc.points, hc.stop),
-        _ => {
-            let Some(to) = a.to else {
-                return Err(CliError(
-                    "--to is needed (with --from hopf, only when --stop-at is given)".into(),
-                ));
-            };
-            let range = if to > from_value {
-                (f64::NEG_INFINITY, to)
-            } else {
-                (to, f64::INFINITY)
-            };
-            let mut dir = vec![0.0; 3];
-            dir[2] = (to - start.param(&a.param)?).signum();
-            if kind == OrbitKind::Smooth && a.from == From::Hopf {
-                // Away from the Hopf point: the amplitude grows.
-                dir = vec![1.0, 0.0, 0.0];
-            }
-            let b = poppet::orbits::continue_orbit_along(
-                &start, kind, &y0, &a.param, &dir, range, &o, &settings,
-            )?;
-            (b.points, b.stop)
-        }
+    let b = match hopf_branch {
+        Some(hc) => poppet::orbits::OrbitBranch {
+            points: hc.points,
+            stop: hc.stop,
+        },
+        None => poppet::orbits::branch::continue_orbit_to(
+            &start, kind, &y0, &a.param, to, &o, &settings,
+        )?,
     };
+    let (branch, stop) = (b.points, b.stop);
     let wall = clock.elapsed().as_secs_f64();
     let impacts = match kind {
         OrbitKind::Impacting(m) => m,

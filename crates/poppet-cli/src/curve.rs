@@ -140,20 +140,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
     let o = SimOptions::at_tolerance(a.tol);
     let clock = std::time::Instant::now();
     if a.kind == CurveKind::StickingOnset {
-        let values: Vec<f64> = (0..40)
-            .map(|i| a.delta_min + (a.delta_max - a.delta_min) * i as f64 / 39.0)
-            .collect();
-        let release = |m: &poppet::model::Valve| [0.0, 0.0, m.p.delta];
-        let pts = poppet::orbits::sticking::sticking_onset_curve(
-            &valve,
-            "q",
-            "delta",
-            &values,
-            &[0.0025, 0.001, 0.0005],
-            0.05,
-            &release,
-            &o,
-        )?;
+        let pts = poppet::study::chart::sticking_onset(&valve, (a.delta_min, a.delta_max), 40, &o)?;
         let c: Vec<CurvePoint> = pts
             .iter()
             .map(|&(q, d)| CurvePoint {

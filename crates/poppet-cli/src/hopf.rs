@@ -57,16 +57,8 @@ pub struct HopfCurveArgs {
     pub json: bool,
 }
 
-fn value(p: &HopfPoint, name: &str) -> f64 {
-    p.parameters
-        .iter()
-        .find(|(n, _)| n == name)
-        .map(|v| v.1)
-        .unwrap_or(f64::NAN)
-}
-
 fn point_json(p: &HopfPoint) -> serde_json::Value {
-    json!({"q": value(p, "q"), "delta": value(p, "delta"), "omega": p.omega, "l1": p.l1,
+    json!({"q": p.param("q"), "delta": p.param("delta"), "omega": p.omega, "l1": p.l1,
            "kind": p.kind.name(), "y": p.y})
 }
 
@@ -93,8 +85,8 @@ pub fn run_points(a: &HopfArgs) -> CliResult<()> {
                          "points": points.iter().map(point_json).collect::<Vec<_>>()});
     crate::physical::attach(&mut out, &a.valve, |u| {
         json!({"points": points.iter().map(|p| json!({
-            "flow_l_per_min": u.l_per_min(value(p, "q")),
-            "set_pressure_bar": u.bar(value(p, "delta")),
+            "flow_l_per_min": u.l_per_min(p.param("q")),
+            "set_pressure_bar": u.bar(p.param("delta")),
             "frequency_hz": u.hz(p.omega),
         })).collect::<Vec<_>>()})
     })?;
@@ -109,7 +101,7 @@ pub fn run_points(a: &HopfArgs) -> CliResult<()> {
         for p in &points {
             println!(
                 "Hopf point at q = {:.12}, δ = {delta}: ω = {:.9}, l1 = {:.6e} ({})",
-                value(p, "q"),
+                p.param("q"),
                 p.omega,
                 p.l1,
                 p.kind.name()
@@ -158,8 +150,8 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
     )?;
     for p in &curve.points {
         t.row([
-            value(p, "q").to_string(),
-            value(p, "delta").to_string(),
+            p.param("q").to_string(),
+            p.param("delta").to_string(),
             p.y[0].to_string(),
             p.y[1].to_string(),
             p.y[2].to_string(),
@@ -184,7 +176,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
             .collect::<std::collections::BTreeMap<_, _>>(),
         "delta_range": [a.delta_min, a.delta_max], "q_max": a.q_max, "wall_s": wall,
         "points": curve.points.iter().map(point_json).collect::<Vec<_>>(),
-        "bautin": curve.bautin.iter().map(|b| json!({"q": value(b, "q"), "delta": value(b, "delta"), "omega": b.omega})).collect::<Vec<_>>(),
+        "bautin": curve.bautin.iter().map(|b| json!({"q": b.param("q"), "delta": b.param("delta"), "omega": b.omega})).collect::<Vec<_>>(),
         "ends": curve.ends.iter().map(|(_, ps)| pair(ps)).collect::<Vec<_>>(),
         "folds": curve.folds.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
     });
@@ -206,8 +198,8 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
         for b in &curve.bautin {
             println!(
                 "  Bautin point at q = {:.9}, δ = {:.9}",
-                value(b, "q"),
-                value(b, "delta")
+                b.param("q"),
+                b.param("delta")
             );
         }
         for (_, e) in &curve.ends {

@@ -223,14 +223,14 @@ fn chattering_orbit_with_sticking() {
 fn hopf_cycle_is_continued_to_its_grazing_point() {
     use poppet::cont::Settings;
     use poppet::equilibria::hopf::hopf_points;
-    use poppet::orbits::branch::hopf_cycle;
+    use poppet::orbits::from_hopf::hopf_seed;
     use poppet::orbits::{continue_orbit, OrbitKind};
     let v = valve(0.05, 10.0);
     let (hs, _) = hopf_points(&v, "q", 50.0, None, &Settings::default()).unwrap();
     let h = &hs[0];
-    let qh = h.parameters.iter().find(|(n, _)| n == "q").unwrap().1;
-    let yh = [h.y[0], h.y[1], h.y[2]];
-    let (m1, y) = hopf_cycle(&valve(qh, 10.0), &yh, "q", 1e-3, &opts()).unwrap();
+    let qh = h.param("q");
+    let seed = hopf_seed(&v, h, "q", &opts()).unwrap();
+    let (m1, y) = (seed.model, seed.state);
     assert!(
         m1.p.q < qh,
         "supercritical at δ = 10: the cycle is below the Hopf point"

@@ -64,6 +64,15 @@ pub struct HopfPoint {
 }
 
 impl HopfPoint {
+    /// The value of the parameter `name` at the point (NaN if the model has no such one).
+    pub fn param(&self, name: &str) -> f64 {
+        self.parameters
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|v| v.1)
+            .unwrap_or(f64::NAN)
+    }
+
     /// The Hopf point of `model` at its Hopf equilibrium `y`: frequency, l1 and kind.
     pub fn at<M: VectorField<N>, const N: usize>(model: &M, y: &[f64; N]) -> Result<Self, Error> {
         let (omega, l1) = first_lyapunov(model, y)?;

@@ -257,6 +257,19 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     opts: &SimOptions,
     settings: &Settings,
 ) -> Result<Vec<OrbitPoint>, Error> {
+    Ok(continue_orbit_to(model, kind, y0, param, to, opts, settings)?.points)
+}
+
+/// [`continue_orbit`] with the reason the branch ended.
+pub fn continue_orbit_to<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    kind: OrbitKind,
+    y0: &[f64; N],
+    param: &str,
+    to: f64,
+    opts: &SimOptions,
+    settings: &Settings,
+) -> Result<OrbitBranch, Error> {
     let from = model.param(param)?;
     let mut dir = vec![0.0; N];
     dir[N - 1] = (to - from).signum();
@@ -265,7 +278,7 @@ pub fn continue_orbit<M: ImpactingSystem<N>, const N: usize>(
     } else {
         (to, f64::INFINITY)
     };
-    Ok(continue_orbit_along(model, kind, y0, param, &dir, range, opts, settings)?.points)
+    continue_orbit_along(model, kind, y0, param, &dir, range, opts, settings)
 }
 
 /// Continues the orbit of `kind` through the section state `y0` (at the model's current
@@ -633,91 +646,6 @@ pub fn impacting_from_grazing<M: ImpactingSystem<N>, const N: usize>(
     )?;
     out.extend(rest.into_iter().skip(1));
     Ok(out)
-}
-
-/// A cycle on the section of maxima near a Hopf point `y_h` of `model` (at its current value
-/// of `param`): the normal form's radius `sqrt(−α/l1)` along the critical eigenvector, at a
-/// parameter offset `offset` (relative) on the side where the cycle exists, corrected by
-/// Newton's method. Returns the model at that parameter and the cycle's state on the section.
-pub fn hopf_cycle<M: ImpactingSystem<N>, const N: usize>(
-    model: &M,
-    y_h: &[f64; N],
-    param: &str,
-    offset: f64,
-    opts: &SimOptions,
-) -> Result<(M, [f64; N]), Error> {
-    use crate::equilibria::{find, hopf::first_lyapunov};
-    let p0 = model.param(param)?;
-    let (omega, l1) = first_lyapunov(model, y_h)?;
-    let crit = |m: &M| -> Result<f64, Error> {
-        let y = find(m, y_h)?;
-        let ev = spectrum::eigenvalues(&spectrum::matrix(&m.jacobian(&y)));
-        Ok(ev
-            .iter()
-            .filter(|l| l.im > 0.0)
-            .min_by(|a, b| (a.im - omega).abs().total_cmp(&(b.im - omega).abs()))
-            .map(|l| l.re)
-            .unwrap_or(f64::NAN))
-    };
-    let h = 1e-5 * (1.0 + p0.abs());
-    let slope = (crit(&model.with_param(param, p0 + h)?)?
-        - crit(&model.with_param(param, p0 - h)?)?)
-        / (2.0 * h);
-    // The cycle exists where α = slope Δp has the sign opposite to l1.
-    let mut dp = -(l1.signum()) * slope.signum() * offset * (1.0 + p0.abs());
-    let mut radius = (-(slope * dp) / l1).sqrt();
-    if !radius.is_finite() {
-        return Err(Error::NoSolution("no cycle near this Hopf point".into()));
-    }
-    // Near a Bautin point l1 → 0 and the radius at a fixed offset grows without bound: keep
-    // the seed cycle within a tenth of the distance to the seat (the radius goes like √dp).
-    let limit = 0.1 * y_h[M::POS].abs().max(1e-6);
-    if 2.0 * radius > limit {
-        let f = (limit / (2.0 * radius)).powi(2);
-        dp *= f;
-        radius = (-(slope * dp) / l1).sqrt();
-    }
-    let m1 = model.with_param(param, p0 + dp)?;
-    let y1 = find(&m1, y_h)?;
-    let a = spectrum::matrix(&m1.jacobian(&y1));
-    let ac = a.map(|v| nalgebra::Complex::new(v, 0.0));
-    let iw = ev_near(&a, omega);
-    let mut q =
-        spectrum::eigenvector(&ac, iw).ok_or_else(|| Error::NoSolution("eigenvector".into()))?;
-    q /= nalgebra::Complex::new(q.norm(), 0.0);
-    // x = 2ρ Re(q e^{iθ}); the position is largest at θ = −arg q_POS.
-    let theta = -q[M::POS].arg();
-    let rot = nalgebra::Complex::from_polar(1.0, theta);
-    let mut y = y1;
-    for i in 0..N {
-        y[i] += 2.0 * radius * (q[i] * rot).re;
-    }
-    y[M::VEL] = 0.0;
-    let problem = OrbitProblem::<M, N>::new(&m1, OrbitKind::Smooth, param, *opts)?;
-    let d = N - 1;
-    let mut x = DVector::zeros(d + 1);
-    for (k, i) in problem.free().iter().enumerate() {
-        x[k] = y[*i];
-    }
-    x[d] = p0 + dp;
-    let mut e = DVector::zeros(d + 1);
-    e[d] = 1.0;
-    let newton = Settings {
-        newton_tol: 100.0 * opts.stepper.rtol,
-        ..Settings::default()
-    };
-    let (x, _) = cont::correct(&problem, &x, &e, &newton)?;
-    let state = problem.state(x.as_slice());
-    drop(problem);
-    Ok((m1, state))
-}
-
-fn ev_near(a: &DMatrix<f64>, omega: f64) -> nalgebra::Complex<f64> {
-    spectrum::eigenvalues(a)
-        .into_iter()
-        .filter(|l| l.im > 0.0)
-        .min_by(|x, y| (x.im - omega).abs().total_cmp(&(y.im - omega).abs()))
-        .unwrap_or(nalgebra::Complex::new(0.0, omega))
 }
 
 /// Switches to the doubled branch at a period-doubling point `pd` of an impacting branch with

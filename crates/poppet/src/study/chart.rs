@@ -8,7 +8,7 @@
 
 use super::observer::Observer;
 use crate::cont::Settings;
-use crate::equilibria::hopf::{HopfKind, HopfPoint};
+use crate::equilibria::hopf::HopfKind;
 use crate::equilibria::hopf_curve::hopf_curve;
 use crate::model::{Parameters, Valve};
 use crate::orbits::branch::hopf_cycle_grazing;
@@ -246,14 +246,6 @@ fn cover(
     (pieces, err)
 }
 
-fn value(p: &HopfPoint, n: &str) -> f64 {
-    p.parameters
-        .iter()
-        .find(|(k, _)| k == n)
-        .map(|v| v.1)
-        .unwrap_or(f64::NAN)
-}
-
 impl ChartCurvesStudy {
     /// Checks the recipe.
     pub fn validate(&self) -> Result<(), Error> {
@@ -317,8 +309,8 @@ impl ChartCurvesStudy {
                     .iter()
                     .map(|b| ChartSpecial {
                         kind: ChartSpecialKind::Bautin,
-                        q: value(b, "q"),
-                        delta: value(b, "delta"),
+                        q: b.param("q"),
+                        delta: b.param("delta"),
                     })
                     .collect();
                 for (name, kind) in [
@@ -329,7 +321,7 @@ impl ChartCurvesStudy {
                         .points
                         .iter()
                         .filter(|p| p.kind == kind)
-                        .map(|p| (value(p, "q"), value(p, "delta")))
+                        .map(|p| (p.param("q"), p.param("delta")))
                         .collect();
                     if !pts.is_empty() {
                         curves.push(ChartCurve {
@@ -506,21 +498,7 @@ impl ChartCurvesStudy {
         // sticks are left out.
         if self.sticking_values >= 2 && !watch.stopped() {
             obs.progress("sticking-onset", 0, 1);
-            let n = self.sticking_values;
-            let values: Vec<f64> = (0..n)
-                .map(|i| d0 + (d1 - d0) * i as f64 / (n - 1) as f64)
-                .collect();
-            let release = |m: &Valve| [0.0, 0.0, m.p.delta];
-            match crate::orbits::sticking::sticking_onset_curve(
-                base,
-                "q",
-                "delta",
-                &values,
-                &[0.0025, 0.001, 0.0005],
-                0.05,
-                &release,
-                &o,
-            ) {
+            match sticking_onset(base, (d0, d1), self.sticking_values, &o) {
                 Ok(pts) if pts.len() >= 2 => curves.push(ChartCurve {
                     kind: ChartCurveKind::StickingOnset,
                     points: pts,
@@ -569,6 +547,35 @@ impl ChartCurvesStudy {
             interrupted,
         })
     }
+}
+
+/// The valve's end of sticking in (q, δ) at `n` values of δ over `range`: located from the
+/// first of three small flows (relative to δ) at which the orbit sticks, up to q = 0.05 δ.
+/// Values of δ where none sticks are left out.
+pub fn sticking_onset(
+    base: &Valve,
+    (d0, d1): (f64, f64),
+    n: usize,
+    o: &SimOptions,
+) -> Result<Vec<(f64, f64)>, Error> {
+    let values: Vec<f64> = (0..n)
+        .map(|i| d0 + (d1 - d0) * i as f64 / (n.max(2) - 1) as f64)
+        .collect();
+    crate::orbits::sticking::sticking_onset_curve(
+        base,
+        "q",
+        "delta",
+        &values,
+        &[0.0025, 0.001, 0.0005],
+        0.05,
+        &valve_release,
+        o,
+    )
+}
+
+/// The valve's release point: on the seat at rest, the pressure at the opening value δ.
+pub fn valve_release(m: &Valve) -> [f64; 3] {
+    [0.0, 0.0, m.p.delta]
 }
 
 fn piece(kind: ChartCurveKind, c: &[CurvePoint], special: Vec<ChartSpecial>) -> ChartCurve {

@@ -26,6 +26,8 @@ pub struct HopfCycleStudy {
     pub to: Option<f64>,
     /// Integration tolerance.
     pub tol: f64,
+    /// Further events (monitor names: `fold`, `period-doubling`, `torus`) that end the branch.
+    pub stop_at: Vec<String>,
 }
 
 /// The result: the Hopf point, the branch, why it ended, and its grazing point.
@@ -54,6 +56,7 @@ impl HopfCycleStudy {
             search_to,
             to,
             tol: 1e-10,
+            stop_at: Vec::new(),
         }
     }
 
@@ -90,14 +93,10 @@ impl HopfCycleStudy {
         let o = SimOptions::at_tolerance(self.tol);
         let s = Settings {
             watch: obs.watch(),
+            stop_at: self.stop_at.clone(),
             ..branch_settings()
         };
-        let at = hopf
-            .parameters
-            .iter()
-            .find(|(n, _)| *n == self.param)
-            .map(|p| p.1)
-            .unwrap_or(f64::NAN);
+        let at = hopf.param(&self.param);
         let range = match self.to {
             Some(to) if to > at => (f64::NEG_INFINITY, to),
             Some(to) if to < at => (to, f64::INFINITY),
