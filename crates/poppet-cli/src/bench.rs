@@ -205,7 +205,7 @@ fn branch_case(a: &BenchArgs) -> CliResult<()> {
         special = up
             .iter()
             .chain(&down)
-            .filter_map(|p| Some(format!("{} {:.6}", p.label.as_deref()?, p.param)))
+            .filter_map(|p| Some(format!("{} {:.6}", p.label?, p.param)))
             .collect();
     }
     if a.json {

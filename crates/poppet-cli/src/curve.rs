@@ -8,6 +8,7 @@ use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Settings;
+use poppet::cont::Special;
 use poppet::equilibria::hopf_curve::hopf_curve;
 use poppet::model::Parameters;
 use poppet::orbits::branch::hopf_cycle_grazing;
@@ -182,7 +183,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
             let s = Settings {
                 step: 0.02,
                 max_step: 0.2,
-                stop_at: vec!["period-doubling".into()],
+                stop_at: vec![Special::PeriodDoubling],
                 ..Settings::default()
             };
             let m = orb.impacts_per_period;
@@ -197,7 +198,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
             )?;
             let pd = b
                 .last()
-                .filter(|p| p.label.as_deref() == Some("period-doubling"))
+                .filter(|p| p.label == Some(Special::PeriodDoubling))
                 .ok_or_else(|| {
                     CliError("no period doubling on the branch in that direction".into())
                 })?;
@@ -270,7 +271,7 @@ fn finish(
         t.row([
             p.p1.to_string(),
             p.p2.to_string(),
-            p.label.clone().unwrap_or_default(),
+            p.label.map(|l| l.to_string()).unwrap_or_default(),
         ])?;
     }
     t.finish()?;

@@ -114,7 +114,7 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
             row.push(z[1].to_string());
         }
         row.push(e.stable.to_string());
-        row.push(p.label.clone().unwrap_or_default());
+        row.push(p.label.map(|l| l.to_string()).unwrap_or_default());
         t.row(row)?;
         if let Some(l) = &p.label {
             special.push(json!({"kind": l, param.as_str(): p.x[3], "y": y, "eigenvalues": eig_json(&e.eigenvalues)}));

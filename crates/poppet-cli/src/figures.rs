@@ -343,7 +343,7 @@ fn draw_hopf<DB: DrawingBackend>(
                 )])
             .map_err(fig_err)?;
     }
-    for (_, ps) in &curve.ends {
+    for ps in &curve.ends {
         let get = |n: &str| {
             ps.iter()
                 .find(|(k, _)| k == n)
@@ -828,12 +828,12 @@ fn draw_branch<DB: DrawingBackend>(
 ) -> CliResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let (x0, x1) = range(branch.iter().map(|p| p.param));
-    let eq_pts: Vec<(f64, f64, Option<String>)> = eq
+    let eq_pts: Vec<(f64, f64, Option<poppet::cont::Special>)> = eq
         .map(|b| {
             b.points
                 .iter()
                 .filter(|p| p.x[3] >= x0 && p.x[3] <= x1)
-                .map(|p| (p.x[3], p.x[0], p.label.clone()))
+                .map(|p| (p.x[3], p.x[0], p.label))
                 .collect()
         })
         .unwrap_or_default();
@@ -942,7 +942,10 @@ fn draw_branch<DB: DrawingBackend>(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2))
             });
-        for p in eq_pts.iter().filter(|p| p.2.as_deref() == Some("hopf")) {
+        for p in eq_pts
+            .iter()
+            .filter(|p| p.2 == Some(poppet::cont::Special::Hopf))
+        {
             chart
                 .draw_series([EmptyElement::at((p.0, p.1))
                     + Circle::new((0, 0), 6, BLACK.filled())
@@ -955,7 +958,7 @@ fn draw_branch<DB: DrawingBackend>(
         }
     }
     for p in branch.iter().filter(|p| p.label.is_some()) {
-        let l = p.label.clone().unwrap_or_default();
+        let l = p.label.map(|l| l.to_string()).unwrap_or_default();
         chart
             .draw_series([EmptyElement::at((p.param, p.amplitude))
                 + TriangleMarker::new((0, 0), 7, RGBColor(214, 39, 40).filled())

@@ -177,7 +177,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
         "delta_range": [a.delta_min, a.delta_max], "q_max": a.q_max, "wall_s": wall,
         "points": curve.points.iter().map(point_json).collect::<Vec<_>>(),
         "bautin": curve.bautin.iter().map(|b| json!({"q": b.param("q"), "delta": b.param("delta"), "omega": b.omega})).collect::<Vec<_>>(),
-        "ends": curve.ends.iter().map(|(_, ps)| pair(ps)).collect::<Vec<_>>(),
+        "ends": curve.ends.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
         "folds": curve.folds.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
@@ -202,7 +202,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
                 b.param("delta")
             );
         }
-        for (_, e) in &curve.ends {
+        for e in &curve.ends {
             println!("  end at {}", pair(e));
         }
     }

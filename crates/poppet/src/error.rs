@@ -26,6 +26,9 @@ pub enum Error {
     /// A physical quantity with a missing or wrong unit, or a physical valve that cannot exist.
     #[error("{0}")]
     Units(String),
+    /// A request naming something that does not exist (an unknown event or option).
+    #[error("{0}")]
+    InvalidRequest(String),
     /// An initial state outside the physical region.
     #[error("invalid initial state: {0}")]
     InvalidState(String),
@@ -82,6 +85,7 @@ impl Error {
                 | Error::UnknownParameter { .. }
                 | Error::Units(_)
                 | Error::InvalidState(_)
+                | Error::InvalidRequest(_)
                 | Error::InvalidSetting { .. }
         )
     }

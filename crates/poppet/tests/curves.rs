@@ -2,6 +2,7 @@
 //! independently at fixed δ with the one-parameter tools.
 
 use poppet::cont::Settings;
+use poppet::cont::Special;
 use poppet::model::{Valve, ValveParams};
 use poppet::orbits::branch::hopf_cycle_grazing;
 use poppet::orbits::curves::{curve, Condition};
@@ -79,12 +80,12 @@ fn period_doubling_curve_matches_one_parameter_doublings() {
     let s1 = Settings {
         step: 0.02,
         max_step: 0.2,
-        stop_at: vec!["period-doubling".into()],
+        stop_at: vec![Special::PeriodDoubling],
         ..Settings::default()
     };
     let b = continue_orbit(&v, OrbitKind::Impacting(1), &y, "q", 0.5, &opts(), &s1).unwrap();
     let pd = b.last().unwrap();
-    assert_eq!(pd.label.as_deref(), Some("period-doubling"));
+    assert_eq!(pd.label, Some(Special::PeriodDoubling));
     let start = valve(pd.param, 10.0);
     let ypd = [pd.state[0], pd.state[1], pd.state[2]];
     let settings = Settings {
@@ -118,7 +119,7 @@ fn period_doubling_curve_matches_one_parameter_doublings() {
     let y1 = [o1.point[0], o1.point[1], o1.point[2]];
     let b = continue_orbit(&m, OrbitKind::Impacting(1), &y1, "q", 0.5, &opts(), &s1).unwrap();
     let pd12 = b.last().unwrap();
-    assert_eq!(pd12.label.as_deref(), Some("period-doubling"));
+    assert_eq!(pd12.label, Some(Special::PeriodDoubling));
     assert!(
         (near.p1 - pd12.param).abs() < 1e-6 * pd12.param,
         "curve q = {} vs re-solved {}",
@@ -203,7 +204,7 @@ fn the_curves_bound_the_regimes_simulation_finds() {
     let s1 = Settings {
         step: 0.02,
         max_step: 0.2,
-        stop_at: vec!["period-doubling".into()],
+        stop_at: vec![Special::PeriodDoubling],
         ..Settings::default()
     };
     let y = [orbit.point[0], orbit.point[1], orbit.point[2]];
@@ -280,7 +281,7 @@ fn the_fold_curve_of_cycles_emanates_from_the_bautin_point() {
     // back up) and ends where its cycles vanish: at the Bautin point.
     let end = c
         .iter()
-        .find(|p| p.label.as_deref() == Some("bautin"))
+        .find(|p| p.label == Some(Special::Bautin))
         .expect("the fold curve ends where its cycles vanish");
     // The curve stops where the cycles have shrunk to 1% of their size at the start; their
     // size goes like the square root of the distance to the Bautin point, so that is about
@@ -292,7 +293,7 @@ fn the_fold_curve_of_cycles_emanates_from_the_bautin_point() {
         end.p2
     );
     assert!(
-        c.iter().any(|p| p.label.as_deref() == Some("fold")),
+        c.iter().any(|p| p.label == Some(Special::Fold)),
         "it turns in δ"
     );
     // A point of the curve near δ = 40, re-solved with the one-parameter tools at its δ.

@@ -262,7 +262,7 @@ fn engine_passes_through_a_fold_and_locates_it() {
         &s,
     )
     .unwrap();
-    let folds = b.special_of("fold");
+    let folds = b.special_of(poppet::cont::Special::Fold);
     assert_eq!(folds.len(), 1);
     assert!(
         folds[0].x[0].abs() < 1e-9 && folds[0].x[1].abs() < 1e-12,
@@ -310,7 +310,6 @@ fn hopf_curve_satisfies_routh_hurwitz_and_ends_where_derived() {
     let low = c
         .ends
         .iter()
-        .map(|(_, ps)| ps.clone())
         .find(|ps| ps.iter().any(|(n, v)| n == "q" && *v == 0.0))
         .expect("an end at q = 0");
     let delta_end = low.iter().find(|(n, _)| n == "delta").unwrap().1;
@@ -322,7 +321,7 @@ fn hopf_curve_satisfies_routh_hurwitz_and_ends_where_derived() {
     assert!(c
         .ends
         .iter()
-        .any(|(_, ps)| ps.iter().any(|(n, v)| n == "delta" && *v == 100.0)));
+        .any(|ps| ps.iter().any(|(n, v)| n == "delta" && *v == 100.0)));
 }
 
 #[test]

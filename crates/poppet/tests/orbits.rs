@@ -3,6 +3,7 @@
 //! against separate simulations.
 
 use nalgebra::DMatrix;
+use poppet::cont::Special;
 use poppet::flow::{integrate, StepperOptions};
 use poppet::model::{Valve, ValveParams, VectorField};
 use poppet::orbits::maps::flow_jacobian;
@@ -243,7 +244,7 @@ fn hopf_cycle_is_continued_to_its_grazing_point() {
     let branch = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 0.5, &opts(), &settings).unwrap();
     let graze = branch
         .iter()
-        .find(|p| p.label.as_deref() == Some("grazing"))
+        .find(|p| p.label == Some(Special::Grazing))
         .expect("a grazing point");
     // The cycle there touches the seat: minimum lift 0, at a minimum (zero velocity).
     assert!(
@@ -290,7 +291,7 @@ fn period_doubling_on_the_impacting_branch_matches_simulation_on_both_sides() {
     let settings = Settings {
         step: 0.02,
         max_step: 0.2,
-        stop_at: vec!["period-doubling".into()],
+        stop_at: vec![Special::PeriodDoubling],
         ..Settings::default()
     };
     // Downwards: the lower doubling (q ≈ 1.37) is supercritical, towards the period-doubling
@@ -306,7 +307,7 @@ fn period_doubling_on_the_impacting_branch_matches_simulation_on_both_sides() {
     )
     .unwrap();
     let pd = branch.last().unwrap();
-    assert_eq!(pd.label.as_deref(), Some("period-doubling"));
+    assert_eq!(pd.label, Some(Special::PeriodDoubling));
     // A multiplier is -1 there.
     let closest = pd
         .multipliers
@@ -379,8 +380,8 @@ fn the_chattering_orbit_from_simulation_is_the_one_continuation_returns() {
     // no sticking (independent run of the simulator).
     let end = branch.last().unwrap();
     assert_eq!(
-        end.label.as_deref(),
-        Some("sticking-onset"),
+        end.label,
+        Some(Special::StickingOnset),
         "{:?}",
         branch.iter().map(|o| o.param).collect::<Vec<_>>()
     );
@@ -411,7 +412,7 @@ fn the_impacting_branch_ends_at_the_grazing_of_the_smooth_cycle() {
     let smooth = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 7.0, &o, &settings).unwrap();
     let q_smooth = smooth
         .iter()
-        .find(|p| p.label.as_deref() == Some("grazing"))
+        .find(|p| p.label == Some(Special::Grazing))
         .expect("the smooth cycle grazes")
         .param;
     let v = valve(2.0, 10.0);
@@ -420,7 +421,7 @@ fn the_impacting_branch_ends_at_the_grazing_of_the_smooth_cycle() {
     let y0 = [orb.point[0], orb.point[1], orb.point[2]];
     let up = continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", 10.0, &o, &settings).unwrap();
     let end = up.last().unwrap();
-    assert_eq!(end.label.as_deref(), Some("grazing"));
+    assert_eq!(end.label, Some(Special::Grazing));
     assert!(
         (end.param - q_smooth).abs() < 1e-5,
         "impacting branch grazes at {} and the smooth cycle at {q_smooth}",
@@ -450,13 +451,13 @@ fn the_impacting_branch_born_at_grazing_is_the_one_from_simulation() {
     let smooth = continue_orbit(&m1, OrbitKind::Smooth, &y, "q", 7.0, &o, &settings).unwrap();
     let g = smooth
         .iter()
-        .find(|p| p.label.as_deref() == Some("grazing"))
+        .find(|p| p.label == Some(Special::Grazing))
         .unwrap();
     let born = impacting_from_grazing(&valve(2.0, 10.0), g, "q", 1.0, &o, &settings).unwrap();
-    assert_eq!(born[0].label.as_deref(), Some("grazing"));
+    assert_eq!(born[0].label, Some(Special::Grazing));
     let pds = |b: &[poppet::orbits::OrbitPoint]| -> Vec<f64> {
         b.iter()
-            .filter(|p| p.label.as_deref() == Some("period-doubling"))
+            .filter(|p| p.label == Some(Special::PeriodDoubling))
             .map(|p| p.param)
             .collect()
     };

@@ -4,6 +4,7 @@
 
 use crate::figures::thin;
 use poppet::cont::Settings;
+use poppet::cont::Special;
 use poppet::equilibria;
 use poppet::model::{Parameters, Valve, ValveParams};
 use poppet::orbits::branch::cycle_from_hopf;
@@ -640,7 +641,7 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
                     .unwrap_or(false);
                 out.points
                     .push([p.x[3], p.x[0], f64::from(u8::from(stable))]);
-                if p.label.as_deref() == Some("hopf") {
+                if p.label == Some(Special::Hopf) {
                     out.special.push(SpecialOut {
                         kind: "hopf".into(),
                         x: p.x[3],
@@ -668,9 +669,9 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
             special: pts
                 .iter()
                 .filter_map(|p| {
-                    let l = p.label.as_deref()?;
-                    (l != "boundary").then(|| SpecialOut {
-                        kind: l.into(),
+                    let l = p.label?;
+                    (l != Special::Boundary).then(|| SpecialOut {
+                        kind: l.to_string(),
                         x: p.param,
                         y: p.amplitude,
                     })

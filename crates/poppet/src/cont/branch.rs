@@ -1,5 +1,6 @@
 //! A computed branch: plain data, serialisable, enough to restart from any point.
 
+use super::Special;
 use serde::Serialize;
 
 /// One point of a branch.
@@ -14,14 +15,14 @@ pub struct Point {
     /// Arclength from the start.
     pub s: f64,
     /// Label of a special point (also listed in [`Branch::special`]).
-    pub label: Option<String>,
+    pub label: Option<Special>,
 }
 
 /// A located special point: an event of a monitor, a fold, or a boundary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SpecialPoint {
-    /// What it is: the monitor name, `fold`, or `boundary`.
-    pub kind: String,
+    /// What it is: a monitor's event, a fold, or a boundary.
+    pub kind: Special,
     /// Index of the point in [`Branch::points`].
     pub index: usize,
     /// The located solution.
@@ -50,7 +51,7 @@ pub struct Branch {
     /// Names of the unknowns.
     pub unknowns: Vec<String>,
     /// Names of the monitors.
-    pub monitor_names: Vec<String>,
+    pub monitor_names: Vec<Special>,
     /// The points in order of arclength (special points included).
     pub points: Vec<Point>,
     /// The special points in order.
@@ -61,7 +62,7 @@ pub struct Branch {
 
 impl Branch {
     /// The special points of one kind.
-    pub fn special_of(&self, kind: &str) -> Vec<&SpecialPoint> {
+    pub fn special_of(&self, kind: Special) -> Vec<&SpecialPoint> {
         self.special.iter().filter(|s| s.kind == kind).collect()
     }
 

@@ -4,6 +4,7 @@
 
 use super::branch::{Branch, BranchStop, Point, SpecialPoint};
 use super::problem::ZeroProblem;
+use super::Special;
 use crate::Error;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -30,8 +31,8 @@ pub struct Settings {
     /// Report and locate folds with respect to this unknown (a sign change of its tangent
     /// component).
     pub fold: Option<usize>,
-    /// Events (monitor names) at which the branch ends (the located point is its last).
-    pub stop_at: Vec<String>,
+    /// Events at which the branch ends (the located point is its last).
+    pub stop_at: Vec<Special>,
     /// Checked before every point: past its deadline, or once cancelled, the branch ends with
     /// [`BranchStop::Interrupted`] and keeps the points it has.
     #[serde(skip)]
@@ -295,16 +296,16 @@ fn events_between<P: ZeroProblem + ?Sized>(
     a: &Eval,
     b: &Eval,
     h: f64,
-    names: &[String],
+    names: &[Special],
     s: &Settings,
-) -> Vec<(f64, String, Eval)> {
+) -> Vec<(f64, Special, Eval)> {
     let mut events = Vec::new();
     for (i, name) in names.iter().enumerate() {
         let (g0, g1) = (a.monitors[i], b.monitors[i]);
         if g0.is_finite() && g1.is_finite() && g0 != 0.0 && g1 != 0.0 && (g0 > 0.0) != (g1 > 0.0) {
             let g = move |e: &Eval| e.monitors[i];
             if let Ok((sigma, e)) = locate(p, a, h, (g0, g1), &g, s) {
-                events.push((sigma, name.clone(), e));
+                events.push((sigma, *name, e));
             }
         }
     }
@@ -333,9 +334,9 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
     let d = direction.normalize();
     let (x, _) = correct(p, x0, &d, s)?;
     let mut cur = evaluate(p, x, &d, s)?;
-    let mut names: Vec<String> = p.monitor_names().iter().map(|n| n.to_string()).collect();
+    let mut names: Vec<Special> = p.monitor_names();
     if s.fold.is_some() {
-        names.push("fold".into());
+        names.push(Special::Fold);
     }
     let mut branch = Branch {
         unknowns: p.unknown_names(),
@@ -344,10 +345,10 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
         special: Vec::new(),
         stop: BranchStop::MaxPoints,
     };
-    let push = |b: &mut Branch, e: &Eval, arc: f64, label: Option<String>| {
+    let push = |b: &mut Branch, e: &Eval, arc: f64, label: Option<Special>| {
         if let Some(l) = &label {
             b.special.push(SpecialPoint {
-                kind: l.clone(),
+                kind: *l,
                 index: b.points.len(),
                 x: e.x.iter().copied().collect(),
             });
@@ -388,7 +389,7 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
                     for (sg, name, ev) in events_between(p, &cur, &end, sigma, &names, s) {
                         push(&mut branch, &ev, arc + sg, Some(name));
                     }
-                    push(&mut branch, &end, arc + sigma, Some("boundary".into()));
+                    push(&mut branch, &end, arc + sigma, Some(Special::Boundary));
                     branch.stop = BranchStop::Boundary;
                     return Ok(branch);
                 }
@@ -422,7 +423,7 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
             let bound = if next.x[idx] < lo { lo } else { hi };
             let g = move |e: &Eval| e.x[idx] - bound;
             let (sigma, e) = locate(p, &cur, h, (g(&cur), g(&next)), &g, s)?;
-            push(&mut branch, &e, arc + sigma, Some("boundary".into()));
+            push(&mut branch, &e, arc + sigma, Some(Special::Boundary));
             branch.stop = BranchStop::Boundary;
             return Ok(branch);
         }

@@ -6,12 +6,15 @@
 //! * [`engine`]: pseudo-arclength predictor–corrector with Newton, adaptive steps, bounds, and
 //!   events located on the branch by a root finder;
 //! * [`branch`]: the recorded branch: points with monitors, special points with labels, and
-//!   why it stopped.
+//!   why it stopped;
+//! * [`special`]: the kinds of special point ([`Special`]), one enum for every branch.
 
 pub mod branch;
 pub mod engine;
 pub mod problem;
+pub mod special;
 
 pub use branch::{Branch, BranchStop, Point, SpecialPoint};
 pub use engine::{continuation, correct, Settings, Watch};
 pub use problem::{fd_jacobian, ZeroProblem};
+pub use special::Special;

@@ -1,5 +1,6 @@
 //! Zero problems for the continuation engine.
 
+use super::Special;
 use crate::Error;
 use nalgebra::{DMatrix, DVector};
 
@@ -22,8 +23,8 @@ pub trait ZeroProblem {
         fd_jacobian(self, x)
     }
 
-    /// Names of the monitor functions.
-    fn monitor_names(&self) -> Vec<&'static str> {
+    /// The event each monitor function signals by a sign change.
+    fn monitor_names(&self) -> Vec<Special> {
         Vec::new()
     }
 

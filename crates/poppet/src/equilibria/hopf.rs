@@ -11,6 +11,7 @@
 //! `z' = (α + iω) z + (a + ib)|z|² z` has `l1 = 2a/ω`.
 
 use super::{find, spectrum, Equilibria, EquilibriumProblem};
+use crate::cont::Special;
 use crate::cont::{Branch, Settings};
 use crate::model::VectorField;
 use crate::Error;
@@ -218,7 +219,7 @@ pub fn hopf_points<M: VectorField<N>, const N: usize>(
 ) -> Result<(Vec<HopfPoint>, Branch), Error> {
     let branch = super::branch(model, param, to, guess, settings)?;
     let mut points = Vec::new();
-    for sp in branch.special_of("hopf") {
+    for sp in branch.special_of(Special::Hopf) {
         let mut y = [0.0; N];
         y.copy_from_slice(&sp.x[..N]);
         let m = model.with_param(param, sp.x[N])?;

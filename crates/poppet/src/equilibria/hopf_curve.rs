@@ -4,6 +4,7 @@
 
 use super::hopf::{first_lyapunov, hopf_points, HopfPoint};
 use super::spectrum;
+use crate::cont::Special;
 use crate::cont::{self, Branch, Settings, ZeroProblem};
 use crate::model::VectorField;
 use crate::Error;
@@ -75,8 +76,8 @@ impl<M: VectorField<N>, const N: usize> ZeroProblem for HopfCurveProblem<'_, M, 
         ))
     }
 
-    fn monitor_names(&self) -> Vec<&'static str> {
-        vec!["bautin"]
+    fn monitor_names(&self) -> Vec<Special> {
+        vec![Special::Bautin]
     }
 
     fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
@@ -95,8 +96,8 @@ pub struct HopfCurve {
     pub points: Vec<HopfPoint>,
     /// Located Bautin points (l1 = 0).
     pub bautin: Vec<HopfPoint>,
-    /// Points where the curve ends on a bound (`p1`, `p2` ranges), by kind of bound.
-    pub ends: Vec<(String, Vec<(String, f64)>)>,
+    /// Parameters where the curve ends on a bound of the `p1`, `p2` ranges.
+    pub ends: Vec<Vec<(String, f64)>>,
     /// Folds of the curve with respect to `p2`.
     pub folds: Vec<Vec<(String, f64)>>,
 }
@@ -155,12 +156,12 @@ pub fn hopf_curve<M: VectorField<N>, const N: usize>(
         halves.push(cont::continuation(&problem, &x0, &dir, &s)?);
     }
     // Join: the downward half reversed, then the upward half without its first point.
-    let mut xs: Vec<(Vec<f64>, Option<String>)> = Vec::new();
+    let mut xs: Vec<(Vec<f64>, Option<Special>)> = Vec::new();
     for p in halves[0].points.iter().rev() {
-        xs.push((p.x.clone(), p.label.clone()));
+        xs.push((p.x.clone(), p.label));
     }
     for p in halves[1].points.iter().skip(1) {
-        xs.push((p.x.clone(), p.label.clone()));
+        xs.push((p.x.clone(), p.label));
     }
     let mut curve = HopfCurve {
         points: Vec::new(),
@@ -170,10 +171,10 @@ pub fn hopf_curve<M: VectorField<N>, const N: usize>(
     };
     for (x, label) in xs {
         let Ok(h) = problem.point(&x) else { continue };
-        match label.as_deref() {
-            Some("bautin") => curve.bautin.push(h.clone()),
-            Some("boundary") => curve.ends.push(("boundary".into(), h.parameters.clone())),
-            Some("fold") => curve.folds.push(h.parameters.clone()),
+        match label {
+            Some(Special::Bautin) => curve.bautin.push(h.clone()),
+            Some(Special::Boundary) => curve.ends.push(h.parameters.clone()),
+            Some(Special::Fold) => curve.folds.push(h.parameters.clone()),
             _ => {}
         }
         curve.points.push(h);

@@ -10,6 +10,7 @@ pub mod hopf;
 pub mod hopf_curve;
 pub mod spectrum;
 
+use crate::cont::Special;
 use crate::cont::{self, Branch, Settings, ZeroProblem};
 use crate::model::VectorField;
 use crate::Error;
@@ -210,8 +211,8 @@ impl<M: VectorField<N>, const N: usize> ZeroProblem for Equilibria<'_, '_, M, N>
         Ok(out)
     }
 
-    fn monitor_names(&self) -> Vec<&'static str> {
-        vec!["hopf"]
+    fn monitor_names(&self) -> Vec<Special> {
+        vec![Special::Hopf]
     }
 
     fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {

@@ -5,6 +5,7 @@
 
 use super::maps::{map, Section};
 use super::smooth::smooth_return;
+use crate::cont::Special;
 use crate::cont::{self, Settings, ZeroProblem};
 use crate::equilibria::spectrum;
 use crate::model::ImpactingSystem;
@@ -185,8 +186,13 @@ impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for OrbitProblem<'_, M, 
         Ok(out)
     }
 
-    fn monitor_names(&self) -> Vec<&'static str> {
-        vec!["fold", "period-doubling", "torus", "grazing"]
+    fn monitor_names(&self) -> Vec<Special> {
+        vec![
+            Special::Fold,
+            Special::PeriodDoubling,
+            Special::Torus,
+            Special::Grazing,
+        ]
     }
 
     fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
@@ -234,7 +240,7 @@ pub struct OrbitPoint {
     /// Whether all multipliers lie inside the unit circle.
     pub stable: bool,
     /// Special point label (`fold`, `period-doubling`, `torus`, `grazing`, `boundary`).
-    pub label: Option<String>,
+    pub label: Option<Special>,
 }
 
 /// An orbit branch with the reason it ended.
@@ -321,7 +327,7 @@ pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
     let mut problem = problem;
     if kind == OrbitKind::Smooth {
         // Past grazing the smooth cycle is virtual: the branch ends there.
-        s.stop_at.push("grazing".into());
+        s.stop_at.push(Special::Grazing);
         // Folds of cycles where the branch turns in the parameter: det(DP − I) also vanishes
         // as the cycle shrinks to its Hopf point, where its sign is noise.
         s.fold = Some(d);
@@ -330,7 +336,7 @@ pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
         // its start; the approach to grazing is then made in the speed itself.
         problem.approach = 0.05 * y0[M::VEL].abs();
         if problem.approach > 0.0 {
-            s.stop_at.push("grazing".into());
+            s.stop_at.push(Special::Grazing);
         }
         s.min_step = s.min_step.max(1e-6);
     }
@@ -340,12 +346,12 @@ pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
     let mut out: Vec<OrbitPoint> = Vec::new();
     for p in &branch.points {
         if let Ok(mut o) = problem.describe(&p.x) {
-            o.label = p.label.clone();
+            o.label = p.label;
             out.push(o);
         }
     }
     if let OrbitKind::Impacting(_) = kind {
-        let reached = matches!(out.last(), Some(p) if p.label.as_deref() == Some("grazing"));
+        let reached = matches!(out.last(), Some(p) if p.label == Some(Special::Grazing));
         if reached {
             if let Some(last) = out.last_mut() {
                 last.label = None;
@@ -359,7 +365,7 @@ pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
                 .map(|p| DVector::from_vec(p.x.clone()))
                 .collect();
             out.extend(approach_grazing(&problem, &tail, &s)?);
-            if !matches!(out.last(), Some(p) if p.label.as_deref() == Some("grazing")) {
+            if !matches!(out.last(), Some(p) if p.label == Some(Special::Grazing)) {
                 stop = cont::BranchStop::StepTooSmall;
             }
         } else if let cont::BranchStop::StepTooSmall = &branch.stop {
@@ -368,7 +374,7 @@ pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
             let first = out.first().map(|p| p.min_position).unwrap_or(0.0);
             if let Some(last) = out.last_mut() {
                 if last.min_position < 0.05 * first.abs().max(1e-12) {
-                    last.label = Some("grazing".into());
+                    last.label = Some(Special::Grazing);
                     stop = cont::BranchStop::Event;
                 }
             }
@@ -463,7 +469,7 @@ fn approach_grazing<M: ImpactingSystem<N>, const N: usize>(
             last.state = state.to_vec();
             last.amplitude = 0.0;
             last.min_position = 0.0;
-            last.label = Some("grazing".into());
+            last.label = Some(Special::Grazing);
             out.push(last);
         }
     }
@@ -580,7 +586,7 @@ pub fn impacting_from_grazing<M: ImpactingSystem<N>, const N: usize>(
     start.state = contact.to_vec();
     start.amplitude = 0.0;
     start.min_position = 0.0;
-    start.label = Some("grazing".into());
+    start.label = Some(Special::Grazing);
     out.push(start);
     let period = grazing.period;
     // The impacting orbit lives where the smooth cycle would cross the seat: the side on

@@ -4,6 +4,7 @@
 //! (`det(DP − I) = 0`).
 
 use super::branch::{OrbitKind, OrbitProblem};
+use crate::cont::Special;
 use crate::cont::{self, Settings, ZeroProblem};
 use crate::model::ImpactingSystem;
 use crate::sim::SimOptions;
@@ -104,8 +105,8 @@ impl<M: ImpactingSystem<N>, const N: usize> ZeroProblem for CurveProblem<'_, M, 
         ))
     }
 
-    fn monitor_names(&self) -> Vec<&'static str> {
-        vec!["vanishing"]
+    fn monitor_names(&self) -> Vec<Special> {
+        vec![Special::Vanishing]
     }
 
     fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
@@ -130,7 +131,7 @@ pub struct CurvePoint {
     pub state: Vec<f64>,
     /// Label (`boundary`, `fold` with respect to `p2`, `bautin` where a fold of cycles ends
     /// because its cycles vanish).
-    pub label: Option<String>,
+    pub label: Option<Special>,
 }
 
 /// Continues the curve of `condition` from the section state `y0` at the model's current
@@ -161,7 +162,7 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
     if (condition, kind) == (Condition::Fold, OrbitKind::Smooth) {
         let e = inner.evaluate(&x0.rows(0, d + 1).into_owned())?;
         problem.vanish = 1e-2 * (e.max_position - e.min_position).abs();
-        s.stop_at.push("vanishing".into());
+        s.stop_at.push(Special::Vanishing);
     }
     s.newton_tol = s.newton_tol.max(100.0 * opts.stepper.rtol);
     s.bounds.push((d, p1_range.0, p1_range.1));
@@ -174,12 +175,12 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
         halves.push(cont::continuation(&problem, &x0, &dir, &s)?);
     }
     let mut out = Vec::new();
-    let mut push = |x: &[f64], label: &Option<String>| {
+    let mut push = |x: &[f64], label: Option<Special>| {
         let st = inner.state(&x[..d + 1]);
         // Where a fold of cycles ends because the cycles vanish: at the Bautin point.
-        let label = match label.as_deref() {
-            Some("vanishing") => Some("bautin".to_string()),
-            _ => label.clone(),
+        let label = match label {
+            Some(Special::Vanishing) => Some(Special::Bautin),
+            _ => label,
         };
         out.push(CurvePoint {
             p1: x[d],
@@ -189,10 +190,10 @@ pub fn curve<M: ImpactingSystem<N>, const N: usize>(
         });
     };
     for p in halves[0].points.iter().rev() {
-        push(&p.x, &p.label);
+        push(&p.x, p.label);
     }
     for p in halves[1].points.iter().skip(1) {
-        push(&p.x, &p.label);
+        push(&p.x, p.label);
     }
     Ok(out)
 }
@@ -216,7 +217,7 @@ pub fn fold_of_hopf_cycles<M: ImpactingSystem<N>, const N: usize>(
     };
     let b = continue_orbit(&m1, OrbitKind::Smooth, &y, param, search_to, opts, &s)?;
     b.into_iter()
-        .filter(|p| p.label.as_deref() == Some("fold"))
+        .filter(|p| p.label == Some(Special::Fold))
         .filter(|p| p.max_position - p.min_position > 1e-2 * p.max_position.abs())
         .max_by(|x, y| {
             (x.max_position - x.min_position).total_cmp(&(y.max_position - y.min_position))

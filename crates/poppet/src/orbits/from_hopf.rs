@@ -9,6 +9,7 @@
 //! whichever side the cycle exists. Continuation leaves that point with the amplitude growing.
 
 use super::branch::{continue_orbit_along, OrbitBranch, OrbitKind, OrbitProblem};
+use crate::cont::Special;
 use crate::cont::{self, BranchStop, Settings};
 use crate::equilibria::{find, hopf::HopfPoint, spectrum};
 use crate::model::ImpactingSystem;
@@ -200,7 +201,7 @@ pub fn grazing_of(branch: &OrbitBranch) -> Option<&super::OrbitPoint> {
     (branch.stop == BranchStop::Event)
         .then(|| branch.points.last())
         .flatten()
-        .filter(|p| p.label.as_deref() == Some("grazing"))
+        .filter(|p| p.label == Some(Special::Grazing))
 }
 
 /// Continuation settings for branches of cycles from a Hopf point.

@@ -4,6 +4,7 @@
 //! where sticking ends; there the chatter accumulates exactly at release, and that point is
 //! located by bisection on the parameter.
 
+use crate::cont::Special;
 use crate::model::ImpactingSystem;
 use crate::sim::{Event, Observer, SimOptions, Simulator};
 use crate::Error;
@@ -23,7 +24,7 @@ pub struct StickingOrbit {
     /// Largest position in the cycle.
     pub max_position: f64,
     /// Label (`sticking-onset` at the located end, `boundary` at the range end).
-    pub label: Option<String>,
+    pub label: Option<Special>,
 }
 
 struct Cycle {
@@ -139,7 +140,7 @@ pub fn continue_sticking<M: ImpactingSystem<N>, const N: usize>(
                     }
                 }
                 if let Some(mut o) = last {
-                    o.label = Some("sticking-onset".into());
+                    o.label = Some(Special::StickingOnset);
                     out.push(o);
                 }
                 return Ok(out);
@@ -147,7 +148,7 @@ pub fn continue_sticking<M: ImpactingSystem<N>, const N: usize>(
         }
     }
     if let Some(o) = out.last_mut() {
-        o.label = Some("boundary".into());
+        o.label = Some(Special::Boundary);
     }
     Ok(out)
 }
@@ -179,10 +180,7 @@ pub fn sticking_onset_curve<M: ImpactingSystem<N>, const N: usize>(
             let Ok(b) = continue_sticking(&m, p1, p1_to * v2, 40, release, opts, 1e4) else {
                 continue;
             };
-            if let Some(p) = b
-                .iter()
-                .find(|o| o.label.as_deref() == Some("sticking-onset"))
-            {
+            if let Some(p) = b.iter().find(|o| o.label == Some(Special::StickingOnset)) {
                 out.push((p.param, v2));
                 break;
             }

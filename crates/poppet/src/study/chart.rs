@@ -8,6 +8,7 @@
 
 use super::observer::Observer;
 use crate::cont::Settings;
+use crate::cont::Special;
 use crate::equilibria::hopf::HopfKind;
 use crate::equilibria::hopf_curve::hopf_curve;
 use crate::model::{Parameters, Valve};
@@ -384,7 +385,7 @@ impl ChartCurvesStudy {
                     let s = Settings {
                         step: 0.02,
                         max_step: 0.2,
-                        stop_at: vec!["period-doubling".into()],
+                        stop_at: vec![Special::PeriodDoubling],
                         watch: watch.clone(),
                         ..Settings::default()
                     };
@@ -405,7 +406,7 @@ impl ChartCurvesStudy {
                     };
                     let Some(p) = b
                         .last()
-                        .filter(|p| p.label.as_deref() == Some("period-doubling"))
+                        .filter(|p| p.label == Some(Special::PeriodDoubling))
                     else {
                         continue;
                     };
@@ -480,7 +481,7 @@ impl ChartCurvesStudy {
             for c in pieces {
                 let sp = c
                     .iter()
-                    .filter(|p| p.label.as_deref() == Some("bautin"))
+                    .filter(|p| p.label == Some(Special::Bautin))
                     .map(|p| ChartSpecial {
                         kind: ChartSpecialKind::FoldEndsAtBautin,
                         q: p.p1,

@@ -4,7 +4,7 @@
 //! amplitude growing until it grazes the seat.
 
 use super::observer::Observer;
-use crate::cont::{BranchStop, Settings};
+use crate::cont::{BranchStop, Settings, Special};
 use crate::equilibria::hopf::HopfPoint;
 use crate::model::ImpactingSystem;
 use crate::orbits::branch::first_hopf;
@@ -26,8 +26,8 @@ pub struct HopfCycleStudy {
     pub to: Option<f64>,
     /// Integration tolerance.
     pub tol: f64,
-    /// Further events (monitor names: `fold`, `period-doubling`, `torus`) that end the branch.
-    pub stop_at: Vec<String>,
+    /// Further events (fold, period doubling, torus) that end the branch.
+    pub stop_at: Vec<Special>,
 }
 
 /// The result: the Hopf point, the branch, why it ended, and its grazing point.

@@ -5,12 +5,16 @@
 //! the result instead of leaving it out.
 //!
 //! * [`hopf_cycle`]: the cycle born at a Hopf point, followed to grazing (any model);
+//! * [`branch`]: a branch of periodic orbits from the Hopf point or the attracting orbit, with
+//!   its doubled and grazing-born companions;
 //! * [`chart`]: the curves of the valve's stability chart in (q, δ).
 
+pub mod branch;
 pub mod chart;
 pub mod hopf_cycle;
 pub mod observer;
 
+pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
 pub use hopf_cycle::{HopfCycle, HopfCycleStudy};
 pub use observer::{Deadline, Observer, Quiet};
