@@ -232,7 +232,7 @@ impl BranchStudy {
                 let b = continue_orbit_to(model, kind, &y0, &self.param, to, &o, &s)?;
                 r.points = b.points;
                 r.stop = Some(b.stop);
-                model.clone()
+                *model
             }
         };
         obs.progress("branch", 1, 3);
