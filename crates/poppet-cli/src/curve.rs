@@ -7,21 +7,10 @@ use crate::figures;
 use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
-use poppet::cont::Settings;
-use poppet::cont::Special;
-use poppet::equilibria::hopf_curve::hopf_curve;
 use poppet::model::Parameters;
-use poppet::orbits::branch::hopf_cycle_grazing;
-use poppet::orbits::curves::{curve, Condition, CurvePoint};
-use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
-use poppet::sim::SimOptions;
-use poppet::sweep::WindowSettings;
+use poppet::study::{CurveKind as LibKind, CurveResult, CurveStudy, Quiet, Towards};
 use serde_json::json;
 use std::path::PathBuf;
-
-/// The largest δ a curve may run to (the chart's curves grow like δ^{3/2} in q; beyond this
-/// a run would take minutes without telling anything new).
-const MAX_DELTA: f64 = 1e4;
 
 /// Which curve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -110,161 +99,40 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
             valve = valve.with_param("q", q)?.with_param("delta", d)?;
         }
     }
-    let valve = valve;
-    let d0 = valve.p.delta;
-    if !["down", "up"].contains(&a.direction.as_str()) {
-        return Err(CliError(format!(
-            "--direction {}: choose down or up",
-            a.direction
-        )));
-    }
-    if !(a.delta_min.is_finite() && a.delta_min > 0.0) {
-        return Err(CliError(format!(
-            "--delta-min {}: must be finite and > 0",
-            a.delta_min
-        )));
-    }
-    if !(a.delta_max.is_finite() && a.delta_max <= MAX_DELTA) {
-        return Err(CliError(format!(
-            "--delta-max {}: must be finite and at most {MAX_DELTA}",
-            a.delta_max
-        )));
-    }
-    if !(a.delta_min < a.delta_max && a.delta_min <= d0 && d0 <= a.delta_max) {
-        return Err(CliError(format!(
-            "δ range: need delta-min <= δ = {d0} <= delta-max with min < max"
-        )));
-    }
-    if !(a.tol > 0.0 && a.tol < 1.0) {
-        return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
-    }
-    let o = SimOptions::at_tolerance(a.tol);
+    let towards = match a.direction.as_str() {
+        "down" => Towards::Down,
+        "up" => Towards::Up,
+        d => {
+            return Err(CliError(format!("--direction {d}: choose down or up")));
+        }
+    };
+    let kind = match a.kind {
+        CurveKind::Grazing => LibKind::Grazing,
+        CurveKind::PeriodDoubling => LibKind::PeriodDoubling,
+        CurveKind::Fold => LibKind::Fold,
+        CurveKind::StickingOnset => LibKind::StickingOnset,
+    };
+    let study = CurveStudy {
+        towards,
+        tol: a.tol,
+        with_hopf_curve: !a.no_figures && kind != LibKind::StickingOnset,
+        ..CurveStudy::new(kind, (a.delta_min, a.delta_max))
+    };
+    study.validate(&valve)?;
     let clock = std::time::Instant::now();
-    if a.kind == CurveKind::StickingOnset {
-        let pts = poppet::study::chart::sticking_onset(&valve, (a.delta_min, a.delta_max), 40, &o)?;
-        let c: Vec<CurvePoint> = pts
-            .iter()
-            .map(|&(q, d)| CurvePoint {
-                p1: q,
-                p2: d,
-                state: Vec::new(),
-                label: None,
-            })
-            .collect();
-        return finish(
-            a,
-            &valve,
-            d0,
-            "sticking-onset",
-            &c,
-            clock.elapsed().as_secs_f64(),
-        );
-    }
-    let (start, kind, condition, y) = match a.kind {
-        CurveKind::Grazing => {
-            let g = hopf_cycle_grazing(&valve.with_param("q", 1e-3)?, "q", 1e3, 1e-3, &o)?;
-            (
-                valve.with_param("q", g.param)?,
-                OrbitKind::Smooth,
-                Condition::Grazing,
-                [g.state[0], g.state[1], g.state[2]],
-            )
-        }
-        CurveKind::PeriodDoubling => {
-            let orb = attracting_orbit(&valve, [0.1, 0.0, d0], &o, &WindowSettings::default())?;
-            if orb.sticks || orb.section != Section::Impact {
-                return Err(CliError("period-doubling curves start from an impacting orbit: choose q, δ where the attractor impacts".into()));
-            }
-            let to = match a.direction.as_str() {
-                "down" => 1e-3,
-                "up" => 1e3,
-                d => return Err(CliError(format!("--direction {d}: choose down or up"))),
-            };
-            let s = Settings {
-                step: 0.02,
-                max_step: 0.2,
-                stop_at: vec![Special::PeriodDoubling],
-                ..Settings::default()
-            };
-            let m = orb.impacts_per_period;
-            let b = continue_orbit(
-                &valve,
-                OrbitKind::Impacting(m),
-                &[orb.point[0], orb.point[1], orb.point[2]],
-                "q",
-                to,
-                &o,
-                &s,
-            )?;
-            let pd = b
-                .last()
-                .filter(|p| p.label == Some(Special::PeriodDoubling))
-                .ok_or_else(|| {
-                    CliError("no period doubling on the branch in that direction".into())
-                })?;
-            (
-                valve.with_param("q", pd.param)?,
-                OrbitKind::Impacting(m),
-                Condition::PeriodDoubling,
-                [pd.state[0], pd.state[1], pd.state[2]],
-            )
-        }
-        CurveKind::StickingOnset => {
-            return Err(CliError(
-                "sticking-onset curves are located point by point".into(),
-            ))
-        }
-        CurveKind::Fold => {
-            let f = poppet::orbits::curves::fold_of_hopf_cycles(&valve.with_param("q", 1e-3)?, "q", 1e3, &o)
-                .map_err(|_| {
-                    CliError(format!(
-                        "no fold of cycles on the branch from the Hopf point at δ = {d0} (they exist above the Bautin point, δ ≈ 30.33 for the reference valve)"
-                    ))
-                })?;
-            (
-                valve.with_param("q", f.param)?,
-                OrbitKind::Smooth,
-                Condition::Fold,
-                [f.state[0], f.state[1], f.state[2]],
-            )
-        }
-    };
-    prepare_dir(&a.out)?;
-    let settings = Settings {
-        step: 0.05,
-        max_step: 1.0,
-        ..Settings::default()
-    };
-    let c = curve(
-        &start,
-        kind,
-        condition,
-        &y,
-        "q",
-        "delta",
-        (0.0, 1e4),
-        (a.delta_min, a.delta_max),
-        &o,
-        &settings,
-    )?;
-    let wall = clock.elapsed().as_secs_f64();
-    let name = match condition {
-        Condition::Grazing => "grazing",
-        Condition::PeriodDoubling => "period-doubling",
-        Condition::Fold => "fold",
-    };
-    finish(a, &valve, d0, name, &c, wall)
+    let r = study.compute(&valve, &Quiet)?;
+    finish(a, &valve, &r, clock.elapsed().as_secs_f64())
 }
 
 /// Writes a curve (CSV, summary, figure) and prints its line.
 fn finish(
     a: &CurveArgs,
     valve: &poppet::model::Valve,
-    d0: f64,
-    name: &str,
-    c: &[CurvePoint],
+    r: &CurveResult,
     wall: f64,
 ) -> CliResult<()> {
+    let c = &r.points;
+    let name = r.study.kind.special().name();
     prepare_dir(&a.out)?;
     let mut t = Table::create(&a.out.join("curve.csv"), &["q", "delta", "label"])?;
     for p in c {
@@ -285,6 +153,7 @@ fn finish(
         .collect();
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
+        "study": r.study,
         "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
         "kind": name, "delta_range": [a.delta_min, a.delta_max], "wall_s": wall,
         "points": c.iter().map(|p| json!({"q": p.p1, "delta": p.p2})).collect::<Vec<_>>(),
@@ -292,16 +161,7 @@ fn finish(
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
-        let hopf = hopf_curve(
-            &valve.with_param("q", 1e-3)?,
-            "q",
-            "delta",
-            (0.0, 1e4),
-            (a.delta_min.min(d0), a.delta_max),
-            &Settings::default(),
-        )
-        .ok();
-        figures::curves(&a.out, name, c, hopf.as_ref())?;
+        figures::curves(&a.out, name, c, r.hopf.as_ref())?;
     }
     if a.json {
         println!("{summary}");

@@ -1029,10 +1029,10 @@ fn curve_ranges_and_directions_are_checked_before_any_work() {
     for (extra, needle) in [
         (
             ["--delta-min", "9", "--delta-max", "inf"],
-            "--delta-max inf",
+            "delta-max = inf",
         ),
         (["--delta-min", "9", "--delta-max", "1e308"], "at most"),
-        (["--delta-min", "-1", "--delta-max", "30"], "--delta-min -1"),
+        (["--delta-min", "-1", "--delta-max", "30"], "delta-min = -1"),
         (
             ["--direction", "sideways", "--delta-max", "30"],
             "choose down or up",

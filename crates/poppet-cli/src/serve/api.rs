@@ -3,14 +3,10 @@
 //! parameter checks and bounded (horizon, samples, grid size, a deadline) before any work.
 
 use crate::figures::thin;
-use poppet::cont::Settings;
 use poppet::cont::Special;
-use poppet::equilibria;
 use poppet::model::{Parameters, Valve, ValveParams};
-use poppet::orbits::branch::cycle_from_hopf;
-use poppet::orbits::{attracting_orbit, continue_orbit, OrbitKind, Section};
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
-use poppet::sweep::sweep1d::{sweep, Direction};
+use poppet::study::{Deadline, DiagramStudy};
 use poppet::sweep::{attractor, Axis, Class, SampleKind, WindowSettings};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -574,7 +570,6 @@ pub struct DiagramResp {
 pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
     let clock = Instant::now();
     let deadline = clock + Duration::from_secs_f64(lim.seconds);
-    let late = || Instant::now() > deadline;
     let (q0, q1) = check_range("q", req.q_range, 0.0)?;
     if req.n < 2 || req.n > lim.sweep_n {
         return Err(ApiError::bad(format!(
@@ -583,34 +578,19 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
         )));
     }
     let valve = req.p.valve()?;
-    let delta = valve.p.delta;
-    // The tolerance of `poppet continue`: at 1e-9 the impacting branch was seen to wander
-    // past its grazing end instead of stopping there.
-    let o = SimOptions::at_tolerance(1e-10);
-    let window = WindowSettings {
-        transient: 60.0,
-        window: 40.0,
-        ..WindowSettings::default()
-    };
-    // Brute force, up and down.
-    let axis = Axis::new("q", q0, q1, req.n)?;
-    let (mut maxima, mut impacts) = (Vec::new(), Vec::new());
-    for d in [Direction::Up, Direction::Down] {
-        let start = valve.with_param("q", if d == Direction::Up { q0 } else { q1 })?;
-        let mut timed_out = false;
-        sweep(&start, &axis, d, [0.1, 0.0, delta], &o, &window, &mut |p| {
-            for s in &p.attractor.samples {
-                match s.kind {
-                    SampleKind::Maximum => maxima.push((p.value, s.value)),
-                    SampleKind::Impact => impacts.push((p.value, s.value.abs())),
-                }
-            }
-            timed_out |= late();
-        })?;
-        if timed_out || late() {
-            return Err(ApiError::timeout());
-        }
+    let study = DiagramStudy::new((q0, q1), req.n);
+    let d = study.compute(&valve, &Deadline::at(deadline))?;
+    if d.interrupted {
+        return Err(ApiError::timeout());
     }
+    let pick = |kind: SampleKind| -> Vec<(f64, f64)> {
+        d.samples
+            .iter()
+            .filter(|s| s.kind == kind)
+            .map(|s| (s.q, s.value))
+            .collect()
+    };
+    let (maxima, impacts) = (pick(SampleKind::Maximum), pick(SampleKind::Impact));
     let ymax = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(1e-9, f64::max) * 1.05;
     let cloud_max = thin(&maxima, (q0, q1), (0.0, ymax(&maxima)))
         .map(|p| [p.0, p.1])
@@ -619,45 +599,27 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
         .map(|p| [p.0, p.1])
         .collect();
     let mut branches = Vec::new();
-    let mut warnings = Vec::new();
-    // The equilibrium branch.
-    let settings = Settings {
-        max_step: ((q1 - q0) / 50.0).max(1e-3),
-        ..Settings::default()
-    };
-    match equilibria::branch(&valve.with_param("q", q0)?, "q", q1, None, &settings) {
-        Ok(b) => {
-            let mut out = BranchOut {
-                label: "equilibrium".into(),
-                panel: "equilibrium",
-                points: Vec::new(),
-                special: Vec::new(),
-            };
-            for p in &b.points {
-                let y = [p.x[0], p.x[1], p.x[2]];
-                let stable = valve
-                    .with_param("q", p.x[3])
-                    .map(|m| equilibria::analyse(&m, &y).stable)
-                    .unwrap_or(false);
-                out.points
-                    .push([p.x[3], p.x[0], f64::from(u8::from(stable))]);
-                if p.label == Some(Special::Hopf) {
-                    out.special.push(SpecialOut {
-                        kind: "hopf".into(),
-                        x: p.x[3],
-                        y: p.x[0],
-                    });
-                }
-            }
-            branches.push(out);
-        }
-        Err(e) => warnings.push(format!("no equilibrium branch ({e})")),
+    if !d.equilibrium.is_empty() {
+        branches.push(BranchOut {
+            label: "equilibrium".into(),
+            panel: "equilibrium",
+            points: d
+                .equilibrium
+                .iter()
+                .map(|p| [p.q, p.y[0], f64::from(u8::from(p.stable))])
+                .collect(),
+            special: d
+                .equilibrium
+                .iter()
+                .filter(|p| p.label == Some(Special::Hopf))
+                .map(|p| SpecialOut {
+                    kind: Special::Hopf.to_string(),
+                    x: p.q,
+                    y: p.y[0],
+                })
+                .collect(),
+        });
     }
-    let orbit_settings = Settings {
-        step: 0.02,
-        max_step: 0.2,
-        ..Settings::default()
-    };
     let to_branch =
         |label: &str, panel: &'static str, pts: &[poppet::orbits::OrbitPoint]| BranchOut {
             label: label.into(),
@@ -678,72 +640,27 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
                 })
                 .collect(),
         };
-    // The smooth cycle from the Hopf point, down to grazing.
-    if !late() {
-        let r = (|| -> Result<_, poppet::Error> {
-            let lo = valve.with_param("q", q0.max(1e-3))?;
-            let (m1, y, _) = cycle_from_hopf(&lo, "q", q1.max(q0 + 1e-3) * 10.0, &o)?;
-            continue_orbit(&m1, OrbitKind::Smooth, &y, "q", q0, &o, &orbit_settings)
-        })();
-        match r {
-            Ok(b) => branches.push(to_branch("smooth cycle (max lift)", "smooth", &b)),
-            Err(e) => warnings.push(format!("no smooth cycle from a Hopf point ({e})")),
-        }
+    if !d.smooth.is_empty() {
+        branches.push(to_branch("smooth cycle (max lift)", "smooth", &d.smooth));
     }
-    // The impacting orbit at the request's q (or a few other flows), both ways.
-    if !late() {
-        let mut found = false;
-        let tries = [valve.p.q, 0.3 * (q0 + q1), 0.2 * (q0 + q1), 0.5 * (q0 + q1)];
-        for qt in tries.into_iter().filter(|q| *q > q0 && *q < q1) {
-            let Ok(m) = valve.with_param("q", qt) else {
-                continue;
-            };
-            let Ok(orb) = attracting_orbit(&m, [0.1, 0.0, delta], &o, &WindowSettings::default())
-            else {
-                continue;
-            };
-            if orb.sticks || orb.section != Section::Impact {
-                continue;
-            }
-            let k = orb.impacts_per_period;
-            let y0 = [orb.point[0], orb.point[1], orb.point[2]];
-            let mut pts = Vec::new();
-            for to in [q0, q1] {
-                if late() {
-                    break;
-                }
-                if let Ok(mut b) = continue_orbit(
-                    &m,
-                    OrbitKind::Impacting(k),
-                    &y0,
-                    "q",
-                    to,
-                    &o,
-                    &orbit_settings,
-                ) {
-                    if to == q0 {
-                        b.reverse();
-                    }
-                    pts.extend(b);
-                }
-            }
-            if !pts.is_empty() {
-                let label = format!(
-                    "impacting orbit, {k} impact{}",
-                    if k == 1 { "" } else { "s" }
-                );
-                branches.push(to_branch(&label, "impacting", &pts));
-                found = true;
-                break;
-            }
-        }
-        if !found {
-            warnings.push("no impacting periodic orbit found to continue".into());
-        }
+    if let Some((k, pts)) = &d.impacting {
+        let label = format!(
+            "impacting orbit, {k} impact{}",
+            if *k == 1 { "" } else { "s" }
+        );
+        branches.push(to_branch(&label, "impacting", pts));
     }
-    if late() {
-        warnings.push("time limit reached: some branches are missing".into());
-    }
+    let warnings = d
+        .failures
+        .iter()
+        .map(|f| {
+            let part = serde_json::to_value(f.part)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default();
+            format!("no {part} ({})", f.error)
+        })
+        .collect();
     Ok(DiagramResp {
         cloud_max,
         cloud_impact,

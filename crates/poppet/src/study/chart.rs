@@ -6,15 +6,15 @@
 //! pieces are joined until the range is covered. A curve that cannot be computed is a
 //! [`Failure`] of the result, never a silent omission.
 
+use super::curve::{grazing_start, period_doubling_start, smooth_curve, Towards, MAX_DELTA};
 use super::observer::Observer;
 use crate::cont::Settings;
 use crate::cont::Special;
 use crate::equilibria::hopf::HopfKind;
 use crate::equilibria::hopf_curve::hopf_curve;
 use crate::model::{Parameters, Valve};
-use crate::orbits::branch::hopf_cycle_grazing;
 use crate::orbits::curves::{crossings, curve, fold_of_hopf_cycles, Condition, CurvePoint};
-use crate::orbits::{attracting_orbit, continue_orbit, OrbitKind, OrbitPoint, Section};
+use crate::orbits::{attracting_orbit, OrbitKind, Section};
 use crate::sim::SimOptions;
 use crate::sweep::WindowSettings;
 use crate::Error;
@@ -160,7 +160,7 @@ pub struct ChartCurves {
 }
 
 /// Settings of the two-parameter continuations.
-fn curve_settings(watch: &crate::cont::Watch) -> Settings {
+pub(super) fn curve_settings(watch: &crate::cont::Watch) -> Settings {
     Settings {
         step: 0.05,
         max_step: 1.0,
@@ -350,7 +350,7 @@ impl ChartCurvesStudy {
         // The grazing curve of the Hopf cycle, from as many starts as it takes.
         let graze = |d: f64| -> Result<Vec<CurvePoint>, Error> {
             let v = base.with_param("delta", d)?;
-            let g = hopf_cycle_grazing(&v.with_param("q", 1e-3)?, "q", 1e4, 1e-3, &o)?;
+            let g = grazing_start(&v, &o)?;
             smooth_curve(&v, Condition::Grazing, &g, (d0, d1), &o, &watch)
         };
         let (pieces, err) = cover((d0, d1), self.starts, obs, "grazing", &graze);
@@ -381,34 +381,13 @@ impl ChartCurvesStudy {
                     continue;
                 }
                 let mut out = Vec::new();
-                for to in [1e-3, 1e4] {
-                    let s = Settings {
-                        step: 0.02,
-                        max_step: 0.2,
-                        stop_at: vec![Special::PeriodDoubling],
-                        watch: watch.clone(),
-                        ..Settings::default()
-                    };
-                    let b = match continue_orbit(
-                        &m,
-                        OrbitKind::Impacting(1),
-                        &[orb.point[0], orb.point[1], orb.point[2]],
-                        "q",
-                        to,
-                        &o,
-                        &s,
-                    ) {
-                        Ok(b) => b,
+                for towards in [Towards::Down, Towards::Up] {
+                    let p = match period_doubling_start(&m, &orb, towards, &o, &watch) {
+                        Ok((_, p)) => p,
                         Err(e) => {
                             last = e;
                             continue;
                         }
-                    };
-                    let Some(p) = b
-                        .last()
-                        .filter(|p| p.label == Some(Special::PeriodDoubling))
-                    else {
-                        continue;
                     };
                     match curve(
                         &v.with_param("q", p.param)?,
@@ -417,7 +396,7 @@ impl ChartCurvesStudy {
                         &[p.state[0], p.state[1], p.state[2]],
                         "q",
                         "delta",
-                        (0.0, 1e4),
+                        (0.0, MAX_DELTA),
                         (d0, d1),
                         &o,
                         &curve_settings(&watch),
@@ -585,28 +564,4 @@ fn piece(kind: ChartCurveKind, c: &[CurvePoint], special: Vec<ChartSpecial>) -> 
         points: c.iter().map(|p| (p.p1, p.p2)).collect(),
         special,
     }
-}
-
-/// The two-parameter curve in (q, δ) of `condition` for smooth cycles, started from the
-/// one-parameter point `p` of `v`'s branch, over δ ∈ `range`.
-fn smooth_curve(
-    v: &Valve,
-    condition: Condition,
-    p: &OrbitPoint,
-    range: (f64, f64),
-    o: &SimOptions,
-    watch: &crate::cont::Watch,
-) -> Result<Vec<CurvePoint>, Error> {
-    curve(
-        &v.with_param("q", p.param)?,
-        OrbitKind::Smooth,
-        condition,
-        &[p.state[0], p.state[1], p.state[2]],
-        "q",
-        "delta",
-        (0.0, 1e4),
-        range,
-        o,
-        &curve_settings(watch),
-    )
 }

@@ -7,14 +7,20 @@
 //! * [`hopf_cycle`]: the cycle born at a Hopf point, followed to grazing (any model);
 //! * [`branch`]: a branch of periodic orbits from the Hopf point or the attracting orbit, with
 //!   its doubled and grazing-born companions;
+//! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
+//! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
 //! * [`chart`]: the curves of the valve's stability chart in (q, δ).
 
 pub mod branch;
 pub mod chart;
+pub mod curve;
+pub mod diagram;
 pub mod hopf_cycle;
 pub mod observer;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
+pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
+pub use diagram::{Diagram, DiagramPart, DiagramStudy};
 pub use hopf_cycle::{HopfCycle, HopfCycleStudy};
 pub use observer::{Deadline, Observer, Quiet};
