@@ -66,6 +66,11 @@ fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
 
 /// Runs `poppet chart`.
 pub fn run(a: &ChartArgs) -> CliResult<()> {
+    execute(a, true).map(|_| ())
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
     let (q0, q1) = range(&a.q_range, "q-range")?;
     let (d0, d1) = range(&a.delta_range, "delta-range")?;
     if a.n < 2 || a.n > 2000 {
@@ -134,9 +139,9 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
         "study": result.study,
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
-    if a.json {
+    if print && a.json {
         println!("{summary}");
-    } else {
+    } else if print {
         println!(
             "chart: {} curves in {curves_wall:.2} s, map {}×{} in {:.2} s, written to {}",
             curves.len(),
@@ -153,7 +158,7 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
             .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
             .collect();
         if a.allow_missing {
-            for l in &list {
+            for l in list.iter().filter(|_| print) {
                 eprintln!("poppet: missing: {l}");
             }
         } else {
@@ -164,5 +169,5 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
             )));
         }
     }
-    Ok(())
+    Ok(summary)
 }

@@ -37,6 +37,11 @@ fn eig_json(ev: &[[f64; 2]]) -> serde_json::Value {
 
 /// Runs `poppet equilibrium`.
 pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
+    execute(a, true).map(|_| ())
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value> {
     let valve = a.valve.valve()?;
     let Some(param) = &a.param else {
         let guess = valve
@@ -55,9 +60,9 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
                 "oscillation_hz": e.eigenvalues.iter().map(|z| u.hz(z[1].abs())).fold(0.0, f64::max),
             })
         })?;
-        if a.json {
+        if print && a.json {
             println!("{v}");
-        } else {
+        } else if print {
             if let Some(ph) = v.get("physical") {
                 println!(
                     "equilibrium lift {:.6} mm, pressure {:.6} bar (valve file)",
@@ -70,7 +75,7 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
             }
             println!("  {}", if e.stable { "stable" } else { "unstable" });
         }
-        return Ok(());
+        return Ok(v);
     };
     let to =
         a.to.ok_or_else(|| CliError("--param needs --to (the end value of the parameter)".into()))?;
@@ -128,9 +133,9 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
         "special": special, "stop": branch.stop, "settings": settings,
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
-    if a.json {
+    if print && a.json {
         println!("{summary}");
-    } else {
+    } else if print {
         println!(
             "{} points written to {}",
             branch.points.len(),
@@ -140,5 +145,5 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
             println!("  {s}");
         }
     }
-    Ok(())
+    Ok(summary)
 }

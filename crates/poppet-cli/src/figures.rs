@@ -437,8 +437,8 @@ fn class_colour(class: &str) -> RGBColor {
 
 fn draw_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    study: &crate::map::Study,
-    cells: &crate::map::Cells,
+    study: &poppet::study::MapStudy,
+    cells: &poppet::study::MapClasses,
 ) -> CliResult<()> {
     let g = &study.grid;
     let class_of = |i: usize| {
@@ -540,7 +540,11 @@ fn draw_map<DB: DrawingBackend>(
 
 /// Writes `map.png` (and `map.svg` for grids up to 100 000 points): the grid coloured by
 /// attractor class, with a legend of regimes.
-pub fn map(dir: &Path, study: &crate::map::Study, cells: &crate::map::Cells) -> CliResult<()> {
+pub fn map(
+    dir: &Path,
+    study: &poppet::study::MapStudy,
+    cells: &poppet::study::MapClasses,
+) -> CliResult<()> {
     register_font();
     let png = dir.join("map.png");
     draw_map(
@@ -1106,8 +1110,8 @@ pub fn curves(
 
 fn draw_chart<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    study: &crate::map::Study,
-    cells: &crate::map::Cells,
+    study: &poppet::study::MapStudy,
+    cells: &poppet::study::MapClasses,
     curves: &[poppet::study::chart::ChartCurve],
     (q0, q1): (f64, f64),
     (d0, d1): (f64, f64),
@@ -1264,8 +1268,8 @@ fn draw_chart<DB: DrawingBackend>(
 /// Writes `chart.{png,svg}`: regions from the map with the bifurcation curves on top.
 pub fn chart(
     dir: &Path,
-    study: &crate::map::Study,
-    cells: &crate::map::Cells,
+    study: &poppet::study::MapStudy,
+    cells: &poppet::study::MapClasses,
     curves: &[poppet::study::chart::ChartCurve],
     q: (f64, f64),
     d: (f64, f64),

@@ -122,6 +122,11 @@ fn per_k(pts: &[PreimagePoint]) -> BTreeMap<usize, usize> {
 
 /// Runs `poppet preimages`.
 pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
+    execute_preimages(a, true).map(|_| ())
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute_preimages(a: &PreimageArgs, print: bool) -> CliResult<serde_json::Value> {
     let section = match a.section.as_str() {
         "impact" => Section::Impact,
         "y2=0" => Section::VelocityZero,
@@ -153,9 +158,9 @@ pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
             section == Section::VelocityZero,
         )?;
     }
-    if a.json {
+    if print && a.json {
         println!("{summary}");
-    } else {
+    } else if print {
         println!(
             "{} pre-image points (k <= {}) in {wall:.2} s, written to {}",
             pts.len(),
@@ -163,7 +168,7 @@ pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
             a.out.display()
         );
     }
-    Ok(())
+    Ok(summary)
 }
 
 /// One basin cell: (i, j, y2, y3, fate name, impacts).
@@ -171,6 +176,11 @@ pub type BasinCell = (usize, usize, f64, f64, &'static str, u64);
 
 /// Runs `poppet basins`.
 pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
+    execute_basins(a, true).map(|_| ())
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute_basins(a: &BasinArgs, print: bool) -> CliResult<serde_json::Value> {
     let valve = a.valve.valve()?;
     let d = valve.p.delta;
     let ax = Axis::parse("y2", &a.y2)?;
@@ -265,14 +275,14 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
             false,
         )?;
     }
-    if a.json {
+    if print && a.json {
         println!("{summary}");
-    } else {
+    } else if print {
         println!(
             "{n} basin cells in {basin_wall:.2} s and {} pre-image points in {pre_wall:.2} s, written to {}",
             pts.len(),
             a.out.display()
         );
     }
-    Ok(())
+    Ok(summary)
 }

@@ -123,6 +123,11 @@ pub fn run_points(a: &HopfArgs) -> CliResult<()> {
 
 /// Runs `poppet hopf-curve`.
 pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
+    execute_curve(a, true).map(|_| ())
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Value> {
     check_range("δ range", a.delta_min, a.delta_max)?;
     if !(a.q_max.is_finite() && a.q_max > 0.0) {
         return Err(CliError(format!(
@@ -184,9 +189,9 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
     if !a.no_figures {
         figures::hopf_curve(&a.out, &base, &curve)?;
     }
-    if a.json {
+    if print && a.json {
         println!("{summary}");
-    } else {
+    } else if print {
         println!(
             "Hopf curve: {} points for δ in [{}, {}] in {:.3} s, written to {}",
             curve.points.len(),
@@ -206,5 +211,5 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
             println!("  end at {}", pair(e));
         }
     }
-    Ok(())
+    Ok(summary)
 }

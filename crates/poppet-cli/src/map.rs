@@ -7,8 +7,8 @@ use crate::figures;
 use crate::output::{prepare_dir, write_json};
 use crate::progress;
 use clap::Args;
-use poppet::model::{Valve, ValveParams};
-use poppet::sim::SimOptions;
+use poppet::study::map::NAMES;
+use poppet::study::{MapClasses, MapStudy};
 use poppet::sweep::{Attractor, Axis, Grid, Shard, WindowSettings};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -86,35 +86,16 @@ pub struct MergeArgs {
     pub no_figures: bool,
 }
 
-/// Everything that determines a map's results (shards of one study share it).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Study {
-    /// Version of poppet that computed it.
-    pub poppet_version: String,
-    /// Fixed parameters.
-    pub fixed: BTreeMap<String, f64>,
-    /// The grid.
-    pub grid: Grid,
-    /// Classification window.
-    pub window: WindowSettings,
-    /// Integration tolerance.
-    pub tol: f64,
-    /// Two starts per point.
-    pub probe: bool,
-}
-
 /// The study file: the study and which shard this folder holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyFile {
     /// The study.
-    pub study: Study,
+    pub study: MapStudy,
     /// The shard computed in this folder.
     pub shard: Shard,
 }
 
-const NAMES: [&str; 5] = ["q", "delta", "kappa", "beta", "r"];
-
-fn parse_study(a: &MapArgs) -> CliResult<(Study, Shard)> {
+fn parse_study(a: &MapArgs) -> CliResult<(MapStudy, Shard)> {
     let base = crate::valve_args::ValveArgs {
         valve: a.valve.clone(),
         ..Default::default()
@@ -158,7 +139,7 @@ fn parse_study(a: &MapArgs) -> CliResult<(Study, Shard)> {
     if !(a.tol > 0.0 && a.tol < 1.0) {
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
-    let study = Study {
+    let study = MapStudy {
         poppet_version: env!("CARGO_PKG_VERSION").into(),
         fixed,
         grid: Grid { first, second },
@@ -166,35 +147,13 @@ fn parse_study(a: &MapArgs) -> CliResult<(Study, Shard)> {
         tol: a.tol,
         probe: a.probe,
     };
-    // Every corner of the grid must be a valid valve.
-    for idx in [0, study.grid.len() - 1] {
-        valve_at(&study, idx)?;
-    }
+    // The window, the tolerance and every corner of the grid.
+    study.validate()?;
     let shard = match &a.shard {
         Some(s) => Shard::parse(s)?,
         None => Shard::ALL,
     };
     Ok((study, shard))
-}
-
-fn valve_at(study: &Study, index: usize) -> CliResult<Valve> {
-    let (x, y) = study.grid.point(index);
-    let get = |n: &str| -> f64 {
-        if study.grid.first.name == n {
-            x
-        } else if study.grid.second.name == n {
-            y
-        } else {
-            study.fixed.get(n).copied().unwrap_or(f64::NAN)
-        }
-    };
-    Ok(Valve::new(ValveParams::new(
-        get("kappa"),
-        get("delta"),
-        get("beta"),
-        get("q"),
-        get("r"),
-    )?)?)
 }
 
 /// One finished grid point.
@@ -206,7 +165,7 @@ pub struct Row {
     pub fields: Vec<String>,
 }
 
-fn header(study: &Study) -> Vec<String> {
+fn header(study: &MapStudy) -> Vec<String> {
     let mut h = vec![
         "index".to_string(),
         study.grid.first.name.clone(),
@@ -233,19 +192,17 @@ fn opt(v: Option<f64>) -> String {
     v.map(|x| x.to_string()).unwrap_or_default()
 }
 
-fn compute(study: &Study, index: usize) -> Row {
-    let (x, y) = study.grid.point(index);
+fn compute(study: &MapStudy, index: usize) -> Row {
+    let cell = study.cell(index);
+    let (x, y) = cell.at;
     let mut fields = vec![x.to_string(), y.to_string()];
-    let valve = match valve_at(study, index) {
-        Ok(v) => v,
+    let pr = match &cell.probe {
+        Ok(p) => p,
         Err(e) => {
             fields.push(format!("error: {e}"));
             return Row { index, fields };
         }
     };
-    let mut o = SimOptions::at_tolerance(study.tol);
-    o.max_steps = 20_000_000;
-    let pr = poppet::sweep::probe(&valve, &o, &study.window, study.probe);
     let push = |f: &mut Vec<String>, a: &Attractor| {
         f.push(a.class.name());
         f.push(opt(a.period));
@@ -345,26 +302,11 @@ fn copy_rows(
     Ok(copied)
 }
 
-/// The classes of a finished map, one code per grid point, for the figure.
-#[derive(Debug, Clone, Default)]
-pub struct Cells {
-    /// Class names; `code[i]` indexes into them (`u8::MAX`: no result).
-    pub classes: Vec<String>,
-    /// Class code of every grid point.
-    pub code: Vec<u8>,
-    /// Coexistence marks (probe runs).
-    pub coexists: Vec<bool>,
-}
-
 /// Rewrites `map.csv` in grid order, atomically and with bounded memory (one pass records
 /// each row's byte offset, a second copies the rows in order), and returns the cells.
-fn finalize(path: &Path, head: &str, len: usize) -> CliResult<Cells> {
+fn finalize(path: &Path, head: &str, len: usize) -> CliResult<MapClasses> {
     let mut offsets: Vec<(u64, u32)> = vec![(u64::MAX, 0); len];
-    let mut cells = Cells {
-        classes: Vec::new(),
-        code: vec![u8::MAX; len],
-        coexists: vec![false; len],
-    };
+    let mut cells = MapClasses::new(len);
     let mut reader = BufReader::new(fs::File::open(path)?);
     let mut line = String::new();
     let mut pos = reader.read_line(&mut line)? as u64;
@@ -380,15 +322,7 @@ fn finalize(path: &Path, head: &str, len: usize) -> CliResult<Cells> {
             if i < len && offsets[i].0 == u64::MAX {
                 offsets[i] = (pos, row.len() as u32);
                 let class = cols.nth(2).unwrap_or("");
-                let code = match cells.classes.iter().position(|c| c == class) {
-                    Some(k) => k,
-                    None => {
-                        cells.classes.push(class.to_string());
-                        cells.classes.len() - 1
-                    }
-                };
-                cells.code[i] = code.min(254) as u8;
-                cells.coexists[i] = row.ends_with(",true");
+                cells.set(i, class, row.ends_with(",true"));
             }
         }
         pos += n as u64;
@@ -432,7 +366,7 @@ fn recover(path: &Path, head: &str, len: usize, shard: Shard) -> CliResult<(Vec<
 }
 
 /// The study and cells of a finished map folder (for overlays such as `poppet chart`).
-pub fn load(dir: &Path) -> CliResult<(Study, Cells)> {
+pub fn load(dir: &Path) -> CliResult<(MapStudy, MapClasses)> {
     let text = fs::read_to_string(dir.join("study.json"))?;
     let f: StudyFile = serde_json::from_str(&text)?;
     let head = header(&f.study).join(",");

@@ -170,6 +170,11 @@ pub fn summary(
 
 /// Runs `poppet simulate`.
 pub fn run(a: &SimulateArgs) -> CliResult<()> {
+    execute(a, true).map(|_| ())
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     let (valve, opts, y0) = setup(a)?;
     let sim = Simulator::new(&valve, opts)?;
     prepare_dir(&a.out)?;
@@ -229,7 +234,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         );
         figures::simulation(&a.out, &title, &samples.points, &events.points)?;
     }
-    if a.json {
+    if print && a.json {
         println!("{}", serde_json::to_string(&s)?);
     }
     if let Stop::Failed(e) = &stats.stop {
@@ -239,5 +244,5 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
             a.out.display()
         )));
     }
-    Ok(())
+    Ok(s)
 }

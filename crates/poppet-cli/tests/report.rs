@@ -316,9 +316,6 @@ fn reproduce_quick_writes_every_figure_and_the_report() {
     let mut figures = vec![
         "equilibria/hopf-curve/hopf_curve.svg".to_string(),
         "diagram/diagram.svg".into(),
-        "diagram/sweep/sweep.svg".into(),
-        "diagram/hopf-cycle/branch.svg".into(),
-        "diagram/impacting-up/branch.svg".into(),
         "chart/chart.svg".into(),
         "geometry/preimages/preimages.svg".into(),
         "geometry/basins/basins.svg".into(),

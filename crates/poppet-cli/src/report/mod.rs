@@ -1,17 +1,23 @@
-//! `poppet reproduce --out DIR`: runs the paper's analyses at the reference parameters, each as
-//! a `poppet` command in its own sub-folder (its log kept in `logs/`), then draws the combined
-//! bifurcation diagram and writes `index.html`, a self-contained report. `--quick` runs the same
-//! parts at reduced resolution (for tests and a first look).
+//! `poppet reproduce --out DIR`: runs the paper's analyses at the reference parameters in this
+//! process, each part as the library study or the `poppet` command it is (the command line is
+//! kept in `logs/` so any part can be rerun alone), takes the tables from the results
+//! returned (no file is read back), and writes `index.html`, a self-contained report.
+//! `--quick` runs the same parts at reduced resolution (for tests and a first look).
 
 pub mod diagram;
 pub mod html;
 
 use crate::error::{CliError, CliResult};
-use crate::output::{prepare_dir, write_atomic, write_json};
+use crate::output::{prepare_dir, write_atomic, write_json, Table};
 use clap::Args;
-use diagram::{Curve, Diagram, Mark};
+use diagram::{Curve, Diagram as DiagramFigure, Mark};
 use html::{Block, Section};
 use plotters::style::RGBColor;
+use poppet::cont::Special;
+use poppet::model::Valve;
+use poppet::orbits::OrbitPoint;
+use poppet::study::{Diagram, DiagramStudy};
+use poppet::sweep::SampleKind;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -48,60 +54,34 @@ fn job(dir: &str, args: &[&str]) -> Job {
     }
 }
 
-/// Runs one job as a child `poppet` process; its output goes to `logs/`.
-fn run_job(out: &Path, j: &Job) -> Result<(), String> {
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find the poppet binary: {e}"))?;
-    let mut args = j.args.clone();
+/// Runs one job in this process (its command line and one-line outcome go to `logs/`) and
+/// returns the summary it wrote.
+fn run_job(out: &Path, j: &Job) -> Result<Value, String> {
+    use clap::Parser;
+    let mut args = vec!["poppet".to_string()];
+    args.extend(j.args.iter().cloned());
     args.push("--out".into());
     args.push(out.join(&j.dir).to_string_lossy().into_owned());
-    let res = std::process::Command::new(exe)
-        .args(&args)
-        .output()
-        .map_err(|e| format!("cannot start poppet {}: {e}", args.join(" ")))?;
-    let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&res.stderr).into_owned();
-    let log = format!("$ poppet {}\n{stdout}{stderr}", args.join(" "));
+    let line = args[1..].join(" ");
+    let res = match crate::Cli::try_parse_from(&args) {
+        Err(e) => Err(CliError(format!("bad report command: {e}"))),
+        Ok(cli) => match cli.command {
+            crate::Command::Simulate(a) => crate::simulate::execute(&a, false),
+            crate::Command::Equilibrium(a) => crate::equilibrium::execute(&a, false),
+            crate::Command::HopfCurve(a) => crate::hopf::execute_curve(&a, false),
+            crate::Command::Chart(a) => crate::chart::execute(&a, false),
+            crate::Command::Preimages(a) => crate::geometry::execute_preimages(&a, false),
+            crate::Command::Basins(a) => crate::geometry::execute_basins(&a, false),
+            _ => Err(CliError(format!("not a report command: {line}"))),
+        },
+    };
+    let log = match &res {
+        Ok(_) => format!("$ poppet {line}\nok\n"),
+        Err(e) => format!("$ poppet {line}\nerror: {e}\n"),
+    };
     let name = j.dir.replace('/', "_");
     let _ = std::fs::write(out.join("logs").join(format!("{name}.log")), log);
-    if res.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "poppet {} failed: {}",
-            j.args.join(" "),
-            stderr.lines().last().unwrap_or("(no message)")
-        ))
-    }
-}
-
-fn summary(out: &Path, dir: &str) -> Value {
-    std::fs::read_to_string(out.join(dir).join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or(Value::Null)
-}
-
-type Rows = Vec<BTreeMap<String, String>>;
-
-fn read_csv(path: &Path) -> CliResult<Rows> {
-    let mut r = csv::Reader::from_path(path)
-        .map_err(|e| CliError(format!("cannot read {}: {e}", path.display())))?;
-    let head = r.headers()?.clone();
-    let mut rows = Vec::new();
-    for rec in r.records() {
-        let rec = rec?;
-        rows.push(
-            head.iter()
-                .zip(rec.iter())
-                .map(|(h, v)| (h.to_string(), v.to_string()))
-                .collect(),
-        );
-    }
-    Ok(rows)
-}
-
-fn f(row: &BTreeMap<String, String>, k: &str) -> f64 {
-    row.get(k).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN)
+    res.map_err(|e| format!("poppet {} failed: {e}", j.args.join(" ")))
 }
 
 fn fmt(v: &Value) -> String {
@@ -122,6 +102,8 @@ struct Part {
     title: &'static str,
     text: &'static str,
     jobs: Vec<Job>,
+    /// The diagram study (the diagram part).
+    diagram: Option<DiagramStudy>,
 }
 
 /// The five regimes shown as time series and phase portraits: folder, label, q, δ.
@@ -158,6 +140,7 @@ fn parts(quick: bool) -> Vec<Part> {
             text: "Time series and phase portraits at δ = 10 (and δ = 20 for chatter), from y = (0.1, 0, δ). \
                    Impacts, chatter sequences (summed to their accumulation point) and sticking are marked.",
             jobs: regimes,
+            diagram: None,
         },
         Part {
             id: "equilibria",
@@ -168,6 +151,7 @@ fn parts(quick: bool) -> Vec<Part> {
                 job("equilibria/branch", &["equilibrium", "--param", "q", "--q", "0.05", "--to", "10"]),
                 job("equilibria/hopf-curve", &["hopf-curve", "--delta-min", "0.01", "--delta-max", "50"]),
             ],
+            diagram: None,
         },
         Part {
             id: "diagram",
@@ -176,15 +160,13 @@ fn parts(quick: bool) -> Vec<Part> {
                    two clouds). Continuation: the equilibrium, the smooth cycle from the Hopf point down to its \
                    grazing, and the period-1 impacting orbit in both directions with its period doublings, \
                    the doubled branch followed from the first one.",
-            jobs: vec![
-                job(
-                    "diagram/sweep",
-                    &["sweep", "--param", "q", "--from", "0.05", "--to", "10", "--n", pick("300", "40"), "--quiet"],
-                ),
-                job("diagram/hopf-cycle", &["continue", "--from", "hopf", "--to", "7"]),
-                job("diagram/impacting-up", &["continue", "--from", "orbit", "--q", "2", "--to", "9"]),
-                job("diagram/impacting-down", &["continue", "--from", "orbit", "--q", "2", "--to", "0.3", "--switch"]),
-            ],
+            jobs: Vec::new(),
+            diagram: Some(DiagramStudy {
+                impacting_range: Some((0.3, 9.0)),
+                impacting_starts: vec![2.0],
+                switch: true,
+                ..DiagramStudy::new((0.05, 10.0), if quick { 40 } else { 300 })
+            }),
         },
         Part {
             id: "chart",
@@ -196,6 +178,7 @@ fn parts(quick: bool) -> Vec<Part> {
                 "chart",
                 &["chart", "--n", pick("100", "14"), "--q-range", "0.05:50", "--delta-range", "1:40", "--quiet", "--allow-missing"],
             )],
+            diagram: None,
         },
         Part {
             id: "geometry",
@@ -214,123 +197,196 @@ fn parts(quick: bool) -> Vec<Part> {
                     ],
                 ),
             ],
+            diagram: None,
         },
     ]
 }
 
-/// Label of a branch point worth marking.
-fn marked(label: &str) -> bool {
-    matches!(
-        label,
-        "hopf" | "grazing" | "period-doubling" | "fold" | "torus"
-    )
-}
-
-fn branch_curve(rows: &Rows, label: &str, colour: RGBColor) -> Curve {
+/// A branch as a diagram curve: (q, amplitude, stable).
+fn branch_curve(pts: &[OrbitPoint], label: &str, colour: RGBColor) -> Curve {
     Curve {
         label: label.to_string(),
-        points: rows
+        points: pts
             .iter()
-            .map(|r| {
-                (
-                    f(r, "q"),
-                    f(r, "amplitude"),
-                    r.get("stable").map(|s| s == "true").unwrap_or(false),
-                )
-            })
+            .map(|p| (p.param, p.amplitude, p.stable))
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect(),
         colour,
     }
 }
 
-/// Draws the combined diagram from the part's CSV files.
-fn combined_diagram(out: &Path) -> CliResult<Vec<Vec<String>>> {
-    let d = out.join("diagram");
-    let samples = read_csv(&d.join("sweep/samples.csv"))?;
-    let cloud_max: Vec<(f64, f64)> = samples
-        .iter()
-        .filter(|r| r.get("kind").map(String::as_str) == Some("maximum"))
-        .map(|r| (f(r, "q"), f(r, "value")))
-        .collect();
-    let cloud_impact: Vec<(f64, f64)> = samples
-        .iter()
-        .filter(|r| r.get("kind").map(String::as_str) == Some("impact"))
-        .map(|r| (f(r, "q"), f(r, "value").abs()))
-        .collect();
+/// Writes a branch of the diagram as CSV.
+fn branch_table(path: &Path, pts: &[OrbitPoint], impacts: usize) -> CliResult<()> {
+    let mut t = Table::create(
+        path,
+        &[
+            "q",
+            "period",
+            "amplitude",
+            "impacts_per_period",
+            "stable",
+            "label",
+        ],
+    )?;
+    for p in pts {
+        t.row([
+            p.param.to_string(),
+            p.period.to_string(),
+            p.amplitude.to_string(),
+            impacts.to_string(),
+            p.stable.to_string(),
+            p.label.map(|l| l.to_string()).unwrap_or_default(),
+        ])?;
+    }
+    t.finish()
+}
+
+/// Writes the diagram's data (CSV, summary) and figure into `<out>/diagram` and returns the
+/// table of its special points.
+fn combined_diagram(out: &Path, d: &Diagram) -> CliResult<Vec<Vec<String>>> {
+    let dir = out.join("diagram");
+    prepare_dir(&dir)?;
+    let mut t = Table::create(
+        &dir.join("samples.csv"),
+        &["q", "direction", "kind", "value"],
+    )?;
+    for p in &d.samples {
+        t.row([
+            p.q.to_string(),
+            p.direction.name().to_string(),
+            match p.kind {
+                SampleKind::Maximum => "maximum",
+                SampleKind::Impact => "impact",
+            }
+            .to_string(),
+            p.value.to_string(),
+        ])?;
+    }
+    t.finish()?;
+    let mut t = Table::create(
+        &dir.join("equilibrium.csv"),
+        &["q", "y1", "y2", "y3", "stable", "label"],
+    )?;
+    for p in &d.equilibrium {
+        t.row([
+            p.q.to_string(),
+            p.y[0].to_string(),
+            p.y[1].to_string(),
+            p.y[2].to_string(),
+            p.stable.to_string(),
+            p.label.map(|l| l.to_string()).unwrap_or_default(),
+        ])?;
+    }
+    t.finish()?;
+    branch_table(&dir.join("smooth-cycle.csv"), &d.smooth, 0)?;
+    if let Some((k, pts)) = &d.impacting {
+        branch_table(&dir.join("impacting.csv"), pts, *k)?;
+    }
+    if let Some((k, pts)) = &d.doubled {
+        branch_table(&dir.join("doubled.csv"), pts, *k)?;
+    }
+    write_json(
+        &dir.join("summary.json"),
+        &json!({
+            "poppet_version": d.poppet_version, "study": d.study,
+            "parameters": d.parameters.iter().copied().collect::<BTreeMap<_, _>>(),
+            "samples": d.samples.len(), "failures": d.failures, "interrupted": d.interrupted,
+        }),
+    )?;
+    let pick = |kind: SampleKind| -> Vec<(f64, f64)> {
+        d.samples
+            .iter()
+            .filter(|s| s.kind == kind)
+            .map(|s| (s.q, s.value))
+            .collect()
+    };
+    let (cloud_max, cloud_impact) = (pick(SampleKind::Maximum), pick(SampleKind::Impact));
     let mut specials = Vec::new();
     let mut marks = Vec::new();
-    let eq = read_csv(&out.join("equilibria/branch/equilibria.csv"))?;
-    let eq_curve = Curve {
-        label: "equilibrium".into(),
-        points: eq
-            .iter()
-            .map(|r| {
-                (
-                    f(r, "q"),
-                    f(r, "y1"),
-                    r.get("stable").map(|s| s == "true").unwrap_or(false),
-                )
-            })
-            .collect(),
-        colour: RGBColor(40, 40, 40),
+    let marked = |l: Option<Special>| {
+        l.filter(|l| {
+            matches!(
+                l,
+                Special::Hopf
+                    | Special::Grazing
+                    | Special::PeriodDoubling
+                    | Special::Fold
+                    | Special::Torus
+            )
+        })
     };
-    let mut note = |rows: &Rows, what: &str, panel: usize, ycol: &str, marks: &mut Vec<Mark>| {
-        for r in rows {
-            let l = r.get("label").cloned().unwrap_or_default();
-            if marked(&l) {
-                let q = f(r, "q");
+    for p in &d.equilibrium {
+        if let Some(l) = marked(p.label) {
+            marks.push(Mark {
+                x: p.q,
+                y: p.y[0],
+                label: format!("{l} {:.4}", p.q),
+                panel: 0,
+            });
+            specials.push(vec![
+                "equilibrium".into(),
+                l.to_string(),
+                format!("{:.6}", p.q),
+                String::new(),
+            ]);
+        }
+    }
+    let mut note = |pts: &[OrbitPoint], what: &str, panel: usize| {
+        for p in pts {
+            if let Some(l) = marked(p.label) {
                 marks.push(Mark {
-                    x: q,
-                    y: f(r, ycol),
-                    label: format!("{l} {q:.4}"),
+                    x: p.param,
+                    y: p.amplitude,
+                    label: format!("{l} {:.4}", p.param),
                     panel,
                 });
                 specials.push(vec![
                     what.to_string(),
-                    l,
-                    format!("{q:.6}"),
-                    r.get("period").cloned().unwrap_or_default(),
+                    l.to_string(),
+                    format!("{:.6}", p.param),
+                    p.period.to_string(),
                 ]);
             }
         }
     };
-    note(&eq, "equilibrium", 0, "y1", &mut marks);
-    let hopf = read_csv(&d.join("hopf-cycle/branch.csv"))?;
-    note(&hopf, "smooth cycle", 0, "amplitude", &mut marks);
-    let up = read_csv(&d.join("impacting-up/branch.csv"))?;
-    note(&up, "period-1 impacting (up)", 1, "amplitude", &mut marks);
-    let down = read_csv(&d.join("impacting-down/branch.csv"))?;
-    note(
-        &down,
-        "period-1 impacting (down)",
-        1,
-        "amplitude",
-        &mut marks,
-    );
-    let doubled = read_csv(&d.join("impacting-down/branch-doubled.csv")).unwrap_or_default();
-    note(&doubled, "period-2 impacting", 1, "amplitude", &mut marks);
+    note(&d.smooth, "smooth cycle", 0);
+    if let Some((k, pts)) = &d.impacting {
+        note(pts, &format!("period-{k} impacting"), 1);
+    }
+    if let Some((k, pts)) = &d.doubled {
+        note(pts, &format!("period-{k} impacting"), 1);
+    }
     let top = vec![
-        eq_curve,
-        branch_curve(&hopf, "smooth cycle (max lift)", RGBColor(31, 119, 180)),
+        Curve {
+            label: "equilibrium".into(),
+            points: d
+                .equilibrium
+                .iter()
+                .map(|p| (p.q, p.y[0], p.stable))
+                .collect(),
+            colour: RGBColor(40, 40, 40),
+        },
+        branch_curve(&d.smooth, "smooth cycle (max lift)", RGBColor(31, 119, 180)),
     ];
-    let mut period1 = branch_curve(&down, "period-1 impacting orbit", RGBColor(214, 39, 40));
-    period1.points.reverse();
-    period1
-        .points
-        .extend(branch_curve(&up, "", RGBColor(0, 0, 0)).points);
-    let mut bottom = vec![period1];
-    if !doubled.is_empty() {
+    let mut bottom = Vec::new();
+    if let Some((k, pts)) = &d.impacting {
         bottom.push(branch_curve(
-            &doubled,
-            "period-2 impacting orbit",
+            pts,
+            &format!("period-{k} impacting orbit"),
+            RGBColor(214, 39, 40),
+        ));
+    }
+    if let Some((k, pts)) = &d.doubled {
+        bottom.push(branch_curve(
+            pts,
+            &format!("period-{k} impacting orbit"),
             RGBColor(44, 160, 44),
         ));
     }
     diagram::write(
-        &d,
+        &dir,
         "diagram",
-        &Diagram {
+        &DiagramFigure {
             param: "q",
             cloud_max: &cloud_max,
             cloud_impact: &cloud_impact,
@@ -371,7 +427,13 @@ fn now_utc() -> String {
 }
 
 /// The blocks of one part after its jobs ran.
-fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
+fn blocks(
+    out: &Path,
+    id: &str,
+    results: &BTreeMap<String, Value>,
+    diagram: Option<&Diagram>,
+) -> CliResult<Vec<Block>> {
+    let summary = |dir: &str| results.get(dir).cloned().unwrap_or(Value::Null);
     let fig = |file: &str, caption: &str| Block::Figure {
         file: file.to_string(),
         caption: caption.to_string(),
@@ -381,7 +443,7 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
         "regimes" => {
             let mut rows = Vec::new();
             for (dir, label, q, d) in REGIMES {
-                let s = summary(out, &format!("regimes/{dir}"));
+                let s = summary(&format!("regimes/{dir}"));
                 rows.push(vec![
                     label.to_string(),
                     q.to_string(),
@@ -422,7 +484,7 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
             }
         }
         "equilibria" => {
-            let s = summary(out, "equilibria/branch");
+            let s = summary("equilibria/branch");
             let mut rows = Vec::new();
             for p in s["special"].as_array().into_iter().flatten() {
                 // The first Lyapunov coefficient at the Hopf point, from exact derivatives.
@@ -464,7 +526,7 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
                     .to_vec(),
                 rows,
             });
-            let c = summary(out, "equilibria/hopf-curve");
+            let c = summary("equilibria/hopf-curve");
             let mut rows = Vec::new();
             for p in c["bautin"].as_array().into_iter().flatten() {
                 rows.push(vec![
@@ -496,7 +558,10 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
             ));
         }
         "diagram" => {
-            let specials = combined_diagram(out)?;
+            let Some(d) = diagram else {
+                return Ok(b);
+            };
+            let specials = combined_diagram(out, d)?;
             b.push(fig(
                 "diagram/diagram.svg",
                 "Continuation branches over the brute-force diagram, δ = 10",
@@ -507,21 +572,9 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
                     .to_vec(),
                 rows: specials,
             });
-            b.push(fig(
-                "diagram/sweep/sweep.svg",
-                "Brute-force sweeps up and down in q: impact speeds",
-            ));
-            b.push(fig(
-                "diagram/hopf-cycle/branch.svg",
-                "The smooth cycle from the Hopf point to grazing",
-            ));
-            b.push(fig(
-                "diagram/impacting-up/branch.svg",
-                "The period-1 impacting orbit continued up in q",
-            ));
         }
         "chart" => {
-            let s = summary(out, "chart");
+            let s = summary("chart");
             let mut rows = Vec::new();
             for c in s["curves"].as_array().into_iter().flatten() {
                 let pts = c["points"].as_array().map(|a| a.len()).unwrap_or(0);
@@ -557,8 +610,8 @@ fn blocks(out: &Path, id: &str) -> CliResult<Vec<Block>> {
             ));
         }
         "geometry" => {
-            let p = summary(out, "geometry/preimages");
-            let s = summary(out, "geometry/basins");
+            let p = summary("geometry/preimages");
+            let s = summary("geometry/basins");
             let mut rows = Vec::new();
             if let Some(m) = p["points_per_k"].as_object() {
                 for (k, v) in m {
@@ -593,7 +646,10 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
     prepare_dir(&a.out)?;
     prepare_dir(&a.out.join("logs"))?;
     let parts = parts(a.quick);
-    let total_jobs: usize = parts.iter().map(|p| p.jobs.len()).sum();
+    let total_jobs: usize = parts
+        .iter()
+        .map(|p| p.jobs.len() + usize::from(p.diagram.is_some()))
+        .sum();
     let pb = crate::progress::bar(total_jobs as u64, "reproduce", a.quiet);
     let clock = Instant::now();
     let mut sections = Vec::new();
@@ -602,40 +658,63 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
     for p in &parts {
         let start = Instant::now();
         let mut failed = Vec::new();
+        let mut results = BTreeMap::new();
         for j in &p.jobs {
             pb.set_message(format!("{}: {}", p.title, j.dir));
-            if let Err(e) = run_job(&a.out, j) {
-                failed.push(e);
+            match run_job(&a.out, j) {
+                Ok(s) => {
+                    // Curves the chart could not compute are failures of the report.
+                    for f in s["failures"].as_array().into_iter().flatten() {
+                        failed.push(format!(
+                            "no {} curve: {}",
+                            f["curve"].as_str().unwrap_or("?"),
+                            f["error"].as_str().unwrap_or("?")
+                        ));
+                    }
+                    results.insert(j.dir.clone(), s);
+                }
+                Err(e) => failed.push(e),
             }
             pb.inc(1);
         }
-        // Curves the chart could not compute are failures of the report, not warnings in a log.
-        if failed.is_empty() {
-            for j in &p.jobs {
-                let s = summary(&a.out, &j.dir);
-                for f in s["failures"].as_array().into_iter().flatten() {
-                    failed.push(format!(
-                        "no {} curve: {}",
-                        f["curve"].as_str().unwrap_or("?"),
-                        f["error"].as_str().unwrap_or("?")
-                    ));
+        let mut diagram = None;
+        if let Some(study) = &p.diagram {
+            pb.set_message(format!("{}: diagram", p.title));
+            let valve = crate::valve_args::reference();
+            match Valve::new(valve).map_err(CliError::from).and_then(|v| {
+                study
+                    .compute(&v, &poppet::study::Quiet)
+                    .map_err(CliError::from)
+            }) {
+                Ok(d) => {
+                    for f in &d.failures {
+                        let part = serde_json::to_value(f.part)
+                            .ok()
+                            .and_then(|v| v.as_str().map(String::from))
+                            .unwrap_or_default();
+                        failed.push(format!("no {part}: {}", f.error));
+                    }
+                    diagram = Some(d);
                 }
+                Err(e) => failed.push(format!("diagram: {e}")),
             }
+            pb.inc(1);
         }
         let mut content = vec![Block::Text(p.text.to_string())];
         for e in &failed {
             content.push(Block::Failure(e.clone()));
         }
-        if failed.is_empty() || p.id == "chart" {
-            match blocks(&a.out, p.id) {
-                Ok(bs) => content.extend(bs),
-                Err(e) => failed.push(e.0.clone()),
+        match blocks(&a.out, p.id, &results, diagram.as_ref()) {
+            Ok(bs) => content.extend(bs),
+            Err(e) => {
+                content.push(Block::Failure(e.0.clone()));
+                failed.push(e.0.clone());
             }
         }
         let wall = start.elapsed().as_secs_f64();
         timings.push(vec![
             p.title.to_string(),
-            p.jobs.len().to_string(),
+            (p.jobs.len() + usize::from(p.diagram.is_some())).to_string(),
             format!("{wall:.2}"),
         ]);
         failures.extend(failed.iter().map(|e| format!("{}: {e}", p.title)));

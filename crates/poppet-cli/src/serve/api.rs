@@ -4,11 +4,10 @@
 
 use crate::figures::thin;
 use poppet::cont::Special;
-use poppet::model::{Parameters, Valve, ValveParams};
+use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
-use poppet::study::{Deadline, DiagramStudy};
-use poppet::sweep::{attractor, Axis, Class, SampleKind, WindowSettings};
-use rayon::prelude::*;
+use poppet::study::{Deadline, DiagramStudy, MapStudy};
+use poppet::sweep::{attractor, Axis, Class, Grid, SampleKind, WindowSettings};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -440,31 +439,28 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let base = req.p.valve()?;
     let qa = Axis::new("q", q0, q1, req.n)?;
     let da = Axis::new("delta", d0, d1, req.n)?;
-    let window = WindowSettings::default();
-    let o = SimOptions::at_tolerance(1e-8);
-    let cells: Vec<Option<(String, bool)>> = (0..req.n * req.n)
-        .into_par_iter()
-        .map(|i| {
-            if Instant::now() > deadline {
-                return None;
-            }
-            let (di, qi) = (i / req.n, i % req.n);
-            let v = base
-                .with_param("q", qa.value(qi))
-                .and_then(|v| v.with_param("delta", da.value(di)));
-            Some(match v {
-                Ok(v) => {
-                    let pr = poppet::sweep::probe(&v, &o, &window, req.probe);
-                    let class = pr
-                        .far
-                        .as_ref()
-                        .map(|a| a.class.name())
-                        .unwrap_or_else(|_| "failed".into());
-                    (class, pr.coexistence())
-                }
-                Err(_) => ("failed".into(), false),
-            })
-        })
+    let map = MapStudy {
+        poppet_version: env!("CARGO_PKG_VERSION").into(),
+        fixed: [
+            ("kappa", base.p.kappa),
+            ("beta", base.p.beta),
+            ("r", base.p.r),
+        ]
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), v))
+        .collect(),
+        grid: Grid {
+            first: da.clone(),
+            second: qa.clone(),
+        },
+        window: WindowSettings::default(),
+        tol: 1e-8,
+        probe: req.probe,
+    };
+    let cells: Vec<Option<(String, bool)>> = map
+        .compute(&Deadline::at(deadline))?
+        .into_iter()
+        .map(|c| c.map(|c| (c.class(), c.coexistence())))
         .collect();
     if cells.iter().any(Option::is_none) {
         return Err(ApiError::timeout());

@@ -9,6 +9,7 @@
 //!   its doubled and grazing-born companions;
 //! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
 //! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
+//! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
 //! * [`chart`]: the curves of the valve's stability chart in (q, δ).
 
 pub mod branch;
@@ -16,6 +17,7 @@ pub mod chart;
 pub mod curve;
 pub mod diagram;
 pub mod hopf_cycle;
+pub mod map;
 pub mod observer;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
@@ -23,4 +25,5 @@ pub use chart::{ChartCurves, ChartCurvesStudy};
 pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
 pub use diagram::{Diagram, DiagramPart, DiagramStudy};
 pub use hopf_cycle::{HopfCycle, HopfCycleStudy};
+pub use map::{MapCell, MapClasses, MapStudy};
 pub use observer::{Deadline, Observer, Quiet};

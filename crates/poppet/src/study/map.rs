@@ -1,0 +1,173 @@
+//! The brute-force map of the valve over two parameters, as a study: at every grid point the
+//! attractor reached from a large excursion and, with probing, the class reached from beside
+//! the equilibrium (coexistence where the equilibrium is stable and the other start
+//! oscillates). The study is the part every shard of a map shares; cells can be computed one
+//! by one (for sharded, resumable runs) or all at once under an observer.
+
+use super::observer::Observer;
+use crate::model::{Valve, ValveParams};
+use crate::sim::SimOptions;
+use crate::sweep::{probe, Grid, Probe, WindowSettings};
+use crate::Error;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The valve's parameter names, in the order of [`ValveParams::new`].
+pub const NAMES: [&str; 5] = ["q", "delta", "kappa", "beta", "r"];
+
+/// Everything that determines a map's results (shards of one study share it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapStudy {
+    /// Version of poppet that computed it.
+    pub poppet_version: String,
+    /// Fixed parameters.
+    pub fixed: BTreeMap<String, f64>,
+    /// The grid.
+    pub grid: Grid,
+    /// Classification window.
+    pub window: WindowSettings,
+    /// Integration tolerance.
+    pub tol: f64,
+    /// Two starts per point.
+    pub probe: bool,
+}
+
+/// One computed grid point.
+#[derive(Debug)]
+pub struct MapCell {
+    /// Grid index.
+    pub index: usize,
+    /// The two axis values.
+    pub at: (f64, f64),
+    /// The probe, or why the point is not a valid valve.
+    pub probe: Result<Probe, Error>,
+}
+
+impl MapCell {
+    /// The class name of the far start (`failed` where it could not be computed).
+    pub fn class(&self) -> String {
+        match &self.probe {
+            Ok(p) => p
+                .far
+                .as_ref()
+                .map(|a| a.class.name())
+                .unwrap_or_else(|_| "failed".into()),
+            Err(_) => "failed".into(),
+        }
+    }
+
+    /// Whether a stable equilibrium coexists with an oscillation here.
+    pub fn coexistence(&self) -> bool {
+        self.probe.as_ref().is_ok_and(|p| p.coexistence())
+    }
+}
+
+/// The classes of a map, one code per grid point (for figures).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MapClasses {
+    /// Class names; `code[i]` indexes into them (`u8::MAX`: no result).
+    pub classes: Vec<String>,
+    /// Class code of every grid point.
+    pub code: Vec<u8>,
+    /// Coexistence marks (probe runs).
+    pub coexists: Vec<bool>,
+}
+
+impl MapClasses {
+    /// An empty map of `len` points.
+    pub fn new(len: usize) -> Self {
+        MapClasses {
+            classes: Vec::new(),
+            code: vec![u8::MAX; len],
+            coexists: vec![false; len],
+        }
+    }
+
+    /// Records point `i`'s class and coexistence mark.
+    pub fn set(&mut self, i: usize, class: &str, coexists: bool) {
+        let code = match self.classes.iter().position(|c| c == class) {
+            Some(k) => k,
+            None => {
+                self.classes.push(class.to_string());
+                self.classes.len() - 1
+            }
+        };
+        if i < self.code.len() {
+            self.code[i] = code.min(254) as u8;
+            self.coexists[i] = coexists;
+        }
+    }
+}
+
+impl MapStudy {
+    /// Checks the study: window, tolerance, and every corner of the grid a valid valve.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.window.validate()?;
+        if !(self.tol > 0.0 && self.tol < 1e-3) {
+            return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
+        }
+        for n in [&self.grid.first.name, &self.grid.second.name] {
+            if !NAMES.contains(&n.as_str()) {
+                return Err(Error::UnknownParameter {
+                    name: n.clone(),
+                    known: NAMES.join(", "),
+                });
+            }
+        }
+        let (f, s) = (&self.grid.first, &self.grid.second);
+        for x in [f.from, f.to] {
+            for y in [s.from, s.to] {
+                self.valve_with(x, y)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn valve_with(&self, x: f64, y: f64) -> Result<Valve, Error> {
+        let get = |n: &str| -> f64 {
+            if self.grid.first.name == n {
+                x
+            } else if self.grid.second.name == n {
+                y
+            } else {
+                self.fixed.get(n).copied().unwrap_or(f64::NAN)
+            }
+        };
+        Valve::new(ValveParams::new(
+            get("kappa"),
+            get("delta"),
+            get("beta"),
+            get("q"),
+            get("r"),
+        )?)
+    }
+
+    /// The valve at grid point `index`.
+    pub fn valve_at(&self, index: usize) -> Result<Valve, Error> {
+        let (x, y) = self.grid.point(index);
+        self.valve_with(x, y)
+    }
+
+    /// Computes grid point `index`.
+    pub fn cell(&self, index: usize) -> MapCell {
+        let at = self.grid.point(index);
+        let mut o = SimOptions::at_tolerance(self.tol);
+        o.max_steps = 20_000_000;
+        let probe = self
+            .valve_at(index)
+            .map(|v| probe(&v, &o, &self.window, self.probe));
+        MapCell { index, at, probe }
+    }
+
+    /// Computes every grid point in parallel. Points not started once the observer stops the
+    /// study are left out (`None`).
+    pub fn compute(&self, obs: &dyn Observer) -> Result<Vec<Option<MapCell>>, Error> {
+        self.validate()?;
+        let watch = obs.watch();
+        Ok((0..self.grid.len())
+            .into_par_iter()
+            .map(|i| (!watch.stopped()).then(|| self.cell(i)))
+            .collect())
+    }
+}
