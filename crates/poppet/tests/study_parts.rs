@@ -1,0 +1,281 @@
+//! The studies that moved into the library (branch, curve, diagram, map), each checked against
+//! an independent computation: the smooth cycle's grazing point (reached from the Hopf point
+//! through smooth cycles) against the impacting branch's grazing end (reached from an
+//! impacting orbit through impacting orbits); a period doubling found from many starts; a
+//! two-parameter curve against the one-parameter study at δ values along it; map cells
+//! against the stability of the equilibrium.
+
+use poppet::cont::Special;
+use poppet::equilibria;
+use poppet::model::{Valve, ValveParams};
+use poppet::study::{
+    BranchFamily, BranchStart, BranchStudy, CurveKind, CurveStudy, Deadline, DiagramPart,
+    DiagramStudy, HopfCycleStudy, MapStudy, Quiet,
+};
+use poppet::sweep::{Axis, Grid, WindowSettings};
+
+fn valve(q: f64, delta: f64) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+fn labelled(pts: &[poppet::orbits::OrbitPoint], k: Special) -> Vec<f64> {
+    pts.iter()
+        .filter(|p| p.label == Some(k))
+        .map(|p| p.param)
+        .collect()
+}
+
+#[test]
+fn the_diagram_s_two_routes_to_grazing_meet_and_its_parts_are_consistent() {
+    let study = DiagramStudy {
+        impacting_range: Some((0.3, 9.0)),
+        impacting_starts: vec![2.0],
+        switch: true,
+        ..DiagramStudy::new((0.05, 10.0), 12)
+    };
+    let d = study.compute(&valve(2.0, 10.0), &Quiet).unwrap();
+    assert!(d.failures.is_empty(), "{:?}", d.failures);
+    assert!(!d.interrupted);
+    // The smooth cycle ends where it grazes, and the impacting orbit continued up ends at the
+    // same grazing orbit from the other side: two independent continuations.
+    let smooth = labelled(&d.smooth, Special::Grazing);
+    let (k, imp) = d.impacting.as_ref().unwrap();
+    assert_eq!(*k, 1);
+    let imp_graze = labelled(imp, Special::Grazing);
+    assert_eq!(smooth.len(), 1, "{smooth:?}");
+    assert_eq!(imp_graze.len(), 1, "{imp_graze:?}");
+    assert!(
+        (smooth[0] - imp_graze[0]).abs() < 1e-6,
+        "smooth cycle grazes at q = {}, impacting branch at q = {}",
+        smooth[0],
+        imp_graze[0]
+    );
+    // The equilibrium's Hopf point: the start of the smooth cycle's branch, and where the
+    // equilibrium's stability changes.
+    let hopf: Vec<f64> = d
+        .equilibrium
+        .iter()
+        .filter(|p| p.label == Some(Special::Hopf))
+        .map(|p| p.q)
+        .collect();
+    assert_eq!(hopf.len(), 1);
+    let h = HopfCycleStudy::new("q", 1e4, None)
+        .compute(&valve(1e-3, 10.0), &Quiet)
+        .unwrap();
+    assert!((hopf[0] - h.hopf.param("q")).abs() < 1e-8);
+    for p in &d.equilibrium {
+        if (p.q - hopf[0]).abs() > 1e-3 {
+            assert_eq!(p.stable, p.q > hopf[0], "q = {}", p.q);
+        }
+    }
+    // The doubled branch is born at a period doubling of the period-1 branch.
+    let pds = labelled(imp, Special::PeriodDoubling);
+    let (k2, doubled) = d.doubled.as_ref().unwrap();
+    assert_eq!(*k2, 2);
+    let born = doubled.first().unwrap().param;
+    assert!(
+        pds.iter().any(|q| (q - born).abs() < 0.05),
+        "doubled branch starts at {born}, doublings at {pds:?}"
+    );
+    // Both sweeps reported samples over the whole range.
+    assert!(d.samples.iter().any(|s| s.q < 0.1) && d.samples.iter().any(|s| s.q > 9.9));
+}
+
+#[test]
+fn a_diagram_stopped_before_it_starts_is_marked_interrupted() {
+    let d = DiagramStudy::new((0.05, 10.0), 40)
+        .compute(&valve(2.0, 10.0), &Deadline::at(std::time::Instant::now()))
+        .unwrap();
+    assert!(d.interrupted);
+    assert!(d.smooth.is_empty() && d.impacting.is_none());
+}
+
+#[test]
+fn a_diagram_with_no_impacting_start_in_range_says_so() {
+    let study = DiagramStudy {
+        impacting_starts: vec![50.0],
+        ..DiagramStudy::new((8.0, 9.0), 4)
+    };
+    let d = study.compute(&valve(8.5, 10.0), &Quiet).unwrap();
+    assert!(d.failures.iter().any(|f| f.part == DiagramPart::Impacting));
+}
+
+#[test]
+fn the_period_doubling_is_the_same_from_twenty_starts() {
+    // The period-1 orbit followed up in q from 20 starts over [1.6, 5.5] at δ = 10: every
+    // branch meets its first period doubling at the same flow.
+    let mut found = Vec::new();
+    for i in 0..20 {
+        let q = 1.6 + 3.9 * i as f64 / 19.0;
+        let study = BranchStudy {
+            stop_at: vec![Special::PeriodDoubling],
+            ..BranchStudy::new(BranchStart::Orbit, "q", Some(9.0))
+        };
+        let r = study
+            .compute(&valve(q, 10.0), &Quiet)
+            .unwrap_or_else(|e| panic!("q = {q}: {e}"));
+        assert_eq!(r.family, BranchFamily::Impacting(1), "q = {q}");
+        let pd = labelled(&r.points, Special::PeriodDoubling);
+        assert_eq!(pd.len(), 1, "q = {q}: {pd:?}");
+        found.push(pd[0]);
+    }
+    let (lo, hi) = found
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    assert!(hi - lo < 1e-6, "period doublings from 20 starts: {found:?}");
+}
+
+#[test]
+fn a_branch_study_checks_its_recipe_before_any_work() {
+    let v = valve(2.0, 10.0);
+    for s in [
+        BranchStudy::new(BranchStart::Orbit, "q", None),
+        BranchStudy::new(BranchStart::Orbit, "nope", Some(3.0)),
+        BranchStudy::new(BranchStart::Orbit, "q", Some(f64::NAN)),
+        BranchStudy {
+            stop_at: vec![Special::Bautin],
+            ..BranchStudy::new(BranchStart::Hopf, "q", None)
+        },
+        BranchStudy {
+            through_grazing: true,
+            ..BranchStudy::new(BranchStart::Hopf, "q", None)
+        },
+    ] {
+        let e = s.validate(&v).unwrap_err();
+        assert!(e.is_bad_input(), "{e}");
+    }
+}
+
+#[test]
+fn the_grazing_curve_study_agrees_with_the_one_parameter_study_along_it() {
+    let r = CurveStudy::new(CurveKind::Grazing, (4.0, 16.0))
+        .compute(&valve(2.0, 10.0), &Quiet)
+        .unwrap();
+    assert!(r.points.len() > 5);
+    let (lo, hi) = r
+        .points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+            (l.min(p.p2), h.max(p.p2))
+        });
+    assert!(lo <= 4.0 + 1e-9 && hi >= 16.0 - 1e-9, "δ in [{lo}, {hi}]");
+    // At five of the curve's points (their own δ), the one-parameter study (Hopf point,
+    // cycle, grazing located on the branch) lands on the curve's q.
+    let n = r.points.len();
+    for k in 1..=5 {
+        let p = &r.points[k * (n - 1) / 6];
+        let g = HopfCycleStudy::new("q", 1e4, None)
+            .compute(&valve(1e-3, p.p2), &Quiet)
+            .unwrap()
+            .grazing
+            .unwrap()
+            .param;
+        assert!(
+            (p.p1 - g).abs() < 1e-6 * (1.0 + g),
+            "δ = {}: curve q = {}, study q = {g}",
+            p.p2,
+            p.p1
+        );
+    }
+}
+
+#[test]
+fn the_period_doubling_curve_passes_through_the_branch_s_doubling() {
+    let v = valve(2.0, 10.0);
+    let r = CurveStudy::new(CurveKind::PeriodDoubling, (9.0, 11.0))
+        .compute(&v, &Quiet)
+        .unwrap();
+    let b = BranchStudy {
+        stop_at: vec![Special::PeriodDoubling],
+        ..BranchStudy::new(BranchStart::Orbit, "q", Some(1e-3))
+    }
+    .compute(&v, &Quiet)
+    .unwrap();
+    let pd = labelled(&b.points, Special::PeriodDoubling)[0];
+    let at10 = r
+        .points
+        .iter()
+        .min_by(|a, b| (a.p2 - 10.0).abs().total_cmp(&(b.p2 - 10.0).abs()))
+        .unwrap();
+    assert!((at10.p2 - 10.0).abs() < 1e-12, "the curve starts at δ = 10");
+    assert!((at10.p1 - pd).abs() < 1e-8, "{} vs {pd}", at10.p1);
+}
+
+#[test]
+fn curve_studies_check_their_ranges() {
+    let v = valve(2.0, 10.0);
+    for range in [
+        (0.0, 20.0),
+        (f64::NAN, 20.0),
+        (1.0, f64::INFINITY),
+        (1.0, 1e5),
+        (12.0, 20.0),
+        (5.0, 5.0),
+    ] {
+        let e = CurveStudy::new(CurveKind::Grazing, range)
+            .validate(&v)
+            .unwrap_err();
+        assert!(e.is_bad_input(), "{range:?}: {e}");
+    }
+}
+
+#[test]
+fn map_cells_follow_the_stability_of_the_equilibrium() {
+    // On a 4 × 6 grid in (δ, q) around the Hopf curve, every cell classed "equilibrium" from
+    // the far start has a stable equilibrium, and every cell whose equilibrium is unstable
+    // oscillates (the far start cannot settle on an unstable equilibrium).
+    let map = MapStudy {
+        poppet_version: "test".into(),
+        fixed: [("kappa", 1.25), ("beta", 20.0), ("r", 0.8)]
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), v))
+            .collect(),
+        grid: Grid {
+            first: Axis::new("delta", 6.0, 14.0, 4).unwrap(),
+            second: Axis::new("q", 4.0, 14.0, 6).unwrap(),
+        },
+        window: WindowSettings::default(),
+        tol: 1e-8,
+        probe: true,
+    };
+    let cells = map.compute(&Quiet).unwrap();
+    let mut both = (0, 0);
+    for c in cells.into_iter().map(Option::unwrap) {
+        let v = map.valve_at(c.index).unwrap();
+        let y = equilibria::find(
+            &v,
+            &[v.equilibrium_lift(), 0.0, v.equilibrium_lift() + v.p.delta],
+        )
+        .unwrap();
+        let stable = equilibria::analyse(&v, &y).stable;
+        let class = c.class();
+        if class == "equilibrium" {
+            assert!(stable, "{:?}: equilibrium class but unstable", c.at);
+            both.0 += 1;
+        }
+        if !stable {
+            assert_ne!(class, "equilibrium", "{:?}", c.at);
+            both.1 += 1;
+        }
+    }
+    assert!(
+        both.0 > 0 && both.1 > 0,
+        "both sides of the Hopf curve: {both:?}"
+    );
+    // A grid naming no valve parameter is refused before any work.
+    let bad = MapStudy {
+        grid: Grid {
+            first: Axis::new("zeta", 6.0, 14.0, 4).unwrap(),
+            second: Axis::new("q", 4.0, 14.0, 6).unwrap(),
+        },
+        ..map
+    };
+    assert!(bad.validate().unwrap_err().is_bad_input());
+}
