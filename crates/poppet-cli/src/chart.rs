@@ -3,9 +3,9 @@
 //! impacting orbit, over the brute-force map with coexistence probed, with regions labelled.
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::map::{self, MapArgs};
 use crate::output::{prepare_dir, Table};
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::model::Parameters;

@@ -3,8 +3,8 @@
 //! written as CSV and JSON with the one-parameter bifurcation diagram.
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, Table};
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Special;
@@ -335,7 +335,7 @@ fn through_grazing_figure(
     impacting: &[poppet::orbits::OrbitPoint],
     eq: Option<&poppet::cont::Branch>,
 ) -> CliResult<()> {
-    use crate::report::diagram::{self, Curve, Diagram, Mark};
+    use crate::render::diagram::{self, Curve, Diagram, Mark};
     use plotters::style::RGBColor;
     let curve = |label: &str, pts: &[poppet::orbits::OrbitPoint], colour| Curve {
         label: label.into(),

@@ -3,8 +3,8 @@
 //! figure with the Hopf curve for reference.
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, Table};
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::model::Parameters;

@@ -2,12 +2,12 @@
 //! JSON and figures (with the pre-image curves over the basins).
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, Table};
 use crate::progress;
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::geometry::basins::fate;
+use poppet::geometry::basins::{fate, BasinCell};
 use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
 use poppet::model::{Parameters, Valve};
 use poppet::sweep::Axis;
@@ -171,9 +171,6 @@ pub fn execute_preimages(a: &PreimageArgs, print: bool) -> CliResult<serde_json:
     Ok(summary)
 }
 
-/// One basin cell: (i, j, y2, y3, fate name, impacts).
-pub type BasinCell = (usize, usize, f64, f64, &'static str, u64);
-
 /// Runs `poppet basins`.
 pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
     execute_basins(a, true).map(|_| ())
@@ -216,7 +213,7 @@ pub fn execute_basins(a: &BasinArgs, print: bool) -> CliResult<serde_json::Value
                 let (i, j) = (idx / ay.n, idx % ay.n);
                 let (y2, y3) = (ax.value(i), ay.value(j));
                 let r = fate(valve, y2, y3, a.tol)
-                    .map(|f| (i, j, y2, y3, f.name(), f.impacts()))
+                    .map(|fate| BasinCell { i, j, y2, y3, fate })
                     .map_err(CliError::from);
                 let _ = tx.send(r);
             });
@@ -225,14 +222,14 @@ pub fn execute_basins(a: &BasinArgs, print: bool) -> CliResult<serde_json::Value
             match r {
                 Ok(c) => {
                     if let Err(e) = t.row([
-                        c.2.to_string(),
-                        c.3.to_string(),
-                        c.4.to_string(),
-                        c.5.to_string(),
+                        c.y2.to_string(),
+                        c.y3.to_string(),
+                        c.fate.name().to_string(),
+                        c.fate.impacts().to_string(),
                     ]) {
                         failure.get_or_insert(e);
                     }
-                    *counts.entry(c.4).or_insert(0) += 1;
+                    *counts.entry(c.fate.name()).or_insert(0) += 1;
                     cells.push(c);
                 }
                 Err(e) => {

@@ -2,8 +2,8 @@
 //! the (q, δ) plane with its Bautin point, as CSV, JSON and a figure).
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, Table};
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::cont::Settings;

@@ -3,9 +3,9 @@
 //! by rerunning the same command, shardable (`--shard i/n`) and merged from shards.
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, write_json};
 use crate::progress;
+use crate::render as figures;
 use clap::Args;
 use poppet::study::map::NAMES;
 use poppet::study::{MapClasses, MapStudy};

@@ -1,8 +1,8 @@
 //! `poppet simulate`: one run of the valve with its data files, summary and figures.
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, write_json, Decimated, RunWriter, Table};
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;

@@ -2,9 +2,9 @@
 //! state carried; or fresh starts in parallel), with section samples, classes and a figure.
 
 use crate::error::{CliError, CliResult};
-use crate::figures;
 use crate::output::{prepare_dir, Table};
 use crate::progress;
+use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::model::Parameters;

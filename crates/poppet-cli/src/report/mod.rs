@@ -4,13 +4,12 @@
 //! returned (no file is read back), and writes `index.html`, a self-contained report.
 //! `--quick` runs the same parts at reduced resolution (for tests and a first look).
 
-pub mod diagram;
 pub mod html;
 
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, write_atomic, write_json, Table};
+use crate::render::diagram::{self, Curve, Diagram as DiagramFigure, Mark};
 use clap::Args;
-use diagram::{Curve, Diagram as DiagramFigure, Mark};
 use html::{Block, Section};
 use plotters::style::RGBColor;
 use poppet::cont::Special;

@@ -2,7 +2,7 @@
 //! synchronous functions over the library. Every request is validated with the library's
 //! parameter checks and bounded (horizon, samples, grid size, a deadline) before any work.
 
-use crate::figures::thin;
+use crate::render::thin;
 use poppet::cont::Special;
 use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};

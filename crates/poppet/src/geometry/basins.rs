@@ -53,6 +53,22 @@ impl Fate {
     }
 }
 
+/// One cell of a basin picture on the impact section: its grid indices, its state just
+/// before the impact, and where that state goes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BasinCell {
+    /// Index along the y2 axis.
+    pub i: usize,
+    /// Index along the y3 axis.
+    pub j: usize,
+    /// Velocity just before the impact.
+    pub y2: f64,
+    /// Pressure.
+    pub y3: f64,
+    /// Where it goes.
+    pub fate: Fate,
+}
+
 struct Watch {
     impacts: u64,
     stuck: Option<u64>,

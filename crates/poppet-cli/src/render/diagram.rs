@@ -3,7 +3,7 @@
 //! equilibrium and the smooth cycle, and the impact speeds with the impacting orbits.
 
 use crate::error::CliResult;
-use crate::figures::{fig_err, range, register_font, thin};
+use crate::render::common::{fig_err, range, register_font, thin};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

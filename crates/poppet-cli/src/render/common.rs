@@ -1,0 +1,69 @@
+//! Shared helpers of the figures: the embedded font, padded ranges, thinning of point clouds.
+
+use crate::error::CliError;
+use plotters::prelude::*;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+pub(crate) fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+pub(crate) fn fig_err<E: std::fmt::Display>(e: E) -> CliError {
+    CliError(format!("figure: {e}"))
+}
+
+/// Padded range of values (never empty).
+pub fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
+    (lo - pad, hi + pad)
+}
+
+/// The points of `cloud` with at most one per pixel of a 1200 × 500 plot (the figure looks the
+/// same; the SVG stays small).
+pub fn thin(
+    cloud: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let mut seen = std::collections::HashSet::new();
+    let (sx, sy) = (
+        1200.0 / (x.1 - x.0).max(1e-300),
+        500.0 / (y.1 - y.0).max(1e-300),
+    );
+    cloud
+        .iter()
+        .copied()
+        .filter(move |p| seen.insert((((p.0 - x.0) * sx) as i64, ((p.1 - y.0) * sy) as i64)))
+}
+
+/// Marker style of an event kind.
+pub(super) fn marker(kind: &str) -> Option<(RGBColor, &'static str)> {
+    match kind {
+        "impact" => Some((RGBColor(214, 39, 40), "impact")),
+        "graze" => Some((RGBColor(148, 103, 189), "graze")),
+        "chatter" => Some((RGBColor(255, 127, 14), "chatter end")),
+        "stick" => Some((RGBColor(44, 160, 44), "stick")),
+        "release" => Some((RGBColor(23, 190, 207), "release")),
+        _ => None,
+    }
+}
+
+pub(super) type Samples = [(f64, [f64; 3])];
+pub(super) type Events = [(&'static str, f64, [f64; 3])];

@@ -1,0 +1,198 @@
+//! The geometry of chatter: pre-image curves of the grazing set over the basins of complete chatter.
+
+use super::common::*;
+use crate::error::CliResult;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+pub(super) fn fate_colour(fate: &str, impacts: u64) -> RGBColor {
+    // Complete chatter in blues, incomplete in oranges (lighter with more impacts).
+    let shade = |base: (u8, u8, u8), k: u64| {
+        let f = (k.min(12) as f64 / 12.0) * 0.6;
+        let mix = |c: u8| (c as f64 + (255.0 - c as f64) * f) as u8;
+        RGBColor(mix(base.0), mix(base.1), mix(base.2))
+    };
+    match fate {
+        "complete" => shade((30, 90, 180), impacts),
+        "incomplete" => shade((220, 110, 20), impacts),
+        _ => RGBColor(235, 235, 235),
+    }
+}
+
+pub(super) fn draw_geometry<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    basins: Option<(
+        &poppet::sweep::Axis,
+        &poppet::sweep::Axis,
+        &[poppet::geometry::basins::BasinCell],
+    )>,
+    pts: &[poppet::geometry::preimages::PreimagePoint],
+    lift_section: bool,
+) -> CliResult<()> {
+    // The section's free coordinate: y2 just before impact, or y1 on y2 = 0.
+    let c = if lift_section { 0 } else { 1 };
+    root.fill(&WHITE).map_err(fig_err)?;
+    let (x0, x1, y0, y1) = match basins {
+        Some((ax, ay, _)) => (
+            ax.from.min(ax.to),
+            ax.from.max(ax.to),
+            ay.from.min(ay.to),
+            ay.from.max(ay.to),
+        ),
+        None => {
+            let (a, b) = range(pts.iter().map(|p| p.y[c]).chain([0.0]));
+            let (c, d) = range(pts.iter().map(|p| p.y[2]));
+            (a, b, c, d)
+        }
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(fig_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(if lift_section {
+            "y1 at a maximum (y2 = 0)"
+        } else {
+            "y2 just before impact"
+        })
+        .y_desc(if lift_section { "y3" } else { "y3 at impact" })
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(fig_err)?;
+    if let Some((ax, ay, cells)) = basins {
+        let hx = if ax.n > 1 {
+            0.5 * (ax.to - ax.from).abs() / (ax.n - 1) as f64
+        } else {
+            0.5
+        };
+        let hy = if ay.n > 1 {
+            0.5 * (ay.to - ay.from).abs() / (ay.n - 1) as f64
+        } else {
+            0.5
+        };
+        chart
+            .draw_series(cells.iter().map(|c| {
+                Rectangle::new(
+                    [(c.y2 - hx, c.y3 - hy), (c.y2 + hx, c.y3 + hy)],
+                    fate_colour(c.fate.name(), c.fate.impacts()).filled(),
+                )
+            }))
+            .map_err(fig_err)?;
+        for (label, colour) in [
+            (
+                "complete chatter (darker: fewer impacts)",
+                fate_colour("complete", 0),
+            ),
+            ("incomplete chatter", fate_colour("incomplete", 0)),
+        ] {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(fig_err)?
+                .label(label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled())
+                });
+        }
+    }
+    let palette = [
+        RGBColor(0, 0, 0),
+        RGBColor(200, 0, 0),
+        RGBColor(0, 140, 0),
+        RGBColor(120, 0, 160),
+        RGBColor(0, 120, 160),
+        RGBColor(160, 100, 0),
+    ];
+    let kmax = pts.iter().map(|p| p.k).max().unwrap_or(0);
+    for k in 1..=kmax {
+        let colour = palette[(k - 1) % palette.len()];
+        let mut first = true;
+        let branches = pts
+            .iter()
+            .filter(|p| p.k == k)
+            .map(|p| p.branch)
+            .max()
+            .unwrap_or(0);
+        for b in 0..=branches {
+            let line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.k == k && p.branch == b)
+                .map(|p| (p.y[c], p.y[2]))
+                .filter(|(x, y)| *x >= x0 && *x <= x1 && *y >= y0 && *y <= y1)
+                .collect();
+            if line.len() < 2 {
+                continue;
+            }
+            let s = chart
+                .draw_series(LineSeries::new(line, colour.stroke_width(2)))
+                .map_err(fig_err)?;
+            if first {
+                s.label(format!("pre-image k = {k} of the grazing set"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                    });
+                first = false;
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(fig_err)?;
+    root.present().map_err(fig_err)
+}
+
+/// Writes `NAME.{png,svg}`: the basins (if given) with the pre-image curves over them.
+pub fn geometry(
+    dir: &Path,
+    name: &str,
+    valve: &poppet::model::Valve,
+    basins: Option<(
+        &poppet::sweep::Axis,
+        &poppet::sweep::Axis,
+        &[poppet::geometry::basins::BasinCell],
+    )>,
+    pts: &[poppet::geometry::preimages::PreimagePoint],
+    lift_section: bool,
+) -> CliResult<()> {
+    register_font();
+    let p = valve.p;
+    let title = format!(
+        "chatter geometry on the section {} (q = {}, δ = {}, r = {})",
+        if lift_section {
+            "y2 = 0"
+        } else {
+            "just before impact"
+        },
+        p.q,
+        p.delta,
+        p.r
+    );
+    let png = dir.join(format!("{name}.png"));
+    draw_geometry(
+        BitMapBackend::new(&png, (1100, 850)).into_drawing_area(),
+        &title,
+        basins,
+        pts,
+        lift_section,
+    )?;
+    let svg = dir.join(format!("{name}.svg"));
+    draw_geometry(
+        SVGBackend::new(&svg, (1100, 850)).into_drawing_area(),
+        &title,
+        basins,
+        pts,
+        lift_section,
+    )?;
+    Ok(())
+}

@@ -1,0 +1,195 @@
+//! The time series with events marked, and phase portraits with the seat.
+
+use super::common::*;
+use crate::error::{CliError, CliResult};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+pub(super) fn time_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    samples: &Samples,
+    events: &Events,
+    comp: usize,
+    name: &str,
+    caption: Option<&str>,
+) -> CliResult<()> {
+    let (t0, t1) = range(samples.iter().map(|s| s.0));
+    let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
+    let mut b = ChartBuilder::on(area);
+    if let Some(c) = caption {
+        b.caption(c, ("sans-serif", 20));
+    }
+    let mut chart = b
+        .margin(12)
+        .x_label_area_size(38)
+        .y_label_area_size(62)
+        .build_cartesian_2d(t0..t1, lo..hi)
+        .map_err(fig_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t")
+        .y_desc(name)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(fig_err)?;
+    chart
+        .draw_series(LineSeries::new(
+            samples.iter().map(|s| (s.0, s.1[comp])),
+            RGBColor(31, 119, 180).stroke_width(1),
+        ))
+        .map_err(fig_err)?
+        .label(name)
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RGBColor(31, 119, 180)));
+    for kind in ["impact", "graze", "chatter", "stick", "release"] {
+        let Some((color, label)) = marker(kind) else {
+            continue;
+        };
+        let pts: Vec<(f64, f64)> = events
+            .iter()
+            .filter(|e| e.0 == kind)
+            .map(|e| (e.1, e.2[comp]))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+            .map_err(fig_err)?
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(fig_err)?;
+    Ok(())
+}
+
+pub(super) fn phase_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    samples: &Samples,
+    events: &Events,
+    comp: usize,
+    name: &str,
+) -> CliResult<()> {
+    let (x_lo, x_hi) = range(samples.iter().map(|s| s.1[0]).chain([0.0]));
+    let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(38)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x_lo..x_hi, lo..hi)
+        .map_err(fig_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("y1 (lift)")
+        .y_desc(name)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(fig_err)?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, lo), (0.0, hi)],
+            BLACK.stroke_width(3),
+        ))
+        .map_err(fig_err)?
+        .label("seat y1 = 0")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.stroke_width(3)));
+    chart
+        .draw_series(LineSeries::new(
+            samples.iter().map(|s| (s.1[0], s.1[comp])),
+            RGBColor(31, 119, 180).stroke_width(1),
+        ))
+        .map_err(fig_err)?;
+    let imp: Vec<(f64, f64)> = events
+        .iter()
+        .filter(|e| e.0 == "impact")
+        .map(|e| (e.2[0], e.2[comp]))
+        .collect();
+    if !imp.is_empty() {
+        let c = RGBColor(214, 39, 40);
+        chart
+            .draw_series(imp.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+            .map_err(fig_err)?
+            .label("impact (before law)")
+            .legend(move |(x, y)| Circle::new((x + 8, y), 3, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(fig_err)?;
+    Ok(())
+}
+
+pub(super) fn draw_time<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    samples: &Samples,
+    events: &Events,
+) -> CliResult<()> {
+    root.fill(&WHITE).map_err(fig_err)?;
+    let panels = root.split_evenly((2, 1));
+    time_panel(&panels[0], samples, events, 0, "y1 (lift)", Some(title))?;
+    time_panel(&panels[1], samples, events, 2, "y3 (pressure)", None)?;
+    root.present().map_err(fig_err)
+}
+
+pub(super) fn draw_phase<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    samples: &Samples,
+    events: &Events,
+) -> CliResult<()> {
+    root.fill(&WHITE).map_err(fig_err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(fig_err)?;
+    let panels = root.split_evenly((1, 2));
+    phase_panel(&panels[0], samples, events, 1, "y2 (velocity)")?;
+    phase_panel(&panels[1], samples, events, 2, "y3 (pressure)")?;
+    root.present().map_err(fig_err)
+}
+
+/// Writes `timeseries.{png,svg}` and `phase.{png,svg}` into `dir`.
+pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -> CliResult<()> {
+    register_font();
+    if samples.is_empty() {
+        return Err(CliError("figure: no samples to draw".into()));
+    }
+    let png = dir.join("timeseries.png");
+    draw_time(
+        BitMapBackend::new(&png, (1200, 800)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
+    let svg = dir.join("timeseries.svg");
+    draw_time(
+        SVGBackend::new(&svg, (1200, 800)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
+    let png = dir.join("phase.png");
+    draw_phase(
+        BitMapBackend::new(&png, (1400, 650)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
+    let svg = dir.join("phase.svg");
+    draw_phase(
+        SVGBackend::new(&svg, (1400, 650)).into_drawing_area(),
+        title,
+        samples,
+        events,
+    )?;
+    Ok(())
+}
