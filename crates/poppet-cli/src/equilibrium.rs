@@ -80,10 +80,7 @@ pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value>
     let to =
         a.to.ok_or_else(|| CliError("--param needs --to (the end value of the parameter)".into()))?;
     let from = valve.param(param)?;
-    let settings = Settings {
-        max_step: ((to - from).abs() / 50.0).max(1e-3),
-        ..Settings::default()
-    };
+    let settings = Settings::spanning(from, to, 1e-3);
     let branch = equilibria::branch(&valve, param, to, None, &settings)?;
     prepare_dir(&a.out)?;
     let mut t = Table::create(

@@ -7,11 +7,11 @@ use crate::progress;
 use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::geometry::basins::{fate, BasinCell};
-use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
+use poppet::geometry::preimages::{preimages, PreimagePoint, Section};
 use poppet::model::{Parameters, Valve};
+use poppet::study::geometry::{preimage_settings, MAX_ORDER};
+use poppet::study::ChatterGeometryStudy;
 use poppet::sweep::Axis;
-use rayon::prelude::*;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -85,17 +85,15 @@ fn compute_preimages(
     samples: usize,
     section: Section,
 ) -> CliResult<Vec<PreimagePoint>> {
-    if k == 0 || k > 12 {
-        return Err(CliError(format!("--k {k}: choose an order from 1 to 12")));
+    if k == 0 || k > MAX_ORDER {
+        return Err(CliError(format!(
+            "--k {k}: choose an order from 1 to {MAX_ORDER}"
+        )));
     }
-    let s = PreimageSettings {
-        k_max: k,
-        y3_max: y3_max.unwrap_or(1.5 * valve.p.delta),
-        samples,
-        section,
-        ..PreimageSettings::for_delta(valve.p.delta)
-    };
-    Ok(preimages(valve, &s)?)
+    Ok(preimages(
+        valve,
+        &preimage_settings(valve, k, y3_max, samples, section),
+    )?)
 }
 
 fn write_preimages(path: &std::path::Path, pts: &[PreimagePoint]) -> CliResult<()> {
@@ -179,104 +177,49 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute_basins(a: &BasinArgs, print: bool) -> CliResult<serde_json::Value> {
     let valve = a.valve.valve()?;
-    let d = valve.p.delta;
-    let ax = Axis::parse("y2", &a.y2)?;
-    let ay = Axis::parse(
-        "y3",
-        &a.y3.clone().unwrap_or(format!("{}:{}:200", 0.5 * d, d)),
-    )?;
-    if ax.from.max(ax.to) >= 0.0 {
-        return Err(CliError(
-            "--y2: velocities just before an impact must be negative".into(),
-        ));
-    }
-    if ay.from.min(ay.to) <= 0.0 {
-        return Err(CliError("--y3: pressures must be positive".into()));
-    }
-    if !(a.tol > 0.0 && a.tol < 1.0) {
-        return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
-    }
+    let study = ChatterGeometryStudy {
+        y2: Axis::parse("y2", &a.y2)?,
+        y3: a.y3.as_deref().map(|s| Axis::parse("y3", s)).transpose()?,
+        preimages: a.preimages,
+        tol: a.tol,
+    };
+    study.validate(&valve)?;
     prepare_dir(&a.out)?;
-    let n = ax.n * ay.n;
-    let pb = progress::bar(n as u64, "basins", a.quiet);
+    let pb = progress::bar(0, "basins", a.quiet);
     let clock = std::time::Instant::now();
-    // Rows are streamed to basins.csv.part as points finish (renamed when complete).
-    let mut t = Table::create(&a.out.join("basins.csv"), &["y2", "y3", "fate", "impacts"])?;
-    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut cells: Vec<BasinCell> = Vec::with_capacity(n);
-    let (tx, rx) = std::sync::mpsc::channel::<CliResult<BasinCell>>();
-    let mut failure = None;
-    std::thread::scope(|scope| {
-        let (ax, ay, valve) = (&ax, &ay, &valve);
-        scope.spawn(move || {
-            (0..n).into_par_iter().for_each_with(tx, |tx, idx| {
-                let (i, j) = (idx / ay.n, idx % ay.n);
-                let (y2, y3) = (ax.value(i), ay.value(j));
-                let r = fate(valve, y2, y3, a.tol)
-                    .map(|fate| BasinCell { i, j, y2, y3, fate })
-                    .map_err(CliError::from);
-                let _ = tx.send(r);
-            });
-        });
-        for r in rx {
-            match r {
-                Ok(c) => {
-                    if let Err(e) = t.row([
-                        c.y2.to_string(),
-                        c.y3.to_string(),
-                        c.fate.name().to_string(),
-                        c.fate.impacts().to_string(),
-                    ]) {
-                        failure.get_or_insert(e);
-                    }
-                    *counts.entry(c.fate.name()).or_insert(0) += 1;
-                    cells.push(c);
-                }
-                Err(e) => {
-                    failure.get_or_insert(e);
-                }
-            }
-            pb.inc(1);
-        }
-    });
+    let g = study.compute(&valve, &progress::BarObserver(pb.clone()))?;
     pb.finish_and_clear();
-    if let Some(e) = failure {
-        return Err(e);
+    let wall = clock.elapsed().as_secs_f64();
+    let (ax, ay, cells, pts, counts) = (&g.study.y2, &g.y3, &g.cells, &g.preimages, &g.counts);
+    let n = cells.len();
+    let mut t = Table::create(&a.out.join("basins.csv"), &["y2", "y3", "fate", "impacts"])?;
+    for c in cells {
+        t.row([
+            c.y2.to_string(),
+            c.y3.to_string(),
+            c.fate.name().to_string(),
+            c.fate.impacts().to_string(),
+        ])?;
     }
     t.finish()?;
-    let basin_wall = clock.elapsed().as_secs_f64();
-    let clock = std::time::Instant::now();
-    let pts = if a.preimages > 0 {
-        compute_preimages(&valve, a.preimages, None, 200, Section::Impact)?
-    } else {
-        Vec::new()
-    };
-    let pre_wall = clock.elapsed().as_secs_f64();
     if !pts.is_empty() {
-        write_preimages(&a.out.join("preimages.csv"), &pts)?;
+        write_preimages(&a.out.join("preimages.csv"), pts)?;
     }
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
         "y2": ax, "y3": ay, "tol": a.tol, "counts": counts,
-        "points_per_k": per_k(&pts), "basins_wall_s": basin_wall, "preimages_wall_s": pre_wall,
+        "points_per_k": per_k(pts), "wall_s": wall, "study": g.study,
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if !a.no_figures {
-        figures::geometry(
-            &a.out,
-            "basins",
-            &valve,
-            Some((&ax, &ay, &cells)),
-            &pts,
-            false,
-        )?;
+        figures::geometry(&a.out, "basins", &valve, Some((ax, ay, cells)), pts, false)?;
     }
     if print && a.json {
         println!("{summary}");
     } else if print {
         println!(
-            "{n} basin cells in {basin_wall:.2} s and {} pre-image points in {pre_wall:.2} s, written to {}",
+            "{n} basin cells and {} pre-image points in {wall:.2} s, written to {}",
             pts.len(),
             a.out.display()
         );

@@ -75,10 +75,7 @@ fn check_range(name: &str, lo: f64, hi: f64) -> CliResult<()> {
 pub fn run_points(a: &HopfArgs) -> CliResult<()> {
     check_range("q range", a.q_min, a.q_max)?;
     let valve = a.valve.valve()?.with_param("q", a.q_min)?;
-    let settings = Settings {
-        max_step: ((a.q_max - a.q_min) / 50.0).max(0.01),
-        ..Settings::default()
-    };
+    let settings = Settings::spanning(a.q_min, a.q_max, 0.01);
     let (points, _) = hopf_points(&valve, "q", a.q_max, None, &settings)?;
     let delta = valve.p.delta;
     let mut out = json!({"delta": delta, "q_range": [a.q_min, a.q_max],

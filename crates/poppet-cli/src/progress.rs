@@ -18,3 +18,14 @@ pub fn bar(len: u64, what: &str, quiet: bool) -> ProgressBar {
     pb.set_message(what.to_string());
     pb
 }
+
+/// A progress bar as a study's observer: each part's progress moves the bar.
+pub struct BarObserver(pub ProgressBar);
+
+impl poppet::study::Observer for BarObserver {
+    fn progress(&self, part: &str, done: usize, total: usize) {
+        self.0.set_length(total as u64);
+        self.0.set_position(done as u64);
+        self.0.set_message(part.to_string());
+    }
+}

@@ -279,3 +279,47 @@ fn map_cells_follow_the_stability_of_the_equilibrium() {
     };
     assert!(bad.validate().unwrap_err().is_bad_input());
 }
+
+#[test]
+fn the_chatter_geometry_study_assembles_the_cells_it_would_compute_one_by_one() {
+    use poppet::geometry::basins::fate;
+    use poppet::study::ChatterGeometryStudy;
+    let v = valve(0.1, 20.0);
+    let study = ChatterGeometryStudy {
+        y2: Axis::new("y2", -1.0, -0.005, 7).unwrap(),
+        y3: Some(Axis::new("y3", 10.0, 20.0, 5).unwrap()),
+        preimages: 2,
+        tol: 1e-10,
+    };
+    let g = study.compute(&v, &Quiet).unwrap();
+    assert!(!g.interrupted);
+    assert_eq!(g.cells.len(), 35);
+    for (idx, c) in g.cells.iter().enumerate() {
+        assert_eq!((c.i, c.j), (idx / 5, idx % 5), "grid order");
+        assert_eq!(c.fate, fate(&v, c.y2, c.y3, 1e-10).unwrap());
+    }
+    assert_eq!(g.counts.values().sum::<usize>(), 35);
+    assert!(g.preimages.iter().all(|p| p.k >= 1 && p.k <= 2) && !g.preimages.is_empty());
+    // Stopped before it starts: marked, nothing computed.
+    let s = study
+        .compute(&v, &Deadline::at(std::time::Instant::now()))
+        .unwrap();
+    assert!(s.interrupted && s.cells.is_empty() && s.preimages.is_empty());
+    // Refused before any work.
+    for bad in [
+        ChatterGeometryStudy {
+            y2: Axis::new("y2", -1.0, 0.5, 3).unwrap(),
+            ..study.clone()
+        },
+        ChatterGeometryStudy {
+            preimages: 13,
+            ..study.clone()
+        },
+        ChatterGeometryStudy {
+            tol: 0.5,
+            ..study.clone()
+        },
+    ] {
+        assert!(bad.validate(&v).unwrap_err().is_bad_input());
+    }
+}

@@ -312,11 +312,7 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
     }
     // Where the motion settles: classified from the end of this run, so the readout describes
     // the long-time behaviour and costs one window.
-    let window = WindowSettings {
-        transient: 0.0,
-        window: 60.0,
-        ..WindowSettings::default()
-    };
+    let window = WindowSettings::readout(60.0);
     let base = SimOptions {
         max_steps: 5_000_000,
         max_events: 5_000_000,

@@ -86,6 +86,15 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The default settings with the largest step a fiftieth of the range `|to - from|` (at
+    /// least `floor`): a branch over any range gets about fifty points or more.
+    pub fn spanning(from: f64, to: f64, floor: f64) -> Settings {
+        Settings {
+            max_step: ((to - from).abs() / 50.0).max(floor),
+            ..Settings::default()
+        }
+    }
+
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), Error> {
         let positive = |n: &str, v: f64| {

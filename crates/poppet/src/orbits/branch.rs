@@ -738,10 +738,7 @@ pub fn first_hopf<M: ImpactingSystem<N>, const N: usize>(
 ) -> Result<crate::equilibria::hopf::HopfPoint, Error> {
     use crate::equilibria::hopf::hopf_points;
     let from = model.param(param)?;
-    let sweep = Settings {
-        max_step: ((search_to - from).abs() / 50.0).max(0.01),
-        ..Settings::default()
-    };
+    let sweep = Settings::spanning(from, search_to, 0.01);
     let (hs, _) = hopf_points(model, param, search_to, None, &sweep)?;
     hs.into_iter().next().ok_or_else(|| {
         Error::NoSolution(format!(

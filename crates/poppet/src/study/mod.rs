@@ -10,12 +10,15 @@
 //! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
 //! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
 //! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
+//! * [`geometry`]: the geometry of chatter (basins of complete chatter, pre-images of the
+//!   grazing set);
 //! * [`chart`]: the curves of the valve's stability chart in (q, δ).
 
 pub mod branch;
 pub mod chart;
 pub mod curve;
 pub mod diagram;
+pub mod geometry;
 pub mod hopf_cycle;
 pub mod map;
 pub mod observer;
@@ -24,6 +27,7 @@ pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchS
 pub use chart::{ChartCurves, ChartCurvesStudy};
 pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
 pub use diagram::{Diagram, DiagramPart, DiagramStudy};
+pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
 pub use hopf_cycle::{HopfCycle, HopfCycleStudy};
 pub use map::{MapCell, MapClasses, MapStudy};
 pub use observer::{Deadline, Observer, Quiet};

@@ -95,6 +95,16 @@ impl Default for WindowSettings {
 }
 
 impl WindowSettings {
+    /// A window read straight after a run that has already settled: no transient, a window
+    /// of `window` time units (what the explorer's readout classifies a run's end with).
+    pub fn readout(window: f64) -> Self {
+        WindowSettings {
+            transient: 0.0,
+            window,
+            ..WindowSettings::default()
+        }
+    }
+
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), Error> {
         if !(self.transient.is_finite() && self.transient >= 0.0) {
