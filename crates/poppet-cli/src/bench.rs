@@ -1,6 +1,6 @@
 //! `poppet bench`: wall time, events/s and evaluations for the reference cases of the README.
 
-use crate::error::CliResult;
+use crate::error::{CliError, CliResult};
 use clap::Args;
 use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Discard, SimOptions, Simulator, Stop};
@@ -227,6 +227,16 @@ fn branch_case(a: &BenchArgs) -> CliResult<()> {
 
 /// Runs the benchmark cases.
 pub fn run(a: &BenchArgs) -> CliResult<()> {
+    if let Some(c) = a.case.as_deref() {
+        if !["a", "b", "c", "d", "e", "f"].contains(&c) {
+            return Err(CliError(format!(
+                "--case {c}: choose one of a, b, c, d, e, f"
+            )));
+        }
+    }
+    if a.repeat == 0 {
+        return Err(CliError("--repeat 0: run each case at least once".into()));
+    }
     if !a.json {
         println!(
             "{:<4} {:<28} {:>10} {:>10} {:>9} {:>9} {:>12} {:>12}",

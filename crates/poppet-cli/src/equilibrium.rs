@@ -43,6 +43,11 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value> {
     let valve = a.valve.valve()?;
+    if a.param.is_none() && a.to.is_some() {
+        return Err(CliError(
+            "--to needs --param (the parameter the branch runs in)".into(),
+        ));
+    }
     let Some(param) = &a.param else {
         let guess = valve
             .equilibrium_guess()
@@ -80,6 +85,13 @@ pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value>
     let to =
         a.to.ok_or_else(|| CliError("--param needs --to (the end value of the parameter)".into()))?;
     let from = valve.param(param)?;
+    // The end of the branch must be a valid valve too, and differ from the start.
+    valve.with_param(param, to)?;
+    if to == from {
+        return Err(CliError(format!(
+            "--to {to}: the branch would be empty ({param} is already {from})"
+        )));
+    }
     let settings = Settings::spanning(from, to, 1e-3);
     let branch = equilibria::branch(&valve, param, to, None, &settings)?;
     prepare_dir(&a.out)?;

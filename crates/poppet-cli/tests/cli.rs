@@ -1049,3 +1049,69 @@ fn curve_ranges_and_directions_are_checked_before_any_work() {
         );
     }
 }
+
+/// Adversarial inputs of the hardening issue that must be one-line errors (exit 2) before any
+/// work or output: each case is (arguments, a fragment of the message).
+#[test]
+fn adversarial_inputs_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("out");
+    let o = o.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["bench", "--case", "z"], "--case z"),
+        (&["bench", "--repeat", "0"], "--repeat 0"),
+        (&["equilibrium", "--to", "3"], "--to needs --param"),
+        (
+            &["equilibrium", "--param", "q", "--to", "-1", "--out", o],
+            "q = -1",
+        ),
+        (
+            &["equilibrium", "--param", "delta", "--to", "0", "--out", o],
+            "delta = 0",
+        ),
+        (
+            &["equilibrium", "--param", "r", "--to", "1.5", "--out", o],
+            "r = 1.5",
+        ),
+        (
+            &[
+                "equilibrium",
+                "--param",
+                "q",
+                "--q",
+                "2",
+                "--to",
+                "2",
+                "--out",
+                o,
+            ],
+            "empty",
+        ),
+        (
+            &["continue", "--param", "r", "--to", "1.5", "--out", o],
+            "r = 1.5",
+        ),
+        (
+            &["continue", "--param", "delta", "--to", "-1", "--out", o],
+            "delta = -1",
+        ),
+        (&["continue", "--q", "2", "--to", "2", "--out", o], "empty"),
+        (
+            &["curve", "grazing", "--delta-min", "-1", "--out", o],
+            "delta-min = -1",
+        ),
+        (
+            &["curve", "grazing", "--direction", "sideways", "--out", o],
+            "choose down or up",
+        ),
+    ];
+    for (args, needle) in cases {
+        let clock = std::time::Instant::now();
+        fails_cleanly(args, needle);
+        assert!(clock.elapsed().as_secs_f64() < 5.0, "{args:?} took long");
+        assert!(
+            !dir.path().join("out").exists(),
+            "{args:?} created its folder"
+        );
+    }
+}

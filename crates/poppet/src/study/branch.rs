@@ -139,6 +139,15 @@ impl BranchStudy {
             if !to.is_finite() {
                 return Err(Error::setting("to", to, "must be finite"));
             }
+            // The end of the branch must be a valid model too.
+            model.with_param(&self.param, to)?;
+            if self.start == BranchStart::Orbit && to == model.param(&self.param)? {
+                return Err(Error::setting(
+                    "to",
+                    to,
+                    "is the start itself: the branch would be empty",
+                ));
+            }
         }
         if !(self.tol > 0.0 && self.tol < 1e-3) {
             return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
