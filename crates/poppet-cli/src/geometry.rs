@@ -135,10 +135,10 @@ pub fn execute_preimages(a: &PreimageArgs, print: bool) -> CliResult<serde_json:
         }
     };
     let valve = a.valve.valve()?;
-    prepare_dir(&a.out)?;
     let clock = std::time::Instant::now();
     let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples, section)?;
     let wall = clock.elapsed().as_secs_f64();
+    prepare_dir(&a.out)?;
     write_preimages(&a.out.join("preimages.csv"), &pts)?;
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),

@@ -142,7 +142,7 @@ fn parse_study(a: &MapArgs) -> CliResult<(MapStudy, Shard)> {
     let study = MapStudy {
         poppet_version: env!("CARGO_PKG_VERSION").into(),
         fixed,
-        grid: Grid { first, second },
+        grid: Grid::new(first, second)?,
         window,
         tol: a.tol,
         probe: a.probe,

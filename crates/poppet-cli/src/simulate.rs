@@ -49,8 +49,9 @@ pub struct SimulateArgs {
     /// Impacts slower than this on a holding seat start sticking.
     #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
     pub velocity_floor: f64,
-    /// Stop with an error after this many steps.
-    #[arg(long, default_value_t = 100_000_000)]
+    /// Stop with an error after this many steps (the trajectory has one row per step, so this
+    /// also bounds its size: about 80 bytes a row).
+    #[arg(long, default_value_t = 10_000_000)]
     pub max_steps: u64,
     /// Stop with an error after this many events.
     #[arg(long, default_value_t = 100_000_000)]
@@ -122,6 +123,8 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
             a.t_end
         )));
     }
+    // The start is checked here, before any output file exists.
+    Simulator::new(&valve, opts)?.check_start(0.0, y0, a.t_end)?;
     Ok((valve, opts, y0))
 }
 

@@ -6,7 +6,7 @@ use thiserror::Error as ThisError;
 #[derive(Debug, Clone, PartialEq, ThisError)]
 pub enum Error {
     /// A model parameter is out of its valid range or not finite.
-    #[error("invalid parameter {name} = {value}: {reason}")]
+    #[error("invalid parameter {name} = {}: {reason}", num(.value))]
     InvalidParameter {
         /// Parameter name as used on the command line.
         name: String,
@@ -33,7 +33,7 @@ pub enum Error {
     #[error("invalid initial state: {0}")]
     InvalidState(String),
     /// A tolerance, time span or other setting outside its valid range.
-    #[error("invalid setting {name} = {value}: {reason}")]
+    #[error("invalid setting {name} = {}: {reason}", num(.value))]
     InvalidSetting {
         /// Setting name.
         name: String,
@@ -73,6 +73,17 @@ pub enum Error {
         /// The step size that was too small.
         h: f64,
     },
+}
+
+/// A number as a message shows it: plain for ordinary magnitudes, in exponent form for very
+/// large or very small ones (so `1e308` is not printed with 309 digits).
+fn num(v: &f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 impl Error {

@@ -65,9 +65,11 @@ pub fn find<M: VectorField<N>, const N: usize>(
     guess: &[f64; N],
 ) -> Result<[f64; N], Error> {
     let fail =
-        |why: &str| Error::InvalidState(format!("no equilibrium found from {guess:?}: {why}"));
+        |why: &str| Error::NoConvergence(format!("no equilibrium found from {guess:?}: {why}"));
     if !model.in_domain(guess) {
-        return Err(fail("the guess is outside the model's domain"));
+        return Err(Error::InvalidState(format!(
+            "no equilibrium found from {guess:?}: the guess is outside the model's domain"
+        )));
     }
     let norm = |f: &[f64; N]| f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut y = *guess;
@@ -83,6 +85,15 @@ pub fn find<M: VectorField<N>, const N: usize>(
             .lu()
             .solve(&rhs)
             .ok_or_else(|| fail("singular Jacobian"))?;
+        // A step at the rounding level of y: converged, even where the residual cannot get
+        // below its own rounding error (a large parameter multiplying a difference, β q − β y1 √y3).
+        if norm(&std::array::from_fn(|i| dy[i])) <= 1e-14 * scale {
+            let mut y1 = y;
+            for i in 0..N {
+                y1[i] -= dy[i];
+            }
+            return Ok(y1);
+        }
         let mut lambda = 1.0;
         loop {
             let mut trial = y;

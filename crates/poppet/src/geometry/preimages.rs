@@ -122,11 +122,31 @@ pub fn preimages(valve: &Valve, s: &PreimageSettings) -> Result<Vec<PreimagePoin
     if !(s.y3_max.is_finite() && s.y3_max > delta) {
         return Err(Error::setting("y3_max", s.y3_max, "must exceed δ"));
     }
-    if s.k_max == 0 || s.samples < 2 || s.gap.is_nan() || s.gap <= 0.0 {
+    if s.k_max == 0 || s.k_max > 12 {
         return Err(Error::setting(
             "k_max",
             s.k_max as f64,
-            "need k >= 1, >= 2 samples and gap > 0",
+            "choose an order from 1 to 12",
+        ));
+    }
+    if s.samples < 2 || s.samples > s.max_points {
+        return Err(Error::setting(
+            "samples",
+            s.samples as f64,
+            &format!(
+                "need 2 to {} initial points on the grazing set",
+                s.max_points
+            ),
+        ));
+    }
+    if s.gap.is_nan() || s.gap <= 0.0 {
+        return Err(Error::setting("gap", s.gap, "must be > 0"));
+    }
+    if s.max_points > 1_000_000 {
+        return Err(Error::setting(
+            "max_points",
+            s.max_points as f64,
+            "at most 10^6 points on the grazing set",
         ));
     }
     let rev = ReversedValve::new(*valve)?;

@@ -81,6 +81,12 @@ pub trait VectorField<const N: usize>: Parameters + Sync {
         y.iter().all(|v| v.is_finite())
     }
 
+    /// The largest magnitude a component of an initial state may have: a simulation from
+    /// further out would spend its whole budget in one excursion. The default is unbounded.
+    fn state_bound(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// A starting guess for an equilibrium at the current parameters, if the model knows one.
     fn equilibrium_guess(&self) -> Option<[f64; N]> {
         None

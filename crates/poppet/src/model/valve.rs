@@ -53,13 +53,30 @@ impl ValveParams {
         Ok(p)
     }
 
-    /// Checks every parameter against its valid range.
+    /// Checks every parameter against its valid range: κ in [0, 10⁴], δ in (0, 10⁴],
+    /// β in (0, 10⁶], q in [0, 10⁶], r in [0, 1). The upper bounds lie far beyond any valve
+    /// (the paper's chart spans δ ≤ 100, q ≤ 50); past them the equilibrium and the flow are
+    /// so stiff that Newton's method and the integrator stall.
     pub fn validate(&self) -> Result<(), Error> {
         finite("kappa", self.kappa)?;
         finite("delta", self.delta)?;
         finite("beta", self.beta)?;
         finite("q", self.q)?;
         finite("r", self.r)?;
+        for (name, v, max) in [
+            ("kappa", self.kappa, MAX_KAPPA),
+            ("delta", self.delta, MAX_DELTA),
+            ("beta", self.beta, MAX_BETA),
+            ("q", self.q, MAX_Q),
+        ] {
+            if v > max {
+                return Err(Error::parameter(
+                    name,
+                    v,
+                    &format!("must be at most {max:e}"),
+                ));
+            }
+        }
         if self.kappa < 0.0 {
             return Err(Error::parameter("kappa", self.kappa, "must be >= 0"));
         }
@@ -82,6 +99,15 @@ impl ValveParams {
         Ok(())
     }
 }
+
+/// Largest damping κ accepted.
+pub const MAX_KAPPA: f64 = 1e4;
+/// Largest precompression δ accepted.
+pub const MAX_DELTA: f64 = 1e4;
+/// Largest compressibility β accepted.
+pub const MAX_BETA: f64 = 1e6;
+/// Largest flow rate q accepted.
+pub const MAX_Q: f64 = 1e6;
 
 /// The relief valve model (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -185,6 +211,13 @@ impl VectorField<3> for Valve {
     }
 
     #[inline]
+    /// 100 (1 + δ + q): a hundred times the scale of the valve's own motion (lift and
+    /// pressure are of order δ and q^(2/3)). Past it the pressure equation is so stiff that
+    /// one excursion takes millions of steps.
+    fn state_bound(&self) -> f64 {
+        1e2 * (1.0 + self.p.delta + self.p.q)
+    }
+
     fn in_domain(&self, y: &[f64; 3]) -> bool {
         y[0].is_finite() && y[1].is_finite() && y[2].is_finite() && y[2] > 0.0
     }

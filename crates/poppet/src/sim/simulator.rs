@@ -115,15 +115,14 @@ impl<'m, M> Simulator<'m, M> {
 }
 
 impl<'m, M> Simulator<'m, M> {
-    /// Runs from `(t0, y0)` to `t_end`, reporting to `obs`. Invalid input is an `Err`; a run
-    /// that fails part-way returns its statistics with [`Stop::Failed`].
-    pub fn run<const N: usize, O: Observer<N>>(
+    /// Checks a run's start and end before any work: finite times with `t_end` after `t0`, a
+    /// finite initial state within the model's range and domain, not below the seat.
+    pub fn check_start<const N: usize>(
         &self,
         t0: f64,
         y0: [f64; N],
         t_end: f64,
-        obs: &mut O,
-    ) -> Result<RunStats<N>, Error>
+    ) -> Result<(), Error>
     where
         M: ImpactingSystem<N>,
     {
@@ -140,6 +139,13 @@ impl<'m, M> Simulator<'m, M> {
         if !y0.iter().all(|v| v.is_finite()) {
             return Err(Error::InvalidState(format!("{y0:?} is not finite")));
         }
+        let bound = self.model.state_bound();
+        if let Some((i, v)) = y0.iter().enumerate().find(|(_, v)| v.abs() > bound) {
+            return Err(Error::InvalidState(format!(
+                "{} = {v:e} is beyond the model's range of states (|y| <= {bound:e})",
+                self.model.state_names()[i]
+            )));
+        }
         if y0[M::POS] < 0.0 {
             return Err(Error::InvalidState(format!(
                 "{} = {} is below the seat",
@@ -152,6 +158,22 @@ impl<'m, M> Simulator<'m, M> {
                 "{y0:?} is outside the model's domain"
             )));
         }
+        Ok(())
+    }
+
+    /// Runs from `(t0, y0)` to `t_end`, reporting to `obs`. Invalid input is an `Err`; a run
+    /// that fails part-way returns its statistics with [`Stop::Failed`].
+    pub fn run<const N: usize, O: Observer<N>>(
+        &self,
+        t0: f64,
+        y0: [f64; N],
+        t_end: f64,
+        obs: &mut O,
+    ) -> Result<RunStats<N>, Error>
+    where
+        M: ImpactingSystem<N>,
+    {
+        self.check_start(t0, y0, t_end)?;
         let mut run = Run {
             sim: self,
             obs,

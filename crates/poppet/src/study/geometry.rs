@@ -16,6 +16,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// The largest pre-image order (each order doubles the work, roughly).
 pub const MAX_ORDER: usize = 12;
 
+/// The most cells a basin picture may have (a 2000 × 2000 grid).
+pub const MAX_CELLS: usize = 4_000_000;
+
 /// The recipe.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ChatterGeometryStudy {
@@ -69,6 +72,16 @@ impl ChatterGeometryStudy {
             ));
         }
         let y3 = self.y3_axis(valve)?;
+        if self.y2.n.saturating_mul(y3.n) > MAX_CELLS {
+            return Err(Error::setting(
+                "basin cells",
+                self.y2.n.saturating_mul(y3.n) as f64,
+                &format!(
+                    "{} × {} exceeds the largest picture, {MAX_CELLS} cells",
+                    self.y2.n, y3.n
+                ),
+            ));
+        }
         if y3.from.min(y3.to) <= 0.0 {
             return Err(Error::setting(
                 "y3",

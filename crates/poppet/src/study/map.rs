@@ -104,6 +104,7 @@ impl MapStudy {
     /// Checks the study: window, tolerance, and every corner of the grid a valid valve.
     pub fn validate(&self) -> Result<(), Error> {
         self.window.validate()?;
+        Grid::new(self.grid.first.clone(), self.grid.second.clone())?;
         if !(self.tol > 0.0 && self.tol < 1e-3) {
             return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
         }

@@ -5,6 +5,11 @@
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
+/// The most values an axis may have.
+pub const MAX_AXIS: usize = 100_000;
+/// The most points a two-parameter grid may have (a 3162 × 3162 map).
+pub const MAX_GRID: usize = 10_000_000;
+
 /// One axis of a grid: a named parameter and its values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
@@ -43,16 +48,41 @@ impl Axis {
         Axis::new(name, from, to, n)
     }
 
-    /// A validated axis.
+    /// A validated axis: finite ends, 1 ≤ N ≤ [`MAX_AXIS`], distinct ends for N > 1.
     pub fn new(name: &str, from: f64, to: f64, n: usize) -> Result<Axis, Error> {
-        if !(from.is_finite() && to.is_finite()) {
-            return Err(Error::setting(name, from, "axis ends must be finite"));
+        let axis =
+            |what: &str, v: f64, why: &str| Error::setting(&format!("{name} axis {what}"), v, why);
+        if !from.is_finite() {
+            return Err(axis("start", from, "must be finite"));
         }
-        if n == 0 || (n > 1 && from == to) {
-            return Err(Error::setting(
-                name,
+        if !to.is_finite() {
+            return Err(axis("end", to, "must be finite"));
+        }
+        if n == 0 {
+            return Err(axis("N", 0.0, "an axis needs N >= 1 values"));
+        }
+        if n > MAX_AXIS {
+            return Err(axis(
+                "N",
                 n as f64,
-                "need N >= 1 and distinct ends for N > 1",
+                &format!("an axis has at most {MAX_AXIS} values"),
+            ));
+        }
+        if n > 1 && from == to {
+            return Err(axis(
+                "end",
+                to,
+                &format!("equals the start: N = {n} values need distinct ends"),
+            ));
+        }
+        // Values must be distinct in floating point too.
+        if n > 1
+            && ((to - from) / (n - 1) as f64).abs() <= 4.0 * f64::EPSILON * from.abs().max(to.abs())
+        {
+            return Err(axis(
+                "N",
+                n as f64,
+                "too many values for the span: consecutive values would coincide",
             ));
         }
         Ok(Axis {
@@ -83,6 +113,22 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// A validated grid of at most [`MAX_GRID`] points.
+    pub fn new(first: Axis, second: Axis) -> Result<Grid, Error> {
+        let len = first.n.saturating_mul(second.n);
+        if len > MAX_GRID {
+            return Err(Error::setting(
+                "grid points",
+                len as f64,
+                &format!(
+                    "{} × {} exceeds the largest grid, {MAX_GRID} points",
+                    first.n, second.n
+                ),
+            ));
+        }
+        Ok(Grid { first, second })
+    }
+
     /// Number of points.
     pub fn len(&self) -> usize {
         self.first.n * self.second.n
