@@ -225,8 +225,8 @@ fn branch_case(a: &BenchArgs) -> CliResult<()> {
     Ok(())
 }
 
-/// Runs the benchmark cases.
-pub fn run(a: &BenchArgs) -> CliResult<()> {
+/// Checks the flags, without running.
+pub fn check(a: &BenchArgs) -> CliResult<()> {
     if let Some(c) = a.case.as_deref() {
         if !["a", "b", "c", "d", "e", "f"].contains(&c) {
             return Err(CliError(format!(
@@ -237,6 +237,12 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     if a.repeat == 0 {
         return Err(CliError("--repeat 0: run each case at least once".into()));
     }
+    Ok(())
+}
+
+/// Runs the benchmark cases.
+pub fn run(a: &BenchArgs) -> CliResult<()> {
+    check(a)?;
     if !a.json {
         println!(
             "{:<4} {:<28} {:>10} {:>10} {:>9} {:>9} {:>12} {:>12}",

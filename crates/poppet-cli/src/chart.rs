@@ -8,7 +8,7 @@ use crate::output::{prepare_dir, Table};
 use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::model::Parameters;
+use poppet::model::{Parameters, Valve};
 use poppet::study::{ChartCurvesStudy, Quiet};
 use serde_json::json;
 use std::path::PathBuf;
@@ -70,26 +70,34 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
 }
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
-pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
+/// Checks the flags, the curve study, the map study and the output folder, without computing.
+pub fn check(a: &ChartArgs) -> CliResult<()> {
+    plan(a)?;
+    crate::output::check_writable(&a.out)
+}
+
+/// The validated chart: ranges, valve, curve study and the map's flags.
+struct Plan {
+    q: (f64, f64),
+    d: (f64, f64),
+    base: Valve,
+    study: ChartCurvesStudy,
+    map: MapArgs,
+}
+
+fn plan(a: &ChartArgs) -> CliResult<Plan> {
     let (q0, q1) = range(&a.q_range, "q-range")?;
     let (d0, d1) = range(&a.delta_range, "delta-range")?;
     if a.n < 2 || a.n > 2000 {
         return Err(CliError(format!("--n {}: choose 2 to 2000", a.n)));
     }
     let base = a.valve.valve()?;
-    prepare_dir(&a.out)?;
-    let clock = std::time::Instant::now();
     let study = ChartCurvesStudy {
         q_range: (q0, q1),
         delta_range: (d0, d1),
         ..ChartCurvesStudy::default()
     };
-    let result = study.compute(&base, &Quiet)?;
-    let curves = &result.curves;
-
-    let curves_wall = clock.elapsed().as_secs_f64();
-    // The brute-force map with coexistence probed.
-    let map_dir = a.out.join("map");
+    study.validate()?;
     let m = MapArgs {
         valve: None,
         q: Some(format!("{q0}:{q1}:{}", a.n)),
@@ -102,11 +110,36 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
         tol: 1e-8,
         probe: true,
         shard: None,
-        out: map_dir.clone(),
+        out: a.out.join("map"),
         quiet: a.quiet,
         no_figures: true,
         json: false,
     };
+    map::check(&m)?;
+    Ok(Plan {
+        q: (q0, q1),
+        d: (d0, d1),
+        base,
+        study,
+        map: m,
+    })
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
+    let Plan {
+        q: (q0, q1),
+        d: (d0, d1),
+        base,
+        study,
+        map: m,
+    } = plan(a)?;
+    prepare_dir(&a.out)?;
+    let clock = std::time::Instant::now();
+    let result = study.compute(&base, &Quiet)?;
+    let curves = &result.curves;
+    let curves_wall = clock.elapsed().as_secs_f64();
+    let map_dir = m.out.clone();
     map::compute_map(&m)?;
     let (map_study, cells) = map::load(&map_dir)?;
     let wall = clock.elapsed().as_secs_f64();

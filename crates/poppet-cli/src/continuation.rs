@@ -118,6 +118,13 @@ pub fn study(a: &ContinueArgs) -> CliResult<BranchStudy> {
     })
 }
 
+/// Checks the flags, the study and the output folder, without computing.
+pub fn check(a: &ContinueArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    study(a)?.validate(&valve)?;
+    crate::output::check_writable(&a.out)
+}
+
 /// Computes the branch of `poppet continue`: the model, the result and the wall time.
 pub fn compute(a: &ContinueArgs) -> CliResult<(Valve, BranchResult, f64)> {
     let valve = a.valve.valve()?;
@@ -161,6 +168,31 @@ pub fn write(
     wall: f64,
 ) -> CliResult<serde_json::Value> {
     prepare_dir(&a.out)?;
+    // Files of an earlier run in this folder that this run does not write are removed.
+    let mut stale: Vec<&str> = Vec::new();
+    if r.doubled.is_none() {
+        stale.push("branch-doubled.csv");
+    }
+    if r.impacting.is_none() || a.no_figures {
+        stale.extend(["branch-through-grazing.png", "branch-through-grazing.svg"]);
+    }
+    if r.impacting.is_none() {
+        stale.push("branch-impacting.csv");
+    }
+    if a.no_figures || r.family == BranchFamily::Sticking {
+        stale.extend(["branch.png", "branch.svg"]);
+    }
+    for f in stale {
+        let p = a.out.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| {
+                CliError(format!(
+                    "cannot remove the earlier run's {}: {e}",
+                    p.display()
+                ))
+            })?;
+        }
+    }
     let special = r.special(valve)?;
     let of = |on: &str| -> Vec<serde_json::Value> {
         special

@@ -66,8 +66,22 @@ pub struct CurveArgs {
     pub json: bool,
 }
 
+/// Checks the flags, the study and the output folder, without computing.
+pub fn check(a: &CurveArgs) -> CliResult<()> {
+    plan(a)?;
+    crate::output::check_writable(&a.out)
+}
+
 /// Runs `poppet curve`.
 pub fn run(a: &CurveArgs) -> CliResult<()> {
+    let (valve, study) = plan(a)?;
+    let clock = std::time::Instant::now();
+    let r = study.compute(&valve, &Quiet)?;
+    finish(a, &valve, &r, clock.elapsed().as_secs_f64())
+}
+
+/// The validated start and study.
+fn plan(a: &CurveArgs) -> CliResult<(poppet::model::Valve, CurveStudy)> {
     let mut valve = a.valve.valve()?;
     match a.from.as_deref().map(str::trim) {
         None => {}
@@ -119,9 +133,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
         ..CurveStudy::new(kind, (a.delta_min, a.delta_max))
     };
     study.validate(&valve)?;
-    let clock = std::time::Instant::now();
-    let r = study.compute(&valve, &Quiet)?;
-    finish(a, &valve, &r, clock.elapsed().as_secs_f64())
+    Ok((valve, study))
 }
 
 /// Writes a curve (CSV, summary, figure) and prints its line.

@@ -40,15 +40,49 @@ pub fn run(a: &EquilibriumArgs) -> CliResult<()> {
     execute(a, true).map(|_| ())
 }
 
+/// Checks the flags (and, for a branch, the output folder), without computing.
+pub fn check(a: &EquilibriumArgs) -> CliResult<()> {
+    let valve = a.valve.valve()?;
+    if branch_plan(a, &valve)?.is_some() {
+        crate::output::check_writable(&a.out)?;
+    }
+    Ok(())
+}
+
+/// For a branch: the parameter, its start and end values, checked.
+fn branch_plan(
+    a: &EquilibriumArgs,
+    valve: &poppet::model::Valve,
+) -> CliResult<Option<(String, f64, f64)>> {
+    let Some(param) = &a.param else {
+        if a.to.is_some() {
+            return Err(CliError(
+                "--to needs --param (the parameter the branch runs in)".into(),
+            ));
+        }
+        return Ok(None);
+    };
+    let to =
+        a.to.ok_or_else(|| CliError("--param needs --to (the end value of the parameter)".into()))?;
+    if !to.is_finite() {
+        return Err(CliError(format!("--to {to} must be finite")));
+    }
+    let from = valve.param(param)?;
+    // The end of the branch must be a valid valve too, and differ from the start.
+    valve.with_param(param, to)?;
+    if to == from {
+        return Err(CliError(format!(
+            "--to {to}: the branch would be empty ({param} is already {from})"
+        )));
+    }
+    Ok(Some((param.clone(), from, to)))
+}
+
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value> {
     let valve = a.valve.valve()?;
-    if a.param.is_none() && a.to.is_some() {
-        return Err(CliError(
-            "--to needs --param (the parameter the branch runs in)".into(),
-        ));
-    }
-    let Some(param) = &a.param else {
+    let plan = branch_plan(a, &valve)?;
+    let Some((param, from, to)) = plan else {
         let guess = valve
             .equilibrium_guess()
             .unwrap_or([0.0, 0.0, valve.p.delta]);
@@ -82,34 +116,14 @@ pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value>
         }
         return Ok(v);
     };
-    let to =
-        a.to.ok_or_else(|| CliError("--param needs --to (the end value of the parameter)".into()))?;
-    let from = valve.param(param)?;
-    // The end of the branch must be a valid valve too, and differ from the start.
-    valve.with_param(param, to)?;
-    if to == from {
-        return Err(CliError(format!(
-            "--to {to}: the branch would be empty ({param} is already {from})"
-        )));
-    }
+    let param: &str = &param;
     let settings = Settings::spanning(from, to, 1e-3);
     let branch = equilibria::branch(&valve, param, to, None, &settings)?;
     prepare_dir(&a.out)?;
     let mut t = Table::create(
         &a.out.join("equilibria.csv"),
         &[
-            param.as_str(),
-            "y1",
-            "y2",
-            "y3",
-            "re1",
-            "im1",
-            "re2",
-            "im2",
-            "re3",
-            "im3",
-            "stable",
-            "label",
+            param, "y1", "y2", "y3", "re1", "im1", "re2", "im2", "re3", "im3", "stable", "label",
         ],
     )?;
     let mut special = Vec::new();
@@ -131,7 +145,9 @@ pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value>
         row.push(p.label.map(|l| l.to_string()).unwrap_or_default());
         t.row(row)?;
         if let Some(l) = &p.label {
-            special.push(json!({"kind": l, param.as_str(): p.x[3], "y": y, "eigenvalues": eig_json(&e.eigenvalues)}));
+            special.push(
+                json!({"kind": l, param: p.x[3], "y": y, "eigenvalues": eig_json(&e.eigenvalues)}),
+            );
         }
     }
     t.finish()?;

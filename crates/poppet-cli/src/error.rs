@@ -36,5 +36,29 @@ impl From<serde_json::Error> for CliError {
     }
 }
 
+impl CliError {
+    /// A TOML error of the file `path` (text `text`) on one line: `path:line:column: what`.
+    pub fn toml(path: &std::path::Path, text: &str, e: &toml::de::Error) -> Self {
+        let at = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
+        let before = &text[..at];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let what = e.message().lines().next().unwrap_or("invalid TOML").trim();
+        CliError(format!("{}:{line}:{col}: {what}", path.display()))
+    }
+
+    /// A clap usage error on one line (its usage and help lines left out).
+    pub fn clap(e: &clap::Error) -> Self {
+        let msg = e.to_string();
+        let line = msg
+            .lines()
+            .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
+            .map(|l| l.trim().trim_start_matches("error: "))
+            .collect::<Vec<_>>()
+            .join(" ");
+        CliError(format!("{line} (poppet help for usage)"))
+    }
+}
+
 /// Result of a command.
 pub type CliResult<T> = Result<T, CliError>;

@@ -118,6 +118,48 @@ fn per_k(pts: &[PreimagePoint]) -> BTreeMap<usize, usize> {
     m
 }
 
+/// Checks the flags of `poppet preimages` and its output folder, without computing.
+pub fn check_preimages(a: &PreimageArgs) -> CliResult<()> {
+    let section = preimage_section(a)?;
+    let valve = a.valve.valve()?;
+    if a.k == 0 || a.k > MAX_ORDER {
+        return Err(CliError(format!(
+            "--k {}: choose an order from 1 to {MAX_ORDER}",
+            a.k
+        )));
+    }
+    preimage_settings(&valve, a.k, a.y3_max, a.samples, section).validate(&valve)?;
+    crate::output::check_writable(&a.out)
+}
+
+fn preimage_section(a: &PreimageArgs) -> CliResult<Section> {
+    match a.section.as_str() {
+        "impact" => Ok(Section::Impact),
+        "y2=0" => Ok(Section::VelocityZero),
+        other => Err(CliError(format!(
+            "--section {other}: choose impact (states just before an impact) or y2=0"
+        ))),
+    }
+}
+
+/// Checks the flags of `poppet basins` and its output folder, without computing.
+pub fn check_basins(a: &BasinArgs) -> CliResult<()> {
+    let (valve, study) = basins_plan(a)?;
+    study.validate(&valve)?;
+    crate::output::check_writable(&a.out)
+}
+
+fn basins_plan(a: &BasinArgs) -> CliResult<(Valve, ChatterGeometryStudy)> {
+    let valve = a.valve.valve()?;
+    let study = ChatterGeometryStudy {
+        y2: Axis::parse("y2", &a.y2)?,
+        y3: a.y3.as_deref().map(|s| Axis::parse("y3", s)).transpose()?,
+        preimages: a.preimages,
+        tol: a.tol,
+    };
+    Ok((valve, study))
+}
+
 /// Runs `poppet preimages`.
 pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
     execute_preimages(a, true).map(|_| ())
@@ -125,15 +167,7 @@ pub fn run_preimages(a: &PreimageArgs) -> CliResult<()> {
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute_preimages(a: &PreimageArgs, print: bool) -> CliResult<serde_json::Value> {
-    let section = match a.section.as_str() {
-        "impact" => Section::Impact,
-        "y2=0" => Section::VelocityZero,
-        other => {
-            return Err(CliError(format!(
-                "--section {other}: choose impact (states just before an impact) or y2=0"
-            )))
-        }
-    };
+    let section = preimage_section(a)?;
     let valve = a.valve.valve()?;
     let clock = std::time::Instant::now();
     let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples, section)?;
@@ -176,13 +210,7 @@ pub fn run_basins(a: &BasinArgs) -> CliResult<()> {
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute_basins(a: &BasinArgs, print: bool) -> CliResult<serde_json::Value> {
-    let valve = a.valve.valve()?;
-    let study = ChatterGeometryStudy {
-        y2: Axis::parse("y2", &a.y2)?,
-        y3: a.y3.as_deref().map(|s| Axis::parse("y3", s)).transpose()?,
-        preimages: a.preimages,
-        tol: a.tol,
-    };
+    let (valve, study) = basins_plan(a)?;
     study.validate(&valve)?;
     prepare_dir(&a.out)?;
     let pb = progress::bar(0, "basins", a.quiet);

@@ -71,9 +71,51 @@ fn check_range(name: &str, lo: f64, hi: f64) -> CliResult<()> {
     Ok(())
 }
 
+/// Checks the flags of `poppet hopf`, without computing.
+pub fn check_points(a: &HopfArgs) -> CliResult<()> {
+    check_range("q range", a.q_min, a.q_max)?;
+    a.valve
+        .valve()?
+        .with_param("q", a.q_min)?
+        .with_param("q", a.q_max)?;
+    Ok(())
+}
+
+/// Checks the flags of `poppet hopf-curve` and its output folder, without computing.
+pub fn check_curve(a: &HopfCurveArgs) -> CliResult<()> {
+    curve_plan(a)?;
+    crate::output::check_writable(&a.out)
+}
+
+/// The validated start of the Hopf curve.
+fn curve_plan(a: &HopfCurveArgs) -> CliResult<(poppet::model::Valve, poppet::model::Valve)> {
+    check_range("δ range", a.delta_min, a.delta_max)?;
+    if a.delta_min <= 0.0 {
+        return Err(CliError(format!("--delta-min {} must be > 0", a.delta_min)));
+    }
+    if a.delta_max > poppet::model::valve::MAX_DELTA {
+        return Err(CliError(format!(
+            "--delta-max {} must be at most {:e}",
+            a.delta_max,
+            poppet::model::valve::MAX_DELTA
+        )));
+    }
+    if !(a.q_max.is_finite() && a.q_max > 0.0 && a.q_max <= poppet::model::valve::MAX_Q) {
+        return Err(CliError(format!(
+            "--q-max {} must be finite, > 0 and at most {:e}",
+            a.q_max,
+            poppet::model::valve::MAX_Q
+        )));
+    }
+    let base = a.valve.valve()?;
+    let d0 = base.p.delta.clamp(a.delta_min, a.delta_max);
+    let start = base.with_param("delta", d0)?.with_param("q", 1e-3)?;
+    Ok((base, start))
+}
+
 /// Runs `poppet hopf`.
 pub fn run_points(a: &HopfArgs) -> CliResult<()> {
-    check_range("q range", a.q_min, a.q_max)?;
+    check_points(a)?;
     let valve = a.valve.valve()?.with_param("q", a.q_min)?;
     let settings = Settings::spanning(a.q_min, a.q_max, 0.01);
     let (points, _) = hopf_points(&valve, "q", a.q_max, None, &settings)?;
@@ -125,16 +167,7 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Value> {
-    check_range("δ range", a.delta_min, a.delta_max)?;
-    if !(a.q_max.is_finite() && a.q_max > 0.0) {
-        return Err(CliError(format!(
-            "--q-max {} must be finite and > 0",
-            a.q_max
-        )));
-    }
-    let base = a.valve.valve()?;
-    let d0 = base.p.delta.clamp(a.delta_min, a.delta_max);
-    let start = base.with_param("delta", d0)?.with_param("q", 1e-3)?;
+    let (base, start) = curve_plan(a)?;
     prepare_dir(&a.out)?;
     let clock = Instant::now();
     let curve = hopf_curve(

@@ -80,11 +80,57 @@ fn main() {
         }
         eprintln!("poppet: internal error: {info}");
     }));
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                let _ = e.print();
+                std::process::exit(
+                    if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                        2
+                    } else {
+                        0
+                    },
+                );
+            }
+            eprintln!("poppet: error: {}", error::CliError::clap(&e));
+            std::process::exit(2);
+        }
+    };
     let result = dispatch(cli.command);
     if let Err(e) = result {
         eprintln!("poppet: error: {e}");
         std::process::exit(2);
+    }
+}
+
+/// Checks one parsed command whole (flags, files it reads, the output folder) without
+/// running it or creating anything: what `poppet run --check` and every study run use before
+/// the first run starts.
+pub(crate) fn check(command: &Command) -> error::CliResult<()> {
+    match command {
+        Command::Simulate(a) => simulate::check(a),
+        Command::Equilibrium(a) => equilibrium::check(a),
+        Command::Hopf(a) => hopf::check_points(a),
+        Command::HopfCurve(a) => hopf::check_curve(a),
+        Command::Orbit(a) => orbit::check(a),
+        Command::Continue(a) => continuation::check(a),
+        Command::Curve(a) => curve::check(a),
+        Command::Chart(a) => chart::check(a),
+        Command::Sweep(a) => sweep::check(a),
+        Command::Map(a) => map::check(a),
+        Command::Merge(a) => map::check_merge(a),
+        Command::Preimages(a) => geometry::check_preimages(a),
+        Command::Basins(a) => geometry::check_basins(a),
+        Command::Bench(a) => bench::check(a),
+        Command::Units(a) => physical::check(a),
+        Command::Run(_) | Command::Serve(_) | Command::Reproduce(_) => Ok(()),
     }
 }
 

@@ -250,6 +250,7 @@ fn eprintln_once(msg: &str) {
 fn copy_rows(
     src: &Path,
     head: &str,
+    grid: &Grid,
     dst: &mut impl Write,
     done: &mut [bool],
     shard: Shard,
@@ -293,6 +294,16 @@ fn copy_rows(
                 "{}: point {index} appears twice",
                 src.display()
             )));
+        }
+        // A row whose coordinates are not its index's is dropped (and computed again).
+        let (x, y) = grid.point(index);
+        let mut cols = row.split(',').skip(1);
+        let same = |c: Option<&str>, v: f64| {
+            c.and_then(|c| c.parse::<f64>().ok())
+                .is_some_and(|u| (u - v).abs() <= 1e-12 * (1.0 + v.abs()))
+        };
+        if !(same(cols.next(), x) && same(cols.next(), y)) {
+            continue;
         }
         done[index] = true;
         dst.write_all(row.as_bytes())?;
@@ -352,13 +363,13 @@ fn finalize(path: &Path, head: &str, len: usize) -> CliResult<MapClasses> {
 }
 
 /// Replaces `map.csv` by its complete rows (a torn line dropped) and returns what is done.
-fn recover(path: &Path, head: &str, len: usize, shard: Shard) -> CliResult<(Vec<bool>, usize)> {
-    let mut done = vec![false; len];
+fn recover(path: &Path, head: &str, grid: &Grid, shard: Shard) -> CliResult<(Vec<bool>, usize)> {
+    let mut done = vec![false; grid.len()];
     let tmp = path.with_extension("csv.part");
     let mut out = BufWriter::new(fs::File::create(&tmp)?);
     out.write_all(head.as_bytes())?;
     out.write_all(b"\n")?;
-    let n = copy_rows(path, head, &mut out, &mut done, shard)?;
+    let n = copy_rows(path, head, grid, &mut out, &mut done, shard)?;
     out.flush()?;
     drop(out);
     fs::rename(&tmp, path)?;
@@ -374,32 +385,62 @@ pub fn load(dir: &Path) -> CliResult<(MapStudy, MapClasses)> {
     Ok((f.study, cells))
 }
 
+/// Checks the flags, the study and the output folder, without computing.
+pub fn check(a: &MapArgs) -> CliResult<()> {
+    let (study, shard) = parse_study(a)?;
+    resumable(&a.out, &StudyFile { study, shard })?;
+    crate::output::check_writable(&a.out)
+}
+
+/// Whether the output folder resumes this very study and shard (true) or is new (false). A
+/// folder holding another study, a malformed `study.json`, or map rows without a `study.json`
+/// is refused: rows are never resumed under a study they were not computed for.
+fn resumable(out: &Path, file: &StudyFile) -> CliResult<bool> {
+    let study_path = out.join("study.json");
+    match fs::read_to_string(&study_path) {
+        Ok(text) => {
+            let old: StudyFile = serde_json::from_str(&text)
+                .map_err(|e| CliError(format!("{} is malformed: {e}", study_path.display())))?;
+            if &old != file {
+                return Err(CliError(format!(
+                    "{} holds another study (or shard); use a new --out folder",
+                    out.display()
+                )));
+            }
+            Ok(true)
+        }
+        Err(_) => {
+            let csv = out.join("map.csv");
+            let has_rows = fs::metadata(&csv).is_ok_and(|m| m.len() > 0)
+                || fs::metadata(csv.with_extension("csv.part")).is_ok_and(|m| m.len() > 0);
+            if has_rows {
+                return Err(CliError(format!(
+                    "{} holds map rows but no study.json: they cannot be resumed; use a new --out folder",
+                    out.display()
+                )));
+            }
+            Ok(false)
+        }
+    }
+}
+
 /// Computes a map (resuming what is done) without printing: points of the shard, points
 /// computed now, and the wall time.
 pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
     let (study, shard) = parse_study(a)?;
-    prepare_dir(&a.out)?;
     let file = StudyFile {
         study: study.clone(),
         shard,
     };
-    let study_path = a.out.join("study.json");
-    if let Ok(text) = fs::read_to_string(&study_path) {
-        let old: StudyFile = serde_json::from_str(&text)
-            .map_err(|e| CliError(format!("{} is malformed: {e}", study_path.display())))?;
-        if old != file {
-            return Err(CliError(format!(
-                "{} holds another study (or shard); use a new --out folder",
-                a.out.display()
-            )));
-        }
-    } else {
-        write_json(&study_path, &file)?;
+    let resume = resumable(&a.out, &file)?;
+    prepare_dir(&a.out)?;
+    if !resume {
+        write_json(&a.out.join("study.json"), &file)?;
     }
     let head = header(&study).join(",");
     let csv_path = a.out.join("map.csv");
     // Keep the complete rows (dropping a torn line), then append the missing points.
-    let (done, _) = recover(&csv_path, &head, study.grid.len(), shard)?;
+    let (done, _) = recover(&csv_path, &head, &study.grid, shard)?;
     let todo: Vec<usize> = (0..study.grid.len())
         .filter(|i| shard.contains(*i) && !done[*i])
         .collect();
@@ -489,8 +530,15 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
     Ok(())
 }
 
-/// Runs `poppet merge`.
-pub fn merge(a: &MergeArgs) -> CliResult<()> {
+/// Checks the shards and the output folder of `poppet merge`, without merging.
+pub fn check_merge(a: &MergeArgs) -> CliResult<()> {
+    merge_plan(a).map(|_| ())
+}
+
+/// The shards to merge (every one of one study, each once) and the study; the output folder
+/// is none of the shards and holds no other study.
+#[allow(clippy::type_complexity)]
+fn merge_plan(a: &MergeArgs) -> CliResult<(Vec<(PathBuf, StudyFile)>, MapStudy, usize)> {
     let mut files = Vec::new();
     for dir in &a.shards {
         let path = dir.join("study.json");
@@ -527,6 +575,39 @@ pub fn merge(a: &MergeArgs) -> CliResult<()> {
     if parts.len() != count {
         return Err(CliError(format!("{} of {count} shards given", parts.len())));
     }
+    let canon = |p: &Path| fs::canonicalize(p).ok();
+    if let Some(out) = canon(&a.out) {
+        if a.shards.iter().any(|d| canon(d).as_ref() == Some(&out)) {
+            return Err(CliError(format!(
+                "--out {} is one of the shards: merge into a new folder",
+                a.out.display()
+            )));
+        }
+        let path = a.out.join("study.json");
+        if let Ok(text) = fs::read_to_string(&path) {
+            let same = serde_json::from_str::<StudyFile>(&text)
+                .map(|f| f.study == study)
+                .unwrap_or(false);
+            if !same {
+                return Err(CliError(format!(
+                    "--out {} holds another study: merge into a new folder",
+                    a.out.display()
+                )));
+            }
+        } else if a.out.join("map.csv").exists() {
+            return Err(CliError(format!(
+                "--out {} holds map rows without a study.json: merge into a new folder",
+                a.out.display()
+            )));
+        }
+    }
+    crate::output::check_writable(&a.out)?;
+    Ok((files, study, count))
+}
+
+/// Runs `poppet merge`.
+pub fn merge(a: &MergeArgs) -> CliResult<()> {
+    let (files, study, count) = merge_plan(a)?;
     prepare_dir(&a.out)?;
     let head = header(&study).join(",");
     let csv_path = a.out.join("map.csv");
@@ -538,7 +619,14 @@ pub fn merge(a: &MergeArgs) -> CliResult<()> {
         out.write_all(head.as_bytes())?;
         out.write_all(b"\n")?;
         for (dir, f) in &files {
-            total += copy_rows(&dir.join("map.csv"), &head, &mut out, &mut done, f.shard)?;
+            total += copy_rows(
+                &dir.join("map.csv"),
+                &head,
+                &study.grid,
+                &mut out,
+                &mut done,
+                f.shard,
+            )?;
         }
         out.flush()?;
     }

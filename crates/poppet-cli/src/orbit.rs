@@ -29,8 +29,12 @@ pub struct OrbitArgs {
     pub json: bool,
 }
 
-/// Runs `poppet orbit`.
-pub fn run(a: &OrbitArgs) -> CliResult<()> {
+/// Checks the flags and the start, without computing.
+pub fn check(a: &OrbitArgs) -> CliResult<()> {
+    plan(a).map(|_| ())
+}
+
+fn plan(a: &OrbitArgs) -> CliResult<(poppet::model::Valve, [f64; 3], SimOptions, WindowSettings)> {
     let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
         Some(s) => crate::simulate::parse_state(s)?,
@@ -42,6 +46,14 @@ pub fn run(a: &OrbitArgs) -> CliResult<()> {
         window: a.window,
         ..WindowSettings::default()
     };
+    w.validate()?;
+    poppet::sim::Simulator::new(&valve, o)?.check_start(0.0, y0, 1.0)?;
+    Ok((valve, y0, o, w))
+}
+
+/// Runs `poppet orbit`.
+pub fn run(a: &OrbitArgs) -> CliResult<()> {
+    let (valve, y0, o, w) = plan(a)?;
     let orbit = attracting_orbit(&valve, y0, &o, &w)?;
     // The signature: the ordered segments of one period.
     let signature: Vec<String> = if orbit.sticks {

@@ -28,6 +28,36 @@ pub fn prepare_dir(dir: &Path) -> CliResult<()> {
     Ok(())
 }
 
+/// Checks, without creating it, that the output folder `dir` could be created and written:
+/// it is a writable folder, or its nearest existing ancestor is.
+pub fn check_writable(dir: &Path) -> CliResult<()> {
+    let mut at = dir;
+    loop {
+        if at.exists() {
+            if !at.is_dir() {
+                return Err(CliError(format!(
+                    "output folder {}: {} is not a folder",
+                    dir.display(),
+                    at.display()
+                )));
+            }
+            let probe = at.join(".poppet-write-test");
+            File::create(&probe).map_err(|e| {
+                CliError(format!(
+                    "output folder {} is not writable: {e}",
+                    dir.display()
+                ))
+            })?;
+            let _ = fs::remove_file(probe);
+            return Ok(());
+        }
+        match at.parent() {
+            Some(p) if !p.as_os_str().is_empty() => at = p,
+            _ => return Ok(()),
+        }
+    }
+}
+
 /// Writes `bytes` to `path` atomically (a temporary file renamed into place).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
     let tmp = part_path(path);

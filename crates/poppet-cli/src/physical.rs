@@ -168,6 +168,22 @@ pub struct UnitsArgs {
     pub r: Option<f64>,
 }
 
+/// Checks the valve file and the target parameters, without printing.
+pub fn check(a: &UnitsArgs) -> CliResult<()> {
+    let v = load_physical(&a.file)?;
+    let (p, _) = v.dimensionless()?;
+    if a.to_physical {
+        ValveParams::new(
+            a.kappa.unwrap_or(p.kappa),
+            a.delta.unwrap_or(p.delta),
+            a.beta.unwrap_or(p.beta),
+            a.q.unwrap_or(p.q),
+            a.r.unwrap_or(p.r),
+        )?;
+    }
+    Ok(())
+}
+
 /// Runs `poppet units`.
 pub fn run(a: &UnitsArgs) -> CliResult<()> {
     let v = load_physical(&a.file)?;

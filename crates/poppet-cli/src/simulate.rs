@@ -128,6 +128,12 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
     Ok((valve, opts, y0))
 }
 
+/// Checks the flags, the start and the output folder, without running.
+pub fn check(a: &SimulateArgs) -> CliResult<()> {
+    setup(a)?;
+    crate::output::check_writable(&a.out)
+}
+
 /// The summary of a run as JSON (parameters, tolerances, counts, version).
 pub fn summary(
     valve: &Valve,
@@ -181,6 +187,26 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     let (valve, opts, y0) = setup(a)?;
     let sim = Simulator::new(&valve, opts)?;
     prepare_dir(&a.out)?;
+    // Files of an earlier run in this folder that this run does not write would sit beside the
+    // new summary as if they belonged to it: remove them.
+    let mut stale: Vec<&str> = Vec::new();
+    if a.no_trajectory {
+        stale.push("trajectory.csv");
+    }
+    if a.no_figures {
+        stale.extend(["timeseries.png", "timeseries.svg", "phase.png", "phase.svg"]);
+    }
+    for f in stale {
+        let p = a.out.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| {
+                CliError(format!(
+                    "cannot remove the earlier run's {}: {e}",
+                    p.display()
+                ))
+            })?;
+        }
+    }
     let names = valve.state_names();
     let mut head = vec!["t"];
     head.extend(names);

@@ -273,6 +273,7 @@ fn locate(loc: &Located, run: &Run, e: CliError) -> CliError {
         if e.0.contains(&format!("parameter {id} "))
             || e.0.contains(&format!("--{id} "))
             || e.0.contains(&format!("{under} ="))
+            || e.0.contains(&format!("{id} axis"))
         {
             return loc.err(span.clone(), format!("[[run]] {}: {}", run.label, e.0));
         }
@@ -289,7 +290,7 @@ pub fn run(a: &RunArgs) -> CliResult<()> {
         text: &text,
     };
     let file: StudyFile = toml::from_str(&text)
-        .map_err(|e| CliError(format!("study file {}: {e}", a.file.display())))?;
+        .map_err(|e| CliError(format!("study file {}", CliError::toml(&a.file, &text, &e))))?;
     if file.run.is_empty() {
         return Err(loc.err(0..0, "no [[run]] tables: nothing to do"));
     }
@@ -302,6 +303,11 @@ pub fn run(a: &RunArgs) -> CliResult<()> {
         if !seen.insert(r.label.clone()) {
             return Err(loc.err(r.span.clone(), format!("two runs are named '{}'", r.label)));
         }
+    }
+    // Every run is checked whole (flags, the files it reads, its output folder) before the
+    // first one starts, so a bad third run never leaves the first two done.
+    for r in &runs {
+        crate::check(&r.command).map_err(|e| locate(&loc, r, e))?;
     }
     let title = file.study.name.as_deref().unwrap_or("study");
     let n = runs.len();

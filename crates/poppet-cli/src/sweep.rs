@@ -75,8 +75,14 @@ pub struct SweepArgs {
     pub json: bool,
 }
 
-/// Runs `poppet sweep`.
-pub fn run(a: &SweepArgs) -> CliResult<()> {
+/// Checks the flags and the output folder, without running.
+pub fn check(a: &SweepArgs) -> CliResult<()> {
+    plan(a)?;
+    crate::output::check_writable(&a.out)
+}
+
+/// The validated sweep: the valve at the start, the axis, the window, the start state.
+fn plan(a: &SweepArgs) -> CliResult<(poppet::model::Valve, Axis, WindowSettings, [f64; 3])> {
     let valve = a.valve.valve()?;
     let axis = Axis::new(&a.param, a.from, a.to, a.n)?;
     let valve = valve.with_param(&a.param, a.from)?;
@@ -94,6 +100,14 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
         Some(s) => crate::simulate::parse_state(s)?,
         None => [0.1, 0.0, valve.p.delta],
     };
+    poppet::sim::Simulator::new(&valve, SimOptions::at_tolerance(a.tol))?
+        .check_start(0.0, y0, 1.0)?;
+    Ok((valve, axis, window, y0))
+}
+
+/// Runs `poppet sweep`.
+pub fn run(a: &SweepArgs) -> CliResult<()> {
+    let (valve, axis, window, y0) = plan(a)?;
     let o = SimOptions::at_tolerance(a.tol);
     prepare_dir(&a.out)?;
     let mut samples = Table::create(

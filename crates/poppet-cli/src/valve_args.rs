@@ -47,7 +47,7 @@ pub fn load_physical(path: &Path) -> CliResult<PhysicalValve> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError(format!("cannot read valve file {}: {e}", path.display())))?;
     let v: PhysicalValve = toml::from_str(&text)
-        .map_err(|e| CliError(format!("valve file {}: {e}", path.display())))?;
+        .map_err(|e| CliError(format!("valve file {}", CliError::toml(path, &text, &e))))?;
     v.validate()
         .map_err(|e| CliError(format!("valve file {}: {e}", path.display())))?;
     Ok(v)

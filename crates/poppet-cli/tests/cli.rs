@@ -1115,3 +1115,180 @@ fn adversarial_inputs_are_refused_before_any_work() {
         );
     }
 }
+
+/// `run --check` refuses exactly what the real run refuses, and a study runs nothing when any
+/// of its runs is bad.
+#[test]
+fn run_check_agrees_with_the_run_and_a_bad_run_stops_the_whole_study() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("afile"), "x").unwrap();
+    let out = |n: &str| dir.path().join(n).to_string_lossy().replace('\\', "/");
+    let bad = [
+        ("t_end = inf", "--t-end inf"),
+        ("y0 = \"0.1,0\"", "three comma-separated"),
+        ("valve = \"missing.toml\"", "cannot read valve file"),
+        ("t_end = 1\nbeta = 1e9", "beta = 1e9"),
+    ];
+    for (i, (body, needle)) in bad.iter().enumerate() {
+        let f = dir.path().join(format!("s{i}.toml"));
+        std::fs::write(
+            &f,
+            format!(
+                "[[run]]\ncommand = \"simulate\"\nout = \"{}\"\n{body}\n",
+                out(&format!("o{i}"))
+            ),
+        )
+        .unwrap();
+        for check in [true, false] {
+            let mut args = vec!["run", f.to_str().unwrap()];
+            if check {
+                args.push("--check");
+            }
+            fails_cleanly(&args, needle);
+        }
+    }
+    for (i, body) in [
+        "command = \"map\"\nq = \"1:2:0\"\ndelta = \"1:2:3\"".to_string(),
+        "command = \"map\"\nq = \"1:2:3\"".to_string(),
+        format!("command = \"simulate\"\nout = \"{}/sub\"", out("afile")),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let f = dir.path().join(format!("m{i}.toml"));
+        std::fs::write(&f, format!("[[run]]\n{body}\n")).unwrap();
+        let out = poppet(&["run", f.to_str().unwrap(), "--check"]);
+        assert_eq!(out.status.code(), Some(2), "{body}");
+    }
+    // The second run is bad: the first must not have run.
+    let f = dir.path().join("two.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "[[run]]\ncommand = \"simulate\"\nt_end = 1\nout = \"{}\"\n\n[[run]]\ncommand = \"simulate\"\nt_end = -1\nout = \"{}\"\n",
+            out("first"),
+            out("second")
+        ),
+    )
+    .unwrap();
+    fails_cleanly(&["run", f.to_str().unwrap()], "02-simulate");
+    assert!(!dir.path().join("first").exists(), "the first run ran");
+}
+
+/// Data is never mixed: a map folder with rows but no study.json is refused, a resumed map
+/// drops rows whose coordinates are not their index's, merge never writes into a shard or
+/// another study, simulate leaves no stale file, and uniform samples end at t_end.
+#[test]
+fn data_is_never_mixed_across_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    // Rows without a study.json.
+    std::fs::create_dir_all(d("orphan")).unwrap();
+    std::fs::write(d("orphan").join("map.csv"), "index,q,delta\n0,1,1\n").unwrap();
+    fails_cleanly(
+        &[
+            "map",
+            "--q",
+            "1:2:2",
+            "--delta",
+            "1:2:2",
+            "--out",
+            &s(&d("orphan")),
+            "--quiet",
+            "--no-figures",
+        ],
+        "no study.json",
+    );
+    // A resumed map with a row whose coordinates disagree with its index: recomputed.
+    let m = s(&d("m"));
+    let args = [
+        "map",
+        "--q",
+        "1:2:2",
+        "--delta",
+        "9:10:2",
+        "--out",
+        &m,
+        "--quiet",
+        "--no-figures",
+    ];
+    succeeds(&args);
+    let csv = std::fs::read_to_string(d("m").join("map.csv")).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let good = lines[1].clone();
+    let mut cols: Vec<&str> = good.split(',').collect();
+    cols[1] = "7.5";
+    cols[3] = "forged";
+    lines[1] = cols.join(",");
+    std::fs::write(d("m").join("map.csv"), lines.join("\n") + "\n").unwrap();
+    succeeds(&args);
+    let again = std::fs::read_to_string(d("m").join("map.csv")).unwrap();
+    assert!(!again.contains("forged"), "the forged row was kept");
+    assert_eq!(again.lines().count(), 5);
+    // Merge into one of its shards, or into another study's folder.
+    fails_cleanly(
+        &["merge", &m, "--out", &m, "--no-figures"],
+        "one of the shards",
+    );
+    let other = s(&d("other"));
+    succeeds(&[
+        "map",
+        "--q",
+        "1:2:2",
+        "--delta",
+        "3:4:2",
+        "--out",
+        &other,
+        "--quiet",
+        "--no-figures",
+    ]);
+    fails_cleanly(
+        &["merge", &m, "--out", &other, "--no-figures"],
+        "another study",
+    );
+    // Stale files of an earlier simulation.
+    let sim = s(&d("sim"));
+    succeeds(&["simulate", "--t-end", "2", "--out", &sim, "--no-figures"]);
+    assert!(d("sim").join("trajectory.csv").exists());
+    succeeds(&[
+        "simulate",
+        "--t-end",
+        "2",
+        "--out",
+        &sim,
+        "--no-figures",
+        "--no-trajectory",
+    ]);
+    assert!(
+        !d("sim").join("trajectory.csv").exists(),
+        "stale trajectory kept"
+    );
+    // --dt samples include t_end.
+    for dt in ["0.3", "0.1", "0.7"] {
+        succeeds(&[
+            "simulate",
+            "--t-end",
+            "10",
+            "--dt",
+            dt,
+            "--out",
+            &sim,
+            "--no-figures",
+        ]);
+        let t = std::fs::read_to_string(d("sim").join("trajectory.csv")).unwrap();
+        let last: f64 = t
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (last - 10.0).abs() < 1e-12,
+            "--dt {dt}: last sample at {last}"
+        );
+    }
+}

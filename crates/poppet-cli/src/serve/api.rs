@@ -125,10 +125,10 @@ impl ParamsReq {
     }
 }
 
-fn check_range(name: &str, r: [f64; 2], lo: f64) -> ApiResult<(f64, f64)> {
-    if !(r[0].is_finite() && r[1].is_finite() && r[0] >= lo && r[0] < r[1]) {
+fn check_range(name: &str, r: [f64; 2], lo: f64, hi: f64) -> ApiResult<(f64, f64)> {
+    if !(r[0].is_finite() && r[1].is_finite() && r[0] >= lo && r[0] < r[1] && r[1] <= hi) {
         return Err(ApiError::bad(format!(
-            "{name} range [{}, {}]: need finite values with {lo} <= min < max",
+            "{name} range [{:e}, {:e}]: need {lo} <= min < max <= {hi:e}",
             r[0], r[1]
         )));
     }
@@ -421,8 +421,13 @@ pub struct ChartResp {
 pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let clock = Instant::now();
     let deadline = clock + Duration::from_secs_f64(lim.seconds);
-    let (q0, q1) = check_range("q", req.q_range, 0.0)?;
-    let (d0, d1) = check_range("delta", req.delta_range, 0.0)?;
+    let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::model::valve::MAX_Q)?;
+    let (d0, d1) = check_range(
+        "delta",
+        req.delta_range,
+        0.0,
+        poppet::model::valve::MAX_DELTA,
+    )?;
     if d0 <= 0.0 {
         return Err(ApiError::bad("delta range must start above 0"));
     }
@@ -562,7 +567,7 @@ pub struct DiagramResp {
 pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
     let clock = Instant::now();
     let deadline = clock + Duration::from_secs_f64(lim.seconds);
-    let (q0, q1) = check_range("q", req.q_range, 0.0)?;
+    let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::model::valve::MAX_Q)?;
     if req.n < 2 || req.n > lim.sweep_n {
         return Err(ApiError::bad(format!(
             "n {} must lie in [2, {}]",

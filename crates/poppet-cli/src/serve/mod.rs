@@ -60,8 +60,41 @@ pub fn router(workers: usize, limits: Limits) -> Router {
         .route("/api/diagram", post(diagram))
         .route("/api/units", post(units))
         .fallback(not_found)
-        .layer(DefaultBodyLimit::max(32 * 1024))
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .layer(axum::middleware::from_fn(declared_length))
         .with_state(state)
+}
+
+/// The largest request body, bytes.
+const BODY_LIMIT: usize = 32 * 1024;
+
+/// A request that declares a body over the limit is answered 413 at once, before its body is
+/// read.
+async fn declared_length(req: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let declared = req
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().parse::<u64>().ok());
+    match declared {
+        Some(n) if n > BODY_LIMIT as u64 => error(
+            413,
+            &format!("request body of {n} bytes: the limit is {BODY_LIMIT} bytes"),
+        ),
+        _ => next.run(req).await,
+    }
+}
+
+async fn method_not_allowed(method: axum::http::Method, uri: axum::http::Uri) -> Response {
+    let allowed = match uri.path() {
+        "/" | "/favicon.ico" | "/api/limits" => "GET",
+        _ => "POST",
+    };
+    error(
+        405,
+        &format!("{method} is not allowed on {}: use {allowed}", uri.path()),
+    )
 }
 
 async fn page() -> impl IntoResponse {
@@ -333,6 +366,40 @@ mod tests {
         let big = format!("{{\"q\": 1, \"pad\": \"{}\"}}", "x".repeat(40_000));
         let (s, _, _) = call(app(), "POST", "/api/simulate", big).await;
         assert_eq!(s, 413, "bodies are limited");
+        // A declared length over the limit is refused before the body is read.
+        let req = Request::builder()
+            .method("POST")
+            .uri("/api/simulate")
+            .header("content-type", "application/json")
+            .header("content-length", "1000000000")
+            .body(Body::from("{}"))
+            .unwrap();
+        let resp = app().oneshot(req).await.unwrap();
+        assert_eq!(resp.status().as_u16(), 413);
+        // A wrong method is 405 with a JSON error.
+        for (method, uri) in [
+            ("GET", "/api/simulate"),
+            ("DELETE", "/api/chart"),
+            ("POST", "/"),
+        ] {
+            let (s, v, _) = call(app(), method, uri, String::new()).await;
+            assert_eq!(s, 405, "{method} {uri}");
+            assert!(
+                v["error"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("not allowed")),
+                "{v}"
+            );
+        }
+        // Ranges whose span overflows, or beyond the valve's parameters, are bad input.
+        for body in [
+            json!({"q_range": [-1.7e308, 1.7e308], "delta_range": [1, 2], "n": 4}),
+            json!({"q_range": [0, 1.7e308], "delta_range": [1, 2], "n": 4}),
+            json!({"q_range": [0, 1], "delta_range": [1, 1e300], "n": 4}),
+        ] {
+            let (s, v) = post(app(), "/api/chart", body.clone()).await;
+            assert_eq!(s, 400, "{body}: {v}");
+        }
         for (uri, body) in [
             (
                 "/api/chart",

@@ -45,6 +45,43 @@ pub struct PreimageSettings {
 }
 
 impl PreimageSettings {
+    /// Checks the settings for `valve`: an order from 1 to 12, `y3_max` above δ, 2 to
+    /// `max_points` initial samples, `max_points` at most 10⁶.
+    pub fn validate(&self, valve: &Valve) -> Result<(), Error> {
+        let delta = valve.p.delta;
+        if !(self.y3_max.is_finite() && self.y3_max > delta) {
+            return Err(Error::setting("y3_max", self.y3_max, "must exceed δ"));
+        }
+        if self.k_max == 0 || self.k_max > 12 {
+            return Err(Error::setting(
+                "k_max",
+                self.k_max as f64,
+                "choose an order from 1 to 12",
+            ));
+        }
+        if self.samples < 2 || self.samples > self.max_points {
+            return Err(Error::setting(
+                "samples",
+                self.samples as f64,
+                &format!(
+                    "need 2 to {} initial points on the grazing set",
+                    self.max_points
+                ),
+            ));
+        }
+        if self.gap.is_nan() || self.gap <= 0.0 {
+            return Err(Error::setting("gap", self.gap, "must be > 0"));
+        }
+        if self.max_points > 1_000_000 {
+            return Err(Error::setting(
+                "max_points",
+                self.max_points as f64,
+                "at most 10^6 points on the grazing set",
+            ));
+        }
+        Ok(())
+    }
+
     /// Defaults for a valve with precompression `delta`: `G` up to `y3 = 1.5 δ`.
     pub fn for_delta(delta: f64) -> Self {
         PreimageSettings {
@@ -119,36 +156,7 @@ fn images(sim: &Simulator<'_, ReversedValve>, g: f64, s: &PreimageSettings) -> V
 /// The pre-images of the grazing set of `valve`, orders `1..=k_max`.
 pub fn preimages(valve: &Valve, s: &PreimageSettings) -> Result<Vec<PreimagePoint>, Error> {
     let delta = valve.p.delta;
-    if !(s.y3_max.is_finite() && s.y3_max > delta) {
-        return Err(Error::setting("y3_max", s.y3_max, "must exceed δ"));
-    }
-    if s.k_max == 0 || s.k_max > 12 {
-        return Err(Error::setting(
-            "k_max",
-            s.k_max as f64,
-            "choose an order from 1 to 12",
-        ));
-    }
-    if s.samples < 2 || s.samples > s.max_points {
-        return Err(Error::setting(
-            "samples",
-            s.samples as f64,
-            &format!(
-                "need 2 to {} initial points on the grazing set",
-                s.max_points
-            ),
-        ));
-    }
-    if s.gap.is_nan() || s.gap <= 0.0 {
-        return Err(Error::setting("gap", s.gap, "must be > 0"));
-    }
-    if s.max_points > 1_000_000 {
-        return Err(Error::setting(
-            "max_points",
-            s.max_points as f64,
-            "at most 10^6 points on the grazing set",
-        ));
-    }
+    s.validate(valve)?;
     let rev = ReversedValve::new(*valve)?;
     let mut o = SimOptions::at_tolerance(s.tol);
     o.maxima = s.section == Section::VelocityZero;

@@ -301,6 +301,17 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 Phase::Stuck => self.stuck()?,
             };
         }
+        // Uniform samples end with one at t_end itself (the grid rarely lands on it exactly).
+        if let Sampling::Every(dt) = self.sim.opts.sampling {
+            if !self.settled
+                && self.t >= self.t_end
+                && self.t_end - (self.next_sample - dt) > 1e-9 * dt
+            {
+                let (t, y) = (self.t_end, self.y);
+                self.obs.sample(t, &y);
+                self.next_sample = t + dt;
+            }
+        }
         Ok(())
     }
 
