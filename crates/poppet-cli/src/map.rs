@@ -441,24 +441,28 @@ pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
     let csv_path = a.out.join("map.csv");
     // Keep the complete rows (dropping a torn line), then append the missing points.
     let (done, _) = recover(&csv_path, &head, &study.grid, shard)?;
-    let todo: Vec<usize> = (0..study.grid.len())
+    // The points still to compute are visited lazily: the grid is never materialised (the
+    // `done` marks are one byte a point, at most 10 MB for the largest grid).
+    let todo_count = (0..study.grid.len())
         .filter(|i| shard.contains(*i) && !done[*i])
-        .collect();
-    drop(done);
+        .count();
     let total = (0..study.grid.len()).filter(|i| shard.contains(*i)).count();
     let pb = progress::bar(total as u64, "map", a.quiet);
-    pb.set_position((total - todo.len()) as u64);
+    pb.set_position((total - todo_count) as u64);
     let clock = std::time::Instant::now();
     let mut out = OpenOptions::new().append(true).open(&csv_path)?;
     let (tx, rx) = mpsc::channel::<Row>();
     let mut write_err = None;
     std::thread::scope(|scope| {
         let study = &study;
-        let todo = &todo;
+        let done = &done;
         scope.spawn(move || {
-            todo.par_iter().for_each_with(tx, |tx, &i| {
-                let _ = tx.send(compute(study, i));
-            });
+            (0..study.grid.len())
+                .into_par_iter()
+                .filter(|i| shard.contains(*i) && !done[*i])
+                .for_each_with(tx, |tx, i| {
+                    let _ = tx.send(compute(study, i));
+                });
         });
         for row in rx {
             let mut line = row.index.to_string();
@@ -483,7 +487,7 @@ pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
     if !a.no_figures && shard == Shard::ALL {
         figures::map(&a.out, &study, &cells)?;
     }
-    Ok((total, todo.len(), wall))
+    Ok((total, todo_count, wall))
 }
 
 /// Runs `poppet map`.

@@ -184,7 +184,7 @@ fn bad_valve_files_are_clear_errors() {
         ),
         (
             base.replace("[pump]", "[pump]\npressure = \"3 bar\""),
-            "line",
+            "unknown field `pressure`",
         ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
@@ -268,7 +268,7 @@ fn study_errors_name_the_line() {
             "unknown command",
         ),
         ("[[run]]\nq = 1\n", "1:1", "no `command`"),
-        ("[study]\nnme = 1\n", "line 2", "unknown field"),
+        ("[study]\nnme = 1\n", "s5.toml:2:1", "unknown field"),
         (
             "[[run]]\ncommand = \"simulate\"\nno_figures = 2\n",
             "3:14",
