@@ -14,7 +14,10 @@ POPPET=$(realpath "${1:-target/release/poppet}")
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     echo "slurm-check: installing slurm-wlm and munge" >&2
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -q slurm-wlm munge >/dev/null
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO=sudo
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq slurm-wlm munge >/dev/null
 fi
 
 W=$(mktemp -d /tmp/poppet-slurm.XXXXXX)
