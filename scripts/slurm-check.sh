@@ -9,6 +9,7 @@
 # Everything it creates lives under a temporary folder; the daemons are stopped on exit.
 set -euo pipefail
 
+[ "$(id -u)" -eq 0 ] || { echo "slurm-check: run as root (slurmd and munged need it; CI is root)" >&2; exit 2; }
 POPPET=$(realpath "${1:-target/release/poppet}")
 [ -x "$POPPET" ] || { echo "slurm-check: no poppet binary at $POPPET (cargo build --release first)" >&2; exit 2; }
 
