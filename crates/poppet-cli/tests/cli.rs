@@ -171,6 +171,11 @@ fn a_budget_stop_still_writes_what_it_has() {
 
 #[test]
 fn bench_prints_a_case_as_json() {
+    // Case (a): the counts and end state are the library's run of the same case, and the
+    // impacts are the run's length over the attracting orbit's period (it is stable, with
+    // multipliers well inside the circle, so the transient costs at most a couple).
+    use poppet::model::{Valve, ValveParams};
+    use poppet::sim::{Discard, SimOptions, Simulator};
     let out = poppet(&["bench", "--repeat", "1", "--json", "--case", "a"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
@@ -179,7 +184,35 @@ fn bench_prints_a_case_as_json() {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
     assert_eq!(cases.len(), 1);
-    assert!(cases.iter().all(|c| c["wall_s"].as_f64().unwrap() > 0.0));
+    let c = &cases[0];
+    assert!(c["wall_s"].as_f64().unwrap() > 0.0);
+    let v = Valve::new(ValveParams {
+        q: 2.0,
+        delta: 10.0,
+        ..ValveParams::default()
+    })
+    .unwrap();
+    let mut o = SimOptions::at_tolerance(1e-10);
+    o.maxima = false;
+    let s = Simulator::new(&v, o)
+        .unwrap()
+        .run(0.0, [0.1, 0.0, 10.0], 2000.0, &mut Discard)
+        .unwrap();
+    assert_eq!(c["impacts"].as_u64().unwrap(), s.impacts);
+    assert_eq!(c["steps"].as_u64().unwrap(), s.steps);
+    assert_eq!(c["sticks"].as_u64().unwrap(), 0);
+    for i in 0..3 {
+        assert_eq!(c["y_end"][i].as_f64().unwrap(), s.y_end[i], "y_end[{i}]");
+    }
+    let orbit = poppet(&["orbit", "--q", "2", "--delta", "10", "--json"]);
+    let o: serde_json::Value = serde_json::from_slice(&orbit.stdout).unwrap();
+    assert_eq!(o["impacts_per_period"], 1);
+    let per = 2000.0 / o["period"].as_f64().unwrap();
+    let n = s.impacts as f64;
+    assert!(
+        n <= per.ceil() && n >= per.floor() - 2.0,
+        "{n} impacts, {per} periods"
+    );
 }
 
 #[test]
@@ -485,9 +518,58 @@ fn sweep_writes_classes_samples_and_figure() {
         lines.next().unwrap(),
         "q,class,period,direction,amplitude,max_impact_velocity"
     );
-    assert_eq!(lines.count(), 10, "5 values up and down");
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 10, "5 values up and down");
     for f in ["samples.csv", "summary.json", "sweep.png", "sweep.svg"] {
         assert!(o.join(f).exists(), "{f}");
+    }
+    // Classes where the attractor is known at δ = 10: above the (supercritical) Hopf point
+    // q ≈ 8.49 the equilibrium, on the stable part of the period-1 branch (q between its
+    // doublings, 1.37 and 6.07) the period-1 impacting orbit, with the period `poppet orbit`
+    // computes by Newton on the impact map.
+    let class_at = |q: &str| -> Vec<(String, String)> {
+        rows.iter()
+            .filter(|r| r[0] == q)
+            .map(|r| (r[1].clone(), r[2].clone()))
+            .collect()
+    };
+    assert_eq!(class_at("9").len(), 2, "q = 9 up and down");
+    for (class, _) in class_at("9") {
+        assert_eq!(class, "equilibrium");
+    }
+    for q in ["3", "5"] {
+        let orbit = json_of(&["orbit", "--q", q, "--delta", "10", "--json"]);
+        let t = orbit["period"].as_f64().unwrap();
+        assert_eq!(class_at(q).len(), 2, "q = {q} up and down");
+        for (class, period) in class_at(q) {
+            assert_eq!(class, "impacting-periodic-1", "q = {q}");
+            let p: f64 = period.parse().unwrap();
+            assert!((p / t - 1.0).abs() < 1e-6, "q = {q}: period {p}, orbit {t}");
+        }
+    }
+    // Just below the Hopf point (above grazing at 7.56) a smooth cycle, and at a small flow
+    // chatter with sticking.
+    for (q, class) in [("8", "periodic"), ("0.1", "chatter-sticking")] {
+        succeeds(&[
+            "sweep",
+            "--delta",
+            "10",
+            "--from",
+            q,
+            "--to",
+            q,
+            "--n",
+            "1",
+            "--quiet",
+            "--no-figures",
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        let c = std::fs::read_to_string(o.join("classes.csv")).unwrap();
+        let row = c.lines().nth(1).unwrap();
+        assert_eq!(row.split(',').nth(1), Some(class), "q = {q}: {row}");
     }
 }
 
@@ -794,6 +876,98 @@ fn chart_draws_curves_over_the_map() {
     ] {
         assert!(o.join(f).exists(), "{f}");
     }
+    // Values, each checked by the one-parameter tools at the middle point of a curve.
+    let middle = |kind: &str| -> (f64, f64) {
+        let c = v["curves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["kind"] == kind)
+            .max_by_key(|c| c["points"].as_array().unwrap().len())
+            .unwrap();
+        let pts = c["points"].as_array().unwrap();
+        let p = &pts[pts.len() / 2];
+        (p["q"].as_f64().unwrap(), p["delta"].as_f64().unwrap())
+    };
+    let num = |x: f64| format!("{x}");
+    // Hopf: the equilibrium is stable just above the curve's q and unstable just below
+    // (the supercritical part), and `poppet hopf` at that δ finds the same q.
+    let (qh, dh) = middle("hopf");
+    let stable = |q: f64| {
+        json_of(&["equilibrium", "--q", &num(q), "--delta", &num(dh), "--json"])["stable"]
+            .as_bool()
+            .unwrap()
+    };
+    assert!(
+        stable(qh * 1.01) != stable(qh * 0.99),
+        "no change of stability at ({qh}, {dh})"
+    );
+    let h = json_of(&["hopf", "--delta", &num(dh), "--json"]);
+    let qs: Vec<f64> = h["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["q"].as_f64().unwrap())
+        .collect();
+    assert!(
+        qs.iter().any(|q| (q - qh).abs() < 1e-6 * qh),
+        "{qs:?} vs {qh}"
+    );
+    // Grazing: the branch from the Hopf point at that δ grazes at the curve's q.
+    let (qg, dg) = middle("grazing");
+    let b = json_of(&[
+        "continue",
+        "--from",
+        "hopf",
+        "--delta",
+        &num(dg),
+        "--json",
+        "--no-figures",
+        "--out",
+        o.join("g").to_str().unwrap(),
+    ]);
+    let graze = b["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["kind"] == "grazing")
+        .unwrap()["q"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (graze - qg).abs() < 1e-6 * qg,
+        "grazing at {graze}, curve {qg}"
+    );
+    // Period doubling: either side of the curve the attractor differs (a period-1 orbit on
+    // one side, a doubled or other attractor on the other).
+    // The doubling at the smallest flows (the period-1 orbit loses stability to the period-2
+    // orbit below it, as in the paper); the one at larger flows coexists with other
+    // attractors, which the default start may reach instead.
+    let (qp, dp) = v["curves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["kind"] == "period-doubling")
+        .map(|c| {
+            let pts = c["points"].as_array().unwrap();
+            let p = &pts[pts.len() / 2];
+            (p["q"].as_f64().unwrap(), p["delta"].as_f64().unwrap())
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    let orbit = |q: f64| {
+        let o = json_of(&["orbit", "--q", &num(q), "--delta", &num(dp), "--json"]);
+        (
+            o["impacts_per_period"].as_u64().unwrap(),
+            o["period"].as_f64().unwrap(),
+        )
+    };
+    let (lo, hi) = (orbit(qp * 0.97), orbit(qp * 1.03));
+    assert_eq!(
+        (lo.0, hi.0),
+        (2, 1),
+        "period 2 below the doubling at ({qp}, {dp}), period 1 above: {lo:?} {hi:?}"
+    );
     fails_cleanly(
         &["chart", "--q-range", "5:1", "--out", o.to_str().unwrap()],
         "q-range",

@@ -91,19 +91,32 @@ fn release_does_not_trigger_a_spurious_impact() {
     assert_eq!(&kinds[..2], &["stick", "release"]);
     let (tr, _) = rec.events[1].time_state();
     assert!((tr - 1.0 / 20.0).abs() < 1e-14);
-    // Right after the release the lift is cubic in time: y1 ~ beta q t^3 / 6.
-    let first = rec
+    // Right after the release the lift follows its Taylor series: with a = βq, y3 − δ = a s,
+    // y2 = a s²/2 − κ a s³/6 + ..., so y1 = (a s³/6)(1 − κ s/4 + κ² s²/20 + O(s³)). Sampled on
+    // a grid of the dense output (tight absolute tolerance: y1 is of order 1e-9 there), the
+    // ratio must match the series to a small fraction of its s² term at every sample; an
+    // impact at release or a quadratic lift-off (y1 ~ s²) breaks it by orders of magnitude.
+    let mut o = tol(1e-12);
+    o.stepper.atol = 1e-20;
+    o.sampling = Sampling::Every(1e-4);
+    let dense = run(&v, o, [0.0, 0.0, 9.0], 0.06);
+    let (a, k) = (v.p.beta * v.p.q, v.p.kappa);
+    let mut checked = 0;
+    for (t, y) in dense
         .samples
         .iter()
-        .find(|(t, y)| *t > tr && y[0] > 0.0)
-        .expect("samples after release");
-    let dt = first.0 - tr;
-    let cubic = v.p.beta * v.p.q * dt.powi(3) / 6.0;
-    assert!(
-        (first.1[0] / cubic - 1.0).abs() < 1e-2 || dt > 0.1,
-        "lift {} vs cubic {cubic}",
-        first.1[0]
-    );
+        .filter(|(t, _)| *t > tr + 1e-6 && *t <= tr + 4e-3)
+    {
+        let s = t - tr;
+        let ratio = y[0] / (a * s.powi(3) / 6.0);
+        let series = 1.0 - k * s / 4.0 + k * k * s * s / 20.0;
+        assert!(
+            (ratio - series).abs() < 0.05 * k * k * s * s + 1e-9,
+            "s = {s:e}: y1 / (a s³/6) = {ratio}, series {series}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 30, "{checked} samples checked");
     assert!(rec.events[2..]
         .iter()
         .all(|e| e.kind() != "impact" || e.time_state().0 > tr + 0.05));
