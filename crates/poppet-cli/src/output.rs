@@ -109,6 +109,22 @@ impl Table {
         Ok(())
     }
 
+    /// Writes one row of an optional text field followed by numbers, each formatted into a
+    /// stack buffer (no allocation per value; the shortest form that round-trips, as [`num`]).
+    pub fn row_nums(&mut self, first: Option<&str>, t: f64, values: &[f64]) -> CliResult<()> {
+        if let Some(f) = first {
+            self.w.write_field(f)?;
+        }
+        for &v in std::iter::once(&t).chain(values) {
+            let mut b = NumBuf::default();
+            use std::fmt::Write as _;
+            let _ = write!(b, "{v:e}");
+            self.w.write_field(b.as_bytes())?;
+        }
+        self.w.write_record(None::<&[u8]>)?;
+        Ok(())
+    }
+
     /// Flushes and renames the table into place.
     pub fn finish(mut self) -> CliResult<()> {
         self.w.flush()?;
@@ -160,6 +176,31 @@ impl<T> Decimated<T> {
     }
 }
 
+/// A number's text in a fixed buffer (the longest `{:e}` form of an f64 has 24 bytes).
+#[derive(Default)]
+struct NumBuf {
+    b: [u8; 32],
+    n: usize,
+}
+
+impl NumBuf {
+    fn as_bytes(&self) -> &[u8] {
+        &self.b[..self.n]
+    }
+}
+
+impl std::fmt::Write for NumBuf {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let end = self.n + s.len();
+        if end > self.b.len() {
+            return Err(std::fmt::Error);
+        }
+        self.b[self.n..end].copy_from_slice(s.as_bytes());
+        self.n = end;
+        Ok(())
+    }
+}
+
 /// Format a float for CSV: shortest representation that round-trips.
 pub fn num(x: f64) -> String {
     format!("{x:e}")
@@ -207,13 +248,9 @@ impl<const N: usize> RunWriter<N> {
 impl<const N: usize> Observer<N> for RunWriter<N> {
     fn event(&mut self, e: &Event<N>) {
         let (t, y) = e.time_state();
-        let row = |kind: &str| {
-            let mut r = vec![kind.to_string(), num(t)];
-            r.extend(y.iter().map(|v| num(*v)));
-            r
-        };
+        let vals = &y[..];
         let res = match e {
-            Event::Maximum { .. } => self.maxima.row(row("maximum")),
+            Event::Maximum { .. } => self.maxima.row_nums(Some("maximum"), t, vals),
             Event::Chatter {
                 t_start,
                 t_end,
@@ -230,9 +267,9 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
                     num(*error),
                 ]);
                 self.keep(r);
-                self.events.row(row(e.kind()))
+                self.events.row_nums(Some(e.kind()), t, vals)
             }
-            _ => self.events.row(row(e.kind())),
+            _ => self.events.row_nums(Some(e.kind()), t, vals),
         };
         self.keep(res);
         if !matches!(e, Event::Maximum { .. }) {
@@ -242,9 +279,7 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
 
     fn sample(&mut self, t: f64, y: &[f64; N]) {
         if let Some(tr) = &mut self.trajectory {
-            let mut r = vec![num(t)];
-            r.extend(y.iter().map(|v| num(*v)));
-            let res = tr.row(r);
+            let res = tr.row_nums(None, t, y);
             self.keep(res);
         }
         self.plot_samples.push((t, *y));

@@ -5,7 +5,7 @@ use super::maps::{map, Section};
 use crate::equilibria::spectrum;
 use crate::model::ImpactingSystem;
 use crate::sim::SimOptions;
-use crate::sweep::{attractor, Class, SampleKind, WindowSettings};
+use crate::sweep::{attractor, Class, WindowSettings};
 use crate::Error;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -108,47 +108,33 @@ pub fn attracting_orbit<M: ImpactingSystem<N>, const N: usize>(
     window: &WindowSettings,
 ) -> Result<PeriodicOrbit, Error> {
     let a = attractor(model, y0, opts, window)?;
-    let last_sample = |kind: SampleKind| a.samples.iter().rev().find(|s| s.kind == kind).copied();
-    let seed = |value: f64, last: f64, fixed: usize| {
+    // The seed is the whole state at the window's last section crossing, on the section
+    // exactly (position 0 at an impact, velocity 0 at a maximum): any dimension.
+    let seed = |state: &Option<Vec<f64>>, zero: usize, what: &str| -> Result<[f64; N], Error> {
+        let s = state
+            .as_ref()
+            .filter(|s| s.len() == N)
+            .ok_or_else(|| Error::InvalidState(format!("no {what} in the window")))?;
         let mut y = [0.0; N];
-        y[N - 1] = last;
-        let other = if fixed == M::POS { M::VEL } else { M::POS };
-        y[other] = value;
-        y
+        y.copy_from_slice(s);
+        y[zero] = 0.0;
+        Ok(y)
     };
     match a.class {
-        Class::ImpactingPeriodic(k) => {
-            let s = last_sample(SampleKind::Impact)
-                .ok_or_else(|| Error::InvalidState("no impact in the window".into()))?;
-            if N != 3 {
-                return Err(Error::InvalidState(
-                    "seeding needs a three-dimensional model".into(),
-                ));
-            }
-            fixed_point(
-                model,
-                Section::Impact,
-                &seed(s.value, s.last, M::POS),
-                k as usize,
-                opts,
-            )
-        }
-        Class::Periodic => {
-            let s = last_sample(SampleKind::Maximum)
-                .ok_or_else(|| Error::InvalidState("no maximum in the window".into()))?;
-            if N != 3 {
-                return Err(Error::InvalidState(
-                    "seeding needs a three-dimensional model".into(),
-                ));
-            }
-            fixed_point(
-                model,
-                Section::Maximum,
-                &seed(s.value, s.last, M::VEL),
-                1,
-                opts,
-            )
-        }
+        Class::ImpactingPeriodic(k) => fixed_point(
+            model,
+            Section::Impact,
+            &seed(&a.last_impact_state, M::POS, "impact")?,
+            k as usize,
+            opts,
+        ),
+        Class::Periodic => fixed_point(
+            model,
+            Section::Maximum,
+            &seed(&a.last_maximum_state, M::VEL, "maximum")?,
+            1,
+            opts,
+        ),
         Class::ChatterSticking => {
             let period = a.period.ok_or_else(|| {
                 Error::InvalidState("fewer than two sticking phases in the window".into())

@@ -153,6 +153,10 @@ pub struct Attractor {
     pub samples: Vec<SectionSample>,
     /// State at the end of the run (the start of the next value in a carried sweep).
     pub y_end: Vec<f64>,
+    /// The whole state just before the window's last impact (any dimension).
+    pub last_impact_state: Option<Vec<f64>>,
+    /// The whole state at the window's last maximum of the position.
+    pub last_maximum_state: Option<Vec<f64>>,
 }
 
 /// Records the window.
@@ -166,18 +170,26 @@ struct WindowObserver {
     half_time: f64,
     pos: usize,
     vel: usize,
+    last_impact: Vec<f64>,
+    last_maximum: Vec<f64>,
 }
 
 impl<const N: usize> Observer<N> for WindowObserver {
     fn event(&mut self, e: &Event<N>) {
         match *e {
-            Event::Impact { t, before, .. } => self.samples.push(SectionSample {
-                kind: SampleKind::Impact,
-                t,
-                value: before[self.vel],
-                last: before[N - 1],
-            }),
+            Event::Impact { t, before, .. } => {
+                self.last_impact.clear();
+                self.last_impact.extend_from_slice(&before);
+                self.samples.push(SectionSample {
+                    kind: SampleKind::Impact,
+                    t,
+                    value: before[self.vel],
+                    last: before[N - 1],
+                })
+            }
             Event::Maximum { t, y } => {
+                self.last_maximum.clear();
+                self.last_maximum.extend_from_slice(&y);
                 self.max_pos = self.max_pos.max(y[self.pos]);
                 self.samples.push(SectionSample {
                     kind: SampleKind::Maximum,
@@ -257,6 +269,8 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
         half_time: 0.5 * w.window,
         pos: M::POS,
         vel: M::VEL,
+        last_impact: Vec::new(),
+        last_maximum: Vec::new(),
     };
     if !settled {
         let s = sim.run(0.0, y, w.window, &mut obs)?;
@@ -322,5 +336,7 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
         sticks: obs.stick_times.len(),
         samples: obs.samples,
         y_end: y.to_vec(),
+        last_impact_state: (!obs.last_impact.is_empty()).then_some(obs.last_impact),
+        last_maximum_state: (!obs.last_maximum.is_empty()).then_some(obs.last_maximum),
     })
 }

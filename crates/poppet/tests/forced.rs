@@ -1,0 +1,349 @@
+//! A second model family, four-dimensional: the damped, harmonically forced impact oscillator
+//! of COCO's impact demo (Dankowicz & Schilder, *Recipes for Continuation*),
+//! `x'' + c x' + k x = A cos ωt` with a wall at `x = d` and restitution `e`, written
+//! autonomously with the forcing `(u, v) = (cos ωt, sin ωt)` on an attracting circle
+//! (`ρ = u² + v²`, `u' = −ω v + u (1 − ρ)`, `v' = ω u + v (1 − ρ)`). The seat coordinate is the
+//! distance to the wall, `p = d − x`, with `w = p'`. Checked against exact results: the
+//! period 2π/ω, the circle's own multiplier e^{−2T}, and Liouville's formula with the
+//! saltation determinant e² per impact: the oscillator's two multipliers multiply to
+//! e^{2m} e^{−cT} for m impacts per period (e² per impact undamped); and grazing of the
+//! impacting and non-impacting branches on `A = d √((k − ω²)² + (cω)²)`.
+
+use poppet::model::params::{finite, unknown};
+use poppet::model::{ImpactingSystem, Parameters, VectorField};
+use poppet::orbits::attracting_orbit;
+use poppet::sim::SimOptions;
+use poppet::sweep::WindowSettings;
+use poppet::Error;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Oscillator {
+    k: f64,
+    c: f64,
+    d: f64,
+    e: f64,
+    a: f64,
+    omega: f64,
+}
+
+const NAMES: &[&str] = &["k", "c", "d", "e", "a", "omega"];
+
+impl Oscillator {
+    fn new(k: f64, c: f64, d: f64, e: f64, a: f64, omega: f64) -> Result<Self, Error> {
+        for (n, v) in [
+            ("k", k),
+            ("c", c),
+            ("d", d),
+            ("e", e),
+            ("a", a),
+            ("omega", omega),
+        ] {
+            finite(n, v)?;
+        }
+        if !(0.0..1.0).contains(&e) {
+            return Err(Error::parameter("e", e, "restitution must lie in [0, 1)"));
+        }
+        if d <= 0.0 || omega <= 0.0 {
+            return Err(Error::parameter("d", d, "d and ω must be > 0"));
+        }
+        Ok(Oscillator {
+            k,
+            c,
+            d,
+            e,
+            a,
+            omega,
+        })
+    }
+
+    /// The forcing amplitude at which the non-impacting response just reaches the wall.
+    fn grazing_amplitude(&self) -> f64 {
+        let w2 = self.omega * self.omega;
+        self.d * ((self.k - w2).powi(2) + (self.c * self.omega).powi(2)).sqrt()
+    }
+}
+
+impl Parameters for Oscillator {
+    fn param_names(&self) -> &'static [&'static str] {
+        NAMES
+    }
+
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        match name {
+            "k" => Ok(self.k),
+            "c" => Ok(self.c),
+            "d" => Ok(self.d),
+            "e" => Ok(self.e),
+            "a" => Ok(self.a),
+            "omega" => Ok(self.omega),
+            _ => Err(unknown(name, NAMES)),
+        }
+    }
+
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+        let mut m = *self;
+        match name {
+            "k" => m.k = value,
+            "c" => m.c = value,
+            "d" => m.d = value,
+            "e" => m.e = value,
+            "a" => m.a = value,
+            "omega" => m.omega = value,
+            _ => return Err(unknown(name, NAMES)),
+        }
+        Oscillator::new(m.k, m.c, m.d, m.e, m.a, m.omega)
+    }
+}
+
+impl VectorField<4> for Oscillator {
+    fn name(&self) -> &'static str {
+        "forced-impact-oscillator"
+    }
+
+    fn state_names(&self) -> [&'static str; 4] {
+        ["p", "w", "u", "v"]
+    }
+
+    fn rhs(&self, y: &[f64; 4]) -> [f64; 4] {
+        let [p, w, u, v] = *y;
+        let rho = u * u + v * v;
+        [
+            w,
+            -self.c * w + self.k * (self.d - p) - self.a * u,
+            -self.omega * v + u * (1.0 - rho),
+            self.omega * u + v * (1.0 - rho),
+        ]
+    }
+
+    fn jacobian(&self, y: &[f64; 4]) -> [[f64; 4]; 4] {
+        let [_, _, u, v] = *y;
+        let rho = u * u + v * v;
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [-self.k, -self.c, -self.a, 0.0],
+            [0.0, 0.0, 1.0 - rho - 2.0 * u * u, -self.omega - 2.0 * u * v],
+            [0.0, 0.0, self.omega - 2.0 * u * v, 1.0 - rho - 2.0 * v * v],
+        ]
+    }
+}
+
+impl ImpactingSystem<4> for Oscillator {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+
+    fn impact(&self, y: &[f64; 4]) -> [f64; 4] {
+        [0.0, -self.e * y[1], y[2], y[3]]
+    }
+
+    fn impact_jacobian(&self, _y: &[f64; 4]) -> [[f64; 4]; 4] {
+        [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, -self.e, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    }
+
+    fn stuck_rhs(&self, y: &[f64; 4]) -> [f64; 4] {
+        let f = self.rhs(y);
+        [0.0, 0.0, f[2], f[3]]
+    }
+}
+
+fn oscillator(c: f64, a: f64, omega: f64) -> Oscillator {
+    Oscillator::new(1.0, c, 1.0, 0.8, a, omega).unwrap()
+}
+
+fn opts() -> SimOptions {
+    SimOptions::at_tolerance(1e-11)
+}
+
+fn product(m: &[[f64; 2]]) -> (f64, f64) {
+    m.iter().fold((1.0, 0.0), |(re, im), z| {
+        (re * z[0] - im * z[1], re * z[1] + im * z[0])
+    })
+}
+
+#[test]
+fn orbits_of_a_four_dimensional_model_have_their_exact_period_and_multipliers() {
+    // 12 forcing frequencies × 3 amplitudes above grazing × damped and undamped: wherever the
+    // motion settles on a periodic orbit, it is found by Newton on the impact map of the
+    // four-dimensional model, with the exact period, the circle's exact multiplier, and the
+    // exact product of multipliers.
+    let mut found = 0;
+    let mut cases = 0;
+    for i in 0..12 {
+        let omega = 1.1 + 0.1 * i as f64;
+        for c in [0.1, 0.0] {
+            let ag = oscillator(c, 1.0, omega).grazing_amplitude();
+            for f in [1.05, 1.5, 2.0] {
+                cases += 1;
+                let m = oscillator(c, f * ag, omega);
+                let Ok(orb) = attracting_orbit(
+                    &m,
+                    [m.d, 0.0, 1.0, 0.0],
+                    &opts(),
+                    &WindowSettings::default(),
+                ) else {
+                    continue;
+                };
+                if orb.sticks {
+                    continue;
+                }
+                found += 1;
+                let at = format!("ω = {omega}, c = {c}, A = {f} Ag");
+                // The period is a whole number of forcing periods.
+                let n = orb.period * omega / (2.0 * std::f64::consts::PI);
+                assert!(
+                    (n - n.round()).abs() < 1e-8 && n.round() >= 1.0,
+                    "{at}: T ω / 2π = {n}"
+                );
+                let t = orb.period;
+                // The forcing circle's own multiplier: radial contraction at rate 2. It can be
+                // tiny (e^{-2T}), so it is compared in absolute terms at the Jacobian's accuracy.
+                let circle = (-2.0 * t).exp();
+                assert_eq!(
+                    orb.multipliers[0],
+                    [1.0, 0.0],
+                    "{at}: the trivial multiplier first"
+                );
+                let rest = &orb.multipliers[1..];
+                let dist = |z: [f64; 2]| (z[0] - circle).hypot(z[1]);
+                let k = (0..rest.len())
+                    .min_by(|&a, &b| dist(rest[a]).total_cmp(&dist(rest[b])))
+                    .unwrap();
+                assert!(
+                    dist(rest[k]) < 1e-6 * circle + 1e-12,
+                    "{at}: no multiplier e^(-2T) = {circle} in {:?}",
+                    orb.multipliers
+                );
+                // The oscillator's own two multipliers: Liouville's formula with the saltation
+                // determinant e² per impact gives e^{2m} e^{-cT} (undamped: e² per impact).
+                let osc: Vec<[f64; 2]> = rest
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != k)
+                    .map(|(_, z)| *z)
+                    .collect();
+                let mi = orb.impacts_per_period as i32;
+                let expected = m.e.powi(2 * mi) * (-c * t).exp();
+                let (re, im) = product(&osc);
+                assert!(
+                    (re - expected).abs() < 1e-6 * expected && im.abs() < 1e-6 * expected,
+                    "{at}: the oscillator's multipliers multiply to {re} + {im}i, exact {expected}"
+                );
+            }
+        }
+    }
+    assert!(
+        found * 10 >= cases * 8,
+        "periodic orbits at only {found} of {cases} cases"
+    );
+}
+
+#[test]
+fn the_impacting_branch_grazes_on_the_closed_form_curve() {
+    use poppet::cont::{Settings, Special};
+    use poppet::orbits::branch::continue_orbit_to;
+    use poppet::orbits::OrbitKind;
+    // The period-1 impacting orbit at A = 1.5 Ag continued down in A ends where its impact
+    // speed vanishes: on A = d √((k − ω²)² + (cω)²).
+    for omega in [1.2, 1.4, 1.6, 1.8, 2.0] {
+        let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
+        let m = oscillator(0.1, 1.5 * ag, omega);
+        let orb = attracting_orbit(
+            &m,
+            [m.d, 0.0, 1.0, 0.0],
+            &opts(),
+            &WindowSettings::default(),
+        )
+        .unwrap();
+        assert_eq!(orb.impacts_per_period, 1, "ω = {omega}");
+        let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
+        let s = Settings {
+            step: 0.02,
+            max_step: 0.05 * ag,
+            ..Settings::default()
+        };
+        let b = continue_orbit_to(&m, OrbitKind::Impacting(1), &y0, "a", 0.0, &opts(), &s).unwrap();
+        let g = b.points.last().unwrap();
+        assert_eq!(g.label, Some(Special::Grazing), "ω = {omega}: {:?}", b.stop);
+        assert!(
+            (g.param - ag).abs() < 1e-6 * ag,
+            "ω = {omega}: grazing at A = {}, closed form {ag}",
+            g.param
+        );
+        // No spurious period doubling on the way.
+        assert!(
+            b.points
+                .iter()
+                .all(|p| p.label != Some(Special::PeriodDoubling)),
+            "ω = {omega}"
+        );
+    }
+}
+
+#[test]
+fn the_two_parameter_grazing_curve_follows_the_closed_form() {
+    use poppet::cont::{Settings, Special};
+    use poppet::orbits::branch::continue_orbit_to;
+    use poppet::orbits::curves::{curve, Condition};
+    use poppet::orbits::OrbitKind;
+    // The smooth (non-impacting) cycle at A = Ag / 2 continued up in A grazes at Ag; from
+    // there the grazing curve in (ω, A) is followed over ω in [1.1, 2.4].
+    let omega = 1.6;
+    let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
+    let m = oscillator(0.1, 0.5 * ag, omega);
+    let orb = attracting_orbit(
+        &m,
+        [0.5, 0.0, 1.0, 0.0],
+        &opts(),
+        &WindowSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(orb.impacts_per_period, 0);
+    let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
+    let s = Settings {
+        step: 0.02,
+        max_step: 0.05 * ag,
+        ..Settings::default()
+    };
+    let b = continue_orbit_to(&m, OrbitKind::Smooth, &y0, "a", 3.0 * ag, &opts(), &s).unwrap();
+    let g = b.points.last().unwrap();
+    assert_eq!(g.label, Some(Special::Grazing));
+    assert!((g.param - ag).abs() < 1e-8 * ag, "{} vs {ag}", g.param);
+    let mg = m.with_param("a", g.param).unwrap();
+    let c = curve(
+        &mg,
+        OrbitKind::Smooth,
+        Condition::Grazing,
+        &[g.state[0], g.state[1], g.state[2], g.state[3]],
+        "omega",
+        "a",
+        (1.1, 2.4),
+        (0.0, 10.0),
+        &opts(),
+        &Settings {
+            step: 0.02,
+            max_step: 0.05,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    assert!(c.len() > 20);
+    let (lo, hi) = c
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+            (l.min(p.p1), h.max(p.p1))
+        });
+    assert!(lo <= 1.1 + 1e-9 && hi >= 2.4 - 1e-9, "ω in [{lo}, {hi}]");
+    for p in &c {
+        let ag = oscillator(0.1, 1.0, p.p1).grazing_amplitude();
+        assert!(
+            (p.p2 - ag).abs() < 1e-8 * ag,
+            "ω = {}: A = {}, closed form {ag}",
+            p.p1,
+            p.p2
+        );
+    }
+}
