@@ -499,8 +499,8 @@ fn the_sticking_onset_curve_bounds_chatter_with_sticking() {
         "q",
         "delta",
         &[15.0, 20.0, 30.0],
-        &[0.0025, 0.001],
-        0.05,
+        &|d| vec![0.0025 * d, 0.001 * d],
+        &|d| 0.05 * d,
         &release,
         &o,
     )

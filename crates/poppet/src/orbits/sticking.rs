@@ -155,8 +155,8 @@ pub fn continue_sticking<M: ImpactingSystem<N>, const N: usize>(
 
 /// The sticking-onset curve in two parameters: for each value of `p2` in `p2_values`, the
 /// value of `p1` where sticking ends, located by [`continue_sticking`] from the first of
-/// `p1_starts` (scaled by the `p2` value) at which the orbit sticks, up to `p1_to` (also
-/// scaled). This is a curve of located points, not a continuation: past its border the
+/// `p1_starts(v2)` at which the orbit sticks, up to `p1_to(v2)` (the model's own scales of
+/// `p1` at that `p2` come from the caller). This is a curve of located points, not a continuation: past its border the
 /// accumulation point of the chatter no longer exists, so the border is not a regular zero of
 /// a smooth condition that an extended system could follow. Values of `p2` where no start
 /// sticks are left out.
@@ -166,8 +166,8 @@ pub fn sticking_onset_curve<M: ImpactingSystem<N>, const N: usize>(
     p1: &str,
     p2: &str,
     p2_values: &[f64],
-    p1_starts: &[f64],
-    p1_to: f64,
+    p1_starts: &dyn Fn(f64) -> Vec<f64>,
+    p1_to: &dyn Fn(f64) -> f64,
     release: &dyn Fn(&M) -> [f64; N],
     opts: &SimOptions,
 ) -> Result<Vec<(f64, f64)>, Error> {
@@ -175,9 +175,9 @@ pub fn sticking_onset_curve<M: ImpactingSystem<N>, const N: usize>(
     let mut out = Vec::new();
     for &v2 in p2_values {
         let m2 = model.with_param(p2, v2)?;
-        for &s in p1_starts {
-            let m = m2.with_param(p1, s * v2)?;
-            let Ok(b) = continue_sticking(&m, p1, p1_to * v2, 40, release, opts, 1e4) else {
+        for s in p1_starts(v2) {
+            let m = m2.with_param(p1, s)?;
+            let Ok(b) = continue_sticking(&m, p1, p1_to(v2), 40, release, opts, 1e4) else {
                 continue;
             };
             if let Some(p) = b.iter().find(|o| o.label == Some(Special::StickingOnset)) {

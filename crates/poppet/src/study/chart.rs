@@ -546,8 +546,9 @@ pub fn sticking_onset(
         "q",
         "delta",
         &values,
-        &[0.0025, 0.001, 0.0005],
-        0.05,
+        // Small flows relative to δ (sticking ends near q ≈ 0.005 δ), up to 0.05 δ.
+        &|d| vec![0.0025 * d, 0.001 * d, 0.0005 * d],
+        &|d| 0.05 * d,
         &valve_release,
         o,
     )

@@ -13,6 +13,17 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// The valve's two probe starts: closed at half the opening pressure (a large excursion), and
+/// just beside the equilibrium.
+pub fn valve_starts(v: &Valve) -> ([f64; 3], [f64; 3]) {
+    let delta = v.p.delta;
+    let y1 = v.equilibrium_lift();
+    (
+        [0.0, 0.0, 0.5 * delta],
+        [y1 * 1.001 + 1e-4, 0.0, y1 + delta],
+    )
+}
+
 /// The valve's parameter names, in the order of [`ValveParams::new`].
 pub const NAMES: [&str; 5] = ["q", "delta", "kappa", "beta", "r"];
 
@@ -155,9 +166,10 @@ impl MapStudy {
         let at = self.grid.point(index);
         let mut o = SimOptions::at_tolerance(self.tol);
         o.max_steps = 20_000_000;
-        let probe = self
-            .valve_at(index)
-            .map(|v| probe(&v, &o, &self.window, self.probe));
+        let probe = self.valve_at(index).map(|v| {
+            let (far, near) = valve_starts(&v);
+            probe(&v, far, self.probe.then_some(near), &o, &self.window)
+        });
         MapCell { index, at, probe }
     }
 

@@ -1,17 +1,18 @@
-//! The two-start probe of one valve: the attractor reached from a large excursion (closed at
-//! half the opening pressure) and from just beside the equilibrium. Where the first oscillates
-//! and the second settles, a stable equilibrium coexists with an oscillation: the region that
-//! linear analysis cannot see.
+//! The two-start probe of one parameter point: the attractor reached from a large excursion
+//! and, optionally, the class reached from just beside the equilibrium. Where the first
+//! oscillates and the second settles, a stable equilibrium coexists with an oscillation: the
+//! region that linear analysis cannot see. The model supplies both starts (for the valve:
+//! `study::map::valve_starts`).
 
 use super::classify::{attractor, Attractor, Class, WindowSettings};
-use crate::model::Valve;
+use crate::model::ImpactingSystem;
 use crate::sim::SimOptions;
 use crate::Error;
 
 /// The result of probing one parameter point.
 #[derive(Debug, Clone)]
 pub struct Probe {
-    /// The attractor from the large excursion `(0, 0, δ/2)`.
+    /// The attractor from the large excursion.
     pub far: Result<Attractor, Error>,
     /// The class reached from beside the equilibrium, when asked for.
     pub near: Option<Result<Class, Error>>,
@@ -29,14 +30,16 @@ impl Probe {
     }
 }
 
-/// Probes `valve`: from the large excursion always, and from beside the equilibrium when
-/// `near` is set.
-pub fn probe(valve: &Valve, opts: &SimOptions, window: &WindowSettings, near: bool) -> Probe {
-    let delta = valve.p.delta;
-    let far = attractor(valve, [0.0, 0.0, 0.5 * delta], opts, window);
-    let near = near.then(|| {
-        let y1 = valve.equilibrium_lift();
-        attractor(valve, [y1 * 1.001 + 1e-4, 0.0, y1 + delta], opts, window).map(|a| a.class)
-    });
+/// Probes `model`: from the large excursion `far` always, and from `near` (a state beside
+/// the equilibrium) when given.
+pub fn probe<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    far: [f64; N],
+    near: Option<[f64; N]>,
+    opts: &SimOptions,
+    window: &WindowSettings,
+) -> Probe {
+    let far = attractor(model, far, opts, window);
+    let near = near.map(|y| attractor(model, y, opts, window).map(|a| a.class));
     Probe { far, near }
 }
