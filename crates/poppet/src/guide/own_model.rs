@@ -80,3 +80,98 @@
 //! # Ok(())
 //! # }
 //! ```
+//!
+//! ## A forced model: its periodic orbit, multipliers and a branch to grazing
+//!
+//! A periodically forced system becomes autonomous with the forcing on an attracting circle:
+//! `(u, v) = (cos ωt, sin ωt)` solves `u' = −ω v + u (1 − u² − v²)`, `v' = ω u + v (1 − u² − v²)`
+//! and every nearby start is drawn onto it. The damped impact oscillator of COCO's impact demo,
+//! `x'' + c x' + k x = A cos ωt` with a wall at `x = d`, has the seat coordinate `p = d − x` and
+//! its velocity `w = p'`. Its periodic orbit is a fixed point of the impact map. Among its
+//! multipliers is the circle's own, `e^{−2T}`. Continued in `A`, the impacting orbit ends where
+//! it grazes, on `A = d √((k − ω²)² + (cω)²)`, where the free response just reaches the wall.
+//!
+//! ```
+//! use poppet::cont::{Settings, Special};
+//! use poppet::model::{ImpactingSystem, Parameters, VectorField};
+//! use poppet::orbits::{attracting_orbit, branch::continue_orbit_to, OrbitKind};
+//! use poppet::sim::SimOptions;
+//! use poppet::sweep::WindowSettings;
+//! use poppet::Error;
+//!
+//! #[derive(Clone)]
+//! struct Forced { c: f64, d: f64, e: f64, a: f64, w: f64 }
+//!
+//! impl Parameters for Forced {
+//!     fn param_names(&self) -> &'static [&'static str] { &["a"] }
+//!     fn param(&self, name: &str) -> Result<f64, Error> {
+//!         match name {
+//!             "a" => Ok(self.a),
+//!             _ => Err(Error::UnknownParameter { name: name.into(), known: "a".into() }),
+//!         }
+//!     }
+//!     fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+//!         match name {
+//!             "a" => Ok(Forced { a: value, ..self.clone() }),
+//!             _ => Err(Error::UnknownParameter { name: name.into(), known: "a".into() }),
+//!         }
+//!     }
+//! }
+//!
+//! impl VectorField<4> for Forced {
+//!     fn name(&self) -> &'static str { "forced-impact-oscillator" }
+//!     fn state_names(&self) -> [&'static str; 4] { ["p", "w", "u", "v"] }
+//!     fn rhs(&self, y: &[f64; 4]) -> [f64; 4] {
+//!         let [p, w, u, v] = *y;
+//!         let s = 1.0 - u * u - v * v;
+//!         [w, -self.c * w + (self.d - p) - self.a * u, -self.w * v + u * s, self.w * u + v * s]
+//!     }
+//!     fn jacobian(&self, y: &[f64; 4]) -> [[f64; 4]; 4] {
+//!         let [_, _, u, v] = *y;
+//!         let s = 1.0 - u * u - v * v;
+//!         [
+//!             [0.0, 1.0, 0.0, 0.0],
+//!             [-1.0, -self.c, -self.a, 0.0],
+//!             [0.0, 0.0, s - 2.0 * u * u, -self.w - 2.0 * u * v],
+//!             [0.0, 0.0, self.w - 2.0 * u * v, s - 2.0 * v * v],
+//!         ]
+//!     }
+//! }
+//!
+//! impl ImpactingSystem<4> for Forced {
+//!     const POS: usize = 0;
+//!     const VEL: usize = 1;
+//!     fn impact(&self, y: &[f64; 4]) -> [f64; 4] { [0.0, -self.e * y[1], y[2], y[3]] }
+//!     fn impact_jacobian(&self, _y: &[f64; 4]) -> [[f64; 4]; 4] {
+//!         [[1.0, 0.0, 0.0, 0.0], [0.0, -self.e, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+//!     }
+//!     fn stuck_rhs(&self, y: &[f64; 4]) -> [f64; 4] {
+//!         let f = self.rhs(y);
+//!         [0.0, 0.0, f[2], f[3]]
+//!     }
+//! }
+//!
+//! # fn main() -> Result<(), Error> {
+//! let (c, w): (f64, f64) = (0.1, 2.0);
+//! let grazing = ((1.0 - w * w).powi(2) + (c * w).powi(2)).sqrt(); // d = 1, k = 1
+//! let m = Forced { c, d: 1.0, e: 0.8, a: 1.5 * grazing, w };
+//! let o = SimOptions::at_tolerance(1e-11);
+//! let orbit = attracting_orbit(&m, [1.0, 0.0, 1.0, 0.0], &o, &WindowSettings::default())?;
+//! let t = 2.0 * std::f64::consts::PI / w;
+//! assert_eq!(orbit.impacts_per_period, 1);
+//! assert!((orbit.period - t).abs() < 1e-8);
+//! // The forcing circle's own multiplier.
+//! assert!(orbit.multipliers.iter().any(|z| (z[0] - (-2.0 * t).exp()).abs() < 1e-9));
+//! // Continued down in A, the impacting orbit grazes on the closed-form curve.
+//! let y0 = [orbit.point[0], orbit.point[1], orbit.point[2], orbit.point[3]];
+//! let s = Settings { step: 0.02, max_step: 0.05 * grazing, ..Settings::default() };
+//! let branch = continue_orbit_to(&m, OrbitKind::Impacting(1), &y0, "a", 0.0, &o, &s)?;
+//! let end = branch.points.last().unwrap();
+//! assert_eq!(end.label, Some(Special::Grazing));
+//! assert!((end.param - grazing).abs() < 1e-6 * grazing);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! `tests/forced.rs` checks the same model over a grid of frequencies and amplitudes, damped and
+//! undamped, and follows its two-parameter grazing curve in (ω, A).
