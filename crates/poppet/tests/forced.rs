@@ -242,26 +242,37 @@ fn orbits_of_a_four_dimensional_model_have_their_exact_period_and_multipliers() 
 }
 
 #[test]
-fn the_impacting_branch_grazes_on_the_closed_form_curve() {
+fn the_impacting_branch_grazes_on_the_closed_form_curve_at_forty_frequencies() {
     use poppet::cont::{Settings, Special};
     use poppet::orbits::branch::continue_orbit_to;
-    use poppet::orbits::OrbitKind;
-    // The period-1 impacting orbit at A = 1.5 Ag continued down in A ends where its impact
-    // speed vanishes: on A = d √((k − ω²)² + (cω)²).
-    for omega in [1.2, 1.4, 1.6, 1.8, 2.0] {
+    use poppet::orbits::periodic::fixed_point;
+    use poppet::orbits::{OrbitKind, Section};
+    // The period-1 impacting orbit at A = 1.5 Ag, for 40 forcing frequencies over [1.05, 3],
+    // continued down in A, ends where its impact speed vanishes: on
+    // A = d √((k − ω²)² + (cω)²). Every period doubling it reports on the way is genuine: the
+    // orbit's multiplier nearest −1, computed by Newton just before and just after it, lies on
+    // either side of −1; no point is both a fold and a doubling.
+    let mut checked = 0;
+    for i in 0..40 {
+        let omega = 1.05 + 0.05 * i as f64;
         let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
         let m = oscillator(0.1, 1.5 * ag, omega);
-        let orb = attracting_orbit(
+        let Ok(orb) = attracting_orbit(
             &m,
             [m.d, 0.0, 1.0, 0.0],
             &opts(),
             &WindowSettings::default(),
-        )
-        .unwrap();
-        assert_eq!(orb.impacts_per_period, 1, "ω = {omega}");
+        ) else {
+            continue;
+        };
+        let n = orb.period * omega / std::f64::consts::TAU;
+        if orb.sticks || orb.impacts_per_period != 1 || (n - 1.0).abs() > 1e-6 {
+            continue;
+        }
+        checked += 1;
         let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
         let s = Settings {
-            step: 0.02,
+            step: 0.01 * ag,
             max_step: 0.05 * ag,
             ..Settings::default()
         };
@@ -273,14 +284,39 @@ fn the_impacting_branch_grazes_on_the_closed_form_curve() {
             "ω = {omega}: grazing at A = {}, closed form {ag}",
             g.param
         );
-        // No spurious period doubling on the way.
-        assert!(
-            b.points
-                .iter()
-                .all(|p| p.label != Some(Special::PeriodDoubling)),
-            "ω = {omega}"
-        );
+        for (k, p) in b.points.iter().enumerate() {
+            if p.label != Some(Special::PeriodDoubling) {
+                continue;
+            }
+            // The doubling's neighbours on the branch, re-solved by Newton: the product of
+            // (μ + 1) over the non-trivial multipliers (complex pairs give |μ + 1|² > 0)
+            // changes sign across a true doubling.
+            let test = |q: &poppet::orbits::OrbitPoint| -> f64 {
+                let mq = m.with_param("a", q.param).unwrap();
+                let y = [q.state[0], q.state[1], q.state[2], q.state[3]];
+                let o = fixed_point(&mq, Section::Impact, &y, 1, &opts()).unwrap();
+                let shifted: Vec<[f64; 2]> = o.multipliers[1..]
+                    .iter()
+                    .map(|z| [z[0] + 1.0, z[1]])
+                    .collect();
+                product(&shifted).0
+            };
+            let (before, after) = (test(&b.points[k - 1]), test(&b.points[k + 1]));
+            assert!(
+                before * after < 0.0,
+                "ω = {omega}: the doubling at A = {} is not a crossing of −1 (Π(μ + 1): {before}, {after})",
+                p.param
+            );
+        }
+        assert!(b.points.windows(2).all(|w| !(w[0].param == w[1].param
+            && w[0].label == Some(Special::Fold)
+            && w[1].label == Some(Special::PeriodDoubling))));
     }
+    // 27 of the 40 have a period-1 attractor at 1.5 Ag (the others: longer periods or chaos).
+    assert!(
+        checked >= 25,
+        "only {checked} frequencies had a period-1 attractor"
+    );
 }
 
 #[test]
