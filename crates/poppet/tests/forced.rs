@@ -383,3 +383,88 @@ fn the_two_parameter_grazing_curve_follows_the_closed_form() {
         );
     }
 }
+
+/// The same oscillator through the library's adaptor: the user writes only the forced
+/// equation for the distance to the wall.
+#[derive(Debug, Clone, Copy)]
+struct Coco(Oscillator);
+
+impl Parameters for Coco {
+    fn param_names(&self) -> &'static [&'static str] {
+        NAMES
+    }
+
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        self.0.param(name)
+    }
+
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+        Ok(Coco(self.0.with_param(name, value)?))
+    }
+}
+
+impl poppet::model::ForcedOscillator for Coco {
+    fn name(&self) -> &'static str {
+        "coco-impact-oscillator"
+    }
+
+    fn omega(&self) -> f64 {
+        self.0.omega
+    }
+
+    fn restitution(&self) -> f64 {
+        self.0.e
+    }
+
+    fn accel(&self, p: f64, w: f64, u: f64, _v: f64) -> f64 {
+        let o = &self.0;
+        -o.c * w + o.k * (o.d - p) - o.a * u
+    }
+
+    fn accel_gradient(&self, _p: f64, _w: f64, _u: f64, _v: f64) -> [f64; 4] {
+        let o = &self.0;
+        [-o.k, -o.c, -o.a, 0.0]
+    }
+}
+
+#[test]
+fn the_forced_adaptor_gives_the_hand_written_model_and_sets_the_circle_apart() {
+    use poppet::model::forced::{split_multipliers, start};
+    use poppet::model::Autonomous;
+    for (omega, f) in [(1.2, 1.5), (1.6, 1.05), (2.0, 2.0), (0.6, 2.0)] {
+        let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
+        let hand = oscillator(0.1, f * ag, omega);
+        let auto = Autonomous(Coco(hand));
+        // The same field (to rounding: 1 − u² − v² is grouped differently).
+        for y in [
+            [0.3, -0.2, 0.8, 0.1],
+            [1.0, 0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.6, 0.8],
+        ] {
+            let (fa, fh) = (auto.rhs(&y), hand.rhs(&y));
+            assert!(
+                fa.iter().zip(fh).all(|(a, b)| (a - b).abs() < 1e-15),
+                "{fa:?} {fh:?}"
+            );
+            let (ja, jh) = (auto.jacobian(&y), hand.jacobian(&y));
+            for (ra, rh) in ja.iter().zip(jh) {
+                assert!(ra.iter().zip(rh).all(|(a, b)| (a - b).abs() < 1e-15));
+            }
+            assert_eq!(auto.impact(&y), hand.impact(&y));
+        }
+        let a =
+            attracting_orbit(&auto, start(1.0, 0.0), &opts(), &WindowSettings::default()).unwrap();
+        let b =
+            attracting_orbit(&hand, start(1.0, 0.0), &opts(), &WindowSettings::default()).unwrap();
+        assert!((a.period - b.period).abs() < 1e-10 * b.period);
+        for (za, zb) in a.multipliers.iter().zip(&b.multipliers) {
+            assert!((za[0] - zb[0]).hypot(za[1] - zb[1]) < 1e-8, "{za:?} {zb:?}");
+        }
+        let (circle, osc) = split_multipliers(&a.multipliers, a.period);
+        assert_eq!(osc.len(), 2);
+        let e2m = hand.e.powi(2 * a.impacts_per_period as i32) * (-hand.c * a.period).exp();
+        let (re, _) = product(&osc);
+        assert!((re - e2m).abs() < 1e-6 * e2m, "ω = {omega}: {re} vs {e2m}");
+        assert_eq!(circle, (-2.0 * a.period).exp());
+    }
+}

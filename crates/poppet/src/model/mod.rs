@@ -8,10 +8,12 @@
 //! answer questions about states.
 
 pub mod ball;
+pub mod forced;
 pub mod params;
 pub mod valve;
 
 pub use ball::BouncingBall;
+pub use forced::{Autonomous, ForcedOscillator};
 pub use params::Parameters;
 pub use valve::{Valve, ValveParams};
 
