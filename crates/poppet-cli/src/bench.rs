@@ -2,8 +2,8 @@
 
 use crate::error::{CliError, CliResult};
 use clap::Args;
-use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Discard, SimOptions, Simulator, Stop};
+use poppet::valve::{Valve, ValveParams};
 use serde_json::json;
 use std::time::Instant;
 
@@ -135,8 +135,8 @@ fn w2_case(a: &BenchArgs) -> CliResult<()> {
 /// Case (e): chatter geometry at q = 0.1, δ = 10: pre-images up to k = 5 and a 400 × 400 basin
 /// grid on the impact section, in parallel.
 fn geometry_case(a: &BenchArgs) -> CliResult<()> {
-    use poppet::geometry::basins::fate;
-    use poppet::geometry::preimages::{preimages, PreimageSettings};
+    use poppet::valve::geometry::basins::fate;
+    use poppet::valve::geometry::preimages::{preimages, PreimageSettings};
     use rayon::prelude::*;
     let v = Valve::new(ValveParams {
         q: 0.1,

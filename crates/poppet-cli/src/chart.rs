@@ -8,8 +8,10 @@ use crate::output::{prepare_dir, Table};
 use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::model::{Parameters, Valve};
-use poppet::study::{ChartCurvesStudy, Quiet};
+use poppet::model::Parameters;
+use poppet::study::Quiet;
+use poppet::valve::studies::ChartCurvesStudy;
+use poppet::valve::Valve;
 use serde_json::json;
 use std::path::PathBuf;
 

@@ -9,9 +9,11 @@ use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Special;
 use poppet::equilibria;
-use poppet::model::{Parameters, Valve};
+use poppet::model::Parameters;
 use poppet::orbits::OrbitKind;
-use poppet::study::{BranchFamily, BranchResult, BranchStart, BranchStudy, Quiet};
+use poppet::study::Quiet;
+use poppet::valve::studies::{BranchFamily, BranchResult, BranchStart, BranchStudy};
+use poppet::valve::Valve;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -362,7 +364,7 @@ fn write_orbit_table(
 /// impacting orbit born at its grazing point, in the two panels of a bifurcation diagram.
 fn through_grazing_figure(
     a: &ContinueArgs,
-    model: &poppet::model::Valve,
+    model: &poppet::valve::Valve,
     smooth: &[poppet::orbits::OrbitPoint],
     impacting: &[poppet::orbits::OrbitPoint],
     eq: Option<&poppet::cont::Branch>,

@@ -8,7 +8,8 @@ use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::model::Parameters;
-use poppet::study::{CurveKind as LibKind, CurveResult, CurveStudy, Quiet, Towards};
+use poppet::study::Quiet;
+use poppet::valve::studies::{CurveKind as LibKind, CurveResult, CurveStudy, Towards};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -81,7 +82,7 @@ pub fn run(a: &CurveArgs) -> CliResult<()> {
 }
 
 /// The validated start and study.
-fn plan(a: &CurveArgs) -> CliResult<(poppet::model::Valve, CurveStudy)> {
+fn plan(a: &CurveArgs) -> CliResult<(poppet::valve::Valve, CurveStudy)> {
     let mut valve = a.valve.valve()?;
     match a.from.as_deref().map(str::trim) {
         None => {}
@@ -139,7 +140,7 @@ fn plan(a: &CurveArgs) -> CliResult<(poppet::model::Valve, CurveStudy)> {
 /// Writes a curve (CSV, summary, figure) and prints its line.
 fn finish(
     a: &CurveArgs,
-    valve: &poppet::model::Valve,
+    valve: &poppet::valve::Valve,
     r: &CurveResult,
     wall: f64,
 ) -> CliResult<()> {

@@ -52,7 +52,7 @@ pub fn check(a: &EquilibriumArgs) -> CliResult<()> {
 /// For a branch: the parameter, its start and end values, checked.
 fn branch_plan(
     a: &EquilibriumArgs,
-    valve: &poppet::model::Valve,
+    valve: &poppet::valve::Valve,
 ) -> CliResult<Option<(String, f64, f64)>> {
     let Some(param) = &a.param else {
         if a.to.is_some() {

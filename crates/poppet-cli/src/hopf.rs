@@ -88,23 +88,23 @@ pub fn check_curve(a: &HopfCurveArgs) -> CliResult<()> {
 }
 
 /// The validated start of the Hopf curve.
-fn curve_plan(a: &HopfCurveArgs) -> CliResult<(poppet::model::Valve, poppet::model::Valve)> {
+fn curve_plan(a: &HopfCurveArgs) -> CliResult<(poppet::valve::Valve, poppet::valve::Valve)> {
     check_range("δ range", a.delta_min, a.delta_max)?;
     if a.delta_min <= 0.0 {
         return Err(CliError(format!("--delta-min {} must be > 0", a.delta_min)));
     }
-    if a.delta_max > poppet::model::valve::MAX_DELTA {
+    if a.delta_max > poppet::valve::model::MAX_DELTA {
         return Err(CliError(format!(
             "--delta-max {} must be at most {:e}",
             a.delta_max,
-            poppet::model::valve::MAX_DELTA
+            poppet::valve::model::MAX_DELTA
         )));
     }
-    if !(a.q_max.is_finite() && a.q_max > 0.0 && a.q_max <= poppet::model::valve::MAX_Q) {
+    if !(a.q_max.is_finite() && a.q_max > 0.0 && a.q_max <= poppet::valve::model::MAX_Q) {
         return Err(CliError(format!(
             "--q-max {} must be finite, > 0 and at most {:e}",
             a.q_max,
-            poppet::model::valve::MAX_Q
+            poppet::valve::model::MAX_Q
         )));
     }
     let base = a.valve.valve()?;

@@ -34,7 +34,7 @@ pub fn check(a: &OrbitArgs) -> CliResult<()> {
     plan(a).map(|_| ())
 }
 
-fn plan(a: &OrbitArgs) -> CliResult<(poppet::model::Valve, [f64; 3], SimOptions, WindowSettings)> {
+fn plan(a: &OrbitArgs) -> CliResult<(poppet::valve::Valve, [f64; 3], SimOptions, WindowSettings)> {
     let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
         Some(s) => crate::simulate::parse_state(s)?,

@@ -4,8 +4,8 @@
 use crate::error::{CliError, CliResult};
 use crate::valve_args::{load_physical, ValveArgs};
 use clap::Args;
-use poppet::model::ValveParams;
-use poppet::units::{PhysicalValve, Scales};
+use poppet::valve::units::{PhysicalValve, Scales};
+use poppet::valve::ValveParams;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 

@@ -5,7 +5,7 @@
 use crate::error::{CliError, CliResult};
 use clap::error::ContextKind;
 use clap::{ArgAction, Args, CommandFactory, Parser};
-use poppet::model::ValveParams;
+use poppet::valve::ValveParams;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ffi::OsString;

@@ -82,7 +82,7 @@ pub fn check(a: &SweepArgs) -> CliResult<()> {
 }
 
 /// The validated sweep: the valve at the start, the axis, the window, the start state.
-fn plan(a: &SweepArgs) -> CliResult<(poppet::model::Valve, Axis, WindowSettings, [f64; 3])> {
+fn plan(a: &SweepArgs) -> CliResult<(poppet::valve::Valve, Axis, WindowSettings, [f64; 3])> {
     let valve = a.valve.valve()?;
     let axis = Axis::new(&a.param, a.from, a.to, a.n)?;
     let valve = valve.with_param(&a.param, a.from)?;

@@ -3,8 +3,8 @@
 
 use crate::error::{CliError, CliResult};
 use clap::Args;
-use poppet::model::{Valve, ValveParams};
-use poppet::units::{PhysicalValve, Scales};
+use poppet::valve::units::{PhysicalValve, Scales};
+use poppet::valve::{Valve, ValveParams};
 use std::path::{Path, PathBuf};
 
 /// Parameters of the relief valve (dimensionless, or from a physical valve file).

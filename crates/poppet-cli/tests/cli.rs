@@ -174,8 +174,8 @@ fn bench_prints_a_case_as_json() {
     // Case (a): the counts and end state are the library's run of the same case, and the
     // impacts are the run's length over the attracting orbit's period (it is stable, with
     // multipliers well inside the circle, so the transient costs at most a couple).
-    use poppet::model::{Valve, ValveParams};
     use poppet::sim::{Discard, SimOptions, Simulator};
+    use poppet::valve::{Valve, ValveParams};
     let out = poppet(&["bench", "--repeat", "1", "--json", "--case", "a"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();

@@ -12,10 +12,12 @@
 //! * [`sim`]: the hybrid simulator, the one owner of event semantics (impacts, grazing, chatter,
 //!   sticking, release, section crossings), emitting typed records to an observer.
 //!
-//! * [`equilibria`], [`orbits`], [`cont`], [`sweep`], [`geometry`]: the analyses, all built on the
+//! * [`equilibria`], [`orbits`], [`cont`], [`sweep`]: the analyses, all built on the
 //!   simulator's flows and their derivatives;
 //! * [`study`]: the analyses a user names, with their recipes, typed results and failures;
-//! * [`units`]: the physical valve, the derivation of the dimensionless model and the scales.
+//! * [`valve`]: the relief valve's wing (its model, physical units, chatter geometry and
+//!   studies); the generic modules above never name it, and a user's own model is a wing of
+//!   its own.
 //!
 //! Start with the [`guide`]: the valve as chapter one, your own model as chapter two.
 //!
@@ -29,13 +31,12 @@ pub mod cont;
 pub mod equilibria;
 pub mod error;
 pub mod flow;
-pub mod geometry;
 pub mod guide;
 pub mod model;
 pub mod orbits;
 pub mod sim;
 pub mod study;
 pub mod sweep;
-pub mod units;
+pub mod valve;
 
 pub use error::Error;

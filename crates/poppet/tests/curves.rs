@@ -3,7 +3,6 @@
 
 use poppet::cont::Settings;
 use poppet::cont::Special;
-use poppet::model::{Valve, ValveParams};
 use poppet::orbits::branch::hopf_cycle_grazing;
 use poppet::orbits::curves::{curve, Condition};
 use poppet::orbits::{
@@ -11,6 +10,7 @@ use poppet::orbits::{
 };
 use poppet::sim::SimOptions;
 use poppet::sweep::WindowSettings;
+use poppet::valve::{Valve, ValveParams};
 
 fn valve(q: f64, delta: f64) -> Valve {
     Valve::new(ValveParams {

@@ -5,7 +5,8 @@
 use nalgebra::DVector;
 use poppet::cont::{self, Settings, ZeroProblem};
 use poppet::equilibria::{self, hopf, spectrum};
-use poppet::model::{HopfNormalForm, Parameters, Valve, ValveParams, VectorField};
+use poppet::model::{HopfNormalForm, Parameters, VectorField};
+use poppet::valve::{Valve, ValveParams};
 use poppet::Error;
 
 fn valve(q: f64, delta: f64) -> Valve {

@@ -3,7 +3,8 @@
 //! variational equations against finite differences of the flow.
 
 use poppet::flow::{integrate, variational_rhs, Dop853, StepperOptions, Tangent};
-use poppet::model::{Valve, VectorField};
+use poppet::model::VectorField;
+use poppet::valve::Valve;
 
 /// Harmonic oscillator with a known solution: y = (cos t, -sin t).
 fn osc(y: &[f64; 2]) -> Option<[f64; 2]> {
@@ -126,7 +127,7 @@ fn state_transition_matrix_matches_finite_differences() {
 #[test]
 fn stage_outside_domain_rejects_the_step_instead_of_failing() {
     // No inflow, pressure close to zero, valve open: trial stages take y3 below zero.
-    let valve = Valve::new(poppet::model::ValveParams {
+    let valve = Valve::new(poppet::valve::ValveParams {
         q: 0.0,
         ..Default::default()
     })

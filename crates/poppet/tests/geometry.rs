@@ -2,11 +2,12 @@
 //! local analytic approximation near the grazing set; basin classes against closed forms.
 
 use poppet::flow::{Dop853, StepperOptions};
-use poppet::geometry::basins::{fate, Fate};
-use poppet::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
-use poppet::model::{Valve, ValveParams, VectorField};
+use poppet::model::VectorField;
 use poppet::sim::contact::bracketed_root;
 use poppet::sim::{Event, Recorder, SimOptions, Simulator};
+use poppet::valve::geometry::basins::{fate, Fate};
+use poppet::valve::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
+use poppet::valve::{Valve, ValveParams};
 
 fn valve() -> Valve {
     Valve::new(ValveParams {

@@ -1,6 +1,7 @@
-//! The layering, checked on the source: the generic modules (simulator, stepper,
-//! continuation, orbits, sweeps, equilibria) never name the valve in code, so every analysis
-//! they offer works for any `ImpactingSystem`. (Comments may use the valve as an example.)
+//! The layering, checked on the source: the generic modules (model traits, simulator,
+//! stepper, continuation, orbits, sweeps, equilibria, studies) never name the valve in code, so
+//! every analysis they offer works for any `ImpactingSystem`; the valve lives in its wing,
+//! `valve/`. (Comments may use the valve as an example.)
 
 use std::path::Path;
 
@@ -19,8 +20,11 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 fn generic_modules_do_not_name_the_valve() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
-    for m in ["sim", "flow", "cont", "orbits", "sweep", "equilibria"] {
+    for m in ["sim", "flow", "cont", "orbits", "sweep", "equilibria", "study"] {
         rust_files(&src.join(m), &mut files);
+    }
+    for f in ["mod.rs", "params.rs", "forced.rs", "normal_form.rs"] {
+        files.push(src.join("model").join(f));
     }
     assert!(files.len() > 20, "{} files", files.len());
     let mut offences = Vec::new();

@@ -5,11 +5,12 @@
 use nalgebra::DMatrix;
 use poppet::cont::Special;
 use poppet::flow::{integrate, StepperOptions};
-use poppet::model::{Valve, ValveParams, VectorField};
+use poppet::model::VectorField;
 use poppet::orbits::maps::flow_jacobian;
 use poppet::orbits::{attracting_orbit, fixed_point, map, Section};
 use poppet::sim::{Event, Recorder, SimOptions, Simulator};
 use poppet::sweep::WindowSettings;
+use poppet::valve::{Valve, ValveParams};
 
 fn valve(q: f64, delta: f64) -> Valve {
     Valve::new(ValveParams {

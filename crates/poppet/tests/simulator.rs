@@ -4,8 +4,9 @@
 //! resolved chatter, and random runs that must stay physical.
 
 use poppet::flow::{integrate, Dop853, StepperOptions};
-use poppet::model::{ImpactingSystem, Valve, ValveParams, VectorField};
+use poppet::model::{ImpactingSystem, VectorField};
 use poppet::sim::{ChatterMode, Event, Recorder, Sampling, SimOptions, Simulator, Stop};
+use poppet::valve::{Valve, ValveParams};
 use proptest::prelude::*;
 
 fn valve(q: f64, delta: f64) -> Valve {

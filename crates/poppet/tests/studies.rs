@@ -7,12 +7,13 @@
 //! closed forms.
 
 use poppet::cont::{self, BranchStop, Settings, ZeroProblem};
-use poppet::model::{Valve, ValveParams};
 use poppet::orbits::curves::{curve, Condition, CurvePoint, CurveProblem};
 use poppet::orbits::OrbitKind;
 use poppet::sim::SimOptions;
-use poppet::study::chart::ChartCurveKind;
-use poppet::study::{ChartCurvesStudy, Deadline, HopfCycle, HopfCycleStudy, Observer, Quiet};
+use poppet::study::{Deadline, HopfCycle, HopfCycleStudy, Observer, Quiet};
+use poppet::valve::studies::chart::ChartCurveKind;
+use poppet::valve::studies::ChartCurvesStudy;
+use poppet::valve::{Valve, ValveParams};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 

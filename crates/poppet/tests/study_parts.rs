@@ -7,12 +7,13 @@
 
 use poppet::cont::Special;
 use poppet::equilibria;
-use poppet::model::{Valve, ValveParams};
-use poppet::study::{
-    BranchFamily, BranchStart, BranchStudy, CurveKind, CurveStudy, Deadline, DiagramPart,
-    DiagramStudy, HopfCycleStudy, MapStudy, Quiet,
-};
+use poppet::study::{Deadline, HopfCycleStudy, Quiet};
 use poppet::sweep::{Axis, Grid, WindowSettings};
+use poppet::valve::studies::{
+    BranchFamily, BranchStart, BranchStudy, CurveKind, CurveStudy, DiagramPart, DiagramStudy,
+    MapStudy,
+};
+use poppet::valve::{Valve, ValveParams};
 
 fn valve(q: f64, delta: f64) -> Valve {
     Valve::new(ValveParams {
@@ -282,8 +283,8 @@ fn map_cells_follow_the_stability_of_the_equilibrium() {
 
 #[test]
 fn the_chatter_geometry_study_assembles_the_cells_it_would_compute_one_by_one() {
-    use poppet::geometry::basins::fate;
-    use poppet::study::ChatterGeometryStudy;
+    use poppet::valve::geometry::basins::fate;
+    use poppet::valve::studies::ChatterGeometryStudy;
     let v = valve(0.1, 20.0);
     let study = ChatterGeometryStudy {
         y2: Axis::new("y2", -1.0, -0.005, 7).unwrap(),

@@ -3,9 +3,9 @@
 //! down sweeps, and grids and shards.
 
 use poppet::equilibria::analyse;
-use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Event, Recorder, SimOptions, Simulator};
 use poppet::sweep::{attractor, sweep, Axis, Class, Direction, Grid, Shard, WindowSettings};
+use poppet::valve::{Valve, ValveParams};
 
 fn valve(q: f64, delta: f64) -> Valve {
     Valve::new(ValveParams {

@@ -1,9 +1,9 @@
 //! Physical units: the hand-computed valve, the round trip physical → dimensionless → physical,
 //! unit parsing, and the scaling symmetry that makes the lift scale free (checked by simulation).
 
-use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Event, Recorder, SimOptions, Simulator};
-use poppet::units::{FlowRate, Length, PhysicalValve, Pressure, Scaling};
+use poppet::valve::units::{FlowRate, Length, PhysicalValve, Pressure, Scaling};
+use poppet::valve::{Valve, ValveParams};
 use std::path::Path;
 
 fn example(name: &str) -> PhysicalValve {
@@ -130,7 +130,7 @@ fn bad_physical_values_are_rejected() {
         .to_string()
         .contains("restitution"));
     let mut w = v.clone();
-    w.poppet.mass = poppet::units::Mass::si(-1.0);
+    w.poppet.mass = poppet::valve::units::Mass::si(-1.0);
     assert!(w.dimensionless().unwrap_err().to_string().contains("mass"));
     let mut w = v.clone();
     w.seat.discharge_coefficient = 1.5;

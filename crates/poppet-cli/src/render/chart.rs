@@ -8,9 +8,9 @@ use std::path::Path;
 
 pub(super) fn draw_chart<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    study: &poppet::study::MapStudy,
-    cells: &poppet::study::MapClasses,
-    curves: &[poppet::study::chart::ChartCurve],
+    study: &poppet::valve::studies::MapStudy,
+    cells: &poppet::valve::studies::MapClasses,
+    curves: &[poppet::valve::studies::chart::ChartCurve],
     (q0, q1): (f64, f64),
     (d0, d1): (f64, f64),
 ) -> CliResult<()> {
@@ -166,9 +166,9 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
 /// Writes `chart.{png,svg}`: regions from the map with the bifurcation curves on top.
 pub fn chart(
     dir: &Path,
-    study: &poppet::study::MapStudy,
-    cells: &poppet::study::MapClasses,
-    curves: &[poppet::study::chart::ChartCurve],
+    study: &poppet::valve::studies::MapStudy,
+    cells: &poppet::valve::studies::MapClasses,
+    curves: &[poppet::valve::studies::chart::ChartCurve],
     q: (f64, f64),
     d: (f64, f64),
 ) -> CliResult<()> {

@@ -26,9 +26,9 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
     basins: Option<(
         &poppet::sweep::Axis,
         &poppet::sweep::Axis,
-        &[poppet::geometry::basins::BasinCell],
+        &[poppet::valve::geometry::basins::BasinCell],
     )>,
-    pts: &[poppet::geometry::preimages::PreimagePoint],
+    pts: &[poppet::valve::geometry::preimages::PreimagePoint],
     lift_section: bool,
 ) -> CliResult<()> {
     // The section's free coordinate: y2 just before impact, or y1 on y2 = 0.
@@ -156,13 +156,13 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
 pub fn geometry(
     dir: &Path,
     name: &str,
-    valve: &poppet::model::Valve,
+    valve: &poppet::valve::Valve,
     basins: Option<(
         &poppet::sweep::Axis,
         &poppet::sweep::Axis,
-        &[poppet::geometry::basins::BasinCell],
+        &[poppet::valve::geometry::basins::BasinCell],
     )>,
-    pts: &[poppet::geometry::preimages::PreimagePoint],
+    pts: &[poppet::valve::geometry::preimages::PreimagePoint],
     lift_section: bool,
 ) -> CliResult<()> {
     register_font();

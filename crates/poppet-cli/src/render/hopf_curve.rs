@@ -141,7 +141,7 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
 /// super- and subcritical parts, Bautin points and ends.
 pub fn hopf_curve(
     dir: &Path,
-    valve: &poppet::model::Valve,
+    valve: &poppet::valve::Valve,
     curve: &poppet::equilibria::hopf_curve::HopfCurve,
 ) -> CliResult<()> {
     register_font();

@@ -22,8 +22,8 @@ pub(super) fn class_colour(class: &str) -> RGBColor {
 
 pub(super) fn draw_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    study: &poppet::study::MapStudy,
-    cells: &poppet::study::MapClasses,
+    study: &poppet::valve::studies::MapStudy,
+    cells: &poppet::valve::studies::MapClasses,
 ) -> CliResult<()> {
     let g = &study.grid;
     let class_of = |i: usize| {
@@ -127,8 +127,8 @@ pub(super) fn draw_map<DB: DrawingBackend>(
 /// attractor class, with a legend of regimes.
 pub fn map(
     dir: &Path,
-    study: &poppet::study::MapStudy,
-    cells: &poppet::study::MapClasses,
+    study: &poppet::valve::studies::MapStudy,
+    cells: &poppet::valve::studies::MapClasses,
 ) -> CliResult<()> {
     register_font();
     let png = dir.join("map.png");

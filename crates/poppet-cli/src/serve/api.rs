@@ -4,10 +4,11 @@
 
 use crate::render::thin;
 use poppet::cont::Special;
-use poppet::model::{Valve, ValveParams};
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
-use poppet::study::{Deadline, DiagramStudy, MapStudy};
+use poppet::study::Deadline;
 use poppet::sweep::{attractor, Axis, Class, Grid, SampleKind, WindowSettings};
+use poppet::valve::studies::{DiagramStudy, MapStudy};
+use poppet::valve::{Valve, ValveParams};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -421,12 +422,12 @@ pub struct ChartResp {
 pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let clock = Instant::now();
     let deadline = clock + Duration::from_secs_f64(lim.seconds);
-    let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::model::valve::MAX_Q)?;
+    let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::valve::model::MAX_Q)?;
     let (d0, d1) = check_range(
         "delta",
         req.delta_range,
         0.0,
-        poppet::model::valve::MAX_DELTA,
+        poppet::valve::model::MAX_DELTA,
     )?;
     if d0 <= 0.0 {
         return Err(ApiError::bad("delta range must start above 0"));
@@ -469,7 +470,7 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let (classes, coexistence) = cells.into_iter().flatten().unzip();
     let (mut curves, mut warnings) = (Vec::new(), Vec::new());
     if req.curves {
-        let study = poppet::study::ChartCurvesStudy {
+        let study = poppet::valve::studies::ChartCurvesStudy {
             q_range: (q0, q1),
             delta_range: (d0, d1),
             ..Default::default()
@@ -567,7 +568,7 @@ pub struct DiagramResp {
 pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
     let clock = Instant::now();
     let deadline = clock + Duration::from_secs_f64(lim.seconds);
-    let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::model::valve::MAX_Q)?;
+    let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::valve::model::MAX_Q)?;
     if req.n < 2 || req.n > lim.sweep_n {
         return Err(ApiError::bad(format!(
             "n {} must lie in [2, {}]",
@@ -709,7 +710,7 @@ pub fn units(req: &UnitsReq) -> ApiResult<UnitsResp> {
     if req.toml.len() > 16_384 {
         return Err(ApiError::bad("valve file longer than 16 KiB"));
     }
-    let v: poppet::units::PhysicalValve =
+    let v: poppet::valve::units::PhysicalValve =
         toml::from_str(&req.toml).map_err(|e| ApiError::bad(format!("valve file: {e}")))?;
     let (p, sc) = v.dimensionless()?;
     Ok(UnitsResp {

@@ -2,7 +2,7 @@
 //!
 //! The valve is a poppet on a spring over a chamber that a pump fills: lift y1, velocity y2 and
 //! pressure y3, all dimensionless, with flow rate q, precompression δ, damping κ, compressibility
-//! β and restitution r (see [`crate::model::Valve`]).
+//! β and restitution r (see [`crate::valve::Valve`]).
 //!
 //! ## A simulation with chatter and sticking
 //!
@@ -92,10 +92,10 @@
 //!
 //! ## The same valve in physical units
 //!
-//! A [`PhysicalValve`](crate::units::PhysicalValve) holds mass, spring, seat, fluid, chamber and
-//! pump with units; [`dimensionless`](crate::units::PhysicalValve::dimensionless) gives the
+//! A [`PhysicalValve`](crate::valve::units::PhysicalValve) holds mass, spring, seat, fluid, chamber and
+//! pump with units; [`dimensionless`](crate::valve::units::PhysicalValve::dimensionless) gives the
 //! model's parameters and the scales that turn results back into mm, bar, Hz and l/min. The
-//! derivation is in [`crate::units::physical`].
+//! derivation is in [`crate::valve::units::physical`].
 //!
 //! ```
 //! use poppet::units::PhysicalValve;

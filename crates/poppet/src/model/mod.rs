@@ -10,12 +10,10 @@
 pub mod ball;
 pub mod forced;
 pub mod params;
-pub mod valve;
 
 pub use ball::BouncingBall;
 pub use forced::{Autonomous, ForcedOscillator};
 pub use params::Parameters;
-pub use valve::{Valve, ValveParams};
 
 pub mod normal_form;
 pub use normal_form::HopfNormalForm;

@@ -4,15 +4,16 @@
 //! first flow where one attracts, and (optionally) the doubled branch from its first period
 //! doubling. A part that cannot be computed is a failure of the result.
 
-use super::hopf_cycle::HopfCycleStudy;
-use super::observer::Observer;
 use crate::cont::{Settings, Special};
 use crate::equilibria;
-use crate::model::{Parameters, Valve};
+use crate::model::Parameters;
 use crate::orbits::branch::{continue_orbit, switch_at_period_doubling};
 use crate::orbits::{attracting_orbit, OrbitKind, OrbitPoint, Section};
 use crate::sim::SimOptions;
+use crate::study::HopfCycleStudy;
+use crate::study::Observer;
 use crate::sweep::{sweep, Axis, Direction, SampleKind, WindowSettings};
+use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
 

@@ -7,8 +7,8 @@
 //! branches where it stays broken.
 
 use super::reversed::ReversedValve;
-use crate::model::Valve;
 use crate::sim::{Event, Observer, SimOptions, Simulator};
+use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
 

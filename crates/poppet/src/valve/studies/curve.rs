@@ -4,16 +4,17 @@
 //! model's δ. The starts here are the ones the stability chart uses.
 
 use super::chart::{curve_settings, sticking_onset};
-use super::observer::Observer;
 use crate::cont::{Settings, Special, Watch};
 use crate::equilibria::hopf_curve::{hopf_curve, HopfCurve};
-use crate::model::{Parameters, Valve};
+use crate::model::Parameters;
 use crate::orbits::branch::hopf_cycle_grazing;
 use crate::orbits::curves::{curve, fold_of_hopf_cycles, Condition, CurvePoint};
 use crate::orbits::periodic::PeriodicOrbit;
 use crate::orbits::{attracting_orbit, continue_orbit, OrbitKind, OrbitPoint, Section};
 use crate::sim::SimOptions;
+use crate::study::Observer;
 use crate::sweep::WindowSettings;
+use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
 

@@ -3,7 +3,8 @@
 //! `y2⁻ -> y2⁺ = -r y2⁻` read backwards is `z2 -> -z2 / r` (the backward orbit arrives at the seat
 //! with the forward post-impact velocity and leaves with the pre-impact one).
 
-use crate::model::{ImpactingSystem, Parameters, Valve, VectorField};
+use crate::model::{ImpactingSystem, Parameters, VectorField};
+use crate::valve::Valve;
 use crate::Error;
 
 /// The valve in reversed time (see the module documentation). Requires `r > 0`.

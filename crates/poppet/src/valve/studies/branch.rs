@@ -4,16 +4,17 @@
 //! branch born at grazing, and the equilibrium over the same range (for diagrams).
 
 use super::chart::valve_release;
-use super::hopf_cycle::HopfCycleStudy;
-use super::observer::Observer;
 use crate::cont::{Branch, BranchStop, Settings, Special};
 use crate::equilibria::{self, hopf::HopfPoint};
-use crate::model::{Parameters, Valve};
+use crate::model::Parameters;
 use crate::orbits::branch::{continue_orbit_to, impacting_from_grazing, switch_at_period_doubling};
 use crate::orbits::sticking::{continue_sticking, StickingOrbit};
 use crate::orbits::{attracting_orbit, OrbitKind, OrbitPoint, Section};
 use crate::sim::SimOptions;
+use crate::study::HopfCycleStudy;
+use crate::study::Observer;
 use crate::sweep::WindowSettings;
+use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
 

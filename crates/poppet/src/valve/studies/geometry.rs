@@ -2,11 +2,12 @@
 //! grid of the impact section (complete chatter and sticking, incomplete chatter, none), with
 //! the pre-images of the grazing set up to an order drawn over it.
 
-use super::observer::Observer;
-use crate::geometry::basins::{fate, BasinCell};
-use crate::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
-use crate::model::{Parameters, Valve};
+use crate::model::Parameters;
+use crate::study::Observer;
 use crate::sweep::Axis;
+use crate::valve::geometry::basins::{fate, BasinCell};
+use crate::valve::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
+use crate::valve::Valve;
 use crate::Error;
 use rayon::prelude::*;
 use serde::Serialize;

@@ -4,10 +4,10 @@
 //! oscillates). The study is the part every shard of a map shares; cells can be computed one
 //! by one (for sharded, resumable runs) or all at once under an observer.
 
-use super::observer::Observer;
-use crate::model::{Valve, ValveParams};
 use crate::sim::SimOptions;
+use crate::study::Observer;
 use crate::sweep::{probe, Grid, Probe, WindowSettings};
+use crate::valve::{Valve, ValveParams};
 use crate::Error;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -10,8 +10,8 @@
 //! `G = {y1 = 0, y2 = 0, y3 > δ}` happens while the pressure still rises above δ, so this count
 //! changes by one across each pre-image of the grazing set.
 
-use crate::model::Valve;
 use crate::sim::{Event, Observer, SimOptions, Simulator};
+use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
 

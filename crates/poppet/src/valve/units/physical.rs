@@ -41,7 +41,7 @@ use super::quantity::{
     Area, Damping, Density, FlowRate, Frequency, Length, Mass, Pressure, Stiffness, Time, Velocity,
     Volume,
 };
-use crate::model::ValveParams;
+use crate::valve::ValveParams;
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;

@@ -7,16 +7,17 @@
 //! [`Failure`] of the result, never a silent omission.
 
 use super::curve::{grazing_start, period_doubling_start, smooth_curve, Towards, MAX_DELTA};
-use super::observer::Observer;
 use crate::cont::Settings;
 use crate::cont::Special;
 use crate::equilibria::hopf::HopfKind;
 use crate::equilibria::hopf_curve::hopf_curve;
-use crate::model::{Parameters, Valve};
+use crate::model::Parameters;
 use crate::orbits::curves::{crossings, curve, fold_of_hopf_cycles, Condition, CurvePoint};
 use crate::orbits::{attracting_orbit, OrbitKind, Section};
 use crate::sim::SimOptions;
+use crate::study::Observer;
 use crate::sweep::WindowSettings;
+use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
 

@@ -4,8 +4,8 @@
 //! `y1' = y2`, `y2' = -κ y2 - (y1 + δ) + y3`, `y3' = β (q - y1 sqrt(y3))`; impact law
 //! `y2 -> -r y2` at `y1 = 0`; held on the seat `y3' = β q`, released at `y3 = δ`.
 
-use super::params::{finite, unknown, Parameters};
-use super::{ImpactingSystem, VectorField};
+use crate::model::params::{finite, unknown, Parameters};
+use crate::model::{ImpactingSystem, VectorField};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,26 @@
+//! The valve's studies: the analyses a user names, with the valve's starts, seeds and scales
+//! (the Hopf search from q = 10⁻³, the attracting orbit from (0.1, 0, δ), release at (0, 0, δ),
+//! small flows relative to δ for the end of sticking).
+//!
+//! * [`branch`]: a branch of periodic orbits from the Hopf point or the attracting orbit, with
+//!   its doubled and grazing-born companions;
+//! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
+//! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
+//! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
+//! * [`geometry`]: the geometry of chatter (basins of complete chatter, pre-images of the
+//!   grazing set);
+//! * [`chart`]: the curves of the stability chart in (q, δ).
+
+pub mod branch;
+pub mod chart;
+pub mod curve;
+pub mod diagram;
+pub mod geometry;
+pub mod map;
+
+pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
+pub use chart::{ChartCurves, ChartCurvesStudy};
+pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
+pub use diagram::{Diagram, DiagramPart, DiagramStudy};
+pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
+pub use map::{MapCell, MapClasses, MapStudy};
