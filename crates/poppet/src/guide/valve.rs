@@ -11,7 +11,7 @@
 //! simulator sums each chatter sequence to its accumulation point and reports typed events.
 //!
 //! ```
-//! use poppet::model::{Valve, ValveParams};
+//! use poppet::valve::{Valve, ValveParams};
 //! use poppet::sim::{Event, Recorder, SimOptions, Simulator};
 //!
 //! # fn main() -> Result<(), poppet::Error> {
@@ -49,7 +49,8 @@
 //! ```
 //! use poppet::cont::Settings;
 //! use poppet::equilibria::{self, hopf::hopf_points};
-//! use poppet::model::{Parameters, Valve, ValveParams, VectorField};
+//! use poppet::model::{Parameters, VectorField};
+//! use poppet::valve::{Valve, ValveParams};
 //!
 //! # fn main() -> Result<(), poppet::Error> {
 //! let valve = Valve::new(ValveParams::new(1.25, 10.0, 20.0, 9.5, 0.8)?)?;
@@ -74,7 +75,7 @@
 //! from the state-transition matrix carried through every impact (with the saltation matrix).
 //!
 //! ```
-//! use poppet::model::{Valve, ValveParams};
+//! use poppet::valve::{Valve, ValveParams};
 //! use poppet::orbits::attracting_orbit;
 //! use poppet::sim::SimOptions;
 //! use poppet::sweep::WindowSettings;
@@ -98,7 +99,7 @@
 //! derivation is in [`crate::valve::units::physical`].
 //!
 //! ```
-//! use poppet::units::PhysicalValve;
+//! use poppet::valve::units::PhysicalValve;
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let v: PhysicalValve = toml::from_str(r#"

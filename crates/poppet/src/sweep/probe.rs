@@ -2,7 +2,7 @@
 //! and, optionally, the class reached from just beside the equilibrium. Where the first
 //! oscillates and the second settles, a stable equilibrium coexists with an oscillation: the
 //! region that linear analysis cannot see. The model supplies both starts (for the valve:
-//! `study::map::valve_starts`).
+//! `valve::studies::map::valve_starts`).
 
 use super::classify::{attractor, Attractor, Class, WindowSettings};
 use crate::model::ImpactingSystem;
