@@ -15,6 +15,8 @@
 //! * [`equilibria`], [`orbits`], [`cont`], [`sweep`]: the analyses, all built on the
 //!   simulator's flows and their derivatives;
 //! * [`study`]: the analyses a user names, with their recipes, typed results and failures;
+//! * [`ball`]: a bouncing ball, the smallest model (closed-form impact and accumulation times
+//!   for tests);
 //! * [`valve`]: the relief valve's wing (its model, physical units, chatter geometry and
 //!   studies); the generic modules above never name it, and a user's own model is a wing of
 //!   its own.
@@ -27,6 +29,7 @@
 // Index loops read like the formulas in the numerical kernels (matrix products, stages).
 #![allow(clippy::needless_range_loop)]
 
+pub mod ball;
 pub mod cont;
 pub mod equilibria;
 pub mod error;

@@ -1,7 +1,7 @@
 //! The bouncing ball: impact times and the Zeno accumulation time against the closed-form
 //! geometric series.
 
-use poppet::model::BouncingBall;
+use poppet::ball::BouncingBall;
 use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator, Stop};
 
 const H0: f64 = 1.0;

@@ -20,7 +20,15 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 fn generic_modules_do_not_name_the_valve() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
-    for m in ["sim", "flow", "cont", "orbits", "sweep", "equilibria", "study"] {
+    for m in [
+        "sim",
+        "flow",
+        "cont",
+        "orbits",
+        "sweep",
+        "equilibria",
+        "study",
+    ] {
         rust_files(&src.join(m), &mut files);
     }
     for f in ["mod.rs", "params.rs", "forced.rs", "normal_form.rs"] {

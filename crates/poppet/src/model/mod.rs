@@ -7,11 +7,9 @@
 //! The simulator ([`crate::sim`]) is the only place that decides what an event is; models only
 //! answer questions about states.
 
-pub mod ball;
 pub mod forced;
 pub mod params;
 
-pub use ball::BouncingBall;
 pub use forced::{Autonomous, ForcedOscillator};
 pub use params::Parameters;
 

@@ -4,8 +4,8 @@
 //! State `(x, v)`: height and velocity; `x' = v`, `v' = -g`; impact law `v -> -r v`. Once the
 //! impacts accumulate the ball rests on the floor for ever (the seat force `-g` never turns).
 
-use super::params::{finite, unknown, Parameters};
-use super::{ImpactingSystem, VectorField};
+use crate::model::params::{finite, unknown, Parameters};
+use crate::model::{ImpactingSystem, VectorField};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
