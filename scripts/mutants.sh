@@ -6,7 +6,7 @@
 #   scripts/mutants.sh [MODULES] [SHARD]
 #
 # MODULES: space-separated library modules (default "sim flow"); SHARD: k/n to run every n-th
-# mutant only (default: all). The tests run are the library's fast suites that exercise the
+# mutant only, spread over the modules (round-robin; default: all). The tests run are the library's fast suites that exercise the
 # simulator and the stepper; results go to mutants.out/ and a per-module summary is printed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,7 +15,7 @@ SHARD=${2:-}
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
 ARGS=()
 for m in $MODULES; do ARGS+=(-f "crates/poppet/src/$m/*.rs"); done
-[ -n "$SHARD" ] && ARGS+=(--shard "$SHARD")
+[ -n "$SHARD" ] && ARGS+=(--shard "$SHARD" --sharding round-robin)
 cargo mutants "${ARGS[@]}" --package poppet --profile release -j 1 --no-shuffle \
     --minimum-test-timeout 60 \
     -- --lib --test simulator --test flow --test ball --test sweep --test orbits || true
