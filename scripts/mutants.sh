@@ -6,8 +6,9 @@
 #   scripts/mutants.sh [MODULES] [SHARD]
 #
 # MODULES: space-separated library modules (default "sim flow"); SHARD: k/n to run every n-th
-# mutant only, spread over the modules (round-robin; default: all). The tests run are the library's fast suites that exercise the
-# simulator and the stepper; results go to mutants.out/ and a per-module summary is printed.
+# mutant only (round-robin, so a shard samples every file; default: all). The tests run are
+# the library's fast suites that exercise the simulator and the stepper; results go to
+# mutants.out/ and a per-module summary is printed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MODULES=${1:-"sim flow"}
