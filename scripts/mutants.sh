@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Mutation testing of the core modules with cargo-mutants (installed from crates.io when
-# missing). Too long for CI: every mutant is a rebuild of the library and a test run, about
-# 13 s here, and sim and flow alone have about 1700 mutants.
+# missing). Too long for CI: every mutant is a rebuild of the library and a test run (33 s
+# each here), and sim and flow alone have 1743 mutants.
 #
 #   scripts/mutants.sh [MODULES] [SHARD]
 #
