@@ -596,3 +596,129 @@ fn a_drifting_start_pays_for_its_probes() {
         eprintln!("step {step}: kept {} reused {}", rec.kept, rec.reused);
     }
 }
+
+#[test]
+fn the_contact_root_finder_solves_a_linear_guard_with_its_first_secant_step() {
+    // The safeguarded root finder starts from the secant through the bracket: on a linear
+    // guard that start is the root itself, so it needs the two ends and one more evaluation;
+    // on a cubic it still converges to machine precision.
+    use poppet::sim::contact::bracketed_root;
+    use std::cell::Cell;
+    for (a, b, root) in [(0.0, 1.0, 0.3), (-2.0, 5.0, 1.25), (1.0, 3.0, 2.999)] {
+        let calls = Cell::new(0);
+        let x = bracketed_root(a, b, |x| {
+            calls.set(calls.get() + 1);
+            (2.0 * (x - root), 2.0)
+        });
+        assert!(
+            (x - root).abs() <= 1e-15 * (1.0 + root.abs()),
+            "{x} vs {root}"
+        );
+        assert_eq!(calls.get(), 3, "[{a}, {b}]: {} evaluations", calls.get());
+    }
+    let calls = Cell::new(0);
+    let x = bracketed_root(0.0, 2.0, |x| {
+        calls.set(calls.get() + 1);
+        (x * x * x - 2.0, 3.0 * x * x)
+    });
+    assert!((x - 2f64.cbrt()).abs() < 1e-15);
+    assert!(calls.get() <= 10, "{} evaluations", calls.get());
+}
+
+#[test]
+fn run_statistics_count_what_the_events_record() {
+    // The counters of a run are the events it emitted: impacts, summed impacts (the sum over
+    // the chatter sequences of their impact counts), chatter sequences, sticks, releases.
+    let v = valve(0.1, 20.0);
+    let mut rec = Recorder::default();
+    let stats = Simulator::new(&v, tol(1e-10))
+        .unwrap()
+        .run(0.0, [0.0, 0.0, 20.0], 40.0, &mut rec)
+        .unwrap();
+    let (mut impacts, mut summed, mut chatters, mut sticks, mut releases) = (0, 0, 0, 0, 0);
+    for e in &rec.events {
+        match e {
+            Event::Impact { .. } => impacts += 1,
+            Event::Chatter { impacts: n, .. } => {
+                chatters += 1;
+                summed += n;
+            }
+            Event::Stick { .. } => sticks += 1,
+            Event::Release { .. } => releases += 1,
+            _ => {}
+        }
+    }
+    assert!(
+        chatters > 3 && summed > chatters,
+        "{chatters} sequences, {summed} impacts"
+    );
+    assert_eq!(stats.impacts, impacts);
+    assert_eq!(stats.impacts_summed, summed);
+    assert_eq!(stats.chatters, chatters);
+    assert_eq!(stats.sticks, sticks);
+    assert_eq!(stats.releases, releases);
+}
+
+#[test]
+fn uniform_samples_are_increasing_and_end_at_t_end_once() {
+    // Uniform samples lie on the grid t0 + k dt, strictly increasing, and end with one at
+    // t_end whether or not the grid lands on it; through summed chatter the pressure stays
+    // continuous (it is interpolated across the sequence, lift and velocity on the seat).
+    let v = valve(0.1, 20.0);
+    for (dt, t_end) in [(0.25, 1.0), (0.3, 1.0), (1e-3, 3.0)] {
+        let mut o = tol(1e-10);
+        o.sampling = Sampling::Every(dt);
+        let rec = run(&v, o, [0.0, 0.0, 20.0], t_end);
+        let ts: Vec<f64> = rec.samples.iter().map(|s| s.0).collect();
+        assert!(
+            ts.windows(2).all(|w| w[1] > w[0]),
+            "dt {dt}: times not increasing"
+        );
+        assert_eq!(*ts.last().unwrap(), t_end, "dt {dt}");
+        assert_eq!(ts.iter().filter(|t| **t == t_end).count(), 1);
+        for w in rec.samples.windows(2) {
+            let dp = (w[1].1[2] - w[0].1[2]).abs();
+            assert!(
+                dp < 50.0 * (w[1].0 - w[0].0) + 1e-9,
+                "dt {dt}: pressure jumps by {dp} at t = {}",
+                w[1].0
+            );
+            assert!(w[1].1[0] >= 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_plastic_impact_under_a_holding_force_sticks_at_once() {
+    // r = 0: the impact leaves zero velocity; with the pressure below the opening value the
+    // seat force holds, so the valve sticks at the impact time itself.
+    let v = Valve::new(ValveParams {
+        q: 0.1,
+        delta: 20.0,
+        r: 0.0,
+        ..ValveParams::default()
+    })
+    .unwrap();
+    let rec = run(&v, tol(1e-10), [0.5, -1.0, 12.0], 2.0);
+    let impact = rec
+        .events
+        .iter()
+        .position(|e| e.kind() == "impact")
+        .expect("an impact");
+    let next = &rec.events[impact + 1];
+    assert_eq!(next.kind(), "stick", "{:?}", &rec.events[..impact + 2]);
+    assert_eq!(next.time_state().0, rec.events[impact].time_state().0);
+    // Hitting the seat fast with the pressure just above δ: the seat force pushes it open
+    // again, so the plastic impact is followed by lift-off, not by sticking.
+    let rec = run(&v, tol(1e-10), [0.01, -5.0, 20.5], 0.05);
+    let impact = rec
+        .events
+        .iter()
+        .position(|e| e.kind() == "impact")
+        .expect("an impact");
+    assert!(
+        rec.events[impact + 1..].iter().all(|e| e.kind() != "stick"),
+        "{:?}",
+        rec.events
+    );
+}

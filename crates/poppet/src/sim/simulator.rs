@@ -578,21 +578,27 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
     /// Samples over a summed chatter sequence: on the seat, other components interpolated.
     fn samples_on_seat(&mut self, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
         if let Sampling::Every(dt) = self.sim.opts.sampling {
-            while self.next_sample <= tb {
-                let s = if tb > ta {
-                    (self.next_sample - ta) / (tb - ta)
-                } else {
-                    1.0
-                };
+            let on_seat = |t: f64| {
+                let s = if tb > ta { (t - ta) / (tb - ta) } else { 1.0 };
                 let mut y = [0.0; N];
                 for i in 0..N {
                     y[i] = ya[i] + s * (yb[i] - ya[i]);
                 }
                 y[M::POS] = 0.0;
                 y[M::VEL] = 0.0;
+                y
+            };
+            // A sequence summed past the end time is sampled up to the end time only, the
+            // last sample at the end time itself.
+            while self.next_sample <= tb.min(self.t_end) {
                 let ts = self.next_sample;
-                self.obs.sample(ts, &y);
+                self.obs.sample(ts, &on_seat(ts));
                 self.advance_sample(dt);
+            }
+            if tb > self.t_end && self.t_end - (self.next_sample - dt) > 1e-9 * dt {
+                let te = self.t_end;
+                self.obs.sample(te, &on_seat(te));
+                self.next_sample = te + dt;
             }
         }
     }
