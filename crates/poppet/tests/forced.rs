@@ -468,3 +468,74 @@ fn the_forced_adaptor_gives_the_hand_written_model_and_sets_the_circle_apart() {
         assert_eq!(circle, (-2.0 * a.period).exp());
     }
 }
+
+#[test]
+fn period_doublings_of_the_forced_oscillator_are_seen_by_simulation_on_both_sides() {
+    use poppet::cont::{Settings, Special};
+    use poppet::orbits::branch::continue_orbit_to;
+    use poppet::orbits::OrbitKind;
+    // Where the impacting branch, continued down in A from 1.5 Ag, reports a period doubling,
+    // simulation from the branch's orbit settles on that period-1 orbit on its stable side
+    // (just before the doubling), and 2 % past it on the other side it settles on something
+    // else (a period-2 orbit or irregular motion).
+    let mut seen = 0;
+    for i in 0..40 {
+        let omega = 1.05 + 0.05 * i as f64;
+        let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
+        let m = oscillator(0.1, 1.5 * ag, omega);
+        let Ok(orb) = attracting_orbit(
+            &m,
+            [m.d, 0.0, 1.0, 0.0],
+            &opts(),
+            &WindowSettings::default(),
+        ) else {
+            continue;
+        };
+        let n = orb.period * omega / std::f64::consts::TAU;
+        if orb.impacts_per_period != 1 || (n - 1.0).abs() > 1e-6 {
+            continue;
+        }
+        let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
+        let s = Settings {
+            step: 0.01 * ag,
+            max_step: 0.05 * ag,
+            ..Settings::default()
+        };
+        let b = continue_orbit_to(&m, OrbitKind::Impacting(1), &y0, "a", 0.0, &opts(), &s).unwrap();
+        for (k, p) in b.points.iter().enumerate() {
+            if p.label != Some(Special::PeriodDoubling) {
+                continue;
+            }
+            let settle = |a: f64, q: &poppet::orbits::OrbitPoint| {
+                let mq = m.with_param("a", a).unwrap();
+                let y = [q.state[0], q.state[1], q.state[2], q.state[3]];
+                attracting_orbit(&mq, y, &opts(), &WindowSettings::default())
+                    .ok()
+                    .map(|o| {
+                        (
+                            o.impacts_per_period,
+                            (o.period * omega / std::f64::consts::TAU).round() as usize,
+                        )
+                    })
+            };
+            let (before, after) = (&b.points[k - 1], &b.points[k + 1]);
+            let stable_side = if before.stable { before } else { after };
+            assert_eq!(
+                settle(stable_side.param, stable_side),
+                Some((1, 1)),
+                "ω = {omega}: no period-1 attractor on the stable side of the doubling at A = {}",
+                p.param
+            );
+            let other = if before.stable { after } else { before };
+            let past = p.param + 0.02 * p.param * (other.param - p.param).signum();
+            assert_ne!(
+                settle(past, other),
+                Some((1, 1)),
+                "ω = {omega}: still period 1 at A = {past}, past the doubling at {}",
+                p.param
+            );
+            seen += 1;
+        }
+    }
+    assert!(seen >= 4, "{seen} doublings checked");
+}
