@@ -184,17 +184,7 @@ pub fn write(
     if a.no_figures || r.family == BranchFamily::Sticking {
         stale.extend(["branch.png", "branch.svg"]);
     }
-    for f in stale {
-        let p = a.out.join(f);
-        if p.exists() {
-            std::fs::remove_file(&p).map_err(|e| {
-                CliError(format!(
-                    "cannot remove the earlier run's {}: {e}",
-                    p.display()
-                ))
-            })?;
-        }
-    }
+    crate::output::remove_stale(&a.out, &stale)?;
     let special = r.special(valve)?;
     let of = |on: &str| -> Vec<serde_json::Value> {
         special

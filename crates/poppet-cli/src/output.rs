@@ -58,6 +58,23 @@ pub fn check_writable(dir: &Path) -> CliResult<()> {
     }
 }
 
+/// Removes the files `names` of an earlier run from `dir` (those this run does not write, so
+/// none sits beside the new summary as if it belonged to it).
+pub fn remove_stale(dir: &Path, names: &[&str]) -> CliResult<()> {
+    for f in names {
+        let p = dir.join(f);
+        if p.exists() {
+            fs::remove_file(&p).map_err(|e| {
+                CliError(format!(
+                    "cannot remove the earlier run's {}: {e}",
+                    p.display()
+                ))
+            })?;
+        }
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically (a temporary file renamed into place).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
     let tmp = part_path(path);

@@ -197,17 +197,7 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     if a.no_figures {
         stale.extend(["timeseries.png", "timeseries.svg", "phase.png", "phase.svg"]);
     }
-    for f in stale {
-        let p = a.out.join(f);
-        if p.exists() {
-            std::fs::remove_file(&p).map_err(|e| {
-                CliError(format!(
-                    "cannot remove the earlier run's {}: {e}",
-                    p.display()
-                ))
-            })?;
-        }
-    }
+    crate::output::remove_stale(&a.out, &stale)?;
     let names = valve.state_names();
     let mut head = vec!["t"];
     head.extend(names);

@@ -164,6 +164,49 @@ fn product(m: &[[f64; 2]]) -> (f64, f64) {
     })
 }
 
+/// One branch: the frequency, Ag, the model at 1.5 Ag, the branch's points.
+type Branch1 = (f64, f64, Oscillator, Vec<poppet::orbits::OrbitPoint>);
+
+/// The period-1 impacting branches, continued down in A from 1.5 Ag, at those of 40 forcing
+/// frequencies over [1.05, 3] where a period-1 orbit attracts at 1.5 Ag (27 of them): the
+/// frequency, Ag, the model at 1.5 Ag and the branch. Computed once for the tests that use it.
+fn period_one_branches() -> &'static [Branch1] {
+    use poppet::cont::Settings;
+    use poppet::orbits::branch::continue_orbit_to;
+    use poppet::orbits::OrbitKind;
+    static BRANCHES: std::sync::OnceLock<Vec<Branch1>> = std::sync::OnceLock::new();
+    BRANCHES.get_or_init(|| {
+        let mut out = Vec::new();
+        for i in 0..40 {
+            let omega = 1.05 + 0.05 * i as f64;
+            let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
+            let m = oscillator(0.1, 1.5 * ag, omega);
+            let Ok(orb) = attracting_orbit(
+                &m,
+                [m.d, 0.0, 1.0, 0.0],
+                &opts(),
+                &WindowSettings::default(),
+            ) else {
+                continue;
+            };
+            let n = orb.period * omega / std::f64::consts::TAU;
+            if orb.sticks || orb.impacts_per_period != 1 || (n - 1.0).abs() > 1e-6 {
+                continue;
+            }
+            let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
+            let s = Settings {
+                step: 0.01 * ag,
+                max_step: 0.05 * ag,
+                ..Settings::default()
+            };
+            let b =
+                continue_orbit_to(&m, OrbitKind::Impacting(1), &y0, "a", 0.0, &opts(), &s).unwrap();
+            out.push((omega, ag, m, b.points));
+        }
+        out
+    })
+}
+
 #[test]
 fn orbits_of_a_four_dimensional_model_have_their_exact_period_and_multipliers() {
     // 12 forcing frequencies × 3 amplitudes above grazing × damped and undamped: wherever the
@@ -243,48 +286,24 @@ fn orbits_of_a_four_dimensional_model_have_their_exact_period_and_multipliers() 
 
 #[test]
 fn the_impacting_branch_grazes_on_the_closed_form_curve_at_forty_frequencies() {
-    use poppet::cont::{Settings, Special};
-    use poppet::orbits::branch::continue_orbit_to;
+    use poppet::cont::Special;
     use poppet::orbits::periodic::fixed_point;
-    use poppet::orbits::{OrbitKind, Section};
-    // The period-1 impacting orbit at A = 1.5 Ag, for 40 forcing frequencies over [1.05, 3],
-    // continued down in A, ends where its impact speed vanishes: on
-    // A = d √((k − ω²)² + (cω)²). Every period doubling it reports on the way is genuine: the
-    // orbit's multiplier nearest −1, computed by Newton just before and just after it, lies on
-    // either side of −1; no point is both a fold and a doubling.
-    let mut checked = 0;
-    for i in 0..40 {
-        let omega = 1.05 + 0.05 * i as f64;
-        let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
-        let m = oscillator(0.1, 1.5 * ag, omega);
-        let Ok(orb) = attracting_orbit(
-            &m,
-            [m.d, 0.0, 1.0, 0.0],
-            &opts(),
-            &WindowSettings::default(),
-        ) else {
-            continue;
-        };
-        let n = orb.period * omega / std::f64::consts::TAU;
-        if orb.sticks || orb.impacts_per_period != 1 || (n - 1.0).abs() > 1e-6 {
-            continue;
-        }
-        checked += 1;
-        let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
-        let s = Settings {
-            step: 0.01 * ag,
-            max_step: 0.05 * ag,
-            ..Settings::default()
-        };
-        let b = continue_orbit_to(&m, OrbitKind::Impacting(1), &y0, "a", 0.0, &opts(), &s).unwrap();
-        let g = b.points.last().unwrap();
-        assert_eq!(g.label, Some(Special::Grazing), "ω = {omega}: {:?}", b.stop);
+    use poppet::orbits::Section;
+    // The period-1 impacting orbit at A = 1.5 Ag continued down in A ends where its impact
+    // speed vanishes: on A = d √((k − ω²)² + (cω)²). Every period doubling it reports on the
+    // way is genuine: the product of (μ + 1) over its multipliers, re-solved by Newton just
+    // before and just after it, changes sign; no point is both a fold and a doubling.
+    let branches = period_one_branches();
+    for (omega, ag, m, points) in branches {
+        let (omega, ag) = (*omega, *ag);
+        let g = points.last().unwrap();
+        assert_eq!(g.label, Some(Special::Grazing), "ω = {omega}");
         assert!(
             (g.param - ag).abs() < 1e-6 * ag,
             "ω = {omega}: grazing at A = {}, closed form {ag}",
             g.param
         );
-        for (k, p) in b.points.iter().enumerate() {
+        for (k, p) in points.iter().enumerate() {
             if p.label != Some(Special::PeriodDoubling) {
                 continue;
             }
@@ -301,21 +320,22 @@ fn the_impacting_branch_grazes_on_the_closed_form_curve_at_forty_frequencies() {
                     .collect();
                 product(&shifted).0
             };
-            let (before, after) = (test(&b.points[k - 1]), test(&b.points[k + 1]));
+            let (before, after) = (test(&points[k - 1]), test(&points[k + 1]));
             assert!(
                 before * after < 0.0,
                 "ω = {omega}: the doubling at A = {} is not a crossing of −1 (Π(μ + 1): {before}, {after})",
                 p.param
             );
         }
-        assert!(b.points.windows(2).all(|w| !(w[0].param == w[1].param
+        assert!(points.windows(2).all(|w| !(w[0].param == w[1].param
             && w[0].label == Some(Special::Fold)
             && w[1].label == Some(Special::PeriodDoubling))));
     }
     // 27 of the 40 have a period-1 attractor at 1.5 Ag (the others: longer periods or chaos).
     assert!(
-        checked >= 25,
-        "only {checked} frequencies had a period-1 attractor"
+        branches.len() >= 25,
+        "only {} frequencies had a period-1 attractor",
+        branches.len()
     );
 }
 
@@ -471,38 +491,15 @@ fn the_forced_adaptor_gives_the_hand_written_model_and_sets_the_circle_apart() {
 
 #[test]
 fn period_doublings_of_the_forced_oscillator_are_seen_by_simulation_on_both_sides() {
-    use poppet::cont::{Settings, Special};
-    use poppet::orbits::branch::continue_orbit_to;
-    use poppet::orbits::OrbitKind;
+    use poppet::cont::Special;
     // Where the impacting branch, continued down in A from 1.5 Ag, reports a period doubling,
     // simulation from the branch's orbit settles on that period-1 orbit on its stable side
     // (just before the doubling), and 2 % past it on the other side it settles on something
     // else (a period-2 orbit or irregular motion).
     let mut seen = 0;
-    for i in 0..40 {
-        let omega = 1.05 + 0.05 * i as f64;
-        let ag = oscillator(0.1, 1.0, omega).grazing_amplitude();
-        let m = oscillator(0.1, 1.5 * ag, omega);
-        let Ok(orb) = attracting_orbit(
-            &m,
-            [m.d, 0.0, 1.0, 0.0],
-            &opts(),
-            &WindowSettings::default(),
-        ) else {
-            continue;
-        };
-        let n = orb.period * omega / std::f64::consts::TAU;
-        if orb.impacts_per_period != 1 || (n - 1.0).abs() > 1e-6 {
-            continue;
-        }
-        let y0 = [orb.point[0], orb.point[1], orb.point[2], orb.point[3]];
-        let s = Settings {
-            step: 0.01 * ag,
-            max_step: 0.05 * ag,
-            ..Settings::default()
-        };
-        let b = continue_orbit_to(&m, OrbitKind::Impacting(1), &y0, "a", 0.0, &opts(), &s).unwrap();
-        for (k, p) in b.points.iter().enumerate() {
+    for (omega, _, m, points) in period_one_branches() {
+        let omega = *omega;
+        for (k, p) in points.iter().enumerate() {
             if p.label != Some(Special::PeriodDoubling) {
                 continue;
             }
@@ -518,7 +515,7 @@ fn period_doublings_of_the_forced_oscillator_are_seen_by_simulation_on_both_side
                         )
                     })
             };
-            let (before, after) = (&b.points[k - 1], &b.points[k + 1]);
+            let (before, after) = (&points[k - 1], &points[k + 1]);
             let stable_side = if before.stable { before } else { after };
             assert_eq!(
                 settle(stable_side.param, stable_side),

@@ -324,3 +324,16 @@ fn the_chatter_geometry_study_assembles_the_cells_it_would_compute_one_by_one() 
         assert!(bad.validate(&v).unwrap_err().is_bad_input());
     }
 }
+
+#[test]
+fn diagram_part_names_are_their_json_names() {
+    for p in [
+        DiagramPart::Sweep,
+        DiagramPart::Equilibrium,
+        DiagramPart::SmoothCycle,
+        DiagramPart::Impacting,
+        DiagramPart::Doubled,
+    ] {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+}

@@ -687,11 +687,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
             }) {
                 Ok(d) => {
                     for f in &d.failures {
-                        let part = serde_json::to_value(f.part)
-                            .ok()
-                            .and_then(|v| v.as_str().map(String::from))
-                            .unwrap_or_default();
-                        failed.push(format!("no {part}: {}", f.error));
+                        failed.push(format!("no {}: {}", f.part.name(), f.error));
                     }
                     diagram = Some(d);
                 }

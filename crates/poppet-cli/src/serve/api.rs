@@ -651,13 +651,7 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
     let warnings = d
         .failures
         .iter()
-        .map(|f| {
-            let part = serde_json::to_value(f.part)
-                .ok()
-                .and_then(|v| v.as_str().map(String::from))
-                .unwrap_or_default();
-            format!("no {part} ({})", f.error)
-        })
+        .map(|f| format!("no {} ({})", f.part.name(), f.error))
         .collect();
     Ok(DiagramResp {
         cloud_max,

@@ -259,6 +259,12 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         }
     }
 
+    /// Whether the uniform grid (step `dt`) still owes its sample at t_end: the last sample
+    /// emitted lies before it.
+    fn owes_end_sample(&self, dt: f64) -> bool {
+        self.t_end - (self.next_sample - dt) > 1e-9 * dt
+    }
+
     fn advance_sample(&mut self, dt: f64) {
         let k = ((self.next_sample - self.stats.t_end) / dt).round() + 1.0;
         self.next_sample = self.stats.t_end + k * dt;
@@ -303,10 +309,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         }
         // Uniform samples end with one at t_end itself (the grid rarely lands on it exactly).
         if let Sampling::Every(dt) = self.sim.opts.sampling {
-            if !self.settled
-                && self.t >= self.t_end
-                && self.t_end - (self.next_sample - dt) > 1e-9 * dt
-            {
+            if !self.settled && self.t >= self.t_end && self.owes_end_sample(dt) {
                 let (t, y) = (self.t_end, self.y);
                 self.obs.sample(t, &y);
                 self.next_sample = t + dt;
@@ -595,7 +598,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 self.obs.sample(ts, &on_seat(ts));
                 self.advance_sample(dt);
             }
-            if tb > self.t_end && self.t_end - (self.next_sample - dt) > 1e-9 * dt {
+            if tb > self.t_end && self.owes_end_sample(dt) {
                 let te = self.t_end;
                 self.obs.sample(te, &on_seat(te));
                 self.next_sample = te + dt;

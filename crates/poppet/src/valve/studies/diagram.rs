@@ -33,6 +33,19 @@ pub enum DiagramPart {
     Doubled,
 }
 
+impl DiagramPart {
+    /// The part's kebab-case name (as in JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            DiagramPart::Sweep => "sweep",
+            DiagramPart::Equilibrium => "equilibrium",
+            DiagramPart::SmoothCycle => "smooth-cycle",
+            DiagramPart::Impacting => "impacting",
+            DiagramPart::Doubled => "doubled",
+        }
+    }
+}
+
 /// A part that could not be computed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DiagramFailure {
