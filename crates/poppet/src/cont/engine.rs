@@ -240,8 +240,24 @@ fn evaluate<P: ZeroProblem + ?Sized>(
     Ok(Eval { x, t, monitors })
 }
 
+/// A located sign change: its arclength from the step's start, the point, and whether `g`
+/// went through zero there (or jumped across it).
+struct Located {
+    sigma: f64,
+    at: Eval,
+    genuine: bool,
+}
+
+/// Located sign changes whose `|g|` on both sides of the final bracket exceeds this fraction
+/// of the larger `|g|` at the step's ends are jumps, not zeros: a continuous `g` is small
+/// on both sides of a bracket a `1e-12`th of the step wide (even like a cube root), while
+/// across a pole or a step both sides stay large.
+const JUMP_RATIO: f64 = 0.1;
+
 /// Locates the zero of `g` along the step from `x0` (tangent `t0`) in arclength `(0, h)`,
-/// where `g(0)` and `g(h)` have opposite signs.
+/// where `g(0)` and `g(h)` have opposite signs. A sign change by a jump (a pole, or a step
+/// where an impact appears or the map's Jacobian blows up) is located too but marked not
+/// genuine.
 fn locate<P: ZeroProblem + ?Sized>(
     p: &P,
     start: &Eval,
@@ -249,7 +265,7 @@ fn locate<P: ZeroProblem + ?Sized>(
     (g0, g1): (f64, f64),
     g: &dyn Fn(&Eval) -> f64,
     s: &Settings,
-) -> Result<(f64, Eval), Error> {
+) -> Result<Located, Error> {
     let (x0, t0) = (&start.x, &start.t);
     let at = |sigma: f64| -> Result<Eval, Error> {
         let xp = x0 + t0 * sigma;
@@ -257,8 +273,11 @@ fn locate<P: ZeroProblem + ?Sized>(
         evaluate(p, x, t0, s)
     };
     let (mut a, mut b, mut fa, mut fb) = (0.0, h, g0, g1);
+    // The values of g at the bracket's ends (fa, fb are scaled down by the Illinois rule).
+    let (mut ga, mut gb) = (g0, g1);
     let mut best = None;
     let mut side = 0;
+    let mut zero = false;
     for _ in 0..80 {
         let sigma = if fb != fa {
             (a * fb - b * fa) / (fb - fa)
@@ -273,12 +292,17 @@ fn locate<P: ZeroProblem + ?Sized>(
         let e = at(sigma)?;
         let fx = g(&e);
         best = Some((sigma, e));
-        if fx == 0.0 || (b - a).abs() <= s.event_tol * h.max(1e-300) {
+        if fx == 0.0 {
+            zero = true;
+            break;
+        }
+        if (b - a).abs() <= s.event_tol * h.max(1e-300) {
             break;
         }
         if (fx > 0.0) == (fa > 0.0) {
             a = sigma;
             fa = fx;
+            ga = fx;
             if side == -1 {
                 fb *= 0.5;
             }
@@ -286,6 +310,7 @@ fn locate<P: ZeroProblem + ?Sized>(
         } else {
             b = sigma;
             fb = fx;
+            gb = fx;
             if side == 1 {
                 fa *= 0.5;
             }
@@ -295,11 +320,14 @@ fn locate<P: ZeroProblem + ?Sized>(
             break;
         }
     }
-    best.ok_or_else(not_converged)
+    let (sigma, at) = best.ok_or_else(not_converged)?;
+    let genuine = zero || ga.abs().max(gb.abs()) <= JUMP_RATIO * g0.abs().max(g1.abs());
+    Ok(Located { sigma, at, genuine })
 }
 
 /// Events between two consecutive points: sign changes of monitors (and of the fold
-/// component), each located on the branch, in arclength order.
+/// component) through zero, each located on the branch, in arclength order. Sign changes
+/// by a jump are no events.
 fn events_between<P: ZeroProblem + ?Sized>(
     p: &P,
     a: &Eval,
@@ -313,8 +341,15 @@ fn events_between<P: ZeroProblem + ?Sized>(
         let (g0, g1) = (a.monitors[i], b.monitors[i]);
         if g0.is_finite() && g1.is_finite() && g0 != 0.0 && g1 != 0.0 && (g0 > 0.0) != (g1 > 0.0) {
             let g = move |e: &Eval| e.monitors[i];
-            if let Ok((sigma, e)) = locate(p, a, h, (g0, g1), &g, s) {
-                events.push((sigma, *name, e));
+            // A monitor that jumps across zero (a fold or doubling test function through a
+            // pole of the map's Jacobian, or an impact appearing) marks no special point.
+            if let Ok(Located {
+                sigma,
+                at,
+                genuine: true,
+            }) = locate(p, a, h, (g0, g1), &g, s)
+            {
+                events.push((sigma, *name, at));
             }
         }
     }
@@ -431,7 +466,7 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
         {
             let bound = if next.x[idx] < lo { lo } else { hi };
             let g = move |e: &Eval| e.x[idx] - bound;
-            let (sigma, e) = locate(p, &cur, h, (g(&cur), g(&next)), &g, s)?;
+            let Located { sigma, at: e, .. } = locate(p, &cur, h, (g(&cur), g(&next)), &g, s)?;
             push(&mut branch, &e, arc + sigma, Some(Special::Boundary));
             branch.stop = BranchStop::Boundary;
             return Ok(branch);
@@ -456,4 +491,66 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
         };
     }
     Ok(branch)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The line `x0 = x1` with monitors that change sign at x1 = 0.3 through a pole, at 0.5
+    /// by a step (from 1 to −0.001), at 0.7 through zero like a cube root, and at 0.9
+    /// linearly.
+    struct Line;
+
+    impl ZeroProblem for Line {
+        fn equations(&self) -> usize {
+            1
+        }
+        fn unknown_names(&self) -> Vec<String> {
+            vec!["x0".into(), "x1".into()]
+        }
+        fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
+            Ok(DVector::from_element(1, x[0] - x[1]))
+        }
+        fn monitor_names(&self) -> Vec<Special> {
+            vec![
+                Special::Fold,
+                Special::PeriodDoubling,
+                Special::Torus,
+                Special::Hopf,
+            ]
+        }
+        fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
+            let u = x[1];
+            Ok(vec![
+                1.0 / (u - 0.3),
+                if u < 0.5 { 1.0 } else { -0.001 },
+                (u - 0.7).cbrt(),
+                u - 0.9,
+            ])
+        }
+    }
+
+    #[test]
+    fn sign_changes_by_a_jump_are_no_events_and_zeros_are_located() {
+        let s = Settings {
+            bounds: vec![(1, -1.0, 1.0)],
+            max_step: 0.05,
+            ..Settings::default()
+        };
+        let x0 = DVector::from_vec(vec![0.0, 0.0]);
+        let dir = DVector::from_vec(vec![1.0, 1.0]);
+        let b = continuation(&Line, &x0, &dir, &s).unwrap();
+        let found: Vec<(Special, f64)> = b
+            .special
+            .iter()
+            .map(|p| (p.kind, p.x[1]))
+            .filter(|(k, _)| *k != Special::Boundary)
+            .collect();
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert_eq!(found[0].0, Special::Torus);
+        assert!((found[0].1 - 0.7).abs() < 1e-9, "{found:?}");
+        assert_eq!(found[1].0, Special::Hopf);
+        assert!((found[1].1 - 0.9).abs() < 1e-12, "{found:?}");
+    }
 }
