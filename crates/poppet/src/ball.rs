@@ -126,3 +126,22 @@ impl ImpactingSystem<2> for BouncingBall {
         true
     }
 }
+
+/// Run backwards, a bounce `v → −r v` is undone by `v → −v / r`.
+impl crate::geometry::Reversible<2> for BouncingBall {
+    fn inverse_impact(&self, after: &[f64; 2]) -> [f64; 2] {
+        [0.0, -after[1] / self.r]
+    }
+
+    fn check_reversible(&self) -> Result<(), Error> {
+        if self.r > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::parameter(
+                "r",
+                self.r,
+                "impacts with r = 0 cannot be reversed",
+            ))
+        }
+    }
+}

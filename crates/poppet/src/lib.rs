@@ -14,6 +14,8 @@
 //!
 //! * [`equilibria`], [`orbits`], [`cont`], [`sweep`]: the analyses, all built on the
 //!   simulator's flows and their derivatives;
+//! * [`geometry`]: the geometry of chatter (pre-images of the grazing set) on any model
+//!   that provides its inverse impact law;
 //! * [`study`]: the analyses a user names, with their recipes, typed results and failures;
 //! * [`ball`]: a bouncing ball, the smallest model (closed-form impact and accumulation times
 //!   for tests);
@@ -34,6 +36,7 @@ pub mod cont;
 pub mod equilibria;
 pub mod error;
 pub mod flow;
+pub mod geometry;
 pub mod guide;
 pub mod model;
 pub mod orbits;

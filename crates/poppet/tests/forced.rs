@@ -536,3 +536,112 @@ fn period_doublings_of_the_forced_oscillator_are_seen_by_simulation_on_both_side
     }
     assert!(seen >= 4, "{seen} doublings checked");
 }
+
+#[test]
+fn preimages_of_the_grazing_set_reach_it_after_exactly_k_impacts() {
+    // The generic chatter geometry on the second family: the grazing set of the forced
+    // oscillator is the arc of phases θ where the wall pushes it away at rest,
+    // k d − A cos θ > 0, at p = w = 0. Each pre-image point, run forwards, hits the wall
+    // k − 1 more times and then touches it tangentially at the phase θ = g it came from.
+    use poppet::flow::{Dop853, StepperOptions};
+    use poppet::geometry::{preimages, GrazingSet, PreimageOptions, Section};
+    use poppet::model::forced::Autonomous;
+    use poppet::sim::contact::bracketed_root;
+    use poppet::sim::{Event, Recorder, Simulator};
+    let omega = 2.0;
+    let base = oscillator(0.1, 1.0, omega);
+    let m = Autonomous(Coco(oscillator(0.1, 1.5 * base.grazing_amplitude(), omega)));
+    let o = &m.0 .0;
+    let theta0 = (o.k * o.d / o.a).acos();
+    let point = |g: f64| [0.0, 0.0, g.cos(), g.sin()];
+    let span = std::f64::consts::TAU - 2.0 * theta0;
+    let set = GrazingSet {
+        point: &point,
+        lo: theta0 + 1e-3 * span,
+        hi: theta0 + (1.0 - 1e-3) * span,
+        scales: [None, None, Some(1.0), Some(1.0)],
+    };
+    let opts = PreimageOptions {
+        k_max: 3,
+        samples: 80,
+        gap: 0.05,
+        max_points: 4000,
+        t_max: 60.0,
+        tol: 1e-11,
+        section: Section::Impact,
+    };
+    let pts = preimages(&m, &set, &opts).unwrap();
+    // The local minima of p on the free flight from the post-impact state y, up to the
+    // first crossing of the wall.
+    let minima = |y: [f64; 4], t_max: f64| -> Vec<[f64; 4]> {
+        let f = |z: &[f64; 4]| Some(m.rhs(z));
+        let so = StepperOptions {
+            rtol: 1e-12,
+            atol: 1e-12,
+            max_step: 0.01,
+            ..StepperOptions::default()
+        };
+        let mut st: Dop853<[f64; 4]> = Dop853::new(so);
+        let (mut t, mut z, mut fz, mut h) = (0.0, y, m.rhs(&y), 1e-4);
+        let mut out = Vec::new();
+        while t < t_max {
+            let s = st.advance(&f, t, &z, &fz, h, t_max).unwrap();
+            if s.y1[0] < -1e-9 {
+                break;
+            }
+            if s.y0[1] < 0.0 && s.y1[1] >= 0.0 {
+                let d = st.dense(&f, &s).unwrap();
+                let th = bracketed_root(0.0, 1.0, |th| {
+                    let (val, der) = d.component(1, th);
+                    (val, der * d.h)
+                });
+                out.push(d.eval(th));
+            }
+            (t, z, fz, h) = (s.t1(), s.y1, s.f1, s.h_next);
+        }
+        out
+    };
+    let mut checked = 0;
+    for k in 1..=3 {
+        let ks: Vec<_> = pts.iter().filter(|p| p.k == k).collect();
+        assert!(ks.len() >= 10, "{} points of order {k}", ks.len());
+        for p in ks.iter().step_by((ks.len() / 8).max(1)) {
+            assert_eq!(p.y[0], 0.0);
+            assert!(p.y[1] < 0.0, "k = {k}: {:?} is not before an impact", p.y);
+            assert!((p.y[2].hypot(p.y[3]) - 1.0).abs() < 1e-8, "{:?}", p.y);
+            let mut rec = Recorder::default();
+            let mut so = SimOptions::at_tolerance(1e-12);
+            so.max_events = 100;
+            so.maxima = false;
+            Simulator::new(&m, so)
+                .unwrap()
+                .run(0.0, p.y, 100.0, &mut rec)
+                .unwrap();
+            let impacts: Vec<[f64; 4]> = rec
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Impact { after, .. } => Some(*after),
+                    _ => None,
+                })
+                .collect();
+            assert!(impacts.len() >= k, "k = {k}: {} impacts", impacts.len());
+            let ms = minima(impacts[k - 1], 30.0);
+            let touch = ms
+                .iter()
+                .find(|y| y[0].abs() < 1e-7)
+                .unwrap_or_else(|| panic!("k = {k}, g = {}: no tangency in {ms:?}", p.g));
+            let phase = touch[3].atan2(touch[2]).rem_euclid(std::f64::consts::TAU);
+            assert!(
+                (phase - p.g).abs() < 1e-6,
+                "k = {k}: touches at phase {phase} instead of {}",
+                p.g
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked} points checked");
+    // Plastic impacts cannot be reversed.
+    let plastic = Autonomous(Coco(Oscillator { e: 0.0, ..*o }));
+    assert!(preimages(&plastic, &set, &opts).is_err());
+}

@@ -28,6 +28,7 @@ fn generic_modules_do_not_name_the_valve() {
         "sweep",
         "equilibria",
         "study",
+        "geometry",
     ] {
         rust_files(&src.join(m), &mut files);
     }

@@ -175,3 +175,78 @@
 //!
 //! `tests/forced.rs` checks the same model over a grid of frequencies and amplitudes, damped and
 //! undamped, and follows its two-parameter grazing curve in (ω, A).
+//!
+//! ## Written as a forced equation, and the geometry of chatter
+//!
+//! The same oscillator without the circle by hand: implement
+//! [`ForcedOscillator`](crate::model::ForcedOscillator) (the acceleration of the distance to the
+//! wall, the frequency and the restitution) and wrap it in
+//! [`Autonomous`](crate::model::forced::Autonomous). A model that gives its inverse impact law
+//! is [`Reversible`](crate::geometry::Reversible) (the adaptor already is), and the pre-images
+//! of its grazing set follow: here the arc of forcing phases θ where the wall pushes the
+//! oscillator away at rest, `k d − A cos θ > 0`, and the states just before an impact from
+//! which it reaches that arc after one, two or three impacts.
+//!
+//! ```
+//! use poppet::geometry::{preimages, GrazingSet, PreimageOptions, Section};
+//! use poppet::model::forced::Autonomous;
+//! use poppet::model::{ForcedOscillator, Parameters};
+//! use poppet::Error;
+//!
+//! #[derive(Clone)]
+//! struct Forced { c: f64, d: f64, e: f64, a: f64, w: f64 }
+//!
+//! impl Parameters for Forced {
+//!     fn param_names(&self) -> &'static [&'static str] { &["a"] }
+//!     fn param(&self, name: &str) -> Result<f64, Error> {
+//!         match name {
+//!             "a" => Ok(self.a),
+//!             _ => Err(Error::UnknownParameter { name: name.into(), known: "a".into() }),
+//!         }
+//!     }
+//!     fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+//!         match name {
+//!             "a" => Ok(Forced { a: value, ..self.clone() }),
+//!             _ => Err(Error::UnknownParameter { name: name.into(), known: "a".into() }),
+//!         }
+//!     }
+//! }
+//!
+//! impl ForcedOscillator for Forced {
+//!     fn name(&self) -> &'static str { "forced-impact-oscillator" }
+//!     fn omega(&self) -> f64 { self.w }
+//!     fn restitution(&self) -> f64 { self.e }
+//!     // p'' = −c p' + k (d − p) − A cos ωt, with k = 1.
+//!     fn accel(&self, p: f64, w: f64, u: f64, _v: f64) -> f64 {
+//!         -self.c * w + (self.d - p) - self.a * u
+//!     }
+//!     fn accel_gradient(&self, _p: f64, _w: f64, _u: f64, _v: f64) -> [f64; 4] {
+//!         [-1.0, -self.c, -self.a, 0.0]
+//!     }
+//! }
+//!
+//! # fn main() -> Result<(), Error> {
+//! let m = Autonomous(Forced { c: 0.1, d: 1.0, e: 0.8, a: 4.5, w: 2.0 });
+//! let theta0 = (1.0f64 / 4.5).acos(); // k d / A
+//! let arc = |g: f64| [0.0, 0.0, g.cos(), g.sin()];
+//! let set = GrazingSet {
+//!     point: &arc,
+//!     lo: theta0 + 1e-3,
+//!     hi: std::f64::consts::TAU - theta0 - 1e-3,
+//!     scales: [None, None, Some(1.0), Some(1.0)], // the phase on its unit circle
+//! };
+//! let opts = PreimageOptions {
+//!     k_max: 3, samples: 60, gap: 0.05, max_points: 2000, t_max: 60.0, tol: 1e-11,
+//!     section: Section::Impact,
+//! };
+//! let pts = preimages(&m, &set, &opts)?;
+//! assert!((1..=3).all(|k| pts.iter().any(|p| p.k == k)));
+//! // Every point is a state just before an impact, its phase on the forcing circle.
+//! assert!(pts.iter().all(|p| p.y[0] == 0.0 && p.y[1] < 0.0));
+//! assert!(pts.iter().all(|p| (p.y[2].hypot(p.y[3]) - 1.0).abs() < 1e-8));
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! `tests/forced.rs` runs such points forwards and finds each touching the wall at its phase
+//! after exactly k impacts; `tests/reversal.rs` runs the ball and the valve there and back.
