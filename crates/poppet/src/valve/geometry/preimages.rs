@@ -2,8 +2,9 @@
 //!
 //! The valve's grazing set parametrised by the pressure for the generic
 //! [`crate::geometry::preimages()`]: a point `g = (0, 0, y3)` of `G` is integrated backwards
-//! (the valve is [`Reversible`](crate::geometry::Reversible)); its j-th backward contact with the seat is a state just before a forward impact from which the orbit
-//! reaches `g` after exactly `j` impacts (that impact counted). The parametrisation of `G` by
+//! (the valve is [`Reversible`](crate::geometry::Reversible)); its j-th backward contact with
+//! the seat is a state just before a forward impact from which the orbit reaches `g` after
+//! exactly `j` impacts (that impact counted). The parametrisation of `G` by
 //! `y3` is refined where consecutive images lie far apart, and each curve is split into
 //! branches where it stays broken.
 
