@@ -65,6 +65,12 @@ pub enum Error {
         /// Time reached.
         t: f64,
     },
+    /// The run was stopped by its observer (a cancellation) before the end time.
+    #[error("interrupted at t = {t}")]
+    Interrupted {
+        /// Time reached.
+        t: f64,
+    },
     /// The step size fell below the smallest allowed value.
     #[error("step size underflow at t = {t} (h = {h:e}): the solution left the model's domain or is too stiff")]
     StepSizeUnderflow {

@@ -722,3 +722,57 @@ fn a_plastic_impact_under_a_holding_force_sticks_at_once() {
         rec.events
     );
 }
+
+#[test]
+fn an_observer_can_stop_a_run_and_keeps_what_came_before() {
+    // An observer that asks to stop once it has seen `n` samples: the run ends at the next ask
+    // (every 256 steps) as interrupted, and what it reported agrees with an uninterrupted run
+    // up to there.
+    struct StopAfter {
+        n: usize,
+        rec: Recorder<3>,
+    }
+    impl poppet::sim::Observer<3> for StopAfter {
+        fn event(&mut self, e: &Event<3>) {
+            self.rec.event(e);
+        }
+        fn sample(&mut self, t: f64, y: &[f64; 3]) {
+            self.rec.sample(t, y);
+        }
+        fn stop_requested(&self) -> bool {
+            self.rec.samples.len() >= self.n
+        }
+    }
+    let v = valve(2.0, 10.0);
+    let opts = SimOptions {
+        sampling: Sampling::Steps,
+        ..tol(1e-10)
+    };
+    let full = run(&v, opts, [0.1, 0.0, 10.0], 5000.0);
+    for n in [1, 300, 1000] {
+        let mut o = StopAfter {
+            n,
+            rec: Recorder::default(),
+        };
+        let stats = Simulator::new(&v, opts)
+            .unwrap()
+            .run(0.0, [0.1, 0.0, 10.0], 5000.0, &mut o)
+            .unwrap();
+        match &stats.stop {
+            Stop::Failed(poppet::Error::Interrupted { t }) => {
+                assert!(*t < 5000.0 && *t == stats.t_end, "n = {n}: t = {t}");
+            }
+            s => panic!("n = {n}: {s:?}"),
+        }
+        // Stopped at the first ask after the n-th sample: at least one sample per step, asks
+        // every 256 steps.
+        let got = o.rec.samples.len();
+        assert!(got >= n, "n = {n}: {got} samples");
+        assert!(
+            stats.steps % 256 == 0 && stats.steps <= n as u64 + 256,
+            "n = {n}: stopped after {} steps",
+            stats.steps
+        );
+        assert_eq!(o.rec.samples[..], full.samples[..got]);
+    }
+}
