@@ -769,7 +769,7 @@ fn an_observer_can_stop_a_run_and_keeps_what_came_before() {
         let got = o.rec.samples.len();
         assert!(got >= n, "n = {n}: {got} samples");
         assert!(
-            stats.steps % 256 == 0 && stats.steps <= n as u64 + 256,
+            stats.steps.is_multiple_of(256) && stats.steps <= n as u64 + 256,
             "n = {n}: stopped after {} steps",
             stats.steps
         );

@@ -345,7 +345,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     t: self.t,
                 });
             }
-            if self.stats.steps % 256 == 0 && self.obs.stop_requested() {
+            if self.stats.steps.is_multiple_of(256) && self.obs.stop_requested() {
                 break Err(Error::Interrupted { t: self.t });
             }
             let (v0, v1) = (step.y0[vel], step.y1[vel]);
