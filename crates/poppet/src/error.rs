@@ -65,12 +65,10 @@ pub enum Error {
         /// Time reached.
         t: f64,
     },
-    /// The run was stopped by its observer (a cancellation) before the end time.
-    #[error("interrupted at t = {t}")]
-    Interrupted {
-        /// Time reached.
-        t: f64,
-    },
+    /// The computation was stopped by its caller (a cancellation) before it finished: where
+    /// (`at t = 12.5`, `at q = 3`).
+    #[error("interrupted {0}")]
+    Interrupted(String),
     /// The step size fell below the smallest allowed value.
     #[error("step size underflow at t = {t} (h = {h:e}): the solution left the model's domain or is too stiff")]
     StepSizeUnderflow {

@@ -191,3 +191,48 @@ fn axes_grids_and_shards() {
         assert!(Shard::parse(bad).is_err(), "{bad}");
     }
 }
+
+#[test]
+fn a_fresh_sweep_runs_every_value_from_its_start_and_a_stopped_watch_ends_any_sweep() {
+    use poppet::cont::Watch;
+    use poppet::sweep::sweep_watched;
+    // Fresh: each value's attractor is the one found from the common start on its own (the
+    // values run in parallel, delivered in axis order).
+    let axis = Axis::new("q", 1.0, 8.0, 8).unwrap();
+    let start = valve(1.0, 10.0);
+    let w = WindowSettings::default();
+    let y0 = [0.1, 0.0, 10.0];
+    let mut got = Vec::new();
+    sweep_watched(
+        &start,
+        &axis,
+        Direction::Fresh,
+        y0,
+        &opts(),
+        &w,
+        &Watch::default(),
+        &mut |p| got.push((p.value, p.attractor.clone())),
+    )
+    .unwrap();
+    assert_eq!(got.len(), 8);
+    for (i, (q, a)) in got.iter().enumerate() {
+        assert_eq!(*q, axis.value(i));
+        let alone = attractor(&valve(*q, 10.0), y0, &opts(), &w).unwrap();
+        assert_eq!(a.class, alone.class, "q = {q}");
+        assert_eq!(a.y_end, alone.y_end, "q = {q}");
+    }
+    // A watch already past its deadline: no value is computed, in any direction.
+    let past = Watch {
+        deadline: Some(std::time::Instant::now()),
+        cancel: None,
+    };
+    for d in [Direction::Up, Direction::Down, Direction::Fresh] {
+        let mut n = 0;
+        let r = sweep_watched(&start, &axis, d, y0, &opts(), &w, &past, &mut |_| n += 1);
+        assert!(
+            matches!(r, Err(poppet::Error::Interrupted(_))),
+            "{d:?}: {r:?}"
+        );
+        assert_eq!(n, 0);
+    }
+}

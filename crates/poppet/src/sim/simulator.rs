@@ -346,7 +346,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 });
             }
             if self.stats.steps.is_multiple_of(256) && self.obs.stop_requested() {
-                break Err(Error::Interrupted { t: self.t });
+                break Err(Error::Interrupted(format!("at t = {}", self.t)));
             }
             let (v0, v1) = (step.y0[vel], step.y1[vel]);
             let h = step.h;

@@ -14,4 +14,4 @@ pub mod sweep1d;
 pub use classify::{attractor, Attractor, Class, SampleKind, SectionSample, WindowSettings};
 pub use grid::{Axis, Grid, Shard};
 pub use probe::{probe, Probe};
-pub use sweep1d::{sweep, Direction, SweepPoint};
+pub use sweep1d::{sweep, sweep_watched, Direction, SweepPoint};

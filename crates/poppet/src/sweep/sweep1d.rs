@@ -3,6 +3,7 @@
 
 use super::classify::{attractor, Attractor, WindowSettings};
 use super::grid::Axis;
+use crate::cont::Watch;
 use crate::model::ImpactingSystem;
 use crate::sim::SimOptions;
 use crate::Error;
@@ -54,7 +55,56 @@ pub fn sweep<M: ImpactingSystem<N>, const N: usize>(
     window: &WindowSettings,
     each: &mut dyn FnMut(&SweepPoint),
 ) -> Result<(), Error> {
+    sweep_watched(
+        model,
+        axis,
+        direction,
+        y0,
+        opts,
+        window,
+        &Watch::default(),
+        each,
+    )
+}
+
+/// [`sweep`], checking `watch` before every value: once it has stopped, the sweep ends with
+/// [`Error::Interrupted`] (the values before it delivered). A fresh sweep runs its values in
+/// parallel.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_watched<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    axis: &Axis,
+    direction: Direction,
+    y0: [f64; N],
+    opts: &SimOptions,
+    window: &WindowSettings,
+    watch: &Watch,
+    each: &mut dyn FnMut(&SweepPoint),
+) -> Result<(), Error> {
+    use rayon::prelude::*;
     model.param(&axis.name)?;
+    let stopped = |value: f64| Error::Interrupted(format!("at {} = {value}", axis.name));
+    if direction == Direction::Fresh {
+        let points: Vec<Result<SweepPoint, Error>> = (0..axis.n)
+            .into_par_iter()
+            .map(|i| {
+                let value = axis.value(i);
+                if watch.stopped() {
+                    return Err(stopped(value));
+                }
+                let m = model.with_param(&axis.name, value)?;
+                Ok(SweepPoint {
+                    value,
+                    direction,
+                    attractor: attractor(&m, y0, opts, window)?,
+                })
+            })
+            .collect();
+        for p in points {
+            each(&p?);
+        }
+        return Ok(());
+    }
     let order: Vec<usize> = match direction {
         Direction::Down => (0..axis.n).rev().collect(),
         _ => (0..axis.n).collect(),
@@ -62,16 +112,16 @@ pub fn sweep<M: ImpactingSystem<N>, const N: usize>(
     let mut y = y0;
     for i in order {
         let value = axis.value(i);
+        if watch.stopped() {
+            return Err(stopped(value));
+        }
         let m = model.with_param(&axis.name, value)?;
-        let start = if direction == Direction::Fresh { y0 } else { y };
-        let a = attractor(&m, start, opts, window)?;
-        if direction != Direction::Fresh {
-            for (k, v) in a.y_end.iter().enumerate() {
-                y[k] = *v;
-            }
-            if !m.in_domain(&y) {
-                y = y0;
-            }
+        let a = attractor(&m, y, opts, window)?;
+        for (k, v) in a.y_end.iter().enumerate() {
+            y[k] = *v;
+        }
+        if !m.in_domain(&y) {
+            y = y0;
         }
         each(&SweepPoint {
             value,
