@@ -759,8 +759,10 @@ fn an_observer_can_stop_a_run_and_keeps_what_came_before() {
             .run(0.0, [0.1, 0.0, 10.0], 5000.0, &mut o)
             .unwrap();
         match &stats.stop {
-            Stop::Failed(poppet::Error::Interrupted { t }) => {
-                assert!(*t < 5000.0 && *t == stats.t_end, "n = {n}: t = {t}");
+            Stop::Failed(e @ poppet::Error::Interrupted(_)) => {
+                let t = stats.t_end;
+                assert!(t < 5000.0, "n = {n}: t = {t}");
+                assert_eq!(e.to_string(), format!("interrupted at t = {t}"));
             }
             s => panic!("n = {n}: {s:?}"),
         }
