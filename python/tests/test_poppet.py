@@ -221,3 +221,13 @@ def test_a_long_call_releases_the_gil_and_stops_on_ctrl_c():
     with pytest.raises(KeyboardInterrupt):
         poppet.map(nq=200, ndelta=200)
     assert time.monotonic() - t0 < 3.0
+
+
+def test_to_pandas_gives_the_samples_and_the_events():
+    pd = pytest.importorskip("pandas")
+    r = poppet.simulate(q=2.0, delta=10.0, t_end=30.0)
+    samples, events = r.to_pandas()
+    assert isinstance(samples, pd.DataFrame) and list(samples.columns) == ["t", "y1", "y2", "y3"]
+    assert len(samples) == len(r.t) and np.array_equal(samples["y3"].to_numpy(), r.y[:, 2])
+    assert list(events.columns) == ["kind", "t", "y1", "y2", "y3"]
+    assert (events["kind"] == "impact").sum() == r.impacts
