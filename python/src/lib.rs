@@ -9,6 +9,7 @@ use poppet::cont::{Special, Watch};
 use poppet::model::Parameters;
 use poppet::sim::{ChatterMode, Event, Observer, Sampling, SimOptions, Simulator, Stop};
 use poppet::study::Deadline;
+use poppet::valve::studies::{HopfCurveStudy, HopfScan, OrbitStudy};
 use poppet::valve::units::physical::PhysicalValve;
 use poppet::valve::{Valve, ValveParams};
 use poppet::Error;
@@ -182,9 +183,8 @@ fn simulate<'py>(
     if !(t_end.is_finite() && t_end > 0.0) {
         return Err(bad(format!("t_end {t_end} must be finite and > 0")));
     }
-    let y0 = y0.unwrap_or([0.1, 0.0, valve.p.delta]);
+    let y0 = y0.unwrap_or_else(|| valve.default_start());
     let mut opts = SimOptions::at_tolerance(rtol);
-    opts.stepper.rtol = rtol;
     opts.stepper.atol = atol;
     opts.max_steps = max_steps;
     opts.sampling = match (samples, dt) {
@@ -241,19 +241,10 @@ fn simulate<'py>(
 /// The Hopf points of the equilibrium for q in [q_min, q_max] (see `poppet.hopf`).
 #[pyfunction]
 fn hopf(py: Python<'_>, spec: &str, q_min: f64, q_max: f64) -> PyResult<String> {
-    use poppet::equilibria::hopf::hopf_points;
     let (valve, _) = valve_of(spec)?;
-    if !(q_min.is_finite() && q_max.is_finite() && 0.0 < q_min && q_min < q_max) {
-        return Err(bad(format!(
-            "need 0 < q_min < q_max, got {q_min} and {q_max}"
-        )));
-    }
-    let start = valve.with_param("q", q_min).map_err(py_err)?;
-    start.with_param("q", q_max).map_err(py_err)?;
-    let points = interruptible(py, |_| {
-        let s = poppet::cont::Settings::spanning(q_min, q_max, 0.01);
-        hopf_points(&start, "q", q_max, None, &s).map(|(p, _)| p)
-    })?;
+    let scan = HopfScan { q_min, q_max };
+    scan.validate(&valve).map_err(py_err)?;
+    let points = interruptible(py, |_| scan.compute(&valve))?;
     let out: Vec<Value> = points
         .iter()
         .map(|p| {
@@ -273,35 +264,14 @@ fn hopf_curve(
     delta_max: f64,
     q_max: f64,
 ) -> PyResult<String> {
-    use poppet::equilibria::hopf_curve::hopf_curve as curve;
-    use poppet::valve::model::{MAX_DELTA, MAX_Q};
     let (valve, _) = valve_of(spec)?;
-    if !(delta_min.is_finite() && delta_max.is_finite() && 0.0 < delta_min && delta_min < delta_max)
-    {
-        return Err(bad(format!(
-            "need 0 < delta_min < delta_max, got {delta_min} and {delta_max}"
-        )));
-    }
-    if delta_max > MAX_DELTA || !(q_max.is_finite() && q_max > 0.0 && q_max <= MAX_Q) {
-        return Err(bad(format!(
-            "delta_max must be at most {MAX_DELTA:e} and q_max in (0, {MAX_Q:e}]"
-        )));
-    }
-    let d0 = valve.p.delta.clamp(delta_min, delta_max);
-    let start = valve
-        .with_param("delta", d0)
-        .and_then(|v| v.with_param("q", 1e-3))
-        .map_err(py_err)?;
-    let c = interruptible(py, |_| {
-        curve(
-            &start,
-            "q",
-            "delta",
-            (0.0, q_max),
-            (delta_min, delta_max),
-            &poppet::cont::Settings::default(),
-        )
-    })?;
+    let study = HopfCurveStudy {
+        delta_min,
+        delta_max,
+        q_max,
+    };
+    study.start(&valve).map_err(py_err)?;
+    let c = interruptible(py, |_| study.compute(&valve))?;
     let pt = |p: &poppet::equilibria::hopf::HopfPoint| {
         json!({"q": p.param("q"), "delta": p.param("delta"), "omega": p.omega, "l1": p.l1,
            "kind": p.kind.name()})
@@ -321,21 +291,14 @@ fn orbit(
     transient: f64,
     window: f64,
 ) -> PyResult<String> {
-    use poppet::orbits::attracting_orbit;
-    use poppet::sweep::WindowSettings;
     let (valve, _) = valve_of(spec)?;
-    let y0 = y0.unwrap_or([0.1, 0.0, valve.p.delta]);
-    let o = SimOptions::at_tolerance(1e-11);
-    let w = WindowSettings {
+    let study = OrbitStudy {
+        y0,
         transient,
         window,
-        ..WindowSettings::default()
     };
-    w.validate().map_err(py_err)?;
-    Simulator::new(&valve, o)
-        .and_then(|s| s.check_start(0.0, y0, 1.0))
-        .map_err(py_err)?;
-    let orb = interruptible(py, |_| attracting_orbit(&valve, y0, &o, &w))?;
+    study.plan(&valve).map_err(py_err)?;
+    let orb = interruptible(py, |_| study.compute(&valve))?;
     to_json(&json!({
         "q": valve.p.q, "delta": valve.p.delta, "period": orb.period,
         "impacts_per_period": orb.impacts_per_period, "sticks": orb.sticks,
@@ -365,9 +328,6 @@ fn continue_orbit(
         "orbit" => BranchStart::Orbit,
         s => return Err(bad(format!("start '{s}': use \"hopf\" or \"orbit\""))),
     };
-    if !(tol > 0.0 && tol < 1e-3) {
-        return Err(bad(format!("tol {tol} must lie in (0, 1e-3)")));
-    }
     let stop_at = stop_at
         .iter()
         .map(|s| s.parse::<Special>().map_err(py_err))
@@ -426,13 +386,8 @@ fn sweep(
             ))),
         })
         .collect::<PyResult<Vec<_>>>()?;
-    let y0 = y0.unwrap_or([0.1, 0.0, valve.p.delta]);
-    let starts = [lo, hi]
-        .iter()
-        .map(|v| valve.with_param(param, *v))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(py_err)?;
-    Simulator::new(&starts[0], o)
+    let y0 = y0.unwrap_or_else(|| valve.default_start());
+    Simulator::new(&valve, o)
         .and_then(|s| s.check_start(0.0, y0, 1.0))
         .map_err(py_err)?;
     let points = interruptible(py, |flag| {
@@ -445,15 +400,11 @@ fn sweep(
             let hs: Vec<_> = dirs
                 .iter()
                 .map(|d| {
-                    let (watch, axis, w, starts) = (&watch, &axis, &w, &starts);
+                    let (watch, axis, w, valve) = (&watch, &axis, &w, &valve);
                     s.spawn(move || {
-                        let m = if *d == Direction::Down {
-                            &starts[1]
-                        } else {
-                            &starts[0]
-                        };
+                        // The sweep sets the parameter at every value itself.
                         let mut out = Vec::new();
-                        sweep_watched(m, axis, *d, y0, &o, w, watch, &mut |p| {
+                        sweep_watched(valve, axis, *d, y0, &o, w, watch, &mut |p| {
                             out.push(json!({"value": p.value, "direction": d.name(),
                                 "class": p.attractor.class.name(), "attractor": p.attractor}))
                         })

@@ -126,8 +126,11 @@ def test_the_hopf_cycle_branch_matches_the_command_line(cli, tmp_path):
     g = next(p for p in b.special if p["kind"] == "grazing")
     # The paper's grazing point at δ = 10: q ≈ 7.5572.
     assert g["q"] == pytest.approx(7.5572, abs=1e-4)
-    text = json.dumps(s)
-    assert repr(g["q"])[:10] in text
+    # The same special points as the command line's, to the bit.
+    mine = [(p["kind"], p["q"], p["delta"], p["period"]) for p in b.special]
+    theirs = [(p["kind"], p["q"], p["delta"], p["period"]) for p in s["special"]]
+    assert mine == theirs
+    assert len(b.param) == s["points"]
     assert b.state.shape == (len(b.param), 3)
     assert b.stable.dtype == np.bool_
 

@@ -1,15 +1,14 @@
 //! `poppet hopf` (the Hopf point(s) for fixed δ) and `poppet hopf-curve` (the Hopf curve in
 //! the (q, δ) plane with its Bautin point, as CSV, JSON and a figure).
 
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use crate::output::{prepare_dir, Table};
 use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::cont::Settings;
-use poppet::equilibria::hopf::{hopf_points, HopfPoint};
-use poppet::equilibria::hopf_curve::hopf_curve;
+use poppet::equilibria::hopf::HopfPoint;
 use poppet::model::Parameters;
+use poppet::valve::studies::{HopfCurveStudy, HopfScan};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -62,63 +61,34 @@ fn point_json(p: &HopfPoint) -> serde_json::Value {
            "kind": p.kind.name(), "y": p.y})
 }
 
-fn check_range(name: &str, lo: f64, hi: f64) -> CliResult<()> {
-    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(CliError(format!(
-            "{name}: need finite values with min < max, got {lo} and {hi}"
-        )));
+fn scan(a: &HopfArgs) -> HopfScan {
+    HopfScan {
+        q_min: a.q_min,
+        q_max: a.q_max,
     }
-    Ok(())
 }
 
-/// Checks the flags of `poppet hopf`, without computing.
+fn curve_study(a: &HopfCurveArgs) -> HopfCurveStudy {
+    HopfCurveStudy {
+        delta_min: a.delta_min,
+        delta_max: a.delta_max,
+        q_max: a.q_max,
+    }
+}
+
 pub fn check_points(a: &HopfArgs) -> CliResult<()> {
-    check_range("q range", a.q_min, a.q_max)?;
-    a.valve
-        .valve()?
-        .with_param("q", a.q_min)?
-        .with_param("q", a.q_max)?;
+    scan(a).validate(&a.valve.valve()?)?;
     Ok(())
 }
 
-/// Checks the flags of `poppet hopf-curve` and its output folder, without computing.
 pub fn check_curve(a: &HopfCurveArgs) -> CliResult<()> {
-    curve_plan(a)?;
+    curve_study(a).start(&a.valve.valve()?)?;
     crate::output::check_writable(&a.out)
 }
 
-/// The validated start of the Hopf curve.
-fn curve_plan(a: &HopfCurveArgs) -> CliResult<(poppet::valve::Valve, poppet::valve::Valve)> {
-    check_range("δ range", a.delta_min, a.delta_max)?;
-    if a.delta_min <= 0.0 {
-        return Err(CliError(format!("--delta-min {} must be > 0", a.delta_min)));
-    }
-    if a.delta_max > poppet::valve::model::MAX_DELTA {
-        return Err(CliError(format!(
-            "--delta-max {} must be at most {:e}",
-            a.delta_max,
-            poppet::valve::model::MAX_DELTA
-        )));
-    }
-    if !(a.q_max.is_finite() && a.q_max > 0.0 && a.q_max <= poppet::valve::model::MAX_Q) {
-        return Err(CliError(format!(
-            "--q-max {} must be finite, > 0 and at most {:e}",
-            a.q_max,
-            poppet::valve::model::MAX_Q
-        )));
-    }
-    let base = a.valve.valve()?;
-    let d0 = base.p.delta.clamp(a.delta_min, a.delta_max);
-    let start = base.with_param("delta", d0)?.with_param("q", 1e-3)?;
-    Ok((base, start))
-}
-
-/// Runs `poppet hopf`.
 pub fn run_points(a: &HopfArgs) -> CliResult<()> {
-    check_points(a)?;
-    let valve = a.valve.valve()?.with_param("q", a.q_min)?;
-    let settings = Settings::spanning(a.q_min, a.q_max, 0.01);
-    let (points, _) = hopf_points(&valve, "q", a.q_max, None, &settings)?;
+    let valve = a.valve.valve()?;
+    let points = scan(a).compute(&valve)?;
     let delta = valve.p.delta;
     let mut out = json!({"delta": delta, "q_range": [a.q_min, a.q_max],
                          "points": points.iter().map(point_json).collect::<Vec<_>>()});
@@ -167,17 +137,12 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Value> {
-    let (base, start) = curve_plan(a)?;
+    let base = a.valve.valve()?;
+    let study = curve_study(a);
+    study.start(&base)?;
     prepare_dir(&a.out)?;
     let clock = Instant::now();
-    let curve = hopf_curve(
-        &start,
-        "q",
-        "delta",
-        (0.0, a.q_max),
-        (a.delta_min, a.delta_max),
-        &Settings::default(),
-    )?;
+    let curve = study.compute(&base)?;
     let wall = clock.elapsed().as_secs_f64();
     let mut t = Table::create(
         &a.out.join("hopf_curve.csv"),

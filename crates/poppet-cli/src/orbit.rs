@@ -4,9 +4,7 @@
 use crate::error::CliResult;
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::orbits::attracting_orbit;
-use poppet::sim::SimOptions;
-use poppet::sweep::WindowSettings;
+use poppet::valve::studies::OrbitStudy;
 use serde_json::json;
 
 /// Flags of `poppet orbit`.
@@ -34,27 +32,25 @@ pub fn check(a: &OrbitArgs) -> CliResult<()> {
     plan(a).map(|_| ())
 }
 
-fn plan(a: &OrbitArgs) -> CliResult<(poppet::valve::Valve, [f64; 3], SimOptions, WindowSettings)> {
+fn plan(a: &OrbitArgs) -> CliResult<(poppet::valve::Valve, OrbitStudy)> {
     let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
-        Some(s) => crate::simulate::parse_state(s)?,
-        None => [0.1, 0.0, valve.p.delta],
+        Some(s) => Some(crate::simulate::parse_state(s)?),
+        None => None,
     };
-    let o = SimOptions::at_tolerance(1e-11);
-    let w = WindowSettings {
+    let study = OrbitStudy {
+        y0,
         transient: a.transient,
         window: a.window,
-        ..WindowSettings::default()
     };
-    w.validate()?;
-    poppet::sim::Simulator::new(&valve, o)?.check_start(0.0, y0, 1.0)?;
-    Ok((valve, y0, o, w))
+    study.plan(&valve)?;
+    Ok((valve, study))
 }
 
 /// Runs `poppet orbit`.
 pub fn run(a: &OrbitArgs) -> CliResult<()> {
-    let (valve, y0, o, w) = plan(a)?;
-    let orbit = attracting_orbit(&valve, y0, &o, &w)?;
+    let (valve, study) = plan(a)?;
+    let orbit = study.compute(&valve)?;
     // The signature: the ordered segments of one period.
     let signature: Vec<String> = if orbit.sticks {
         vec![

@@ -93,7 +93,7 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
     let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
         Some(s) => parse_state(s)?,
-        None => [0.1, 0.0, valve.p.delta],
+        None => valve.default_start(),
     };
     let opts = SimOptions {
         stepper: StepperOptions {

@@ -98,7 +98,7 @@ fn plan(a: &SweepArgs) -> CliResult<(poppet::valve::Valve, Axis, WindowSettings,
     }
     let y0 = match &a.y0 {
         Some(s) => crate::simulate::parse_state(s)?,
-        None => [0.1, 0.0, valve.p.delta],
+        None => valve.default_start(),
     };
     poppet::sim::Simulator::new(&valve, SimOptions::at_tolerance(a.tol))?
         .check_start(0.0, y0, 1.0)?;
@@ -201,8 +201,8 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
                 write(&r?);
             }
         } else {
-            let start = valve.with_param(&a.param, if *d == Direction::Up { lo } else { hi })?;
-            sweep(&start, &up_axis, *d, y0, &o, &window, &mut |p| {
+            // The sweep sets the parameter at every value itself.
+            sweep(&valve, &up_axis, *d, y0, &o, &window, &mut |p| {
                 write(p);
                 pb.inc(1);
             })?;

@@ -363,3 +363,46 @@ fn bautin_point_agrees_with_an_independent_bisection() {
         }
     }
 }
+
+#[test]
+fn the_hopf_scan_finds_the_routh_hurwitz_point_over_a_dense_grid_of_delta() {
+    // The recipe behind `poppet hopf` and `poppet.hopf`: 200 values of δ from 0.5 to 45 (both
+    // sides of the Bautin point near δ ≈ 30.3): exactly one Hopf point, on the Routh–Hurwitz
+    // boundary; none when the range stops short of it.
+    use poppet::valve::studies::HopfScan;
+    let scan = HopfScan {
+        q_min: 1e-3,
+        q_max: 1e3,
+    };
+    let (mut sup, mut sub) = (0, 0);
+    for i in 0..200 {
+        let delta = 0.5 + 44.5 * i as f64 / 199.0;
+        let v = valve(2.0, delta);
+        let points = scan.compute(&v).unwrap();
+        assert_eq!(points.len(), 1, "δ = {delta}: {points:?}");
+        let q = points[0].param("q");
+        let (_, q_rh) = routh_hurwitz_hopf(delta);
+        assert!((q - q_rh).abs() < 1e-9 * q_rh, "δ = {delta}: {q} vs {q_rh}");
+        match points[0].kind.name() {
+            "supercritical" => sup += 1,
+            "subcritical" => sub += 1,
+            k => panic!("δ = {delta}: {k}"),
+        }
+        let short = HopfScan {
+            q_min: 1e-3,
+            q_max: 0.9 * q_rh,
+        };
+        assert!(short.compute(&v).unwrap().is_empty(), "δ = {delta}");
+    }
+    assert!(
+        sup > 100 && sub > 20,
+        "{sup} supercritical, {sub} subcritical"
+    );
+    for (lo, hi) in [(5.0, 1.0), (f64::NAN, 1.0), (-1.0, 2.0)] {
+        let bad = HopfScan {
+            q_min: lo,
+            q_max: hi,
+        };
+        assert!(bad.validate(&valve(1.0, 10.0)).unwrap_err().is_bad_input());
+    }
+}

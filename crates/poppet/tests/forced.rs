@@ -9,6 +9,8 @@
 //! e^{2m} e^{−cT} for m impacts per period (e² per impact undamped); and grazing of the
 //! impacting and non-impacting branches on `A = d √((k − ω²)² + (cω)²)`.
 
+mod common;
+
 use poppet::model::params::{finite, unknown};
 use poppet::model::{ImpactingSystem, Parameters, VectorField};
 use poppet::orbits::attracting_orbit;
@@ -543,10 +545,8 @@ fn preimages_of_the_grazing_set_reach_it_after_exactly_k_impacts() {
     // oscillator is the arc of phases θ where the wall pushes it away at rest,
     // k d − A cos θ > 0, at p = w = 0. Each pre-image point, run forwards, hits the wall
     // k − 1 more times and then touches it tangentially at the phase θ = g it came from.
-    use poppet::flow::{Dop853, StepperOptions};
     use poppet::geometry::{preimages, GrazingSet, PreimageOptions, Section};
     use poppet::model::forced::Autonomous;
-    use poppet::sim::contact::bracketed_root;
     use poppet::sim::{Event, Recorder, Simulator};
     let omega = 2.0;
     let base = oscillator(0.1, 1.0, omega);
@@ -573,34 +573,7 @@ fn preimages_of_the_grazing_set_reach_it_after_exactly_k_impacts() {
     let pts = preimages(&m, &set, &opts).unwrap();
     // The local minima of p on the free flight from the post-impact state y, up to the
     // first crossing of the wall.
-    let minima = |y: [f64; 4], t_max: f64| -> Vec<[f64; 4]> {
-        let f = |z: &[f64; 4]| Some(m.rhs(z));
-        let so = StepperOptions {
-            rtol: 1e-12,
-            atol: 1e-12,
-            max_step: 0.01,
-            ..StepperOptions::default()
-        };
-        let mut st: Dop853<[f64; 4]> = Dop853::new(so);
-        let (mut t, mut z, mut fz, mut h) = (0.0, y, m.rhs(&y), 1e-4);
-        let mut out = Vec::new();
-        while t < t_max {
-            let s = st.advance(&f, t, &z, &fz, h, t_max).unwrap();
-            if s.y1[0] < -1e-9 {
-                break;
-            }
-            if s.y0[1] < 0.0 && s.y1[1] >= 0.0 {
-                let d = st.dense(&f, &s).unwrap();
-                let th = bracketed_root(0.0, 1.0, |th| {
-                    let (val, der) = d.component(1, th);
-                    (val, der * d.h)
-                });
-                out.push(d.eval(th));
-            }
-            (t, z, fz, h) = (s.t1(), s.y1, s.f1, s.h_next);
-        }
-        out
-    };
+    let minima = |y: [f64; 4], t_max: f64| common::flight_minima(|z| m.rhs(z), y, t_max);
     let mut checked = 0;
     for k in 1..=3 {
         let ks: Vec<_> = pts.iter().filter(|p| p.k == k).collect();

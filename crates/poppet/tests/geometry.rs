@@ -1,9 +1,9 @@
 //! Chatter geometry: pre-images of the grazing set checked by forward integration and against a
 //! local analytic approximation near the grazing set; basin classes against closed forms.
 
-use poppet::flow::{Dop853, StepperOptions};
+mod common;
+
 use poppet::model::VectorField;
-use poppet::sim::contact::bracketed_root;
 use poppet::sim::{Event, Recorder, SimOptions, Simulator};
 use poppet::valve::geometry::basins::{fate, Fate};
 use poppet::valve::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
@@ -29,33 +29,7 @@ fn settings() -> PreimageSettings {
 /// The local minima of y1 on the free flight from a post-impact state `y`, up to the first
 /// crossing of the seat or time `t_max`: the state at each.
 fn minima(v: &Valve, y: [f64; 3], t_max: f64) -> Vec<[f64; 3]> {
-    let f = |z: &[f64; 3]| Some(v.rhs(z));
-    let opts = StepperOptions {
-        rtol: 1e-12,
-        atol: 1e-12,
-        max_step: 0.01,
-        ..StepperOptions::default()
-    };
-    let mut st: Dop853<[f64; 3]> = Dop853::new(opts);
-    let (mut t, mut z, mut fz) = (0.0, y, v.rhs(&y));
-    let mut h = 1e-4;
-    let mut out = Vec::new();
-    while t < t_max {
-        let s = st.advance(&f, t, &z, &fz, h, t_max).unwrap();
-        if s.y1[0] < -1e-9 {
-            break; // a real contact with the seat
-        }
-        if s.y0[1] < 0.0 && s.y1[1] >= 0.0 {
-            let d = st.dense(&f, &s).unwrap();
-            let th = bracketed_root(0.0, 1.0, |th| {
-                let (val, der) = d.component(1, th);
-                (val, der * d.h)
-            });
-            out.push(d.eval(th));
-        }
-        (t, z, fz, h) = (s.t1(), s.y1, s.f1, s.h_next);
-    }
-    out
+    common::flight_minima(|z| v.rhs(z), y, t_max)
 }
 
 #[test]

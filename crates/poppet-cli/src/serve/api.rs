@@ -290,7 +290,7 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
             req.samples, lim.samples
         )));
     }
-    let y0 = req.y0.unwrap_or([0.1, 0.0, valve.p.delta]);
+    let y0 = req.y0.unwrap_or_else(|| valve.default_start());
     let opts = SimOptions {
         sampling: Sampling::Every(req.t_end / (req.samples - 1) as f64),
         max_steps: 5_000_000,

@@ -122,6 +122,12 @@ impl Valve {
         p.validate()?;
         Ok(Valve { p })
     }
+
+    /// The start every analysis of a run uses unless told otherwise: a small lift at rest
+    /// with the pressure at the opening value, `(0.1, 0, δ)`.
+    pub fn default_start(&self) -> [f64; 3] {
+        [0.1, 0.0, self.p.delta]
+    }
 }
 
 impl Valve {

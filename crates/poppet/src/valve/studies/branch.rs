@@ -218,12 +218,8 @@ impl BranchStudy {
             }
             BranchStart::Orbit => {
                 let to = self.to.unwrap_or(f64::NAN);
-                let orb = attracting_orbit(
-                    model,
-                    [0.1, 0.0, model.p.delta],
-                    &o,
-                    &WindowSettings::default(),
-                )?;
+                let orb =
+                    attracting_orbit(model, model.default_start(), &o, &WindowSettings::default())?;
                 if orb.sticks {
                     r.family = BranchFamily::Sticking;
                     r.sticking =

@@ -370,14 +370,14 @@ impl ChartCurvesStudy {
             ));
             for f in [0.2, 0.3, 0.15, 0.4, 0.1, 0.05] {
                 let m = v.with_param("q", q0 + f * (q1 - q0))?;
-                let orb = match attracting_orbit(&m, [0.1, 0.0, d], &o, &WindowSettings::default())
-                {
-                    Ok(orb) => orb,
-                    Err(e) => {
-                        last = e;
-                        continue;
-                    }
-                };
+                let orb =
+                    match attracting_orbit(&m, m.default_start(), &o, &WindowSettings::default()) {
+                        Ok(orb) => orb,
+                        Err(e) => {
+                            last = e;
+                            continue;
+                        }
+                    };
                 if orb.sticks || orb.section != Section::Impact || orb.impacts_per_period != 1 {
                     continue;
                 }

@@ -158,12 +158,8 @@ impl CurveStudy {
                 smooth_curve(model, Condition::Fold, &f, self.delta_range, &o, &watch)?
             }
             CurveKind::PeriodDoubling => {
-                let orb = attracting_orbit(
-                    model,
-                    [0.1, 0.0, model.p.delta],
-                    &o,
-                    &WindowSettings::default(),
-                )?;
+                let orb =
+                    attracting_orbit(model, model.default_start(), &o, &WindowSettings::default())?;
                 if orb.sticks || orb.section != Section::Impact {
                     return Err(Error::NoSolution(
                         "period-doubling curves start from an impacting orbit: choose q, δ where the attractor impacts".into(),

@@ -175,7 +175,6 @@ impl DiagramStudy {
     pub fn compute(&self, valve: &Valve, obs: &dyn Observer) -> Result<Diagram, Error> {
         self.validate()?;
         let (q0, q1) = self.q_range;
-        let delta = valve.p.delta;
         let o = SimOptions::at_tolerance(self.tol);
         let watch = obs.watch();
         let mut d = Diagram {
@@ -198,13 +197,13 @@ impl DiagramStudy {
         // Brute force, up and down.
         let axis = Axis::new("q", q0, q1, self.n)?;
         for dir in [Direction::Up, Direction::Down] {
-            let start = valve.with_param("q", if dir == Direction::Up { q0 } else { q1 })?;
             let mut samples = Vec::new();
+            // The sweep sets q at every value itself.
             let r = sweep(
-                &start,
+                valve,
                 &axis,
                 dir,
-                [0.1, 0.0, delta],
+                valve.default_start(),
                 &o,
                 &self.window,
                 &mut |p| {
@@ -291,7 +290,7 @@ impl DiagramStudy {
         let mut last = String::from("no start inside the range");
         for qt in starts.into_iter().filter(|q| *q > i0 && *q < i1) {
             let m = valve.with_param("q", qt)?;
-            let orb = match attracting_orbit(&m, [0.1, 0.0, delta], &o, &WindowSettings::default())
+            let orb = match attracting_orbit(&m, m.default_start(), &o, &WindowSettings::default())
             {
                 Ok(orb) => orb,
                 Err(e) => {

@@ -4,6 +4,8 @@
 //!
 //! * [`branch`]: a branch of periodic orbits from the Hopf point or the attracting orbit, with
 //!   its doubled and grazing-born companions;
+//! * [`hopf`]: the Hopf points at one δ and the Hopf curve in (q, δ);
+//! * [`orbit`]: the attracting periodic orbit from a start;
 //! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
 //! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
 //! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
@@ -16,11 +18,15 @@ pub mod chart;
 pub mod curve;
 pub mod diagram;
 pub mod geometry;
+pub mod hopf;
 pub mod map;
+pub mod orbit;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
 pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
 pub use diagram::{Diagram, DiagramPart, DiagramStudy};
 pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
+pub use hopf::{HopfCurveStudy, HopfScan};
 pub use map::{MapCell, MapClasses, MapStudy};
+pub use orbit::OrbitStudy;

@@ -1,0 +1,41 @@
+//! Helpers shared by integration tests: independent computations the tests compare with.
+
+use poppet::flow::{Dop853, StepperOptions};
+use poppet::sim::contact::bracketed_root;
+
+/// The local minima of the position `y[0]` on the free flight of `f` from the post-impact
+/// state `y` (velocity `y[1]`), up to the first crossing of the seat or time `t_max`: the
+/// state at each, located on the dense output. Integrated directly by DOP853 at 10⁻¹², with
+/// no event logic of the simulator's.
+pub fn flight_minima<const N: usize>(
+    f: impl Fn(&[f64; N]) -> [f64; N],
+    y: [f64; N],
+    t_max: f64,
+) -> Vec<[f64; N]> {
+    let g = |z: &[f64; N]| Some(f(z));
+    let opts = StepperOptions {
+        rtol: 1e-12,
+        atol: 1e-12,
+        max_step: 0.01,
+        ..StepperOptions::default()
+    };
+    let mut st: Dop853<[f64; N]> = Dop853::new(opts);
+    let (mut t, mut z, mut fz, mut h) = (0.0, y, f(&y), 1e-4);
+    let mut out = Vec::new();
+    while t < t_max {
+        let s = st.advance(&g, t, &z, &fz, h, t_max).unwrap();
+        if s.y1[0] < -1e-9 {
+            break; // a real contact with the seat
+        }
+        if s.y0[1] < 0.0 && s.y1[1] >= 0.0 {
+            let d = st.dense(&g, &s).unwrap();
+            let th = bracketed_root(0.0, 1.0, |th| {
+                let (val, der) = d.component(1, th);
+                (val, der * d.h)
+            });
+            out.push(d.eval(th));
+        }
+        (t, z, fz, h) = (s.t1(), s.y1, s.f1, s.h_next);
+    }
+    out
+}
