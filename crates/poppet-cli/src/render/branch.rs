@@ -178,18 +178,5 @@ pub fn branch_diagram(
     if branch.is_empty() {
         return Err(CliError("figure: the branch is empty".into()));
     }
-    let png = dir.join("branch.png");
-    draw_branch(
-        BitMapBackend::new(&png, (1200, 800)).into_drawing_area(),
-        param,
-        branch,
-        eq,
-    )?;
-    let svg = dir.join("branch.svg");
-    draw_branch(
-        SVGBackend::new(&svg, (1200, 800)).into_drawing_area(),
-        param,
-        branch,
-        eq,
-    )
+    png_and_svg!(dir, "branch", (1200, 800), draw_branch(param, branch, eq))
 }

@@ -173,25 +173,11 @@ pub fn chart(
     d: (f64, f64),
 ) -> CliResult<()> {
     register_font();
-    let png = dir.join("chart.png");
-    draw_chart(
-        BitMapBackend::new(&png, (1300, 850)).into_drawing_area(),
-        study,
-        cells,
-        curves,
-        q,
-        d,
-    )?;
-    if cells.code.len() <= 100_000 {
-        let svg = dir.join("chart.svg");
-        draw_chart(
-            SVGBackend::new(&svg, (1300, 850)).into_drawing_area(),
-            study,
-            cells,
-            curves,
-            q,
-            d,
-        )?;
-    }
-    Ok(())
+    png_and_svg!(
+        dir,
+        "chart",
+        (1300, 850),
+        svg if cells.code.len() <= 100_000,
+        draw_chart(study, cells, curves, q, d)
+    )
 }

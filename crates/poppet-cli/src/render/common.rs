@@ -1,4 +1,5 @@
-//! Shared helpers of the figures: the embedded font, padded ranges, thinning of point clouds.
+//! Shared helpers of the figures: the embedded font, writing PNG and SVG, padded ranges,
+//! thinning of point clouds.
 
 use crate::error::CliError;
 use plotters::prelude::*;
@@ -12,6 +13,26 @@ pub(crate) fn register_font() {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
 }
+
+/// Draws one figure as `<stem>.png` and `<stem>.svg` in `dir` at `size`, calling
+/// `draw(area, args…)` with each backend's drawing area; `svg if cond` skips the SVG when
+/// `cond` is false (figures too dense for a vector file). Evaluates to the SVG's result.
+macro_rules! png_and_svg {
+    ($dir:expr, $stem:expr, $size:expr, $draw:ident($($arg:expr),* $(,)?)) => {
+        png_and_svg!($dir, $stem, $size, svg if true, $draw($($arg),*))
+    };
+    ($dir:expr, $stem:expr, $size:expr, svg if $svg:expr, $draw:ident($($arg:expr),* $(,)?)) => {{
+        let png = $dir.join(format!("{}.png", $stem));
+        $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)?;
+        if $svg {
+            let svg = $dir.join(format!("{}.svg", $stem));
+            $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)
+        } else {
+            Ok(())
+        }
+    }};
+}
+pub(crate) use png_and_svg;
 
 pub(crate) fn fig_err<E: std::fmt::Display>(e: E) -> CliError {
     CliError(format!("figure: {e}"))

@@ -86,18 +86,5 @@ pub fn curves(
     if c.is_empty() {
         return Err(CliError("figure: the curve is empty".into()));
     }
-    let png = dir.join("curve.png");
-    draw_curves(
-        BitMapBackend::new(&png, (1100, 800)).into_drawing_area(),
-        name,
-        c,
-        hopf,
-    )?;
-    let svg = dir.join("curve.svg");
-    draw_curves(
-        SVGBackend::new(&svg, (1100, 800)).into_drawing_area(),
-        name,
-        c,
-        hopf,
-    )
+    png_and_svg!(dir, "curve", (1100, 800), draw_curves(name, c, hopf))
 }

@@ -3,7 +3,7 @@
 //! equilibrium and the smooth cycle, and the impact speeds with the impacting orbits.
 
 use crate::error::CliResult;
-use crate::render::common::{fig_err, range, register_font, thin};
+use crate::render::common::{fig_err, png_and_svg, range, register_font, thin};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -167,11 +167,5 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, d: &Diagram) -> CliRes
 /// Writes `<stem>.{png,svg}` into `dir`.
 pub fn write(dir: &Path, stem: &str, d: &Diagram) -> CliResult<()> {
     register_font();
-    let png = dir.join(format!("{stem}.png"));
-    draw(
-        BitMapBackend::new(&png, (1200, 1100)).into_drawing_area(),
-        d,
-    )?;
-    let svg = dir.join(format!("{stem}.svg"));
-    draw(SVGBackend::new(&svg, (1200, 1100)).into_drawing_area(), d)
+    png_and_svg!(dir, stem, (1200, 1100), draw(d))
 }

@@ -178,21 +178,10 @@ pub fn geometry(
         p.delta,
         p.r
     );
-    let png = dir.join(format!("{name}.png"));
-    draw_geometry(
-        BitMapBackend::new(&png, (1100, 850)).into_drawing_area(),
-        &title,
-        basins,
-        pts,
-        lift_section,
-    )?;
-    let svg = dir.join(format!("{name}.svg"));
-    draw_geometry(
-        SVGBackend::new(&svg, (1100, 850)).into_drawing_area(),
-        &title,
-        basins,
-        pts,
-        lift_section,
-    )?;
-    Ok(())
+    png_and_svg!(
+        dir,
+        name,
+        (1100, 850),
+        draw_geometry(&title, basins, pts, lift_section)
+    )
 }

@@ -153,17 +153,5 @@ pub fn hopf_curve(
         "Hopf curve of the relief valve (κ = {}, β = {})",
         p.kappa, p.beta
     );
-    let png = dir.join("hopf_curve.png");
-    draw_hopf(
-        BitMapBackend::new(&png, (1100, 800)).into_drawing_area(),
-        &title,
-        curve,
-    )?;
-    let svg = dir.join("hopf_curve.svg");
-    draw_hopf(
-        SVGBackend::new(&svg, (1100, 800)).into_drawing_area(),
-        &title,
-        curve,
-    )?;
-    Ok(())
+    png_and_svg!(dir, "hopf_curve", (1100, 800), draw_hopf(&title, curve))
 }

@@ -131,19 +131,11 @@ pub fn map(
     cells: &poppet::valve::studies::MapClasses,
 ) -> CliResult<()> {
     register_font();
-    let png = dir.join("map.png");
-    draw_map(
-        BitMapBackend::new(&png, (1160, 800)).into_drawing_area(),
-        study,
-        cells,
-    )?;
-    if cells.code.len() <= 100_000 {
-        let svg = dir.join("map.svg");
-        draw_map(
-            SVGBackend::new(&svg, (1160, 800)).into_drawing_area(),
-            study,
-            cells,
-        )?;
-    }
-    Ok(())
+    png_and_svg!(
+        dir,
+        "map",
+        (1160, 800),
+        svg if cells.code.len() <= 100_000,
+        draw_map(study, cells)
+    )
 }

@@ -163,33 +163,16 @@ pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -
     if samples.is_empty() {
         return Err(CliError("figure: no samples to draw".into()));
     }
-    let png = dir.join("timeseries.png");
-    draw_time(
-        BitMapBackend::new(&png, (1200, 800)).into_drawing_area(),
-        title,
-        samples,
-        events,
+    png_and_svg!(
+        dir,
+        "timeseries",
+        (1200, 800),
+        draw_time(title, samples, events)
     )?;
-    let svg = dir.join("timeseries.svg");
-    draw_time(
-        SVGBackend::new(&svg, (1200, 800)).into_drawing_area(),
-        title,
-        samples,
-        events,
-    )?;
-    let png = dir.join("phase.png");
-    draw_phase(
-        BitMapBackend::new(&png, (1400, 650)).into_drawing_area(),
-        title,
-        samples,
-        events,
-    )?;
-    let svg = dir.join("phase.svg");
-    draw_phase(
-        SVGBackend::new(&svg, (1400, 650)).into_drawing_area(),
-        title,
-        samples,
-        events,
-    )?;
-    Ok(())
+    png_and_svg!(
+        dir,
+        "phase",
+        (1400, 650),
+        draw_phase(title, samples, events)
+    )
 }

@@ -10,15 +10,7 @@ use std::path::Path;
 /// against the swept parameter, one colour per sweep direction.
 pub fn sweep(dir: &Path, param: &str, points: &[(f64, &'static str, f64)]) -> CliResult<()> {
     register_font();
-    let draw = |root: DrawingArea<_, Shift>| -> CliResult<()> { draw_sweep(root, param, points) };
-    let png = dir.join("sweep.png");
-    draw(BitMapBackend::new(&png, (1200, 750)).into_drawing_area())?;
-    let svg = dir.join("sweep.svg");
-    draw_sweep(
-        SVGBackend::new(&svg, (1200, 750)).into_drawing_area(),
-        param,
-        points,
-    )
+    png_and_svg!(dir, "sweep", (1200, 750), draw_sweep(param, points))
 }
 
 pub(super) fn draw_sweep<DB: DrawingBackend>(
