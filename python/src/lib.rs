@@ -523,7 +523,8 @@ fn preimages(
     samples: usize,
     section: &str,
 ) -> PyResult<String> {
-    use poppet::valve::geometry::preimages::{preimages as pre, PreimageSettings, Section};
+    use poppet::valve::geometry::preimages::{preimages as pre, Section};
+    use poppet::valve::studies::geometry::preimage_settings;
     let (valve, _) = valve_of(spec)?;
     let section = match section {
         "impact" => Section::Impact,
@@ -534,13 +535,7 @@ fn preimages(
             )))
         }
     };
-    let s = PreimageSettings {
-        k_max: k,
-        y3_max: y3_max.unwrap_or(1.5 * valve.p.delta),
-        samples,
-        section,
-        ..PreimageSettings::for_delta(valve.p.delta)
-    };
+    let s = preimage_settings(&valve, k, y3_max, samples, section);
     s.validate(&valve).map_err(py_err)?;
     let pts = interruptible(py, |_| pre(&valve, &s))?;
     to_json(&pts)

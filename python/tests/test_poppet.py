@@ -34,17 +34,12 @@ def run_json(cli, *args):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-# Cases on both sides of the Hopf point at δ = 10 (q ≈ 8.49), with impacts, chatter and
-# sticking (small q), a smooth cycle, and the stable equilibrium; and at δ = 20 and 3.
+# A grid of 48 cases over q in [0.05, 12] and δ in [2, 40]: both sides of the Hopf point at
+# every δ, impacts, chatter and sticking (small q), smooth cycles and the stable equilibrium.
 CASES = [
-    (0.1, 10.0),
-    (0.5, 20.0),
-    (2.0, 10.0),
-    (5.0, 10.0),
-    (8.0, 10.0),
-    (9.0, 10.0),
-    (3.0, 3.0),
-    (6.0, 20.0),
+    (q, delta)
+    for q in [0.05, 0.1, 0.5, 1.0, 2.0, 4.0, 6.0, 7.5, 8.0, 9.0, 10.0, 12.0]
+    for delta in [2.0, 10.0, 25.0, 40.0]
 ]
 
 
