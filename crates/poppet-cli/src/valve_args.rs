@@ -29,6 +29,13 @@ pub struct ValveArgs {
     /// Restitution coefficient r in [0, 1) [default: 0.8, or the valve file's].
     #[arg(long, allow_negative_numbers = true)]
     pub r: Option<f64>,
+    /// Upper lift stop: the lift y1 is limited to at most this (dimensionless) [default: no
+    /// stop, or the valve file's max_lift].
+    #[arg(long, value_name = "Y", allow_negative_numbers = true)]
+    pub lift_max: Option<f64>,
+    /// Restitution at the upper stop, in [0, 1) [default: r].
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    pub r_stop: Option<f64>,
 }
 
 /// The reference parameters: κ = 1.25, δ = 10, β = 20, q = 2, r = 0.8.
@@ -39,6 +46,8 @@ pub fn reference() -> ValveParams {
         beta: 20.0,
         q: 2.0,
         r: 0.8,
+        lift_max: None,
+        r_stop: None,
     }
 }
 
@@ -78,14 +87,15 @@ impl ValveArgs {
             beta: self.beta.unwrap_or(base.beta),
             q: self.q.unwrap_or(base.q),
             r: self.r.unwrap_or(base.r),
+            lift_max: self.lift_max.or(base.lift_max),
+            r_stop: self.r_stop.or(base.r_stop),
         })
     }
 
     /// The validated valve.
     pub fn valve(&self) -> CliResult<Valve> {
         let p = self.params()?;
-        Ok(Valve::new(ValveParams::new(
-            p.kappa, p.delta, p.beta, p.q, p.r,
-        )?)?)
+        p.validate()?;
+        Ok(Valve::new(p)?)
     }
 }

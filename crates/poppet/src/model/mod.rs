@@ -9,9 +9,11 @@
 
 pub mod forced;
 pub mod params;
+pub mod stops;
 
 pub use forced::{Autonomous, ForcedOscillator};
 pub use params::Parameters;
+pub use stops::{AtStop, Bound, Frame};
 
 pub mod normal_form;
 pub use normal_form::HopfNormalForm;
@@ -121,6 +123,54 @@ pub trait ImpactingSystem<const N: usize>: VectorField<N> {
         s[Self::POS] = 0.0;
         s[Self::VEL] = 0.0;
         self.rhs(&s)[Self::VEL]
+    }
+
+    /// Number of stops: the seat (stop 0) and any further bounds on `y[POS]` (stops
+    /// `1..stops()`, each with its own impact law, held dynamics and release condition).
+    /// The default is the seat alone. Models with more stops override every `stop_*` method.
+    fn stops(&self) -> usize {
+        1
+    }
+
+    /// The bound stop `k` puts on `y[POS]`; stop 0 is the seat, `Bound::Lower(0.0)`.
+    fn stop_bound(&self, _k: usize) -> Bound {
+        Bound::Lower(0.0)
+    }
+
+    /// The impact law at stop `k` (the state on the stop, moving into it). Stop 0 is
+    /// [`impact`](Self::impact).
+    fn stop_impact(&self, _k: usize, y: &[f64; N]) -> [f64; N] {
+        self.impact(y)
+    }
+
+    /// Jacobian of [`stop_impact`](Self::stop_impact).
+    fn stop_impact_jacobian(&self, _k: usize, y: &[f64; N]) -> [[f64; N]; N] {
+        self.impact_jacobian(y)
+    }
+
+    /// The vector field while held on stop `k` (position on the bound, velocity zero).
+    fn stop_rhs(&self, _k: usize, y: &[f64; N]) -> [f64; N] {
+        self.stuck_rhs(y)
+    }
+
+    /// The force on stop `k` at rest there, signed like [`seat_force`](Self::seat_force):
+    /// negative holds the system on the stop, zero or positive releases it. The default is
+    /// the free flow's acceleration away from the stop.
+    fn stop_force(&self, k: usize, y: &[f64; N]) -> f64 {
+        if k == 0 {
+            return self.seat_force(y);
+        }
+        let b = self.stop_bound(k);
+        let mut s = *y;
+        s[Self::POS] = b.value();
+        s[Self::VEL] = 0.0;
+        b.sign() * self.rhs(&s)[Self::VEL]
+    }
+
+    /// The stop a state lies on: `Some(k)` when `y[POS]` equals stop `k`'s bound exactly
+    /// (the simulator sets states on a stop exactly), `None` in the open region.
+    fn stop_of(&self, y: &[f64; N]) -> Option<usize> {
+        (0..self.stops()).find(|&k| y[Self::POS] == self.stop_bound(k).value())
     }
 
     /// Taylor coefficients of the free flow through `y`: `c[k] = y^(k)(0) / k!` for `k < K`.

@@ -3,6 +3,7 @@
 //! the interpolant and locating every interior minimum of the position.
 
 use crate::flow::{Dense, Step};
+use crate::model::Frame;
 
 /// Number of sub-intervals sampled in a step that might touch the seat.
 pub const SAMPLES: usize = 8;
@@ -16,20 +17,27 @@ pub struct Scan {
     pub maxima: Vec<f64>,
 }
 
-/// Whether an accepted step might touch the seat, from its end values alone.
+/// Whether an accepted step might touch a stop (the seat in [`Frame::SEAT`]), from its end
+/// values alone.
 ///
 /// With `a` a bound on the acceleration over the step (twice the larger end value plus their
 /// difference), the position stays above the concave parabolas `g0 + v0 t - a t²/2` from the
 /// start and `g1 - v1 s - a s²/2` from the end. Each is positive up to its first root; when
 /// the two positive stretches cover the step, the step cannot reach the seat. Otherwise the
 /// step is scanned on its dense output.
-pub fn may_touch<const N: usize>(step: &Step<[f64; N]>, pos: usize, vel: usize) -> bool {
-    let (g0, g1) = (step.y0[pos], step.y1[pos]);
+pub fn may_touch<const N: usize>(
+    step: &Step<[f64; N]>,
+    pos: usize,
+    vel: usize,
+    frame: Frame,
+) -> bool {
+    let (g0, g1) = (frame.gap(step.y0[pos]), frame.gap(step.y1[pos]));
     if g1 <= 0.0 || g0 <= 0.0 {
         return true;
     }
-    let (v0, v1) = (step.y0[vel], step.y1[vel]);
-    let (a0, a1) = (step.f0[vel], step.f1[vel]);
+    let s = frame.sign;
+    let (v0, v1) = (s * step.y0[vel], s * step.y1[vel]);
+    let (a0, a1) = (s * step.f0[vel], s * step.f1[vel]);
     let a = 2.0 * a0.abs().max(a1.abs()) + (a1 - a0).abs();
     // First positive root of g + v t - a t^2 / 2 (infinite if it never vanishes).
     let reach = |g: f64, v: f64| {
@@ -88,7 +96,8 @@ pub fn bracketed_root(mut a: f64, mut b: f64, phi: impl Fn(f64) -> (f64, f64)) -
     x
 }
 
-/// Scans one step for the first contact with the seat and the maxima of the position before it.
+/// Scans one step for the first contact with a stop (the seat in [`Frame::SEAT`]) and the
+/// maxima of the gap to it before the contact (for the seat: of the position).
 ///
 /// `departing` marks a step that starts on the seat (after an impact or a release): its start
 /// is not a contact. `want_maxima` asks for the maxima to be located.
@@ -96,17 +105,19 @@ pub fn scan<const N: usize>(
     dense: &Dense<[f64; N]>,
     pos: usize,
     vel: usize,
+    frame: Frame,
     departing: bool,
     want_maxima: bool,
 ) -> Scan {
     // Values with their derivatives with respect to the normalised time of the step.
+    let s = frame.sign;
     let g = |th: f64| {
         let (val, der) = dense.component(pos, th);
-        (val, der * dense.h)
+        (frame.gap(val), s * der * dense.h)
     };
     let v = |th: f64| {
         let (val, der) = dense.component(vel, th);
-        (val, der * dense.h)
+        (s * val, s * der * dense.h)
     };
     let mut out = Scan::default();
     let mut prev = (0.0, g(0.0).0, v(0.0).0);

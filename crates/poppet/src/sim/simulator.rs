@@ -1,12 +1,12 @@
 //! The run loop of the hybrid simulator: flight, contact, chatter, sticking and release.
 
-use super::chatter::{self, Outcome};
+use super::chatter::{self, Outcome, SeriesMemory};
 use super::contact;
 use super::events::{Event, Observer};
 use super::options::{ChatterMode, Sampling, SimOptions};
 use super::recurrence::Recurrence;
 use crate::flow::{Dense, Dop853, FreeFlight};
-use crate::model::ImpactingSystem;
+use crate::model::{AtStop, Frame, ImpactingSystem};
 use crate::Error;
 use serde::Serialize;
 
@@ -82,8 +82,10 @@ pub struct Simulator<'m, M> {
 }
 
 enum Phase {
-    Flight { departing: bool },
-    Stuck,
+    /// In flight, departing from the stop named (right after an impact or a release) or not.
+    Flight { departing: Option<usize> },
+    /// Held on the stop named.
+    Stuck(usize),
 }
 
 struct Run<'a, 'm, M, O, const N: usize> {
@@ -98,6 +100,8 @@ struct Run<'a, 'm, M, O, const N: usize> {
     events: u64,
     series: chatter::SeriesMemory,
     recurrence: Recurrence<N>,
+    /// The chatter memories of the stops beyond the seat (stop `k` at `k - 1`).
+    others: Vec<(chatter::SeriesMemory, Recurrence<N>)>,
     settled: bool,
 }
 
@@ -153,6 +157,18 @@ impl<'m, M> Simulator<'m, M> {
                 y0[M::POS]
             )));
         }
+        for k in 1..self.model.stops() {
+            let b = self.model.stop_bound(k);
+            if b.frame().gap(y0[M::POS]) < 0.0 {
+                return Err(Error::InvalidState(format!(
+                    "{} = {} is beyond stop {k} ({} = {})",
+                    self.model.state_names()[M::POS],
+                    y0[M::POS],
+                    self.model.state_names()[M::POS],
+                    b.value()
+                )));
+            }
+        }
         if !self.model.in_domain(&y0) {
             return Err(Error::InvalidState(format!(
                 "{y0:?} is outside the model's domain"
@@ -202,6 +218,7 @@ impl<'m, M> Simulator<'m, M> {
             events: 0,
             series: chatter::SeriesMemory::default(),
             recurrence: Recurrence::default(),
+            others: Vec::new(),
             settled: false,
         };
         if let Err(e) = run.go() {
@@ -217,10 +234,6 @@ impl<'m, M> Simulator<'m, M> {
 }
 
 impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N> {
-    fn model(&self) -> &M {
-        self.sim.model
-    }
-
     fn emit(&mut self, e: Event<N>) -> Result<(), Error> {
         self.events += 1;
         match e {
@@ -286,25 +299,29 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 self.advance_sample(dt);
             }
         }
-        let (pos, vel) = (M::POS, M::VEL);
-        let mut phase = if self.y[pos] == 0.0 {
-            if self.y[vel] < 0.0 {
-                let yc = self.y;
-                self.contact(self.t, yc)?
-            } else if self.y[vel] == 0.0 && self.model().seat_force(&self.y) < 0.0 {
-                let (t, y) = (self.t, self.y);
-                self.emit(Event::Stick { t, y, error: 0.0 })?;
-                Phase::Stuck
-            } else {
-                Phase::Flight { departing: true }
+        let vel = M::VEL;
+        let model = self.sim.model;
+        let mut phase = match model.stop_of(&self.y) {
+            Some(k) => {
+                let frame = model.stop_bound(k).frame();
+                let z_vel = frame.sign * self.y[vel];
+                if z_vel < 0.0 {
+                    let yc = self.y;
+                    self.contact(k, self.t, yc)?
+                } else if z_vel == 0.0 && model.stop_force(k, &self.y) < 0.0 {
+                    let (t, y) = (self.t, self.y);
+                    self.emit(Event::Stick { t, y, error: 0.0 })?;
+                    Phase::Stuck(k)
+                } else {
+                    Phase::Flight { departing: Some(k) }
+                }
             }
-        } else {
-            Phase::Flight { departing: false }
+            None => Phase::Flight { departing: None },
         };
         while self.t < self.t_end && !self.settled {
             phase = match phase {
                 Phase::Flight { departing } => self.flight(departing)?,
-                Phase::Stuck => self.stuck()?,
+                Phase::Stuck(k) => self.stuck(k)?,
             };
         }
         // Uniform samples end with one at t_end itself (the grid rarely lands on it exactly).
@@ -318,11 +335,13 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         Ok(())
     }
 
-    /// Integrates free flight until the next contact (handled) or the end time.
-    fn flight(&mut self, mut departing: bool) -> Result<Phase, Error> {
+    /// Integrates free flight until the next contact with a stop (handled) or the end time.
+    /// `departing` names the stop the flight leaves from, if any.
+    fn flight(&mut self, mut departing: Option<usize>) -> Result<Phase, Error> {
         let model = self.sim.model;
         let opts = self.sim.opts;
         let (pos, vel) = (M::POS, M::VEL);
+        let stops = model.stops();
         let f = FreeFlight(model);
         let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
         let mut fy = model.rhs(&self.y);
@@ -350,17 +369,48 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             }
             let (v0, v1) = (step.y0[vel], step.y1[vel]);
             let h = step.h;
-            let risk = departing || contact::may_touch(&step, pos, vel);
+            let seat_departing = departing == Some(0);
+            let risk = seat_departing || contact::may_touch(&step, pos, vel, Frame::SEAT);
+            // Further stops: each its own test, in its own frame.
+            let mut other_risk = false;
+            for k in 1..stops {
+                let frame = model.stop_bound(k).frame();
+                other_risk |= departing == Some(k) || contact::may_touch(&step, pos, vel, frame);
+            }
             let want_max = opts.maxima && v0 > 0.0 && v1 <= 0.0;
             let want_samples =
                 matches!(opts.sampling, Sampling::Every(_)) && self.next_sample <= step.t1();
             let mut scan = contact::Scan::default();
             let mut dense = None;
-            if risk || want_max || want_samples {
+            let mut stop = 0;
+            if risk || other_risk || want_max || want_samples {
                 match st.dense(&f, &step) {
                     Some(d) => {
                         if risk || want_max {
-                            scan = contact::scan(&d, pos, vel, departing, opts.maxima);
+                            scan = contact::scan(
+                                &d,
+                                pos,
+                                vel,
+                                Frame::SEAT,
+                                seat_departing,
+                                opts.maxima,
+                            );
+                        }
+                        if other_risk {
+                            for k in 1..stops {
+                                let frame = model.stop_bound(k).frame();
+                                let sk =
+                                    contact::scan(&d, pos, vel, frame, departing == Some(k), false);
+                                if let Some(th) = sk.contact {
+                                    if scan.contact.is_none_or(|c| th < c) {
+                                        scan.contact = Some(th);
+                                        stop = k;
+                                    }
+                                }
+                            }
+                            if let Some(th) = scan.contact {
+                                scan.maxima.retain(|&m| m <= th);
+                            }
                         }
                         dense = Some(d);
                     }
@@ -384,15 +434,18 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 }
             }
             if let (Some(th), Some(d)) = (scan.contact, &dense) {
-                let mut yc = d.eval(th);
-                yc[pos] = 0.0;
-                yc[vel] = yc[vel].min(0.0);
+                // The contact state, put on the stop exactly, moving into it (or at rest).
+                let frame = model.stop_bound(stop).frame();
+                let mut zc = frame.to(&d.eval(th), pos, vel);
+                zc[pos] = 0.0;
+                zc[vel] = zc[vel].min(0.0);
+                let yc = frame.from(&zc, pos, vel);
                 let tc = if th == 0.0 { step.t0 } else { d.time(th) };
                 self.t = tc;
                 self.y = yc;
                 self.sample_point(tc, &yc);
                 let h_prev = h;
-                let next = self.contact(tc, yc);
+                let next = self.contact(stop, tc, yc);
                 if self.h == 0.0 {
                     self.h = h_prev;
                 }
@@ -406,7 +459,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             self.y = step.y1;
             fy = step.f1;
             self.h = step.h_next;
-            departing = false;
+            departing = None;
             let (t, y) = (self.t, self.y);
             self.sample_point(t, &y);
             if let Some(tol) = opts.settle_tol {
@@ -422,23 +475,67 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         result
     }
 
-    /// Handles a contact with the seat at `(t, yc)` (position zero, velocity <= 0).
-    fn contact(&mut self, t: f64, yc: [f64; N]) -> Result<Phase, Error> {
-        let model = self.sim.model;
+    /// Handles a contact with stop `k` at `(t, yc)` (on the stop, moving into it or at rest).
+    fn contact(&mut self, k: usize, t: f64, yc: [f64; N]) -> Result<Phase, Error> {
+        let model: &M = self.sim.model;
+        if k == 0 {
+            self.contact_on(model, Frame::SEAT, 0, t, yc)
+        } else {
+            let view = AtStop::new(model, k);
+            self.contact_on(&view, view.frame(), k, t, yc)
+        }
+    }
+
+    /// The chatter memories of stop `k` (each stop keeps its own sequences).
+    fn memories(&mut self, k: usize) -> (SeriesMemory, Recurrence<N>) {
+        if k == 0 {
+            (
+                std::mem::take(&mut self.series),
+                std::mem::take(&mut self.recurrence),
+            )
+        } else {
+            if self.others.len() < k {
+                self.others.resize_with(k, Default::default);
+            }
+            std::mem::take(&mut self.others[k - 1])
+        }
+    }
+
+    fn keep_memories(&mut self, k: usize, memory: (SeriesMemory, Recurrence<N>)) {
+        if k == 0 {
+            (self.series, self.recurrence) = memory;
+        } else {
+            self.others[k - 1] = memory;
+        }
+    }
+
+    /// Handles a contact on the seat of `seat`: the model itself (stop 0), or its view from
+    /// stop `k` in `frame`. `yc` and every state reported are in the model's coordinates.
+    fn contact_on<S: ImpactingSystem<N>>(
+        &mut self,
+        seat: &S,
+        frame: Frame,
+        k: usize,
+        t: f64,
+        yc: [f64; N],
+    ) -> Result<Phase, Error> {
         let opts = self.sim.opts;
         let (pos, vel) = (M::POS, M::VEL);
-        let speed = -yc[vel];
-        let force = model.seat_force(&yc);
-        let after = model.impact(&yc);
+        let back = |z: &[f64; N]| frame.from(z, pos, vel);
+        let zc = frame.to(&yc, pos, vel);
+        let speed = -zc[vel];
+        let force = seat.seat_force(&zc);
+        let after = seat.impact(&zc);
         let r_eff = if speed > 0.0 { after[vel] / speed } else { 0.0 };
         self.t = t;
         if force >= 0.0 && speed <= opts.graze_velocity {
             self.emit(Event::Graze { t, y: yc })?;
-            self.y = after;
-            self.y[pos] = 0.0;
-            self.y[vel] = self.y[vel].max(0.0);
+            let mut z = after;
+            z[pos] = 0.0;
+            z[vel] = z[vel].max(0.0);
+            self.y = back(&z);
             self.h = 0.0;
-            return Ok(Phase::Flight { departing: true });
+            return Ok(Phase::Flight { departing: Some(k) });
         }
         if force < 0.0 && speed <= opts.velocity_floor {
             let tail = if r_eff < 1.0 {
@@ -446,61 +543,64 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             } else {
                 f64::INFINITY
             };
-            let mut y = yc;
-            y[vel] = 0.0;
+            let mut z = zc;
+            z[vel] = 0.0;
+            let y = back(&z);
             self.y = y;
             self.emit(Event::Stick { t, y, error: tail })?;
-            return Ok(Phase::Stuck);
+            return Ok(Phase::Stuck(k));
         }
+        let after_y = back(&after);
         self.emit(Event::Impact {
             t,
             before: yc,
-            after,
+            after: after_y,
         })?;
-        self.y = after;
-        self.sample_point(t, &after);
+        self.y = after_y;
+        self.sample_point(t, &after_y);
         if after[vel] <= 0.0 {
             // A plastic impact (r = 0): stick or lift off at once.
-            self.y[vel] = 0.0;
+            let mut z = after;
+            z[vel] = 0.0;
+            self.y = back(&z);
             if force < 0.0 {
                 let y = self.y;
                 self.emit(Event::Stick { t, y, error: 0.0 })?;
-                return Ok(Phase::Stuck);
+                return Ok(Phase::Stuck(k));
             }
             self.h = 0.0;
-            return Ok(Phase::Flight { departing: true });
+            return Ok(Phase::Flight { departing: Some(k) });
         }
         let mut state = after;
         let mut t_now = t;
         if force < 0.0 {
             if let ChatterMode::Sum { tol } = opts.chatter {
                 let mut failure = None;
-                let mut memory = std::mem::take(&mut self.series);
-                let mut recurrence = std::mem::take(&mut self.recurrence);
+                let (mut memory, mut recurrence) = self.memories(k);
                 let outcome = {
                     let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
                         if failure.is_none() {
+                            let (before, after) = (back(before), back(after));
                             self.t = ti;
-                            self.sample_point(ti, before);
+                            self.sample_point(ti, &before);
                             let e = Event::Impact {
                                 t: ti,
-                                before: *before,
-                                after: *after,
+                                before,
+                                after,
                             };
                             if let Err(e) = self.emit(e) {
                                 failure = Some(e);
                             }
-                            self.sample_point(ti, after);
+                            self.sample_point(ti, &after);
                         }
                     };
                     if opts.reuse_chatter {
-                        recurrence.sum(model, t, &after, tol, &mut memory, &mut on_impact)
+                        recurrence.sum(seat, t, &after, tol, &mut memory, &mut on_impact)
                     } else {
-                        chatter::sum(model, t, &after, tol, &mut memory, &mut on_impact)
+                        chatter::sum(seat, t, &after, tol, &mut memory, &mut on_impact)
                     }
                 };
-                self.series = memory;
-                self.recurrence = recurrence;
+                self.keep_memories(k, (memory, recurrence));
                 if let Some(e) = failure {
                     return Err(e);
                 }
@@ -513,7 +613,8 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                         impacts,
                         error,
                     } => {
-                        self.samples_on_seat(t, &after, ta, &y);
+                        let y = back(&y);
+                        self.samples_on_stop(frame, t, &after_y, ta, &y);
                         self.t = ta;
                         self.y = y;
                         self.emit(Event::Chatter {
@@ -525,16 +626,17 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                             error,
                         })?;
                         self.emit(Event::Stick { t: ta, y, error })?;
-                        return Ok(Phase::Stuck);
+                        return Ok(Phase::Stuck(k));
                     }
                     Outcome::Incomplete {
                         t_start,
                         t: tk,
-                        y,
+                        y: z,
                         impacts,
                         error,
                     } => {
-                        self.samples_on_seat(t, &after, tk, &y);
+                        let y = back(&z);
+                        self.samples_on_stop(frame, t, &after_y, tk, &y);
                         self.t = tk;
                         self.y = y;
                         if impacts > 0 {
@@ -547,25 +649,27 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                                 error,
                             })?;
                         }
-                        if y[vel] <= 0.0 {
+                        if z[vel] <= 0.0 {
                             // A plastic impact inside the sequence: stick or lift off.
-                            self.y[vel] = 0.0;
-                            if model.seat_force(&self.y) < 0.0 {
+                            let mut z = z;
+                            z[vel] = 0.0;
+                            self.y = back(&z);
+                            if seat.seat_force(&z) < 0.0 {
                                 let y = self.y;
                                 self.emit(Event::Stick { t: tk, y, error })?;
-                                return Ok(Phase::Stuck);
+                                return Ok(Phase::Stuck(k));
                             }
                             self.h = 0.0;
-                            return Ok(Phase::Flight { departing: true });
+                            return Ok(Phase::Flight { departing: Some(k) });
                         }
-                        state = y;
+                        state = z;
                         t_now = tk;
                     }
                 }
             }
         }
         // Restart the flight with a step no longer than the predicted flight.
-        let a = model.rhs(&state)[vel];
+        let a = seat.rhs(&state)[vel];
         self.h = if a < 0.0 {
             let tau = -2.0 * state[vel] / a;
             let h_cap = 1.1 * tau;
@@ -578,19 +682,21 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             self.h
         };
         self.t = t_now;
-        Ok(Phase::Flight { departing: true })
+        self.y = back(&state);
+        Ok(Phase::Flight { departing: Some(k) })
     }
 
-    /// Samples over a summed chatter sequence: on the seat, other components interpolated.
-    fn samples_on_seat(&mut self, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
+    /// Samples over a summed chatter sequence: on the stop of `frame`, other components
+    /// interpolated.
+    fn samples_on_stop(&mut self, frame: Frame, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
         if let Sampling::Every(dt) = self.sim.opts.sampling {
-            let on_seat = |t: f64| {
+            let on_stop = |t: f64| {
                 let s = if tb > ta { (t - ta) / (tb - ta) } else { 1.0 };
                 let mut y = [0.0; N];
                 for i in 0..N {
                     y[i] = ya[i] + s * (yb[i] - ya[i]);
                 }
-                y[M::POS] = 0.0;
+                y[M::POS] = frame.position(0.0);
                 y[M::VEL] = 0.0;
                 y
             };
@@ -598,57 +704,76 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             // last sample at the end time itself.
             while self.next_sample <= tb.min(self.t_end) {
                 let ts = self.next_sample;
-                self.obs.sample(ts, &on_seat(ts));
+                self.obs.sample(ts, &on_stop(ts));
                 self.advance_sample(dt);
             }
             if tb > self.t_end && self.owes_end_sample(dt) {
                 let te = self.t_end;
-                self.obs.sample(te, &on_seat(te));
+                self.obs.sample(te, &on_stop(te));
                 self.next_sample = te + dt;
             }
         }
     }
 
-    /// Holds the system on the seat until the seat force reaches zero (release) or the end.
-    fn stuck(&mut self) -> Result<Phase, Error> {
-        let model = self.sim.model;
+    /// Holds the system on stop `k` until its force reaches zero (release) or the end.
+    fn stuck(&mut self, k: usize) -> Result<Phase, Error> {
+        let model: &M = self.sim.model;
+        if k == 0 {
+            self.stuck_on(model, Frame::SEAT, 0)
+        } else {
+            let view = AtStop::new(model, k);
+            self.stuck_on(&view, view.frame(), k)
+        }
+    }
+
+    /// Holds the system on the seat of `seat` (the model, or its view from stop `k` in
+    /// `frame`); states reported are in the model's coordinates.
+    fn stuck_on<S: ImpactingSystem<N>>(
+        &mut self,
+        seat: &S,
+        frame: Frame,
+        k: usize,
+    ) -> Result<Phase, Error> {
         let opts = self.sim.opts;
         let (pos, vel) = (M::POS, M::VEL);
-        let f = |y: &[f64; N]| {
-            if model.in_domain(y) {
-                Some(model.stuck_rhs(y))
+        let back = |z: &[f64; N]| frame.from(z, pos, vel);
+        let f = |z: &[f64; N]| {
+            if seat.in_domain(z) {
+                Some(seat.stuck_rhs(z))
             } else {
                 None
             }
         };
         let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
-        let release = |this: &mut Self, t: f64, mut y: [f64; N]| -> Result<Phase, Error> {
-            y[pos] = 0.0;
-            y[vel] = 0.0;
+        let release = |this: &mut Self, t: f64, mut z: [f64; N]| -> Result<Phase, Error> {
+            z[pos] = 0.0;
+            z[vel] = 0.0;
+            let y = back(&z);
             this.t = t;
             this.y = y;
             this.emit(Event::Release { t, y })?;
             this.sample_point(t, &y);
             this.h = 0.0;
-            Ok(Phase::Flight { departing: true })
+            Ok(Phase::Flight { departing: Some(k) })
         };
-        if model.seat_force(&self.y) >= 0.0 {
-            let (t, y) = (self.t, self.y);
-            return release(self, t, y);
+        let mut z = frame.to(&self.y, pos, vel);
+        if seat.seat_force(&z) >= 0.0 {
+            let t = self.t;
+            return release(self, t, z);
         }
-        let mut fy = model.stuck_rhs(&self.y);
+        let mut fy = seat.stuck_rhs(&z);
         st.nfev += 1;
-        let mut h = st.initial_step(&f, &self.y, &fy);
+        let mut h = st.initial_step(&f, &z, &fy);
         let result = loop {
             if self.t >= self.t_end {
-                break Ok(Phase::Stuck);
+                break Ok(Phase::Stuck(k));
             }
-            let step = match st.advance(&f, self.t, &self.y, &fy, h, self.t_end) {
+            let step = match st.advance(&f, self.t, &z, &fy, h, self.t_end) {
                 Ok(s) => s,
                 Err(e) => break Err(e),
             };
             self.stats.steps += 1;
-            let rho1 = model.seat_force(&step.y1);
+            let rho1 = seat.seat_force(&step.y1);
             let need_dense = rho1 >= 0.0 || matches!(opts.sampling, Sampling::Every(_));
             let dense = if need_dense {
                 st.dense(&f, &step)
@@ -662,24 +787,25 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                         h: step.h,
                     });
                 };
-                let rho = |th: f64| model.seat_force(&d.eval(th));
+                let rho = |th: f64| seat.seat_force(&d.eval(th));
                 let th = illinois(0.0, 1.0, rho);
                 let tr = d.time(th);
-                self.samples_dense(&d, tr);
-                let yr = d.eval(th);
-                break release(self, tr, yr);
+                self.samples_dense_in(frame, &d, tr);
+                let zr = d.eval(th);
+                break release(self, tr, zr);
             }
             if let Some(d) = &dense {
-                self.samples_dense(d, step.t1());
+                self.samples_dense_in(frame, d, step.t1());
             }
             self.t = if step.t1() >= self.t_end {
                 self.t_end
             } else {
                 step.t1()
             };
-            self.y = step.y1;
-            self.y[pos] = 0.0;
-            self.y[vel] = 0.0;
+            z = step.y1;
+            z[pos] = 0.0;
+            z[vel] = 0.0;
+            self.y = back(&z);
             fy = step.f1;
             h = step.h_next;
             let (t, y) = (self.t, self.y);
@@ -688,6 +814,21 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         self.stats.nfev += st.nfev;
         self.stats.rejected += st.rejected;
         result
+    }
+
+    /// Samples in `(.., t_hi]` from a dense output in the coordinates of `frame`.
+    fn samples_dense_in(&mut self, frame: Frame, dense: &Dense<[f64; N]>, t_hi: f64) {
+        if frame == Frame::SEAT {
+            return self.samples_dense(dense, t_hi);
+        }
+        if let Sampling::Every(dt) = self.sim.opts.sampling {
+            while self.next_sample <= t_hi {
+                let z = dense.eval(dense.theta(self.next_sample));
+                let y = frame.from(&z, M::POS, M::VEL);
+                self.obs.sample(self.next_sample, &y);
+                self.advance_sample(dt);
+            }
+        }
     }
 }
 

@@ -3,9 +3,13 @@
 //! State `y = (y1, y2, y3)`: poppet lift, poppet velocity, chamber pressure. While open,
 //! `y1' = y2`, `y2' = -κ y2 - (y1 + δ) + y3`, `y3' = β (q - y1 sqrt(y3))`; impact law
 //! `y2 -> -r y2` at `y1 = 0`; held on the seat `y3' = β q`, released at `y3 = δ`.
+//!
+//! An optional upper lift stop `y1 <= y_max` (stop 1) has the impact law `y2 -> -r_stop y2`
+//! (`r_stop` defaults to `r`); the poppet is held against it while the net force pushes into
+//! it, `y3 > y_max + δ`, and the pressure then follows `y3' = β (q - y_max sqrt(y3))`.
 
 use crate::model::params::{finite, unknown, Parameters};
-use crate::model::{ImpactingSystem, VectorField};
+use crate::model::{Bound, ImpactingSystem, VectorField};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +27,12 @@ pub struct ValveParams {
     pub q: f64,
     /// Restitution coefficient 0 <= r < 1.
     pub r: f64,
+    /// Upper lift stop `y1 <= lift_max` (none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_max: Option<f64>,
+    /// Restitution at the upper stop, 0 <= r_stop < 1 (`r` when not given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_stop: Option<f64>,
 }
 
 impl Default for ValveParams {
@@ -33,11 +43,15 @@ impl Default for ValveParams {
             beta: 20.0,
             q: 2.0,
             r: 0.8,
+            lift_max: None,
+            r_stop: None,
         }
     }
 }
 
 const NAMES: &[&str] = &["kappa", "delta", "beta", "q", "r"];
+/// The names of a valve with an upper stop.
+const NAMES_STOP: &[&str] = &["kappa", "delta", "beta", "q", "r", "lift_max", "r_stop"];
 
 impl ValveParams {
     /// Validated parameters.
@@ -48,9 +62,26 @@ impl ValveParams {
             beta,
             q,
             r,
+            lift_max: None,
+            r_stop: None,
         };
         p.validate()?;
         Ok(p)
+    }
+
+    /// The same parameters with an upper lift stop at `lift_max` (validated).
+    pub fn with_lift_max(self, lift_max: f64) -> Result<Self, Error> {
+        let p = ValveParams {
+            lift_max: Some(lift_max),
+            ..self
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The restitution at the upper stop: `r_stop`, or `r` when not given.
+    pub fn stop_restitution(&self) -> f64 {
+        self.r_stop.unwrap_or(self.r)
     }
 
     /// Checks every parameter against its valid range: κ in [0, 10⁴], δ in (0, 10⁴],
@@ -96,6 +127,33 @@ impl ValveParams {
                 "restitution must lie in [0, 1)",
             ));
         }
+        if let Some(y) = self.lift_max {
+            finite("lift_max", y)?;
+            if !(y > 0.0 && y <= MAX_LIFT) {
+                return Err(Error::parameter(
+                    "lift_max",
+                    y,
+                    &format!("the upper stop must lie in (0, {MAX_LIFT:e}]"),
+                ));
+            }
+        }
+        if let Some(r) = self.r_stop {
+            finite("r_stop", r)?;
+            if self.lift_max.is_none() {
+                return Err(Error::parameter(
+                    "r_stop",
+                    r,
+                    "needs an upper stop (lift_max)",
+                ));
+            }
+            if !(0.0..1.0).contains(&r) {
+                return Err(Error::parameter(
+                    "r_stop",
+                    r,
+                    "restitution must lie in [0, 1)",
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -108,6 +166,8 @@ pub const MAX_DELTA: f64 = 1e4;
 pub const MAX_BETA: f64 = 1e6;
 /// Largest flow rate q accepted.
 pub const MAX_Q: f64 = 1e6;
+/// Largest upper stop accepted (as large as the state bound allows).
+pub const MAX_LIFT: f64 = 1e6;
 
 /// The relief valve model (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -156,7 +216,11 @@ impl Valve {
 
 impl Parameters for Valve {
     fn param_names(&self) -> &'static [&'static str] {
-        NAMES
+        if self.p.lift_max.is_some() {
+            NAMES_STOP
+        } else {
+            NAMES
+        }
     }
 
     fn param(&self, name: &str) -> Result<f64, Error> {
@@ -167,7 +231,16 @@ impl Parameters for Valve {
             "beta" => p.beta,
             "q" => p.q,
             "r" => p.r,
-            _ => return Err(unknown(name, NAMES)),
+            "lift_max" | "r_stop" if p.lift_max.is_none() => {
+                return Err(Error::parameter(
+                    name,
+                    f64::NAN,
+                    "the valve has no upper stop (give lift_max)",
+                ))
+            }
+            "lift_max" => p.lift_max.unwrap_or(f64::INFINITY),
+            "r_stop" => p.stop_restitution(),
+            _ => return Err(unknown(name, NAMES_STOP)),
         })
     }
 
@@ -179,7 +252,9 @@ impl Parameters for Valve {
             "beta" => p.beta = value,
             "q" => p.q = value,
             "r" => p.r = value,
-            _ => return Err(unknown(name, NAMES)),
+            "lift_max" => p.lift_max = Some(value),
+            "r_stop" => p.r_stop = Some(value),
+            _ => return Err(unknown(name, NAMES_STOP)),
         }
         Valve::new(p)
     }
@@ -270,6 +345,42 @@ impl ImpactingSystem<3> for Valve {
 
     fn stuck_rhs(&self, _y: &[f64; 3]) -> [f64; 3] {
         [0.0, 0.0, self.p.beta * self.p.q]
+    }
+
+    fn stops(&self) -> usize {
+        1 + usize::from(self.p.lift_max.is_some())
+    }
+
+    fn stop_bound(&self, k: usize) -> Bound {
+        match (k, self.p.lift_max) {
+            (1, Some(y)) => Bound::Upper(y),
+            _ => Bound::Lower(0.0),
+        }
+    }
+
+    fn stop_impact(&self, k: usize, y: &[f64; 3]) -> [f64; 3] {
+        match (k, self.p.lift_max) {
+            (1, Some(top)) => [top, -self.p.stop_restitution() * y[1], y[2]],
+            _ => self.impact(y),
+        }
+    }
+
+    fn stop_impact_jacobian(&self, k: usize, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        match k {
+            1 => [
+                [1.0, 0.0, 0.0],
+                [0.0, -self.p.stop_restitution(), 0.0],
+                [0.0, 0.0, 1.0],
+            ],
+            _ => self.impact_jacobian(y),
+        }
+    }
+
+    fn stop_rhs(&self, k: usize, y: &[f64; 3]) -> [f64; 3] {
+        match (k, self.p.lift_max) {
+            (1, Some(top)) => [0.0, 0.0, self.p.beta * (self.p.q - top * y[2].sqrt())],
+            _ => self.stuck_rhs(y),
+        }
     }
 
     fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {

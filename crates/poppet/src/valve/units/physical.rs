@@ -85,6 +85,12 @@ pub struct Poppet {
     pub damping: Damping,
     /// Coefficient of restitution at the seat, in [0, 1).
     pub restitution: f64,
+    /// Upper lift stop (the largest lift); none when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_lift: Option<Length>,
+    /// Coefficient of restitution at the upper stop, in [0, 1); the seat's when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_restitution: Option<f64>,
 }
 
 /// The seat: pressure-loaded area and orifice.
@@ -274,7 +280,7 @@ impl PhysicalValve {
         })
     }
 
-    /// The dimensionless parameters (κ, δ, β, q, r) and the scales they are measured in.
+    /// The dimensionless parameters (κ, δ, β, q, r, and the upper stop) and the scales they are measured in.
     pub fn dimensionless(&self) -> Result<(ValveParams, Scales), Error> {
         let sc = self.scales()?;
         let (m, s) = (self.poppet.mass.value(), self.poppet.spring_rate.value());
@@ -283,7 +289,10 @@ impl PhysicalValve {
         let beta = self.fluid.bulk_modulus.value() * self.orifice_coefficient() * sc.lift.value()
             / (self.chamber.volume.value() * self.omega0() * sc.pressure.value().sqrt());
         let q = self.pump.flow.value() / sc.flow.value();
-        let params = ValveParams::new(kappa, delta, beta, q, self.poppet.restitution)?;
+        let mut params = ValveParams::new(kappa, delta, beta, q, self.poppet.restitution)?;
+        params.lift_max = self.poppet.max_lift.map(|l| l.value() / sc.lift.value());
+        params.r_stop = self.poppet.stop_restitution;
+        params.validate()?;
         Ok((params, sc))
     }
 
@@ -301,6 +310,8 @@ impl PhysicalValve {
         v.poppet.damping = Damping::si(p.kappa * (s * m).sqrt());
         v.poppet.precompression = Length::si(p.delta * x);
         v.poppet.restitution = p.r;
+        v.poppet.max_lift = p.lift_max.map(|y| Length::si(y * x));
+        v.poppet.stop_restitution = p.r_stop;
         v.chamber.volume = Volume::si(volume);
         v.pump.flow = FlowRate::si(p.q * sc.flow.value());
         v.scaling = Scaling::Lift(sc.lift);
