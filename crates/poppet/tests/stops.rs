@@ -1,0 +1,376 @@
+//! Stops beyond the seat, on two model families: a ball pushed up into a ceiling (closed-form
+//! impacts and accumulation, and the mirror image of the bouncing ball) and the valve with an
+//! upper lift stop (the pinned pressure and the release in closed form, identical events when
+//! the stop is out of reach, chatter into the stop summed against resolved chatter).
+
+use poppet::ball::BouncingBall;
+use poppet::model::{AtStop, Bound, ImpactingSystem, Parameters, VectorField};
+use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator, Stop};
+use poppet::valve::{Valve, ValveParams};
+use poppet::Error;
+
+/// A ball between a floor (`x = 0`) and a ceiling (`x = h`), pushed up by a constant
+/// acceleration `g`: it rises into the ceiling, bounces there with restitution `e` and comes
+/// to rest against it (the mirror image of a ball dropped onto a floor).
+#[derive(Debug, Clone, Copy)]
+struct Ceiling {
+    g: f64,
+    e: f64,
+    h: f64,
+}
+
+impl Parameters for Ceiling {
+    fn param_names(&self) -> &'static [&'static str] {
+        &["g", "e", "h"]
+    }
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        match name {
+            "g" => Ok(self.g),
+            "e" => Ok(self.e),
+            "h" => Ok(self.h),
+            _ => Err(Error::InvalidState(name.into())),
+        }
+    }
+    fn with_param(&self, name: &str, _value: f64) -> Result<Self, Error> {
+        Err(Error::InvalidState(name.into()))
+    }
+}
+
+impl VectorField<2> for Ceiling {
+    fn name(&self) -> &'static str {
+        "ball-under-ceiling"
+    }
+    fn state_names(&self) -> [&'static str; 2] {
+        ["x", "v"]
+    }
+    fn rhs(&self, y: &[f64; 2]) -> [f64; 2] {
+        [y[1], self.g]
+    }
+    fn jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[0.0, 1.0], [0.0, 0.0]]
+    }
+}
+
+impl ImpactingSystem<2> for Ceiling {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 2]) -> [f64; 2] {
+        [0.0, -self.e * y[1]]
+    }
+    fn impact_jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[1.0, 0.0], [0.0, -self.e]]
+    }
+    fn stuck_rhs(&self, _y: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+    fn stops(&self) -> usize {
+        2
+    }
+    fn stop_bound(&self, k: usize) -> Bound {
+        if k == 1 {
+            Bound::Upper(self.h)
+        } else {
+            Bound::Lower(0.0)
+        }
+    }
+    fn stop_impact(&self, k: usize, y: &[f64; 2]) -> [f64; 2] {
+        if k == 1 {
+            [self.h, -self.e * y[1]]
+        } else {
+            self.impact(y)
+        }
+    }
+    fn stop_impact_jacobian(&self, _k: usize, y: &[f64; 2]) -> [[f64; 2]; 2] {
+        self.impact_jacobian(y)
+    }
+    fn stop_rhs(&self, _k: usize, _y: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+    fn taylor<const K: usize>(&self, y: &[f64; 2], c: &mut [[f64; 2]; K]) -> bool {
+        for (k, ck) in c.iter_mut().enumerate() {
+            *ck = match k {
+                0 => *y,
+                1 => [y[1], self.g],
+                2 => [0.5 * self.g, 0.0],
+                _ => [0.0, 0.0],
+            };
+        }
+        true
+    }
+}
+
+fn record<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    opts: SimOptions,
+    y0: [f64; N],
+    t_end: f64,
+) -> (Recorder<N>, poppet::sim::RunStats<N>) {
+    let mut rec = Recorder::default();
+    let stats = Simulator::new(m, opts)
+        .unwrap()
+        .run(0.0, y0, t_end, &mut rec)
+        .unwrap();
+    (rec, stats)
+}
+
+fn impacts<const N: usize>(rec: &Recorder<N>) -> Vec<(f64, [f64; N], [f64; N])> {
+    rec.events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Impact { t, before, after } => Some((*t, *before, *after)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn first_stick<const N: usize>(rec: &Recorder<N>) -> Option<(f64, [f64; N], f64)> {
+    rec.events.iter().find_map(|e| match e {
+        Event::Stick { t, y, error } => Some((*t, *y, *error)),
+        _ => None,
+    })
+}
+
+#[test]
+fn a_ball_pushed_into_a_ceiling_bounces_and_accumulates_at_the_closed_form() {
+    // Released from rest at x0 below the ceiling: the mirror image of the bouncing ball
+    // dropped from h - x0. Twenty cases over drop heights and restitutions.
+    for drop in [0.05, 0.3, 1.0, 2.5, 7.0] {
+        for e in [0.2, 0.5, 0.8, 0.9] {
+            let ceiling = Ceiling {
+                g: 9.81,
+                e,
+                h: 10.0,
+            };
+            let ball = BouncingBall::new(9.81, e).unwrap();
+            let (rec, stats) = record(&ceiling, SimOptions::default(), [10.0 - drop, 0.0], 50.0);
+            assert_eq!(stats.stop, Stop::Completed);
+            let imp = impacts(&rec);
+            assert!(
+                !imp.is_empty(),
+                "drop {drop}, e {e}: no impact at the ceiling"
+            );
+            for (k, (t, before, after)) in imp.iter().enumerate() {
+                let exact = ball.impact_time(drop, k as u32);
+                assert!(
+                    (t - exact).abs() <= 1e-12 * (1.0 + exact),
+                    "drop {drop}, e {e}: impact {k} at {t}, closed form {exact}"
+                );
+                assert_eq!(before[0], 10.0, "impacts are on the ceiling exactly");
+                assert!(before[1] > 0.0, "moving into the ceiling");
+                assert_eq!(after[1], -e * before[1], "the ceiling's law");
+            }
+            let (ts, ys, err) = first_stick(&rec).expect("comes to rest on the ceiling");
+            let exact = ball.accumulation_time(drop);
+            assert!(
+                (ts - exact).abs() <= err + 1e-12 * (1.0 + exact),
+                "drop {drop}, e {e}: rest at {ts}, closed form {exact} (estimate {err:e})"
+            );
+            assert_eq!(ys, [10.0, 0.0]);
+            assert_eq!(stats.y_end, [10.0, 0.0], "held on the ceiling to the end");
+            assert_eq!(stats.releases, 0);
+            // The mirror image: the dropped ball's events, position reflected.
+            let (mirror, _) = record(&ball, SimOptions::default(), [drop, 0.0], 50.0);
+            let mi = impacts(&mirror);
+            assert_eq!(mi.len(), imp.len(), "drop {drop}, e {e}: same impacts");
+            for (a, b) in imp.iter().zip(&mi) {
+                assert!((a.0 - b.0).abs() <= 1e-13 * (1.0 + a.0));
+                assert!((a.1[1] + b.1[1]).abs() <= 1e-12 * (1.0 + b.1[1].abs()));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_start_beyond_a_stop_is_refused() {
+    let ceiling = Ceiling {
+        g: 1.0,
+        e: 0.5,
+        h: 1.0,
+    };
+    let sim = Simulator::new(&ceiling, SimOptions::default()).unwrap();
+    let err = sim
+        .run(0.0, [1.5, 0.0], 1.0, &mut Recorder::default())
+        .unwrap_err();
+    assert!(err.to_string().contains("beyond stop 1"), "{err}");
+}
+
+fn valve(q: f64, delta: f64, lift_max: Option<f64>) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        lift_max,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+/// Time for the pressure held against the stop to go from `a` to `b` under
+/// `y3' = β (q − m √y3)`: with `u = √y3`, `t = (2/β) [−u/m − (q/m²) ln|q − m u|]` from `√a`
+/// to `√b`.
+fn held_time(beta: f64, q: f64, m: f64, a: f64, b: f64) -> f64 {
+    let prim = |u: f64| -u / m - q / (m * m) * (q - m * u).abs().ln();
+    2.0 / beta * (prim(b.sqrt()) - prim(a.sqrt()))
+}
+
+#[test]
+fn pinned_against_the_stop_the_pressure_is_q_over_lift_squared_or_the_valve_leaves_at_lift_plus_delta(
+) {
+    // Both sides of the border (q / y_max)² = y_max + δ, 72 cases.
+    let beta = ValveParams::default().beta;
+    for top in [0.5, 1.0, 2.0, 4.0] {
+        for delta in [5.0, 10.0, 20.0] {
+            let border = top + delta;
+            for factor in [0.5f64, 0.9, 0.99, 1.01, 1.1, 2.0] {
+                let q = top * (factor * border).sqrt();
+                let pinned = (q / top) * (q / top);
+                let v = valve(q, delta, Some(top));
+                let y0 = [top, 0.0, 1.05 * border];
+                if factor > 1.0 {
+                    // The pressure settles on (q / y_max)², with the rate β y_max / (2 √p).
+                    let rate = beta * top / (2.0 * pinned.sqrt());
+                    let (rec, stats) = record(&v, SimOptions::default(), y0, 40.0 / rate);
+                    assert_eq!(stats.releases, 0, "top {top}, δ {delta}, ×{factor}");
+                    assert_eq!(stats.y_end[0], top);
+                    assert_eq!(stats.y_end[1], 0.0);
+                    assert!(
+                        (stats.y_end[2] - pinned).abs() <= 1e-9 * pinned,
+                        "top {top}, δ {delta}, ×{factor}: {} vs {pinned}",
+                        stats.y_end[2]
+                    );
+                    assert!(matches!(rec.events[0], Event::Stick { .. }));
+                } else {
+                    let (rec, _) = record(&v, SimOptions::default(), y0, 40.0);
+                    let (t, y) = rec
+                        .events
+                        .iter()
+                        .find_map(|e| match e {
+                            Event::Release { t, y } => Some((*t, *y)),
+                            _ => None,
+                        })
+                        .expect("the valve leaves the stop");
+                    assert!(
+                        (y[2] - border).abs() <= 1e-12 * border,
+                        "top {top}, δ {delta}, ×{factor}: leaves at {} not {border}",
+                        y[2]
+                    );
+                    let exact = held_time(beta, q, top, y0[2], border);
+                    assert!(
+                        (t - exact).abs() <= 1e-9 * (1.0 + exact),
+                        "top {top}, δ {delta}, ×{factor}: leaves at t = {t}, closed form {exact}"
+                    );
+                    assert_eq!(y[0], top);
+                    // And it moves away from the stop: the next event is not at the stop.
+                    let after = rec
+                        .events
+                        .iter()
+                        .skip_while(|e| !matches!(e, Event::Release { .. }))
+                        .nth(1);
+                    if let Some(Event::Impact { before, .. }) = after {
+                        assert!(before[0] != top || before[1] > 1e-6);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_stop_out_of_reach_changes_no_event() {
+    // Over a grid of (q, δ): a stop far away, and one just above the largest lift the run
+    // reaches without it; events and end states identical bit for bit.
+    for q in [0.1, 0.5, 1.0, 2.0, 4.0, 7.0] {
+        for delta in [3.0, 10.0, 25.0] {
+            let free = valve(q, delta, None);
+            let y0 = free.default_start();
+            let (rec, _) = record(&free, SimOptions::default(), y0, 150.0);
+            let peak = rec
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Maximum { y, .. } => Some(y[0]),
+                    _ => None,
+                })
+                .fold(y0[0], f64::max);
+            let mut opts = SimOptions::default();
+            opts.maxima = true;
+            let (rec, stats) = record(&free, opts, y0, 150.0);
+            let peak = rec
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Maximum { y, .. } => Some(y[0]),
+                    _ => None,
+                })
+                .fold(peak, f64::max);
+            for top in [1e3, 1.001 * peak] {
+                let stopped = valve(q, delta, Some(top));
+                let (r2, s2) = record(&stopped, opts, y0, 150.0);
+                assert_eq!(r2.events, rec.events, "q {q}, δ {delta}, top {top}");
+                assert_eq!(s2.y_end, stats.y_end);
+                assert_eq!(s2.impacts, stats.impacts);
+            }
+        }
+    }
+}
+
+fn resolved(rtol: f64) -> SimOptions {
+    let mut o = SimOptions::at_tolerance(rtol);
+    o.chatter = ChatterMode::Resolve;
+    o.velocity_floor = 1e-13;
+    o
+}
+
+fn summed(rtol: f64, tol: f64) -> SimOptions {
+    let mut o = SimOptions::at_tolerance(rtol);
+    o.chatter = ChatterMode::Sum { tol };
+    o
+}
+
+#[test]
+fn chatter_into_the_upper_stop_summed_agrees_with_resolved_chatter() {
+    // Thrown up into the stop with the pressure pushing into it: impacts accumulate there.
+    // The resolved reference runs on the model seen from the stop (`AtStop`, the stop as its
+    // seat): there the gap near the stop keeps its relative precision, where the lift near
+    // y_max resolves flights only down to heights of an ulp of y_max (speeds near 1e-8).
+    for (q, delta, top, y0) in [
+        (20.0, 10.0, 1.0, [0.5, 1.0, 16.0]),
+        (8.0, 5.0, 0.5, [0.2, 0.5, 7.0]),
+        (30.0, 20.0, 2.0, [1.0, 2.0, 26.0]),
+    ] {
+        let v = valve(q, delta, Some(top));
+        let view = AtStop::new(&v, 1);
+        let z0 = view.frame().to(&y0, 0, 1);
+        let reference = |o: SimOptions| {
+            let (rec, _) = record(&view, o, z0, 5.0);
+            let (t, z, e) = first_stick(&rec).expect("chatter ends in sticking");
+            assert_eq!(z[0], 0.0);
+            (t, e, impacts(&rec).len())
+        };
+        let (t_ref, e_ref, n_ref) = reference(resolved(1e-14));
+        let (t_13, _, _) = reference(resolved(1e-13));
+        let integration = (t_ref - t_13).abs();
+        assert!(
+            integration < 1e-10,
+            "reference not converged: {integration:e}"
+        );
+        assert!(
+            n_ref > 100,
+            "resolved chatter has {n_ref} impacts at the stop"
+        );
+        for tol in [1e-7, 1e-9, 1e-11] {
+            let (rec, _) = record(&v, summed(1e-14, tol), y0, 5.0);
+            let (t, y, e) = first_stick(&rec).expect("chatter into the stop ends in sticking");
+            assert_eq!(y[0], top);
+            assert_eq!(y[1], 0.0);
+            let n = impacts(&rec).iter().filter(|i| i.1[0] == top).count();
+            let bound = e + e_ref + integration;
+            assert!(
+                (t - t_ref).abs() <= bound,
+                "q {q}, tol {tol:e}: {t} vs {t_ref}: {:e} > {bound:e}",
+                (t - t_ref).abs()
+            );
+            assert!(e <= tol, "estimate {e:e} above {tol:e}");
+            assert!(n < n_ref, "the map summed some impacts ({n} of {n_ref})");
+        }
+    }
+}
