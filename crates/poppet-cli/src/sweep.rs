@@ -145,10 +145,7 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
         }
         let has_impacts = a.impacts > 0;
         for s in &a.samples {
-            let kind = match s.kind {
-                SampleKind::Impact => "impact",
-                SampleKind::Maximum => "maximum",
-            };
+            let kind = s.kind.name();
             let r = samples.row([
                 p.value.to_string(),
                 dir.to_string(),

@@ -5,7 +5,9 @@
 
 use poppet::ball::BouncingBall;
 use poppet::model::{AtStop, Bound, ImpactingSystem, Parameters, VectorField};
+use poppet::orbits::{attracting_orbit, map, Section};
 use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator, Stop};
+use poppet::sweep::WindowSettings;
 use poppet::valve::{Valve, ValveParams};
 use poppet::Error;
 
@@ -291,8 +293,10 @@ fn a_stop_out_of_reach_changes_no_event() {
                     _ => None,
                 })
                 .fold(y0[0], f64::max);
-            let mut opts = SimOptions::default();
-            opts.maxima = true;
+            let opts = SimOptions {
+                maxima: true,
+                ..SimOptions::default()
+            };
             let (rec, stats) = record(&free, opts, y0, 150.0);
             let peak = rec
                 .events
@@ -373,4 +377,167 @@ fn chatter_into_the_upper_stop_summed_agrees_with_resolved_chatter() {
             assert!(n < n_ref, "the map summed some impacts ({n} of {n_ref})");
         }
     }
+}
+
+#[test]
+fn the_impact_map_through_the_ceiling_has_the_closed_form_value_and_jacobian() {
+    // Floor to floor with a ceiling bounce between: leaving the floor at r w, the ball meets
+    // the ceiling at u = √(r²w² − 2gh), leaves it at −e u and lands at w' = √(e²u² + 2gh);
+    // dw'/dw = e² r² w / w' and the time is (r w − u)/g + (w' − e u)/g.
+    let g = 9.81;
+    for h in [0.5, 2.0, 5.0] {
+        for (r, e) in [(0.9, 0.5), (0.8, 0.8), (0.95, 0.3)] {
+            let model = Ceiling { g, e, h };
+            let floor_r = FloorAndCeiling { inner: model, r };
+            for wf in [1.05, 1.3, 2.0, 4.0] {
+                let w = wf * (2.0 * g * h).sqrt() / r;
+                let s = map(
+                    &floor_r,
+                    Section::Impact,
+                    &[0.0, -w],
+                    &SimOptions::at_tolerance(1e-12),
+                )
+                .unwrap();
+                let u = (r * r * w * w - 2.0 * g * h).sqrt();
+                let w1 = (e * e * u * u + 2.0 * g * h).sqrt();
+                let time = (r * w - u) / g + (w1 - e * u) / g;
+                let slope = e * e * r * r * w / w1;
+                assert!(
+                    (s.next[1] + w1).abs() <= 1e-10 * w1,
+                    "h {h} r {r} e {e} w {w}"
+                );
+                assert!(
+                    (s.time - time).abs() <= 1e-10 * time,
+                    "time {} vs {time}",
+                    s.time
+                );
+                assert!(
+                    (s.jacobian[(1, 1)] - slope).abs() <= 1e-8 * slope,
+                    "h {h} r {r} e {e} w {w}: slope {} vs {slope}",
+                    s.jacobian[(1, 1)]
+                );
+            }
+        }
+    }
+}
+
+/// The ball of [`Ceiling`] falling onto a floor (restitution `r`) instead of being pushed up.
+#[derive(Debug, Clone, Copy)]
+struct FloorAndCeiling {
+    inner: Ceiling,
+    r: f64,
+}
+
+impl Parameters for FloorAndCeiling {
+    fn param_names(&self) -> &'static [&'static str] {
+        &["g", "e", "h"]
+    }
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        self.inner.param(name)
+    }
+    fn with_param(&self, name: &str, _value: f64) -> Result<Self, Error> {
+        Err(Error::InvalidState(name.into()))
+    }
+}
+
+impl VectorField<2> for FloorAndCeiling {
+    fn name(&self) -> &'static str {
+        "ball-between-floor-and-ceiling"
+    }
+    fn state_names(&self) -> [&'static str; 2] {
+        ["x", "v"]
+    }
+    fn rhs(&self, y: &[f64; 2]) -> [f64; 2] {
+        [y[1], -self.inner.g]
+    }
+    fn jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[0.0, 1.0], [0.0, 0.0]]
+    }
+}
+
+impl ImpactingSystem<2> for FloorAndCeiling {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 2]) -> [f64; 2] {
+        [0.0, -self.r * y[1]]
+    }
+    fn impact_jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[1.0, 0.0], [0.0, -self.r]]
+    }
+    fn stuck_rhs(&self, _y: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+    fn stops(&self) -> usize {
+        2
+    }
+    fn stop_bound(&self, k: usize) -> Bound {
+        self.inner.stop_bound(k)
+    }
+    fn stop_impact(&self, k: usize, y: &[f64; 2]) -> [f64; 2] {
+        if k == 1 {
+            self.inner.stop_impact(1, y)
+        } else {
+            self.impact(y)
+        }
+    }
+    fn stop_impact_jacobian(&self, k: usize, y: &[f64; 2]) -> [[f64; 2]; 2] {
+        if k == 1 {
+            self.inner.stop_impact_jacobian(1, y)
+        } else {
+            self.impact_jacobian(y)
+        }
+    }
+    fn stop_rhs(&self, _k: usize, _y: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+}
+
+#[test]
+fn valve_orbits_through_both_stops_have_the_jacobian_of_their_map() {
+    // The period-1 orbit at q = 2, δ = 10 with its lift cut by an upper stop: over a grid of
+    // stops, each orbit found impacts both stops (checked by simulation), and its map's
+    // analytic Jacobian agrees with central differences of the map.
+    let opts = SimOptions::at_tolerance(1e-12);
+    let mut found = 0;
+    for i in 0..24 {
+        let top = 1.28 + 0.0075 * i as f64;
+        let v = valve(2.0, 10.0, Some(top));
+        let Ok(orbit) = attracting_orbit(&v, v.default_start(), &opts, &WindowSettings::default())
+        else {
+            continue;
+        };
+        if orbit.sticks || orbit.section != Section::Impact {
+            continue;
+        }
+        let y: [f64; 3] = orbit.point.clone().try_into().unwrap();
+        let (rec, _) = record(&v, opts, v.impact(&y), orbit.period * 0.999);
+        let at_top = impacts(&rec).iter().filter(|i| i.1[0] == top).count();
+        if at_top == 0 {
+            continue;
+        }
+        found += 1;
+        let s = map(&v, Section::Impact, &y, &opts).unwrap();
+        for j in [1, 2] {
+            let h = 1e-6 * (1.0 + y[j].abs());
+            let (mut yp, mut ym) = (y, y);
+            yp[j] += h;
+            ym[j] -= h;
+            let (sp, sm) = (
+                map(&v, Section::Impact, &yp, &opts).unwrap(),
+                map(&v, Section::Impact, &ym, &opts).unwrap(),
+            );
+            for r in [1, 2] {
+                let fd = (sp.next[r] - sm.next[r]) / (2.0 * h);
+                let an = s.jacobian[(r, j)];
+                assert!(
+                    (fd - an).abs() <= 1e-5 * (1.0 + an.abs()),
+                    "top {top}: d{r}/d{j} analytic {an} vs differences {fd}"
+                );
+            }
+        }
+    }
+    assert!(
+        found >= 8,
+        "only {found} orbits through both stops in the grid"
+    );
 }

@@ -253,11 +253,7 @@ fn combined_diagram(out: &Path, d: &Diagram) -> CliResult<Vec<Vec<String>>> {
         t.row([
             p.q.to_string(),
             p.direction.name().to_string(),
-            match p.kind {
-                SampleKind::Maximum => "maximum",
-                SampleKind::Impact => "impact",
-            }
-            .to_string(),
+            p.kind.name().to_string(),
             p.value.to_string(),
         ])?;
     }

@@ -270,6 +270,11 @@ fn regime_label(class: Class, period: Option<f64>) -> String {
             if k == 1 { "" } else { "s" }
         ),
         Class::ChatterSticking => format!("chatter with sticking on the seat{per}"),
+        Class::Pinned => "pinned open against the upper stop".into(),
+        Class::ImpactingStop(k) => format!(
+            "bouncing on the upper stop, {k} impact{} per period{per}",
+            if k == 1 { "" } else { "s" }
+        ),
         Class::Irregular => "irregular motion (no period found)".into(),
     }
 }

@@ -7,6 +7,9 @@
 //! arrival. The Poincaré map on the maxima of the position is `(I − f e_VELᵀ / f[VEL]) Φ`. A
 //! grazing arrival (`f'[POS] = y[VEL] → 0`) is reported as an error, never divided by.
 //! Section coordinates are the state components other than the one the section fixes.
+//!
+//! An impact at another stop than the seat (an upper lift stop) on the way is part of the
+//! flight: its saltation matrix `R + (f⁺ − R f⁻) e_POSᵀ / f⁻[POS]` joins the Jacobian.
 
 use crate::flow::{integrate, StepperOptions, Tangent, TangentFlight};
 use crate::model::ImpactingSystem;
@@ -105,22 +108,47 @@ pub fn map<M: ImpactingSystem<N>, const N: usize>(
             (*y, DMatrix::identity(N, N))
         }
     };
-    let mut rec = Recorder::default();
-    // The run stops after its first event (the budget); that event ends the flight.
-    let _ = sim.run(0.0, start, 1e4, &mut rec)?;
-    let (t1, next) = match (section, rec.events.first()) {
-        (Section::Impact, Some(Event::Impact { t, before, .. })) => (*t, *before),
-        (Section::Maximum, Some(Event::Maximum { t, y })) => (*t, *y),
-        (_, Some(Event::Graze { y, .. })) => return Err(grazing(y[vel])),
-        (_, Some(e)) => {
-            return Err(Error::InvalidState(format!(
-                "the flight ends in a {} instead of the next section crossing",
-                e.kind()
-            )))
+    // Each run stops after its first event (the budget). An impact at another stop than the
+    // seat is a step of the flight: its saltation matrix joins the Jacobian and the flight
+    // goes on from the state after it.
+    let mut state = start;
+    let mut elapsed = 0.0;
+    let mut jac = r_y;
+    let mut segments = 0;
+    let (t1, next) = loop {
+        let mut rec = Recorder::default();
+        let _ = sim.run(0.0, state, 1e4, &mut rec)?;
+        match (section, rec.events.first()) {
+            (_, Some(Event::Impact { t, before, after }))
+                if model.stop_of(before).is_some_and(|k| k > 0) =>
+            {
+                let k = model.stop_of(before).unwrap_or(0);
+                let (_, phi) = flow_jacobian(model, &state, *t, tol)?;
+                jac = saltation(model, k, before, after)? * phi * jac;
+                state = *after;
+                elapsed += *t;
+                segments += 1;
+                if segments > MAX_STOP_IMPACTS || elapsed > 1e4 {
+                    return Err(Error::InvalidState(format!(
+                        "no return to the section after {segments} impacts at the other stops"
+                    )));
+                }
+            }
+            (Section::Impact, Some(Event::Impact { t, before, .. })) => break (*t, *before),
+            (Section::Maximum, Some(Event::Maximum { t, y })) => break (*t, *y),
+            (_, Some(Event::Graze { y, .. })) => return Err(grazing(y[vel])),
+            (_, Some(e)) => {
+                return Err(Error::InvalidState(format!(
+                    "the flight ends in a {} instead of the next section crossing",
+                    e.kind()
+                )))
+            }
+            (_, None) => return Err(Error::InvalidState("no return to the section".into())),
         }
-        (_, None) => return Err(Error::InvalidState("no return to the section".into())),
     };
-    let (_, phi) = flow_jacobian(model, &start, t1, tol)?;
+    // The last flight, to the section (its Jacobian multiplied in the order of one flight).
+    let (_, phi) = flow_jacobian(model, &state, t1, tol)?;
+    let t1 = elapsed + t1;
     let fixed = section.fixed::<M, N>();
     let f1 = model.rhs(&next);
     let normal = f1[fixed];
@@ -136,6 +164,33 @@ pub fn map<M: ImpactingSystem<N>, const N: usize>(
     Ok(MapStep {
         next,
         time: t1,
-        jacobian: proj * phi * r_y,
+        jacobian: proj * phi * jac,
     })
+}
+
+/// Impacts at other stops than the seat allowed inside one application of a map.
+pub const MAX_STOP_IMPACTS: usize = 64;
+
+/// The saltation matrix of an impact at stop `k` (`before` on the stop, `after` the law
+/// applied): `S = R + (f⁺ − R f⁻) e_POSᵀ / f⁻[POS]`, the derivative of the flow through the
+/// impact (the impact time moves with the state). A grazing impact is an error.
+pub fn saltation<M: ImpactingSystem<N>, const N: usize>(
+    model: &M,
+    k: usize,
+    before: &[f64; N],
+    after: &[f64; N],
+) -> Result<DMatrix<f64>, Error> {
+    let (pos, vel) = (M::POS, M::VEL);
+    let fm = model.rhs(before);
+    let fp = model.rhs(after);
+    if fm[pos].abs() <= 1e-9 * (1.0 + fm.iter().fold(0.0f64, |m, v| m.max(v.abs()))) {
+        return Err(grazing(before[vel]));
+    }
+    let rj = model.stop_impact_jacobian(k, before);
+    let mut s = DMatrix::from_fn(N, N, |i, j| rj[i][j]);
+    for i in 0..N {
+        let rf: f64 = (0..N).map(|j| rj[i][j] * fm[j]).sum();
+        s[(i, pos)] += (fp[i] - rf) / fm[pos];
+    }
+    Ok(s)
 }

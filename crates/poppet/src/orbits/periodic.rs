@@ -153,6 +153,14 @@ pub fn attracting_orbit<M: ImpactingSystem<N>, const N: usize>(
         Class::Equilibrium => Err(Error::NoSolution(
             "the motion settles on an equilibrium: no periodic orbit".into(),
         )),
+        Class::Pinned => Err(Error::NoSolution(
+            "the motion comes to rest on a stop (a pseudo-equilibrium): no periodic orbit".into(),
+        )),
+        Class::ImpactingStop(_) => Err(Error::NoSolution(
+            "the orbit impacts only a stop other than the seat: its section map (on the seat) \
+             is not defined"
+                .into(),
+        )),
         Class::Irregular => Err(Error::NoSolution(
             "no period found in the window (irregular motion): no periodic orbit to refine".into(),
         )),

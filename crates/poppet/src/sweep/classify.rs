@@ -18,19 +18,27 @@ pub enum Class {
     ImpactingPeriodic(u32),
     /// Complete chatter with sticking on the seat (periodic: every cycle leaves from release).
     ChatterSticking,
+    /// Held on a stop other than the seat to the end of the window (a pseudo-equilibrium on
+    /// the stop, e.g. a valve pinned at full lift).
+    Pinned,
+    /// A periodic motion with `k` impacts per period at stops other than the seat and none on
+    /// the seat (e.g. a valve bouncing against its upper stop).
+    ImpactingStop(u32),
     /// No period found within the window.
     Irregular,
 }
 
 impl Class {
     /// The name used in tables: `equilibrium`, `periodic`, `impacting-periodic-k`,
-    /// `chatter-sticking`, `irregular`.
+    /// `chatter-sticking`, `pinned`, `impacting-stop-k`, `irregular`.
     pub fn name(&self) -> String {
         match self {
             Class::Equilibrium => "equilibrium".into(),
             Class::Periodic => "periodic".into(),
             Class::ImpactingPeriodic(k) => format!("impacting-periodic-{k}"),
             Class::ChatterSticking => "chatter-sticking".into(),
+            Class::Pinned => "pinned".into(),
+            Class::ImpactingStop(k) => format!("impacting-stop-{k}"),
             Class::Irregular => "irregular".into(),
         }
     }
@@ -41,8 +49,14 @@ impl Class {
             "equilibrium" => Class::Equilibrium,
             "periodic" => Class::Periodic,
             "chatter-sticking" => Class::ChatterSticking,
+            "pinned" => Class::Pinned,
             "irregular" => Class::Irregular,
-            _ => Class::ImpactingPeriodic(s.strip_prefix("impacting-periodic-")?.parse().ok()?),
+            _ => match s.strip_prefix("impacting-stop-") {
+                Some(k) => Class::ImpactingStop(k.parse().ok()?),
+                None => {
+                    Class::ImpactingPeriodic(s.strip_prefix("impacting-periodic-")?.parse().ok()?)
+                }
+            },
         })
     }
 }
@@ -51,10 +65,23 @@ impl Class {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SampleKind {
-    /// An impact: `value` is the velocity just before it.
+    /// An impact on the seat: `value` is the velocity just before it.
     Impact,
+    /// An impact at another stop (an upper lift stop): `value` is the velocity just before it.
+    StopImpact,
     /// A maximum of the position: `value` is the position.
     Maximum,
+}
+
+impl SampleKind {
+    /// The name used in tables: `impact`, `stop-impact`, `maximum`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SampleKind::Impact => "impact",
+            SampleKind::StopImpact => "stop-impact",
+            SampleKind::Maximum => "maximum",
+        }
+    }
 }
 
 /// One section sample of the window.
@@ -145,7 +172,7 @@ pub struct Attractor {
     pub max_position: f64,
     /// Largest impact speed in the window (0 without impacts).
     pub max_impact_velocity: f64,
-    /// Impacts resolved in the window.
+    /// Impacts resolved in the window (at every stop).
     pub impacts: usize,
     /// Sticking phases in the window.
     pub sticks: usize,
@@ -163,6 +190,8 @@ pub struct Attractor {
 struct WindowObserver {
     samples: Vec<SectionSample>,
     stick_times: Vec<f64>,
+    /// Whether the run ends held on a stop other than the seat (a stick there, no release).
+    held_off_seat: bool,
     max_pos: f64,
     min_pos: f64,
     /// Peak-to-peak range of the position in the first and second half of the window.
@@ -177,6 +206,14 @@ struct WindowObserver {
 impl<const N: usize> Observer<N> for WindowObserver {
     fn event(&mut self, e: &Event<N>) {
         match *e {
+            Event::Impact { t, before, .. } if before[self.pos] != 0.0 => {
+                self.samples.push(SectionSample {
+                    kind: SampleKind::StopImpact,
+                    t,
+                    value: before[self.vel],
+                    last: before[N - 1],
+                })
+            }
             Event::Impact { t, before, .. } => {
                 self.last_impact.clear();
                 self.last_impact.extend_from_slice(&before);
@@ -198,7 +235,11 @@ impl<const N: usize> Observer<N> for WindowObserver {
                     last: y[N - 1],
                 });
             }
-            Event::Stick { t, .. } => self.stick_times.push(t),
+            Event::Stick { t, y, .. } => {
+                self.stick_times.push(t);
+                self.held_off_seat = y[self.pos] != 0.0;
+            }
+            Event::Release { .. } => self.held_off_seat = false,
             _ => {}
         }
     }
@@ -263,6 +304,7 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
     let mut obs = WindowObserver {
         samples: Vec::new(),
         stick_times: Vec::new(),
+        held_off_seat: false,
         max_pos: y[M::POS],
         min_pos: y[M::POS],
         halves: [(f64::INFINITY, f64::NEG_INFINITY); 2],
@@ -292,47 +334,64 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
         .filter(|s| s.kind == SampleKind::Maximum)
         .map(|s| (s.t, s.value, s.last))
         .collect();
-    let max_impact_velocity = impacts.iter().fold(0.0f64, |m, s| m.max(s.1.abs()));
+    let stop_impacts: Vec<(f64, f64, f64)> = obs
+        .samples
+        .iter()
+        .filter(|s| s.kind == SampleKind::StopImpact)
+        .map(|s| (s.t, s.value, s.last))
+        .collect();
+    let max_impact_velocity = impacts
+        .iter()
+        .chain(&stop_impacts)
+        .fold(0.0f64, |m, s| m.max(s.1.abs()));
     let amplitude = (obs.max_pos - obs.min_pos).max(0.0);
     // A motion whose peak-to-peak amplitude is below the period tolerance is at rest.
     let at_rest = amplitude <= w.period_tol * (1.0 + obs.max_pos.abs());
-    let (class, period) =
-        if settled || (at_rest && impacts.is_empty() && obs.stick_times.is_empty()) {
+    let (class, period) = if settled
+        || (at_rest && impacts.is_empty() && stop_impacts.is_empty() && obs.stick_times.is_empty())
+    {
+        (Class::Equilibrium, None)
+    } else if obs.held_off_seat {
+        (Class::Pinned, None)
+    } else if !obs.stick_times.is_empty() {
+        let st = &obs.stick_times;
+        let period = (st.len() >= 2).then(|| st[st.len() - 1] - st[st.len() - 2]);
+        (Class::ChatterSticking, period)
+    } else if impacts.len() >= 3 {
+        match find_period(&impacts, w.period_tol, w.max_period) {
+            Some((k, p)) => (Class::ImpactingPeriodic(k as u32), Some(p)),
+            None => (Class::Irregular, None),
+        }
+    } else if impacts.is_empty() && stop_impacts.len() >= 3 {
+        match find_period(&stop_impacts, w.period_tol, w.max_period) {
+            Some((k, p)) => (Class::ImpactingStop(k as u32), Some(p)),
+            None => (Class::Irregular, None),
+        }
+    } else if maxima.len() >= 3 {
+        // Without impacts: an oscillation whose range shrinks over the window decays towards
+        // the equilibrium; one that grows is still a transient.
+        let range = |h: (f64, f64)| (h.1 - h.0).max(0.0);
+        let (first, second) = (range(obs.halves[0]), range(obs.halves[1]));
+        if second < 0.9 * first {
             (Class::Equilibrium, None)
-        } else if !obs.stick_times.is_empty() {
-            let st = &obs.stick_times;
-            let period = (st.len() >= 2).then(|| st[st.len() - 1] - st[st.len() - 2]);
-            (Class::ChatterSticking, period)
-        } else if impacts.len() >= 3 {
-            match find_period(&impacts, w.period_tol, w.max_period) {
-                Some((k, p)) => (Class::ImpactingPeriodic(k as u32), Some(p)),
+        } else if second > 1.1 * first {
+            (Class::Irregular, None)
+        } else {
+            match find_period(&maxima, w.period_tol, w.max_period.min(16)) {
+                Some((_, p)) => (Class::Periodic, Some(p)),
                 None => (Class::Irregular, None),
             }
-        } else if maxima.len() >= 3 {
-            // Without impacts: an oscillation whose range shrinks over the window decays towards
-            // the equilibrium; one that grows is still a transient.
-            let range = |h: (f64, f64)| (h.1 - h.0).max(0.0);
-            let (first, second) = (range(obs.halves[0]), range(obs.halves[1]));
-            if second < 0.9 * first {
-                (Class::Equilibrium, None)
-            } else if second > 1.1 * first {
-                (Class::Irregular, None)
-            } else {
-                match find_period(&maxima, w.period_tol, w.max_period.min(16)) {
-                    Some((_, p)) => (Class::Periodic, Some(p)),
-                    None => (Class::Irregular, None),
-                }
-            }
-        } else {
-            (Class::Equilibrium, None)
-        };
+        }
+    } else {
+        (Class::Equilibrium, None)
+    };
     Ok(Attractor {
         class,
         period,
         amplitude,
         max_position: obs.max_pos,
         max_impact_velocity,
-        impacts: impacts.len(),
+        impacts: impacts.len() + stop_impacts.len(),
         sticks: obs.stick_times.len(),
         samples: obs.samples,
         y_end: y.to_vec(),

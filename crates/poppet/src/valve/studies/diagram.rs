@@ -214,7 +214,7 @@ impl DiagramStudy {
                             kind: s.kind,
                             value: match s.kind {
                                 SampleKind::Maximum => s.value,
-                                SampleKind::Impact => s.value.abs(),
+                                SampleKind::Impact | SampleKind::StopImpact => s.value.abs(),
                             },
                         });
                     }
