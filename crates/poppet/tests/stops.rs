@@ -4,6 +4,7 @@
 //! the stop is out of reach, chatter into the stop summed against resolved chatter).
 
 use poppet::ball::BouncingBall;
+use poppet::equilibria::{pseudo_branch, pseudo_equilibrium};
 use poppet::model::{AtStop, Bound, ImpactingSystem, Parameters, VectorField};
 use poppet::orbits::{attracting_orbit, map, Section};
 use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator, Stop};
@@ -540,4 +541,195 @@ fn valve_orbits_through_both_stops_have_the_jacobian_of_their_map() {
         found >= 8,
         "only {found} orbits through both stops in the grid"
     );
+}
+
+#[test]
+fn valve_pseudo_equilibria_are_the_closed_form_on_both_sides_of_their_border() {
+    // On the upper stop: y3 = (q / y_max)², eigenvalue −β y_max / (2 √y3) = −β y_max² / (2q),
+    // held while y3 > y_max + δ. 3 × 3 × 100 values of q spanning the border, and the border
+    // located by the branch at q = y_max √(y_max + δ).
+    let beta = ValveParams::default().beta;
+    for top in [0.5f64, 1.0, 2.0] {
+        for delta in [5.0, 10.0, 20.0] {
+            let qb = top * (top + delta).sqrt();
+            let values: Vec<f64> = (0..100).map(|i| qb * (0.5005 + 0.01 * i as f64)).collect();
+            let v = valve(qb, delta, Some(top));
+            let guess = [top, 0.0, top + delta];
+            for &q in &values {
+                let m = valve(q, delta, Some(top));
+                let p = pseudo_equilibrium(&m, 1, &guess).unwrap();
+                let y3 = (q / top) * (q / top);
+                assert!(
+                    (p.y[2] - y3).abs() <= 1e-12 * y3,
+                    "q {q}: {} vs {y3}",
+                    p.y[2]
+                );
+                assert_eq!((p.y[0], p.y[1]), (top, 0.0));
+                let lambda = -beta * top * top / (2.0 * q);
+                assert!(
+                    (p.eigenvalues[0][0] - lambda).abs() <= 1e-6 * lambda.abs(),
+                    "q {q}: eigenvalue {:?} vs {lambda}",
+                    p.eigenvalues[0]
+                );
+                assert_eq!(p.admissible, y3 > top + delta, "q {q}, border {qb}");
+                assert_eq!(p.stable, p.admissible);
+            }
+            let b = pseudo_branch(&v, 1, "q", &values, &guess).unwrap();
+            assert_eq!(b.points.len(), values.len());
+            assert_eq!(b.borders.len(), 1, "top {top}, δ {delta}");
+            assert!(
+                (b.borders[0] - qb).abs() <= 1e-12 * qb,
+                "border {} vs {qb}",
+                b.borders[0]
+            );
+        }
+    }
+}
+
+/// A second family for the pseudo-equilibria: a piston with a gas spring of pressure `p`
+/// (`x'' = −x + p − c`), its gas refilled at rate `a` and leaking as `b p²`; held against an
+/// upper stop at `h` while `p > h + c`, where `p' = a − b p² − s p` (`s` the stop's bleed).
+/// Closed form on the stop: `p = (−s + √(s² + 4ab)) / 2b`, eigenvalue `−√(s² + 4ab)`.
+#[derive(Debug, Clone, Copy)]
+struct Piston {
+    a: f64,
+    b: f64,
+    c: f64,
+    s: f64,
+    h: f64,
+}
+
+impl Parameters for Piston {
+    fn param_names(&self) -> &'static [&'static str] {
+        &["a"]
+    }
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        match name {
+            "a" => Ok(self.a),
+            _ => Err(Error::InvalidState(name.into())),
+        }
+    }
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+        match name {
+            "a" => Ok(Piston { a: value, ..*self }),
+            _ => Err(Error::InvalidState(name.into())),
+        }
+    }
+}
+
+impl VectorField<3> for Piston {
+    fn name(&self) -> &'static str {
+        "piston"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        ["x", "v", "p"]
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [y[1], -y[0] + y[2] - self.c, self.a - self.b * y[2] * y[2]]
+    }
+    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [
+            [0.0, 1.0, 0.0],
+            [-1.0, 0.0, 1.0],
+            [0.0, 0.0, -2.0 * self.b * y[2]],
+        ]
+    }
+}
+
+impl ImpactingSystem<3> for Piston {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, -0.5 * y[1], y[2]]
+    }
+    fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[1.0, 0.0, 0.0], [0.0, -0.5, 0.0], [0.0, 0.0, 1.0]]
+    }
+    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, 0.0, self.a - self.b * y[2] * y[2]]
+    }
+    fn stops(&self) -> usize {
+        2
+    }
+    fn stop_bound(&self, k: usize) -> Bound {
+        if k == 1 {
+            Bound::Upper(self.h)
+        } else {
+            Bound::Lower(0.0)
+        }
+    }
+    fn stop_impact(&self, k: usize, y: &[f64; 3]) -> [f64; 3] {
+        if k == 1 {
+            [self.h, -0.5 * y[1], y[2]]
+        } else {
+            self.impact(y)
+        }
+    }
+    fn stop_rhs(&self, k: usize, y: &[f64; 3]) -> [f64; 3] {
+        if k == 1 {
+            [0.0, 0.0, self.a - self.b * y[2] * y[2] - self.s * y[2]]
+        } else {
+            self.stuck_rhs(y)
+        }
+    }
+}
+
+#[test]
+fn piston_pseudo_equilibria_match_their_closed_form_and_border() {
+    let (b, c, s, h) = (0.5, 1.0, 0.3, 2.0);
+    // Held while p > h + c = 3: a_border = b 9 + s 3.
+    let a_border = b * 9.0 + s * 3.0;
+    let values: Vec<f64> = (0..200)
+        .map(|i| a_border * (0.3005 + 0.007 * i as f64))
+        .collect();
+    let model = Piston {
+        a: values[0],
+        b,
+        c,
+        s,
+        h,
+    };
+    for &a in &values {
+        let m = Piston { a, ..model };
+        let p = pseudo_equilibrium(&m, 1, &[h, 0.0, 1.0]).unwrap();
+        let root = (s * s + 4.0 * a * b).sqrt();
+        let exact = (-s + root) / (2.0 * b);
+        assert!((p.y[2] - exact).abs() <= 1e-12 * exact, "a {a}");
+        assert!((p.eigenvalues[0][0] + root).abs() <= 1e-6 * root, "a {a}");
+        assert_eq!(p.admissible, exact > h + c, "a {a}");
+        assert!((p.force - (h + c - exact)).abs() <= 1e-12 * exact);
+    }
+    let br = pseudo_branch(&model, 1, "a", &values, &[h, 0.0, 1.0]).unwrap();
+    assert_eq!(br.borders.len(), 1);
+    assert!((br.borders[0] - a_border).abs() <= 1e-12 * a_border);
+    // The seat (stop 0) has the same held field without the bleed; stop 2 does not exist.
+    assert!(pseudo_equilibrium(&model, 2, &[0.0, 0.0, 1.0]).is_err());
+}
+
+#[test]
+fn the_classification_tells_pinned_and_bouncing_on_the_stop_from_seat_motions() {
+    use poppet::sweep::{attractor, Class};
+    let w = WindowSettings::default();
+    let opts = SimOptions::default();
+    // Pinned: started on the stop above the border, 30 flows.
+    for i in 0..30 {
+        let (top, delta) = (1.0f64, 10.0);
+        let q = top * (top + delta).sqrt() * (1.02 + 0.05 * i as f64);
+        let v = valve(q, delta, Some(top));
+        let pinned = (q / top) * (q / top);
+        let a = attractor(&v, [top, 0.0, 1.01 * pinned], &opts, &w).unwrap();
+        assert_eq!(a.class, Class::Pinned, "q {q}");
+        assert!((a.y_end[2] - pinned).abs() <= 1e-9 * pinned);
+    }
+    // At q = 2, δ = 10 the free valve's period-1 orbit lifts to about 1.45: a stop at 1.1 turns
+    // it into a motion that bounces on the stop without reaching the seat.
+    let v = valve(2.0, 10.0, Some(1.1));
+    let a = attractor(&v, v.default_start(), &opts, &w).unwrap();
+    assert!(matches!(a.class, Class::ImpactingStop(_)), "{:?}", a.class);
+    assert!(a
+        .samples
+        .iter()
+        .all(|s| s.kind != poppet::sweep::SampleKind::Impact));
+    assert_eq!(Class::parse(&a.class.name()), Some(a.class));
+    assert_eq!(Class::parse("pinned"), Some(Class::Pinned));
 }

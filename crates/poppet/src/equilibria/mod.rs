@@ -4,11 +4,15 @@
 //!
 //! * [`spectrum`]: eigenvalues, eigenvectors, the bialternate Hopf test function;
 //! * [`hopf`]: Hopf points on equilibrium branches and the first Lyapunov coefficient;
-//! * [`hopf_curve`]: the Hopf curve in two parameters with its Bautin points.
+//! * [`hopf_curve`]: the Hopf curve in two parameters with its Bautin points;
+//! * [`pseudo`]: pseudo-equilibria held on a stop, their stability and their border.
 
 pub mod hopf;
 pub mod hopf_curve;
+pub mod pseudo;
 pub mod spectrum;
+
+pub use pseudo::{pseudo_branch, pseudo_equilibrium, PseudoBranch, PseudoEquilibrium};
 
 use crate::cont::Special;
 use crate::cont::{self, Branch, Settings, ZeroProblem};
