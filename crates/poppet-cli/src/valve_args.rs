@@ -4,7 +4,7 @@
 use crate::error::{CliError, CliResult};
 use clap::Args;
 use poppet::valve::units::{PhysicalValve, Scales};
-use poppet::valve::{Valve, ValveParams};
+use poppet::valve::{LiftShape, Valve, ValveParams};
 use std::path::{Path, PathBuf};
 
 /// Parameters of the relief valve (dimensionless, or from a physical valve file).
@@ -36,6 +36,22 @@ pub struct ValveArgs {
     /// Restitution at the upper stop, in [0, 1) [default: r].
     #[arg(long, value_name = "R", allow_negative_numbers = true)]
     pub r_stop: Option<f64>,
+    /// Lift-dependent pressure-loaded area A(y1) = 1 + a1 y1 + a2 y1², as `a1,a2`
+    /// [default: 0,0, or the valve file's]
+    #[arg(long, value_name = "A1,A2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
+    pub area: Option<Vec<f64>>,
+    /// Lift-dependent discharge coefficient C(y1) = 1 + c1 y1 + c2 y1², as `c1,c2`
+    /// [default: 0,0, or the valve file's]
+    #[arg(long, value_name = "C1,C2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
+    pub discharge: Option<Vec<f64>>,
+}
+
+/// Two coefficients from a flag's one or two values (a missing second one is 0).
+fn pair(v: &[f64]) -> [f64; 2] {
+    [
+        v.first().copied().unwrap_or(0.0),
+        v.get(1).copied().unwrap_or(0.0),
+    ]
 }
 
 /// The reference parameters: κ = 1.25, δ = 10, β = 20, q = 2, r = 0.8.
@@ -48,6 +64,7 @@ pub fn reference() -> ValveParams {
         r: 0.8,
         lift_max: None,
         r_stop: None,
+        shape: None,
     }
 }
 
@@ -89,6 +106,16 @@ impl ValveArgs {
             r: self.r.unwrap_or(base.r),
             lift_max: self.lift_max.or(base.lift_max),
             r_stop: self.r_stop.or(base.r_stop),
+            shape: match (&self.area, &self.discharge, base.shape) {
+                (None, None, base) => base,
+                (a, d, base) => {
+                    let b = base.unwrap_or_default();
+                    Some(LiftShape {
+                        area: a.as_deref().map_or(b.area, pair),
+                        discharge: d.as_deref().map_or(b.discharge, pair),
+                    })
+                }
+            },
         })
     }
 

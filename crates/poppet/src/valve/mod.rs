@@ -3,6 +3,7 @@
 //! `study`), which never names it.
 //!
 //! * [`model`]: the valve as an impacting system, its validated parameters and their bounds;
+//! * [`shape`]: the lift-dependent pressure-loaded area and discharge coefficient;
 //! * [`units`]: physical valves (mm, bar, l/min) and their dimensionless parameters, both ways;
 //! * [`geometry`]: the chatter geometry (pre-images of the grazing set, basins of complete
 //!   chatter), valve-only because it integrates the valve backwards through its inverse impact
@@ -12,7 +13,9 @@
 
 pub mod geometry;
 pub mod model;
+pub mod shape;
 pub mod studies;
 pub mod units;
 
 pub use model::{Valve, ValveParams};
+pub use shape::LiftShape;

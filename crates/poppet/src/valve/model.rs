@@ -10,6 +10,7 @@
 
 use crate::model::params::{finite, unknown, Parameters};
 use crate::model::{Bound, ImpactingSystem, VectorField};
+use crate::valve::shape::LiftShape;
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +34,9 @@ pub struct ValveParams {
     /// Restitution at the upper stop, 0 <= r_stop < 1 (`r` when not given).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r_stop: Option<f64>,
+    /// Lift-dependent area and discharge coefficient (none: the paper's model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<LiftShape>,
 }
 
 impl Default for ValveParams {
@@ -45,6 +49,7 @@ impl Default for ValveParams {
             r: 0.8,
             lift_max: None,
             r_stop: None,
+            shape: None,
         }
     }
 }
@@ -52,6 +57,14 @@ impl Default for ValveParams {
 const NAMES: &[&str] = &["kappa", "delta", "beta", "q", "r"];
 /// The names of a valve with an upper stop.
 const NAMES_STOP: &[&str] = &["kappa", "delta", "beta", "q", "r", "lift_max", "r_stop"];
+/// The names of a valve with a lift-dependent area and discharge coefficient.
+const NAMES_SHAPE: &[&str] = &[
+    "kappa", "delta", "beta", "q", "r", "area1", "area2", "cd1", "cd2",
+];
+/// The names of a valve with both.
+const NAMES_ALL: &[&str] = &[
+    "kappa", "delta", "beta", "q", "r", "lift_max", "r_stop", "area1", "area2", "cd1", "cd2",
+];
 
 impl ValveParams {
     /// Validated parameters.
@@ -64,6 +77,7 @@ impl ValveParams {
             r,
             lift_max: None,
             r_stop: None,
+            shape: None,
         };
         p.validate()?;
         Ok(p)
@@ -137,6 +151,9 @@ impl ValveParams {
                 ));
             }
         }
+        if let Some(shape) = &self.shape {
+            shape.validate()?;
+        }
         if let Some(r) = self.r_stop {
             finite("r_stop", r)?;
             if self.lift_max.is_none() {
@@ -177,9 +194,13 @@ pub struct Valve {
 }
 
 impl Valve {
-    /// A valve with validated parameters.
-    pub fn new(p: ValveParams) -> Result<Self, Error> {
+    /// A valve with validated parameters. A lift shape with all coefficients zero is the
+    /// paper's model and is dropped, so that it runs the paper's code bit for bit.
+    pub fn new(mut p: ValveParams) -> Result<Self, Error> {
         p.validate()?;
+        if p.shape == Some(LiftShape::default()) {
+            p.shape = None;
+        }
         Ok(Valve { p })
     }
 
@@ -192,11 +213,16 @@ impl Valve {
 
 impl Valve {
     /// Closed form of the open-valve equilibrium lift: the root of `y1 sqrt(y1 + δ) = q`
-    /// (by Newton's method from an upper bound; the left side is increasing in `y1`).
+    /// (by Newton's method from an upper bound; the left side is increasing in `y1`). With a
+    /// lift-dependent area and discharge, the first root of `D(y1) sqrt((y1 + δ) / A(y1)) = q`
+    /// (NaN where there is none below 10⁶).
     pub fn equilibrium_lift(&self) -> f64 {
         let (q, d) = (self.p.q, self.p.delta);
         if q <= 0.0 {
             return 0.0;
+        }
+        if let Some(sh) = &self.p.shape {
+            return shaped_equilibrium_lift(sh, q, d);
         }
         // y1 <= q / sqrt(δ) and y1 <= q^(2/3): start above the root, Newton descends monotonically.
         let mut y = (q / d.sqrt()).min(q.powf(2.0 / 3.0));
@@ -216,10 +242,11 @@ impl Valve {
 
 impl Parameters for Valve {
     fn param_names(&self) -> &'static [&'static str] {
-        if self.p.lift_max.is_some() {
-            NAMES_STOP
-        } else {
-            NAMES
+        match (self.p.lift_max.is_some(), self.p.shape.is_some()) {
+            (false, false) => NAMES,
+            (true, false) => NAMES_STOP,
+            (false, true) => NAMES_SHAPE,
+            (true, true) => NAMES_ALL,
         }
     }
 
@@ -240,7 +267,11 @@ impl Parameters for Valve {
             }
             "lift_max" => p.lift_max.unwrap_or(f64::INFINITY),
             "r_stop" => p.stop_restitution(),
-            _ => return Err(unknown(name, NAMES_STOP)),
+            "area1" => p.shape.unwrap_or_default().area[0],
+            "area2" => p.shape.unwrap_or_default().area[1],
+            "cd1" => p.shape.unwrap_or_default().discharge[0],
+            "cd2" => p.shape.unwrap_or_default().discharge[1],
+            _ => return Err(unknown(name, NAMES_ALL)),
         })
     }
 
@@ -254,7 +285,17 @@ impl Parameters for Valve {
             "r" => p.r = value,
             "lift_max" => p.lift_max = Some(value),
             "r_stop" => p.r_stop = Some(value),
-            _ => return Err(unknown(name, NAMES_STOP)),
+            "area1" | "area2" | "cd1" | "cd2" => {
+                let mut sh = p.shape.unwrap_or_default();
+                match name {
+                    "area1" => sh.area[0] = value,
+                    "area2" => sh.area[1] = value,
+                    "cd1" => sh.discharge[0] = value,
+                    _ => sh.discharge[1] = value,
+                }
+                p.shape = Some(sh);
+            }
+            _ => return Err(unknown(name, NAMES_ALL)),
         }
         Valve::new(p)
     }
@@ -272,6 +313,13 @@ impl VectorField<3> for Valve {
     #[inline]
     fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         let p = &self.p;
+        if let Some(sh) = &p.shape {
+            return [
+                y[1],
+                -p.kappa * y[1] - (y[0] + p.delta) + sh.area(y[0])[0] * y[2],
+                p.beta * p.q - (p.beta * sh.outflow(y[0])[0]) * y[2].sqrt(),
+            ];
+        }
         [
             y[1],
             -p.kappa * y[1] - (y[0] + p.delta) + y[2],
@@ -284,6 +332,15 @@ impl VectorField<3> for Valve {
     fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
         let p = &self.p;
         let s = y[2].sqrt();
+        if let Some(sh) = &p.shape {
+            let a = sh.area(y[0]);
+            let d = sh.outflow(y[0]);
+            return [
+                [0.0, 1.0, 0.0],
+                [-1.0 + a[1] * y[2], -p.kappa, a[0]],
+                [-p.beta * d[1] * s, 0.0, -p.beta * d[0] / (2.0 * s)],
+            ];
+        }
         [
             [0.0, 1.0, 0.0],
             [-1.0, -p.kappa, 1.0],
@@ -304,6 +361,20 @@ impl VectorField<3> for Valve {
     }
 
     fn second(&self, y: &[f64; 3], u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+        if let Some(sh) = &self.p.shape {
+            let (b, s, y3) = (self.p.beta, y[2].sqrt(), y[2]);
+            let a = sh.area(y[0]);
+            let d = sh.outflow(y[0]);
+            let cross = u[0] * v[2] + u[2] * v[0];
+            let t11 = -b * d[2] * s;
+            let t13 = -b * d[1] / (2.0 * s);
+            let t33 = b * d[0] / (4.0 * s * y3);
+            return [
+                0.0,
+                a[2] * y3 * u[0] * v[0] + a[1] * cross,
+                t11 * u[0] * v[0] + t13 * cross + t33 * u[2] * v[2],
+            ];
+        }
         // Only the outflow -β y1 sqrt(y3) is nonlinear.
         let b = self.p.beta;
         let s = y[2].sqrt();
@@ -317,6 +388,25 @@ impl VectorField<3> for Valve {
     }
 
     fn third(&self, y: &[f64; 3], u: &[f64; 3], v: &[f64; 3], w: &[f64; 3]) -> [f64; 3] {
+        if let Some(sh) = &self.p.shape {
+            let (b, s, y3) = (self.p.beta, y[2].sqrt(), y[2]);
+            let a = sh.area(y[0]);
+            let d = sh.outflow(y[0]);
+            let one_three = u[0] * v[0] * w[2] + u[0] * v[2] * w[0] + u[2] * v[0] * w[0];
+            let three_one = u[0] * v[2] * w[2] + u[2] * v[0] * w[2] + u[2] * v[2] * w[0];
+            let t111 = -b * d[3] * s;
+            let t113 = -b * d[2] / (2.0 * s);
+            let t133 = b * d[1] / (4.0 * s * y3);
+            let t333 = -3.0 * b * d[0] / (8.0 * s * y3 * y3);
+            return [
+                0.0,
+                a[2] * one_three,
+                t111 * u[0] * v[0] * w[0]
+                    + t113 * one_three
+                    + t133 * three_one
+                    + t333 * u[2] * v[2] * w[2],
+            ];
+        }
         let b = self.p.beta;
         let y3 = y[2];
         let f133 = b / (4.0 * y3 * y3.sqrt());
@@ -327,7 +417,8 @@ impl VectorField<3> for Valve {
 
     fn equilibrium_guess(&self) -> Option<[f64; 3]> {
         let y1 = self.equilibrium_lift();
-        Some([y1, 0.0, y1 + self.p.delta])
+        let area = self.p.shape.map_or(1.0, |sh| sh.area(y1)[0]);
+        (y1.is_finite() && area > 0.0).then(|| [y1, 0.0, (y1 + self.p.delta) / area])
     }
 }
 
@@ -378,7 +469,10 @@ impl ImpactingSystem<3> for Valve {
 
     fn stop_rhs(&self, k: usize, y: &[f64; 3]) -> [f64; 3] {
         match (k, self.p.lift_max) {
-            (1, Some(top)) => [0.0, 0.0, self.p.beta * (self.p.q - top * y[2].sqrt())],
+            (1, Some(top)) => {
+                let out = self.p.shape.map_or(top, |sh| sh.outflow(top)[0]);
+                [0.0, 0.0, self.p.beta * (self.p.q - out * y[2].sqrt())]
+            }
             _ => self.stuck_rhs(y),
         }
     }
@@ -391,6 +485,9 @@ impl ImpactingSystem<3> for Valve {
         // left on the chain (this halved the cost; the chatter map calls it on every flight).
         if K == 0 || y[2].is_nan() || y[2] <= 0.0 {
             return false;
+        }
+        if let Some(sh) = &self.p.shape {
+            return shaped_taylor(&self.p, sh, y, c);
         }
         let pr = &self.p;
         let mut s = [0.0; K];
@@ -439,6 +536,101 @@ impl ImpactingSystem<3> for Valve {
         }
         true
     }
+}
+
+/// The first root of `D(y) sqrt((y + δ) / A(y)) = q` on `(0, 1e6]`: bracketed by doubling
+/// from the paper model's root, then the Illinois method. NaN where there is none (the area
+/// vanishing first, or the flow never reaching `q`).
+fn shaped_equilibrium_lift(sh: &LiftShape, q: f64, d: f64) -> f64 {
+    let g = |y: f64| {
+        let a = sh.area(y)[0];
+        if a <= 0.0 {
+            return f64::NAN;
+        }
+        sh.outflow(y)[0] * ((y + d) / a).sqrt() - q
+    };
+    // Scan upwards for the first sign change, from small lifts (several roots are possible).
+    let mut lo = 0.0;
+    let mut hi = (q / d.sqrt()).min(q.powf(2.0 / 3.0)) * 1e-3;
+    let mut g_lo = -q;
+    let mut g_hi = g(hi);
+    while g_hi.is_nan() || g_hi < 0.0 {
+        if g_hi.is_nan() || hi > 1e6 {
+            return f64::NAN;
+        }
+        lo = hi;
+        g_lo = g_hi;
+        hi *= 1.5;
+        g_hi = g(hi);
+    }
+    let mut side = 0;
+    for _ in 0..200 {
+        let x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+        let gx = g(x);
+        if gx == 0.0 || !gx.is_finite() {
+            return x;
+        }
+        if gx < 0.0 {
+            lo = x;
+            g_lo = gx;
+            if side == -1 {
+                g_hi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = x;
+            g_hi = gx;
+            if side == 1 {
+                g_lo *= 0.5;
+            }
+            side = 1;
+        }
+        if hi - lo <= 4.0 * f64::EPSILON * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Taylor coefficients of the free flow with a lift-dependent area and discharge: series
+/// arithmetic for `x²`, `x³`, `√y3`, `A(x) y3` and `D(x) √y3`, one order at a time.
+fn shaped_taylor<const K: usize>(
+    p: &ValveParams,
+    sh: &LiftShape,
+    y: &[f64; 3],
+    c: &mut [[f64; 3]; K],
+) -> bool {
+    let [a1, a2] = sh.area;
+    let [c1, c2] = sh.discharge;
+    let mut x2 = [0.0; K];
+    let mut x3 = [0.0; K];
+    let mut s = [0.0; K];
+    let mut area = [0.0; K];
+    let mut out = [0.0; K];
+    c[0] = *y;
+    s[0] = y[2].sqrt();
+    for k in 0..K - 1 {
+        let x = |j: usize| c[j][0];
+        x2[k] = (0..=k).map(|j| x(j) * x(k - j)).sum();
+        x3[k] = (0..=k).map(|j| x2[j] * x(k - j)).sum();
+        if k > 0 {
+            let cross: f64 = (1..k).map(|j| s[j] * s[k - j]).sum();
+            s[k] = (c[k][2] - cross) / (2.0 * s[0]);
+        }
+        area[k] = f64::from(u8::from(k == 0)) + a1 * x(k) + a2 * x2[k];
+        out[k] = x(k) + c1 * x2[k] + c2 * x3[k];
+        let force: f64 = (0..=k).map(|j| area[j] * c[k - j][2]).sum();
+        let flow: f64 = (0..=k).map(|j| out[j] * s[k - j]).sum();
+        let inv = 1.0 / (k + 1) as f64;
+        let (forcing, inflow) = if k == 0 { (p.delta, p.q) } else { (0.0, 0.0) };
+        let ck = c[k];
+        c[k + 1] = [
+            ck[1] * inv,
+            (-p.kappa * ck[1] - ck[0] - forcing + force) * inv,
+            p.beta * (inflow - flow) * inv,
+        ];
+    }
+    true
 }
 
 #[cfg(test)]

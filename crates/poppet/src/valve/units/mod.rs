@@ -15,7 +15,7 @@
 pub mod physical;
 pub mod quantity;
 
-pub use physical::{PhysicalValve, Scales, Scaling};
+pub use physical::{LiftDependence, PhysicalValve, Scales, Scaling};
 pub use quantity::{
     Area, Damping, Density, Dimension, FlowRate, Frequency, Length, Mass, Pressure, Stiffness,
     Time, Velocity, Volume,

@@ -41,7 +41,7 @@ use super::quantity::{
     Area, Damping, Density, FlowRate, Frequency, Length, Mass, Pressure, Stiffness, Time, Velocity,
     Volume,
 };
-use crate::valve::ValveParams;
+use crate::valve::{LiftShape, ValveParams};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -104,6 +104,55 @@ pub struct Seat {
     pub area: Option<Area>,
     /// Discharge coefficient Cd of the orifice, in (0, 1].
     pub discharge_coefficient: f64,
+    /// How the pressure-loaded area and the discharge coefficient change with the lift;
+    /// constant when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_dependence: Option<LiftDependence>,
+}
+
+/// The pressure-loaded area and the discharge coefficient as quadratics in the lift `x`,
+/// relative to their values on the seat: `A(x)/A = 1 + area[0] (x/u) + area[1] (x/u)²` and
+/// `Cd(x)/Cd = 1 + discharge[0] (x/u) + discharge[1] (x/u)²`, the lift measured in the unit
+/// `u` = `lift_unit` (e.g. `"mm"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiftDependence {
+    /// The unit the lift is measured in by the coefficients (a length unit).
+    pub lift_unit: String,
+    /// Area coefficients per `lift_unit` and per `lift_unit²`.
+    #[serde(default)]
+    pub area: [f64; 2],
+    /// Discharge coefficients per `lift_unit` and per `lift_unit²`.
+    #[serde(default)]
+    pub discharge: [f64; 2],
+}
+
+impl LiftDependence {
+    /// The dimensionless shape for the lift scale `x_scale` (metres): each coefficient of
+    /// degree `k` times `(X / u)^k`.
+    pub fn shape(&self, x_scale: f64) -> Result<LiftShape, Error> {
+        let u = Length::from_unit(1.0, &self.lift_unit)
+            .map_err(|e| Error::Units(format!("seat.lift_dependence.lift_unit: {e}")))?
+            .value();
+        let f = x_scale / u;
+        let sh = LiftShape {
+            area: [self.area[0] * f, self.area[1] * f * f],
+            discharge: [self.discharge[0] * f, self.discharge[1] * f * f],
+        };
+        sh.validate()?;
+        Ok(sh)
+    }
+
+    /// The physical coefficients of a dimensionless shape, the lift in `lift_unit`.
+    pub fn of_shape(sh: &LiftShape, x_scale: f64, lift_unit: &str) -> Result<Self, Error> {
+        let u = Length::from_unit(1.0, lift_unit)?.value();
+        let f = u / x_scale;
+        Ok(LiftDependence {
+            lift_unit: lift_unit.to_string(),
+            area: [sh.area[0] * f, sh.area[1] * f * f],
+            discharge: [sh.discharge[0] * f, sh.discharge[1] * f * f],
+        })
+    }
 }
 
 /// Fluid properties.
@@ -193,6 +242,16 @@ impl PhysicalValve {
                 "poppet.restitution must be in [0, 1), got {}",
                 p.restitution
             )));
+        }
+        if let Some(y) = p.max_lift {
+            positive("poppet.max_lift", y.value())?;
+        }
+        if let Some(r) = p.stop_restitution {
+            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
+                return Err(Error::Units(format!(
+                    "poppet.stop_restitution must be in [0, 1), got {r}"
+                )));
+            }
         }
         positive("seat.diameter", self.seat.diameter.value())?;
         if let Some(a) = self.seat.area {
@@ -292,6 +351,10 @@ impl PhysicalValve {
         let mut params = ValveParams::new(kappa, delta, beta, q, self.poppet.restitution)?;
         params.lift_max = self.poppet.max_lift.map(|l| l.value() / sc.lift.value());
         params.r_stop = self.poppet.stop_restitution;
+        params.shape = match &self.seat.lift_dependence {
+            Some(l) => Some(l.shape(sc.lift.value())?),
+            None => None,
+        };
         params.validate()?;
         Ok((params, sc))
     }
@@ -312,6 +375,17 @@ impl PhysicalValve {
         v.poppet.restitution = p.r;
         v.poppet.max_lift = p.lift_max.map(|y| Length::si(y * x));
         v.poppet.stop_restitution = p.r_stop;
+        v.seat.lift_dependence = match &p.shape {
+            Some(sh) => {
+                let unit = self
+                    .seat
+                    .lift_dependence
+                    .as_ref()
+                    .map_or("mm", |l| l.lift_unit.as_str());
+                Some(LiftDependence::of_shape(sh, x, unit)?)
+            }
+            None => None,
+        };
         v.chamber.volume = Volume::si(volume);
         v.pump.flow = FlowRate::si(p.q * sc.flow.value());
         v.scaling = Scaling::Lift(sc.lift);
