@@ -3,6 +3,7 @@
 
 mod bench;
 mod chart;
+mod check;
 mod continuation;
 mod curve;
 mod equilibrium;
@@ -70,6 +71,9 @@ pub(crate) enum Command {
     Run(study::RunArgs),
     /// Convert a physical valve file (TOML with units) to dimensionless parameters, or back.
     Units(physical::UnitsArgs),
+    /// A designer's verdict on a physical valve: regimes over a flow range (up and down),
+    /// stability margins, overpressure, blowdown, pass/fail in bar and l/min.
+    Check(check::CheckArgs),
 }
 
 fn main() {
@@ -130,6 +134,7 @@ pub(crate) fn check(command: &Command) -> error::CliResult<()> {
         Command::Basins(a) => geometry::check_basins(a),
         Command::Bench(a) => bench::check(a),
         Command::Units(a) => physical::check(a),
+        Command::Check(a) => check::check(a),
         Command::Run(_) | Command::Serve(_) | Command::Reproduce(_) => Ok(()),
     }
 }
@@ -155,5 +160,6 @@ pub(crate) fn dispatch(command: Command) -> error::CliResult<()> {
         Command::Serve(a) => serve::run(&a),
         Command::Reproduce(a) => report::run(&a),
         Command::Units(a) => physical::run(&a),
+        Command::Check(a) => check::run(&a),
     }
 }

@@ -4,6 +4,7 @@
 
 pub mod branch;
 pub mod chart;
+pub mod check;
 pub mod common;
 pub mod curves;
 pub mod diagram;
@@ -15,6 +16,7 @@ pub mod sweep;
 
 pub use branch::branch_diagram;
 pub use chart::chart;
+pub use check::check;
 pub use common::thin;
 pub use curves::curves;
 pub use geometry::geometry;

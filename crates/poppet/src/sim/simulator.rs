@@ -16,8 +16,9 @@ use serde::Serialize;
 pub enum Stop {
     /// The end time was reached.
     Completed,
-    /// The flight settled on an equilibrium before the end time (see `SimOptions::settle_tol`);
-    /// the state at `t_end` of the statistics is that equilibrium to the tolerance.
+    /// The flight settled on an equilibrium, or the system came to rest on a stop other than
+    /// the seat (a pseudo-equilibrium), before the end time (see `SimOptions::settle_tol`);
+    /// the state at `t_end` of the statistics is that rest state to the tolerance.
     Settled,
     /// The run failed part-way (budget, step-size underflow); everything up to `t_end` in the
     /// statistics was reported to the observer.
@@ -810,6 +811,15 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             h = step.h_next;
             let (t, y) = (self.t, self.y);
             self.sample_point(t, &y);
+            // Resting on a stop other than the seat (a pseudo-equilibrium) settles like a
+            // flight on an equilibrium. The seat keeps its sticking phase to the end.
+            if let (Some(tol), true) = (opts.settle_tol, k > 0) {
+                let size = |v: &[f64; N]| v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+                if size(&fy) <= tol * (1.0 + size(&z)) {
+                    self.settled = true;
+                    break Ok(Phase::Stuck(k));
+                }
+            }
         };
         self.stats.nfev += st.nfev;
         self.stats.rejected += st.rejected;

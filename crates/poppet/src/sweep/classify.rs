@@ -2,6 +2,7 @@
 //! (impacts, maxima of the position, sticking), and the motion is classified from those section
 //! records.
 
+use crate::equilibria::pseudo_equilibrium;
 use crate::model::ImpactingSystem;
 use crate::sim::{Event, Observer, SimOptions, Simulator, Stop};
 use crate::Error;
@@ -18,8 +19,8 @@ pub enum Class {
     ImpactingPeriodic(u32),
     /// Complete chatter with sticking on the seat (periodic: every cycle leaves from release).
     ChatterSticking,
-    /// Held on a stop other than the seat to the end of the window (a pseudo-equilibrium on
-    /// the stop, e.g. a valve pinned at full lift).
+    /// Held on a stop other than the seat to the end of the window, at rest there or drifting
+    /// towards a stable pseudo-equilibrium on it (e.g. a valve pinned at full lift).
     Pinned,
     /// A periodic motion with `k` impacts per period at stops other than the seat and none on
     /// the seat (e.g. a valve bouncing against its upper stop).
@@ -172,6 +173,11 @@ pub struct Attractor {
     pub max_position: f64,
     /// Largest impact speed in the window (0 without impacts).
     pub max_impact_velocity: f64,
+    /// Time average of the last state component over the window (for the valve: the mean
+    /// pressure), by the trapezoidal rule over the run's step points.
+    pub mean_last: f64,
+    /// Largest value of the last state component in the window (the peak pressure).
+    pub max_last: f64,
     /// Impacts resolved in the window (at every stop).
     pub impacts: usize,
     /// Sticking phases in the window.
@@ -201,6 +207,12 @@ struct WindowObserver {
     vel: usize,
     last_impact: Vec<f64>,
     last_maximum: Vec<f64>,
+    /// The previous sample's time and last component, the integral of the last component and
+    /// the time it spans, and its largest value.
+    prev: Option<(f64, f64)>,
+    area: f64,
+    span: f64,
+    max_last: f64,
 }
 
 impl<const N: usize> Observer<N> for WindowObserver {
@@ -244,6 +256,15 @@ impl<const N: usize> Observer<N> for WindowObserver {
         }
     }
     fn sample(&mut self, t: f64, y: &[f64; N]) {
+        let last = y[N - 1];
+        if let Some((t0, v0)) = self.prev {
+            if t > t0 {
+                self.area += 0.5 * (v0 + last) * (t - t0);
+                self.span += t - t0;
+            }
+        }
+        self.prev = Some((t, last));
+        self.max_last = self.max_last.max(last);
         let p = y[self.pos];
         self.max_pos = self.max_pos.max(p);
         self.min_pos = self.min_pos.min(p);
@@ -304,7 +325,8 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
     let mut obs = WindowObserver {
         samples: Vec::new(),
         stick_times: Vec::new(),
-        held_off_seat: false,
+        // Settled in the transient at rest on a stop other than the seat: held there.
+        held_off_seat: settled && y[M::VEL] == 0.0 && model.stop_of(&y).is_some_and(|k| k > 0),
         max_pos: y[M::POS],
         min_pos: y[M::POS],
         halves: [(f64::INFINITY, f64::NEG_INFINITY); 2],
@@ -313,6 +335,10 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
         vel: M::VEL,
         last_impact: Vec::new(),
         last_maximum: Vec::new(),
+        prev: None,
+        area: 0.0,
+        span: 0.0,
+        max_last: y[N - 1],
     };
     if !settled {
         let s = sim.run(0.0, y, w.window, &mut obs)?;
@@ -347,12 +373,25 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
     let amplitude = (obs.max_pos - obs.min_pos).max(0.0);
     // A motion whose peak-to-peak amplitude is below the period tolerance is at rest.
     let at_rest = amplitude <= w.period_tol * (1.0 + obs.max_pos.abs());
-    let (class, period) = if settled
+    let (class, period) = if obs.held_off_seat {
+        // Held on a stop other than the seat: at rest there, or drifting towards a stable
+        // pseudo-equilibrium on it (pinned); or drifting towards a release the window did not
+        // reach (no attractor found).
+        let heading_to_rest = || {
+            model
+                .stop_of(&y)
+                .and_then(|k| pseudo_equilibrium(model, k, &y).ok())
+                .is_some_and(|p| p.stable)
+        };
+        if settled || heading_to_rest() {
+            (Class::Pinned, None)
+        } else {
+            (Class::Irregular, None)
+        }
+    } else if settled
         || (at_rest && impacts.is_empty() && stop_impacts.is_empty() && obs.stick_times.is_empty())
     {
         (Class::Equilibrium, None)
-    } else if obs.held_off_seat {
-        (Class::Pinned, None)
     } else if !obs.stick_times.is_empty() {
         let st = &obs.stick_times;
         let period = (st.len() >= 2).then(|| st[st.len() - 1] - st[st.len() - 2]);
@@ -391,6 +430,12 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
         amplitude,
         max_position: obs.max_pos,
         max_impact_velocity,
+        mean_last: if obs.span > 0.0 {
+            obs.area / obs.span
+        } else {
+            y[N - 1]
+        },
+        max_last: obs.max_last.max(y[N - 1]),
         impacts: impacts.len() + stop_impacts.len(),
         sticks: obs.stick_times.len(),
         samples: obs.samples,

@@ -205,9 +205,11 @@ impl Valve {
     }
 
     /// The start every analysis of a run uses unless told otherwise: a small lift at rest
-    /// with the pressure at the opening value, `(0.1, 0, δ)`.
+    /// with the pressure at the opening value, `(0.1, 0, δ)` (the lift no more than half an
+    /// upper stop).
     pub fn default_start(&self) -> [f64; 3] {
-        [0.1, 0.0, self.p.delta]
+        let lift = self.p.lift_max.map_or(0.1, |top| 0.1f64.min(0.5 * top));
+        [lift, 0.0, self.p.delta]
     }
 }
 

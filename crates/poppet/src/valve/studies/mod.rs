@@ -11,10 +11,13 @@
 //! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
 //! * [`geometry`]: the geometry of chatter (basins of complete chatter, pre-images of the
 //!   grazing set);
-//! * [`chart`]: the curves of the stability chart in (q, δ).
+//! * [`chart`]: the curves of the stability chart in (q, δ);
+//! * [`check`]: the designer's check of a physical valve (regimes over a flow range both
+//!   ways, margins, overpressure, blowdown, verdicts, and the same with the lift limited).
 
 pub mod branch;
 pub mod chart;
+pub mod check;
 pub mod curve;
 pub mod diagram;
 pub mod geometry;
@@ -24,6 +27,7 @@ pub mod orbit;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
+pub use check::{Check, CheckStudy, Regime, Thresholds};
 pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
 pub use diagram::{Diagram, DiagramPart, DiagramStudy};
 pub use geometry::{ChatterGeometry, ChatterGeometryStudy};

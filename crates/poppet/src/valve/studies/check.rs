@@ -1,0 +1,665 @@
+//! The valve designer's check, as a study: a physical valve swept over a flow range in both
+//! directions, its regimes with their flow ranges and hysteresis, the stability margins (the
+//! Hopf point with its kind, grazing, the border of the pinned state), overpressure at the
+//! rated flow, blowdown, peak pressure and impact velocity, and pass/fail verdicts against
+//! named thresholds; optionally the same check with the lift limited ("what if").
+//!
+//! Every number is computed in the dimensionless model and reported in physical units (bar,
+//! l/min, mm, m/s) through the valve's scales. A part that cannot be computed is a failure of
+//! the result (and its verdict has no value), never left out.
+
+use crate::equilibria::hopf::HopfKind;
+use crate::equilibria::pseudo_branch;
+use crate::model::Parameters;
+use crate::sim::SimOptions;
+use crate::study::{HopfCycleStudy, Observer};
+use crate::sweep::{attractor, Attractor, Class, Direction, WindowSettings};
+use crate::valve::studies::HopfScan;
+use crate::valve::units::{FlowRate, PhysicalValve, Scales};
+use crate::valve::Valve;
+use crate::Error;
+use serde::Serialize;
+
+/// What the valve does at one flow, in a designer's words.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Regime {
+    /// Held on the seat throughout (no flow through the valve).
+    Closed,
+    /// Open at a stable equilibrium.
+    StableOpen,
+    /// Pinned open against the upper lift stop.
+    Pinned,
+    /// Oscillating without impacts.
+    Oscillating,
+    /// Oscillating with impacts (on the seat or the upper stop), periodic or not.
+    Impacting,
+    /// Chatter with sticking on the seat.
+    Chatter,
+    /// Irregular motion without impacts.
+    Irregular,
+}
+
+impl Regime {
+    /// The regime's kebab-case name (as in JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Closed => "closed",
+            Regime::StableOpen => "stable-open",
+            Regime::Pinned => "pinned",
+            Regime::Oscillating => "oscillating",
+            Regime::Impacting => "impacting",
+            Regime::Chatter => "chatter",
+            Regime::Irregular => "irregular",
+        }
+    }
+
+    /// The regime of a classified attractor.
+    pub fn of(a: &Attractor) -> Regime {
+        match a.class {
+            Class::Equilibrium if a.y_end.first().is_some_and(|y| *y > 0.0) => Regime::StableOpen,
+            Class::Equilibrium => Regime::Closed,
+            Class::Pinned => Regime::Pinned,
+            Class::Periodic => Regime::Oscillating,
+            Class::ImpactingPeriodic(_) | Class::ImpactingStop(_) => Regime::Impacting,
+            // Held on the seat with no release in the window: shut.
+            Class::ChatterSticking if a.period.is_none() && a.impacts == 0 => Regime::Closed,
+            Class::ChatterSticking => Regime::Chatter,
+            Class::Irregular if a.impacts > 0 => Regime::Impacting,
+            Class::Irregular => Regime::Irregular,
+        }
+    }
+
+    /// Whether a designer would call it a vibration (oscillating, impacting, chatter,
+    /// irregular).
+    pub fn vibrates(self) -> bool {
+        !matches!(self, Regime::Closed | Regime::StableOpen | Regime::Pinned)
+    }
+}
+
+/// Thresholds of the verdicts, each with its default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Thresholds {
+    /// Largest overpressure at the rated flow, % of the set pressure (default 10).
+    pub max_overpressure_percent: f64,
+    /// Accepted blowdown band, % of the set pressure (default 2 to 20).
+    pub blowdown_percent: [f64; 2],
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Thresholds {
+            max_overpressure_percent: 10.0,
+            blowdown_percent: [2.0, 20.0],
+        }
+    }
+}
+
+/// The recipe.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckStudy {
+    /// Rated flow (default: the valve file's pump flow).
+    pub rated_flow_lpm: Option<f64>,
+    /// Flow range in l/min (default: 0 to 1.2 × rated).
+    pub flow_range_lpm: Option<(f64, f64)>,
+    /// Flows in each sweep (the rated flow is added).
+    pub points: usize,
+    /// Also check with the lift limited to this fraction of the full lift (the valve's
+    /// `max_lift`, or else the equilibrium lift at the top of the range).
+    pub lift_limit: Option<f64>,
+    /// Verdict thresholds.
+    pub thresholds: Thresholds,
+    /// Transient and window of each flow.
+    pub window: WindowSettings,
+    /// Integration tolerance.
+    pub tol: f64,
+}
+
+/// Most flows per sweep.
+pub const MAX_POINTS: usize = 400;
+
+impl Default for CheckStudy {
+    fn default() -> Self {
+        CheckStudy {
+            rated_flow_lpm: None,
+            flow_range_lpm: None,
+            points: 40,
+            lift_limit: None,
+            thresholds: Thresholds::default(),
+            window: WindowSettings::default(),
+            tol: 1e-10,
+        }
+    }
+}
+
+/// One flow of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CheckPoint {
+    /// Pump flow, l/min.
+    pub flow_lpm: f64,
+    /// Dimensionless flow q.
+    pub q: f64,
+    /// Sweep direction.
+    pub direction: Direction,
+    /// What the valve does.
+    pub regime: Regime,
+    /// Time-averaged chamber pressure, bar.
+    pub mean_pressure_bar: f64,
+    /// Largest chamber pressure, bar.
+    pub peak_pressure_bar: f64,
+    /// Largest impact velocity, m/s (0 without impacts).
+    pub impact_velocity_m_s: f64,
+    /// Largest lift, mm.
+    pub max_lift_mm: f64,
+}
+
+/// A range of flows with one regime in one sweep direction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FlowRange {
+    /// First flow of the range, l/min.
+    pub from_lpm: f64,
+    /// Last flow of the range, l/min.
+    pub to_lpm: f64,
+    /// The regime.
+    pub regime: Regime,
+    /// The sweep direction.
+    pub direction: Direction,
+}
+
+/// The Hopf point of the open equilibrium.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HopfMargin {
+    /// Flow, l/min.
+    pub flow_lpm: f64,
+    /// Dimensionless q.
+    pub q: f64,
+    /// Super- or subcritical.
+    pub kind: HopfKind,
+    /// Whether the equilibrium there lies below the upper stop (else the stop takes over).
+    pub below_stop: bool,
+}
+
+/// A flow at which something happens (grazing, the pinned state's border).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FlowMark {
+    /// Flow, l/min.
+    pub flow_lpm: f64,
+    /// Dimensionless q.
+    pub q: f64,
+}
+
+/// A verdict's threshold: an upper bound, a band, or none.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Threshold {
+    /// At most this.
+    AtMost(f64),
+    /// Within `[lo, hi]`.
+    Within([f64; 2]),
+    /// No number: the verdict is a property.
+    Property(Option<f64>),
+}
+
+/// One pass/fail verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// `overpressure`, `blowdown`, `no-chatter`, `stable-at-rated-flow`.
+    pub name: &'static str,
+    /// The threshold and how it was chosen.
+    pub threshold: Threshold,
+    /// The measured value (none where it could not be computed or does not apply).
+    pub value: Option<f64>,
+    /// Pass or fail (none where the verdict does not apply).
+    pub pass: Option<bool>,
+    /// One line a designer reads.
+    pub note: String,
+}
+
+/// The check of one valve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// The study as run.
+    pub study: CheckStudy,
+    /// poppet's version.
+    pub poppet_version: &'static str,
+    /// The valve's label.
+    pub name: Option<String>,
+    /// The dimensionless parameters.
+    pub parameters: Vec<(&'static str, f64)>,
+    /// Set (lift-off) pressure, bar.
+    pub set_pressure_bar: f64,
+    /// Rated flow, l/min.
+    pub rated_flow_lpm: f64,
+    /// The checked flow range, l/min.
+    pub flow_range_lpm: (f64, f64),
+    /// Upper lift stop, mm (none: no stop).
+    pub max_lift_mm: Option<f64>,
+    /// The regimes by flow range, up then down.
+    pub ranges: Vec<FlowRange>,
+    /// Flow ranges where the up and down sweeps differ, l/min.
+    pub hysteresis: Vec<(f64, f64)>,
+    /// The Hopf point in the range (none: no Hopf point there).
+    pub hopf: Option<HopfMargin>,
+    /// Where the cycle born at the Hopf point grazes the seat.
+    pub grazing: Option<FlowMark>,
+    /// From this flow up, the valve can rest pinned on its upper stop (the border of the
+    /// pseudo-equilibria).
+    pub pinned_from: Option<FlowMark>,
+    /// Mean pressure above the set pressure at the rated flow (rising sweep), %.
+    pub overpressure_percent: Option<f64>,
+    /// Set pressure minus the reseat pressure on the falling sweep, % of set pressure (none
+    /// for a valve with constant area, which reseats at its set pressure).
+    pub blowdown_percent: Option<f64>,
+    /// Largest pressure of any vibration in the range, bar.
+    pub peak_pressure_bar: Option<f64>,
+    /// Largest impact velocity in the range, m/s.
+    pub peak_impact_velocity_m_s: Option<f64>,
+    /// Pass/fail verdicts.
+    pub verdicts: Vec<Verdict>,
+    /// Every flow of both sweeps.
+    pub points: Vec<CheckPoint>,
+    /// What could not be computed.
+    pub failures: Vec<String>,
+    /// The same check with the lift limited (with `lift_limit`).
+    pub what_if: Option<Box<Check>>,
+}
+
+impl CheckStudy {
+    /// Checks the recipe against the valve before any work.
+    pub fn validate(&self, valve: &PhysicalValve) -> Result<(), Error> {
+        self.window.validate()?;
+        if !(2..=MAX_POINTS).contains(&self.points) {
+            return Err(Error::setting(
+                "points",
+                self.points as f64,
+                &format!("must lie in [2, {MAX_POINTS}]"),
+            ));
+        }
+        let rated = self.rated(valve)?;
+        let (lo, hi) = self.range(rated)?;
+        let (p, sc) = valve.dimensionless()?;
+        let v = Valve::new(p)?;
+        v.with_param("q", sc.q_of(flow(lo)))?
+            .with_param("q", sc.q_of(flow(hi)))?;
+        if let Some(f) = self.lift_limit {
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return Err(Error::setting("lift_limit", f, "must lie in (0, 1]"));
+            }
+        }
+        let t = &self.thresholds;
+        let [b0, b1] = t.blowdown_percent;
+        if !(t.max_overpressure_percent.is_finite() && t.max_overpressure_percent >= 0.0) {
+            return Err(Error::setting(
+                "max_overpressure_percent",
+                t.max_overpressure_percent,
+                "must be finite and >= 0",
+            ));
+        }
+        if !(b0.is_finite() && b1.is_finite() && b0 <= b1) {
+            return Err(Error::InvalidRequest(format!(
+                "blowdown band: need finite lo <= hi, got {b0} and {b1}"
+            )));
+        }
+        if !(self.tol > 0.0 && self.tol < 1e-3) {
+            return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
+        }
+        Ok(())
+    }
+
+    fn rated(&self, valve: &PhysicalValve) -> Result<f64, Error> {
+        let r = match self.rated_flow_lpm {
+            Some(r) => r,
+            None => valve.pump.flow.in_unit("l/min")?,
+        };
+        if !(r.is_finite() && r > 0.0) {
+            return Err(Error::setting(
+                "rated_flow_lpm",
+                r,
+                "must be finite and > 0",
+            ));
+        }
+        Ok(r)
+    }
+
+    fn range(&self, rated: f64) -> Result<(f64, f64), Error> {
+        let (lo, hi) = self.flow_range_lpm.unwrap_or((0.0, 1.2 * rated));
+        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+            return Err(Error::InvalidRequest(format!(
+                "flow range: need finite 0 <= from < to, got {lo} and {hi} l/min"
+            )));
+        }
+        if rated < lo || rated > hi {
+            return Err(Error::InvalidRequest(format!(
+                "the rated flow {rated} l/min lies outside the flow range [{lo}, {hi}] l/min"
+            )));
+        }
+        Ok((lo, hi))
+    }
+
+    /// Runs the check (and the lift-limited one with `lift_limit`).
+    pub fn compute(&self, valve: &PhysicalValve, obs: &dyn Observer) -> Result<Check, Error> {
+        self.validate(valve)?;
+        let mut check = self.one(valve, obs)?;
+        if let Some(f) = self.lift_limit {
+            let (p, sc) = valve.dimensionless()?;
+            let full = match p.lift_max {
+                Some(y) => y,
+                None => {
+                    let top =
+                        Valve::new(p)?.with_param("q", sc.q_of(flow(check.flow_range_lpm.1)))?;
+                    top.equilibrium_lift()
+                }
+            };
+            let limited = valve.with_dimensionless(&p.with_lift_max(f * full)?)?;
+            let mut study = self.clone();
+            study.lift_limit = None;
+            check.what_if = Some(Box::new(study.one(&limited, obs)?));
+        }
+        Ok(check)
+    }
+
+    fn one(&self, physical: &PhysicalValve, obs: &dyn Observer) -> Result<Check, Error> {
+        let (p, sc) = physical.dimensionless()?;
+        let valve = Valve::new(p)?;
+        let rated = self.rated(physical)?;
+        let (lo, hi) = self.range(rated)?;
+        let q_of = |lpm: f64| sc.q_of(flow(lpm));
+        let lpm = |q: f64| lpm_of(&sc, q);
+        let mut failures = Vec::new();
+        // The flows: evenly spaced, with the rated flow among them.
+        let mut qs: Vec<f64> = (0..self.points)
+            .map(|i| q_of(lo + (hi - lo) * i as f64 / (self.points - 1) as f64))
+            .collect();
+        let q_rated = q_of(rated);
+        if !qs.iter().any(|q| (q - q_rated).abs() <= 1e-12 * q_rated) {
+            qs.push(q_rated);
+            qs.sort_by(f64::total_cmp);
+        }
+        let opts = SimOptions::at_tolerance(self.tol);
+        let total = 2 * qs.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let sweep = |dir: Direction| -> Result<Vec<CheckPoint>, Error> {
+            let order: Vec<f64> = match dir {
+                Direction::Down => qs.iter().rev().copied().collect(),
+                _ => qs.clone(),
+            };
+            let mut y = valve.default_start();
+            let mut out = Vec::with_capacity(order.len());
+            for q in order {
+                if obs.watch().stopped() {
+                    return Err(Error::Interrupted(format!("at q = {q}")));
+                }
+                let v = valve.with_param("q", q)?;
+                let a = attractor(&v, y, &opts, &self.window)?;
+                y.copy_from_slice(&a.y_end);
+                out.push(CheckPoint {
+                    flow_lpm: lpm(q),
+                    q,
+                    direction: dir,
+                    regime: Regime::of(&a),
+                    mean_pressure_bar: bar(&sc, a.mean_last),
+                    peak_pressure_bar: bar(&sc, a.max_last),
+                    impact_velocity_m_s: sc.velocity_of(a.max_impact_velocity).value(),
+                    max_lift_mm: sc.lift_of(a.max_position).value() * 1e3,
+                });
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                obs.progress("sweeps", n, total);
+            }
+            if dir == Direction::Down {
+                out.reverse();
+            }
+            Ok(out)
+        };
+        let (up, down) = rayon::join(|| sweep(Direction::Up), || sweep(Direction::Down));
+        let (up, down) = (up?, down?);
+        let ranges: Vec<FlowRange> = runs(&up).into_iter().chain(runs(&down)).collect();
+        let hysteresis = differ(&up, &down);
+        // Stability margins.
+        obs.progress("hopf", 0, 1);
+        let hopf = match (HopfScan {
+            q_min: q_of(lo).max(1e-3),
+            q_max: q_of(hi),
+        })
+        .compute(&valve)
+        {
+            Ok(h) => h.first().map(|h| {
+                let q = h.param("q");
+                HopfMargin {
+                    flow_lpm: lpm(q),
+                    q,
+                    kind: h.kind,
+                    below_stop: valve.p.lift_max.is_none_or(|top| h.y[0] < top),
+                }
+            }),
+            Err(e) => {
+                failures.push(format!("Hopf point: {e}"));
+                None
+            }
+        };
+        let grazing = match &hopf {
+            Some(h) => {
+                let study = HopfCycleStudy {
+                    tol: self.tol,
+                    ..HopfCycleStudy::new("q", q_of(hi) * 10.0, Some(q_of(lo).max(1e-3)))
+                };
+                match valve
+                    .with_param("q", q_of(lo).max(1e-3).min(h.q))
+                    .and_then(|m| study.compute(&m, obs))
+                {
+                    Ok(c) => c.grazing.map(|g| FlowMark {
+                        flow_lpm: lpm(g.param),
+                        q: g.param,
+                    }),
+                    Err(e) => {
+                        failures.push(format!("grazing of the Hopf cycle: {e}"));
+                        None
+                    }
+                }
+            }
+            None => None,
+        };
+        let pinned_from = match valve.p.lift_max {
+            Some(top) => {
+                let vals: Vec<f64> = qs.iter().copied().filter(|q| *q > 0.0).collect();
+                let guess = [top, 0.0, top + valve.p.delta];
+                match pseudo_branch(&valve, 1, "q", &vals, &guess) {
+                    Ok(b) => b.borders.first().map(|&q| FlowMark {
+                        flow_lpm: lpm(q),
+                        q,
+                    }),
+                    Err(e) => {
+                        failures.push(format!("pseudo-equilibria on the upper stop: {e}"));
+                        None
+                    }
+                }
+            }
+            None => None,
+        };
+        // Pressures.
+        let set = bar(&sc, valve.p.delta);
+        let at_rated = up.iter().find(|c| c.q == q_rated).copied();
+        let overpressure = at_rated.map(|c| 100.0 * (c.mean_pressure_bar - set) / set);
+        let blowdown = valve
+            .p
+            .shape
+            .and(reseat(&down))
+            .map(|r| 100.0 * (set - r) / set);
+        let vib: Vec<&CheckPoint> = up
+            .iter()
+            .chain(&down)
+            .filter(|c| c.regime.vibrates())
+            .collect();
+        let peak_pressure = vib.iter().map(|c| c.peak_pressure_bar).reduce(f64::max);
+        let peak_impact = up
+            .iter()
+            .chain(&down)
+            .map(|c| c.impact_velocity_m_s)
+            .filter(|v| *v > 0.0)
+            .reduce(f64::max);
+        let verdicts = verdicts(
+            &self.thresholds,
+            overpressure,
+            blowdown,
+            &up,
+            &down,
+            at_rated,
+        );
+        let mut points = up;
+        points.extend(down);
+        Ok(Check {
+            study: self.clone(),
+            poppet_version: env!("CARGO_PKG_VERSION"),
+            name: physical.name.clone(),
+            parameters: valve.param_list(),
+            set_pressure_bar: set,
+            rated_flow_lpm: rated,
+            flow_range_lpm: (lo, hi),
+            max_lift_mm: valve.p.lift_max.map(|y| sc.lift_of(y).value() * 1e3),
+            ranges,
+            hysteresis,
+            hopf,
+            grazing,
+            pinned_from,
+            overpressure_percent: overpressure,
+            blowdown_percent: blowdown,
+            peak_pressure_bar: peak_pressure,
+            peak_impact_velocity_m_s: peak_impact,
+            verdicts,
+            points,
+            failures,
+            what_if: None,
+        })
+    }
+}
+
+fn flow(lpm: f64) -> FlowRate {
+    FlowRate::si(lpm * 1e-3 / 60.0)
+}
+
+fn lpm_of(sc: &Scales, q: f64) -> f64 {
+    sc.flow_of(q).value() * 60.0 * 1e3
+}
+
+fn bar(sc: &Scales, y3: f64) -> f64 {
+    sc.pressure_of(y3).value() * 1e-5
+}
+
+/// Contiguous flows of one regime, in increasing flow.
+fn runs(points: &[CheckPoint]) -> Vec<FlowRange> {
+    let mut out: Vec<FlowRange> = Vec::new();
+    for c in points {
+        match out.last_mut() {
+            Some(r) if r.regime == c.regime => r.to_lpm = c.flow_lpm,
+            _ => out.push(FlowRange {
+                from_lpm: c.flow_lpm,
+                to_lpm: c.flow_lpm,
+                regime: c.regime,
+                direction: c.direction,
+            }),
+        }
+    }
+    out
+}
+
+/// Flow ranges where the two sweeps (same flows, increasing) settle on different regimes.
+fn differ(up: &[CheckPoint], down: &[CheckPoint]) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open = false;
+    for (u, d) in up.iter().zip(down) {
+        if u.regime != d.regime {
+            match out.last_mut() {
+                Some(r) if open => r.1 = u.flow_lpm,
+                _ => out.push((u.flow_lpm, u.flow_lpm)),
+            }
+            open = true;
+        } else {
+            open = false;
+        }
+    }
+    out
+}
+
+/// The reseat pressure on the falling sweep: the mean pressure at the lowest flow still open
+/// before the valve first closes or chatters (going down).
+fn reseat(down: &[CheckPoint]) -> Option<f64> {
+    let mut last_open = None;
+    for c in down.iter().rev() {
+        match c.regime {
+            Regime::StableOpen | Regime::Pinned | Regime::Oscillating | Regime::Impacting => {
+                last_open = Some(c.mean_pressure_bar)
+            }
+            Regime::Closed | Regime::Chatter => return last_open,
+            Regime::Irregular => {}
+        }
+    }
+    last_open
+}
+
+fn verdicts(
+    t: &Thresholds,
+    overpressure: Option<f64>,
+    blowdown: Option<f64>,
+    up: &[CheckPoint],
+    down: &[CheckPoint],
+    at_rated: Option<CheckPoint>,
+) -> Vec<Verdict> {
+    let max_o = t.max_overpressure_percent;
+    let [b0, b1] = t.blowdown_percent;
+    let vibrating: Vec<&CheckPoint> = up
+        .iter()
+        .chain(down)
+        .filter(|c| c.q > 0.0 && c.regime.vibrates())
+        .collect();
+    let first_vib = vibrating.iter().map(|c| c.flow_lpm).reduce(f64::min);
+    let last_vib = vibrating.iter().map(|c| c.flow_lpm).reduce(f64::max);
+    vec![
+        Verdict {
+            name: "overpressure",
+            threshold: Threshold::AtMost(max_o),
+            value: overpressure,
+            pass: overpressure.map(|o| o <= max_o),
+            note: match overpressure {
+                Some(o) => format!(
+                    "mean pressure {o:.1} % above set pressure at the rated flow (at most {max_o} %)"
+                ),
+                None => "no overpressure: the rated flow was not computed".into(),
+            },
+        },
+        Verdict {
+            name: "blowdown",
+            threshold: Threshold::Within([b0, b1]),
+            value: blowdown,
+            pass: blowdown.map(|b| (b0..=b1).contains(&b)),
+            note: match blowdown {
+                Some(b) => format!("reseats {b:.1} % below set pressure (band {b0} to {b1} %)"),
+                None => "not applicable: with a constant area the valve reseats at its set \
+                         pressure (give seat.lift_dependence)"
+                    .into(),
+            },
+        },
+        Verdict {
+            name: "no-chatter",
+            threshold: Threshold::Property(None),
+            value: Some(vibrating.len() as f64),
+            pass: Some(vibrating.is_empty()),
+            note: match (first_vib, last_vib) {
+                (Some(a), Some(b)) => format!(
+                    "vibrates (oscillation, impacts or chatter) at {} of the flows checked, \
+                     between {a:.3} and {b:.3} l/min",
+                    vibrating.len()
+                ),
+                _ => "no oscillation, impacts or chatter at any flow checked".into(),
+            },
+        },
+        Verdict {
+            name: "stable-at-rated-flow",
+            threshold: Threshold::Property(None),
+            value: None,
+            pass: at_rated.map(|c| matches!(c.regime, Regime::StableOpen | Regime::Pinned)),
+            note: match at_rated {
+                Some(c) => format!("at the rated flow the valve is {}", c.regime.name()),
+                None => "the rated flow was not computed".into(),
+            },
+        },
+    ]
+}
