@@ -20,10 +20,11 @@ pub fn regime_colour(r: Regime) -> RGBColor {
         Regime::Impacting => RGBColor(253, 174, 97),
         Regime::Chatter => RGBColor(215, 48, 39),
         Regime::Irregular => RGBColor(153, 112, 171),
+        Regime::Failed => RGBColor(0, 0, 0),
     }
 }
 
-const REGIMES: [Regime; 7] = [
+const REGIMES: [Regime; 8] = [
     Regime::Closed,
     Regime::StableOpen,
     Regime::Pinned,
@@ -31,6 +32,7 @@ const REGIMES: [Regime; 7] = [
     Regime::Impacting,
     Regime::Chatter,
     Regime::Irregular,
+    Regime::Failed,
 ];
 
 /// Writes `<stem>.{png,svg}` for one check.
@@ -135,7 +137,7 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Cl
         let pts: Vec<(f64, f64)> = c
             .points
             .iter()
-            .filter(|p| p.direction == dir)
+            .filter(|p| p.direction == dir && p.mean_pressure_bar.is_finite())
             .map(|p| (p.flow_lpm, p.mean_pressure_bar))
             .collect();
         chart
@@ -152,7 +154,9 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Cl
             .draw_series(
                 c.points
                     .iter()
-                    .filter(|p| p.direction == dir && p.regime.vibrates())
+                    .filter(|p| {
+                        p.direction == dir && p.regime.vibrates() && p.peak_pressure_bar.is_finite()
+                    })
                     .map(|p| TriangleMarker::new((p.flow_lpm, p.peak_pressure_bar), 5, colour)),
             )
             .map_err(fig_err)?
@@ -170,7 +174,7 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Cl
     // The regime bands: the rising sweep above, the falling one below.
     let mut bands = ChartBuilder::on(&bottom)
         .margin(14)
-        .x_label_area_size(30)
+        .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, 0.0..3.2)
         .map_err(fig_err)?;
@@ -204,11 +208,12 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Cl
         }
         // The row's name in the label area, left of the plot.
         let (px, py) = bands.backend_coord(&(x0, row - 0.5));
+        let (bx, by) = bottom.get_base_pixel();
         bottom
             .draw_text(
                 &format!("flow {}", dir.name()),
                 &("sans-serif", 14).into_font().into_text_style(&bottom),
-                (px - 62, py - 7),
+                (px - bx - 64, py - by - 7),
             )
             .map_err(fig_err)?;
     }

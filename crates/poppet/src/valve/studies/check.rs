@@ -38,6 +38,8 @@ pub enum Regime {
     Chatter,
     /// Irregular motion without impacts.
     Irregular,
+    /// The simulation failed at this flow (the error is among the check's failures).
+    Failed,
 }
 
 impl Regime {
@@ -51,6 +53,7 @@ impl Regime {
             Regime::Impacting => "impacting",
             Regime::Chatter => "chatter",
             Regime::Irregular => "irregular",
+            Regime::Failed => "failed",
         }
     }
 
@@ -73,7 +76,10 @@ impl Regime {
     /// Whether a designer would call it a vibration (oscillating, impacting, chatter,
     /// irregular).
     pub fn vibrates(self) -> bool {
-        !matches!(self, Regime::Closed | Regime::StableOpen | Regime::Pinned)
+        !matches!(
+            self,
+            Regime::Closed | Regime::StableOpen | Regime::Pinned | Regime::Failed
+        )
     }
 }
 
@@ -143,9 +149,10 @@ pub struct CheckPoint {
     pub direction: Direction,
     /// What the valve does.
     pub regime: Regime,
-    /// Time-averaged chamber pressure, bar.
+    /// Time-averaged chamber pressure, bar: the equilibrium's where the valve settles open
+    /// (NaN, null in JSON, at zero flow and where the run failed).
     pub mean_pressure_bar: f64,
-    /// Largest chamber pressure, bar.
+    /// Largest chamber pressure, bar (NaN likewise).
     pub peak_pressure_bar: f64,
     /// Largest impact velocity, m/s (0 without impacts).
     pub impact_velocity_m_s: f64,
@@ -247,8 +254,9 @@ pub struct Check {
     pub pinned_from: Option<FlowMark>,
     /// Mean pressure above the set pressure at the rated flow (rising sweep), %.
     pub overpressure_percent: Option<f64>,
-    /// Set pressure minus the reseat pressure on the falling sweep, % of set pressure (none
-    /// for a valve with constant area, which reseats at its set pressure).
+    /// Set pressure minus the reseat pressure on the falling sweep (the mean pressure at the
+    /// lowest flow the valve stays open before it first touches its seat), % of set pressure
+    /// (none for a valve with constant area, which reseats at its set pressure).
     pub blowdown_percent: Option<f64>,
     /// Largest pressure of any vibration in the range, bar.
     pub peak_pressure_bar: Option<f64>,
@@ -378,40 +386,82 @@ impl CheckStudy {
         let opts = SimOptions::at_tolerance(self.tol);
         let total = 2 * qs.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let sweep = |dir: Direction| -> Result<Vec<CheckPoint>, Error> {
+        // One sweep: carried from flow to flow; a flow whose run fails is recorded as failed
+        // (the next starts afresh). At zero flow the valve is shut by definition: with no
+        // inflow an open valve drains the chamber to zero pressure in finite time (the
+        // outflow's square root), where the model ends.
+        let sweep = |dir: Direction| -> Result<(Vec<CheckPoint>, Vec<String>), Error> {
             let order: Vec<f64> = match dir {
                 Direction::Down => qs.iter().rev().copied().collect(),
                 _ => qs.clone(),
             };
             let mut y = valve.default_start();
             let mut out = Vec::with_capacity(order.len());
+            let mut failed = Vec::new();
             for q in order {
                 if obs.watch().stopped() {
                     return Err(Error::Interrupted(format!("at q = {q}")));
                 }
                 let v = valve.with_param("q", q)?;
-                let a = attractor(&v, y, &opts, &self.window)?;
-                y.copy_from_slice(&a.y_end);
-                out.push(CheckPoint {
+                let point = |regime, mean: f64, peak: f64, speed: f64, lift: f64| CheckPoint {
                     flow_lpm: lpm(q),
                     q,
                     direction: dir,
-                    regime: Regime::of(&a),
-                    mean_pressure_bar: bar(&sc, a.mean_last),
-                    peak_pressure_bar: bar(&sc, a.max_last),
-                    impact_velocity_m_s: sc.velocity_of(a.max_impact_velocity).value(),
-                    max_lift_mm: sc.lift_of(a.max_position).value() * 1e3,
-                });
+                    regime,
+                    mean_pressure_bar: bar(&sc, mean),
+                    peak_pressure_bar: bar(&sc, peak),
+                    impact_velocity_m_s: sc.velocity_of(speed).value(),
+                    max_lift_mm: sc.lift_of(lift).value() * 1e3,
+                };
+                if q == 0.0 {
+                    out.push(point(Regime::Closed, f64::NAN, f64::NAN, 0.0, 0.0));
+                    y = valve.default_start();
+                } else {
+                    match attractor(&v, y, &opts, &self.window) {
+                        Ok(a) => {
+                            y.copy_from_slice(&a.y_end);
+                            let regime = Regime::of(&a);
+                            // Settling on a stable equilibrium, the mean pressure is the
+                            // equilibrium's (the window may still hold the decay towards it).
+                            let at_rest = match regime {
+                                Regime::StableOpen => crate::equilibria::find(&v, &y).ok(),
+                                _ => None,
+                            };
+                            let (mean, peak) = match at_rest {
+                                Some(e) => (e[2], e[2]),
+                                None => (a.mean_last, a.max_last),
+                            };
+                            out.push(point(
+                                regime,
+                                mean,
+                                peak,
+                                a.max_impact_velocity,
+                                a.max_position,
+                            ));
+                        }
+                        Err(e) => {
+                            failed.push(format!(
+                                "at {:.4} l/min (flow {}): {e}",
+                                lpm(q),
+                                dir.name()
+                            ));
+                            out.push(point(Regime::Failed, f64::NAN, f64::NAN, 0.0, f64::NAN));
+                            y = valve.default_start();
+                        }
+                    }
+                }
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 obs.progress("sweeps", n, total);
             }
             if dir == Direction::Down {
                 out.reverse();
             }
-            Ok(out)
+            Ok((out, failed))
         };
         let (up, down) = rayon::join(|| sweep(Direction::Up), || sweep(Direction::Down));
-        let (up, down) = (up?, down?);
+        let ((up, f_up), (down, f_down)) = (up?, down?);
+        failures.extend(f_up);
+        failures.extend(f_down);
         let ranges: Vec<FlowRange> = runs(&up).into_iter().chain(runs(&down)).collect();
         let hysteresis = differ(&up, &down);
         // Stability margins.
@@ -579,17 +629,18 @@ fn differ(up: &[CheckPoint], down: &[CheckPoint]) -> Vec<(f64, f64)> {
     out
 }
 
-/// The reseat pressure on the falling sweep: the mean pressure at the lowest flow still open
-/// before the valve first closes or chatters (going down).
+/// The reseat pressure on the falling sweep: the mean pressure at the lowest flow of the open
+/// run (stable, pinned, or oscillating clear of the seat) that the falling sweep holds before
+/// the valve first touches its seat (impacts, chatter, shuts).
 fn reseat(down: &[CheckPoint]) -> Option<f64> {
     let mut last_open = None;
     for c in down.iter().rev() {
         match c.regime {
-            Regime::StableOpen | Regime::Pinned | Regime::Oscillating | Regime::Impacting => {
+            Regime::StableOpen | Regime::Pinned | Regime::Oscillating => {
                 last_open = Some(c.mean_pressure_bar)
             }
-            Regime::Closed | Regime::Chatter => return last_open,
-            Regime::Irregular => {}
+            Regime::Closed | Regime::Chatter | Regime::Impacting => return last_open,
+            Regime::Irregular | Regime::Failed => {}
         }
     }
     last_open
@@ -620,7 +671,9 @@ fn verdicts(
             pass: overpressure.map(|o| o <= max_o),
             note: match overpressure {
                 Some(o) => format!(
-                    "mean pressure {o:.1} % above set pressure at the rated flow (at most {max_o} %)"
+                    "mean pressure {:.1} % {} set pressure at the rated flow (at most {max_o} % above)",
+                    o.abs(),
+                    if o < 0.0 { "below" } else { "above" }
                 ),
                 None => "no overpressure: the rated flow was not computed".into(),
             },
