@@ -107,6 +107,10 @@ fn plan(a: &ChartArgs) -> CliResult<Plan> {
         kappa: Some(base.p.kappa.to_string()),
         beta: Some(base.p.beta.to_string()),
         r: Some(base.p.r.to_string()),
+        lift_max: base.p.lift_max,
+        r_stop: base.p.r_stop,
+        area: base.p.shape.map(|s| s.area.to_vec()),
+        discharge: base.p.shape.map(|s| s.discharge.to_vec()),
         transient: 100.0,
         window: 50.0,
         tol: 1e-8,
@@ -171,6 +175,7 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
             "special": c.special.iter().map(|s| json!({"kind": s.kind.name(), "q": s.q, "delta": s.delta})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "failures": result.failures,
+        "notes": result.notes,
         "study": result.study,
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
@@ -185,6 +190,9 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
             wall - curves_wall,
             a.out.display()
         );
+        for n in &result.notes {
+            println!("  note: {n}");
+        }
     }
     if !result.failures.is_empty() {
         let list: Vec<String> = result

@@ -41,6 +41,18 @@ pub struct MapArgs {
     /// Restitution r: a value or an axis A:B:N [default: 0.8, or the valve file's].
     #[arg(long, allow_hyphen_values = true)]
     pub r: Option<String>,
+    /// Upper lift stop (dimensionless, fixed) [default: none, or the valve file's max_lift].
+    #[arg(long, value_name = "Y", allow_negative_numbers = true)]
+    pub lift_max: Option<f64>,
+    /// Restitution at the upper stop [default: r].
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    pub r_stop: Option<f64>,
+    /// Lift-dependent area coefficients `a1,a2` (fixed) [default: 0,0, or the valve file's].
+    #[arg(long, value_name = "A1,A2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
+    pub area: Option<Vec<f64>>,
+    /// Lift-dependent discharge coefficients `c1,c2` (fixed) [default: 0,0, or the file's].
+    #[arg(long, value_name = "C1,C2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
+    pub discharge: Option<Vec<f64>>,
     /// Time discarded before classifying.
     #[arg(long, default_value_t = 100.0)]
     pub transient: f64,
@@ -98,6 +110,10 @@ pub struct StudyFile {
 fn parse_study(a: &MapArgs) -> CliResult<(MapStudy, Shard)> {
     let base = crate::valve_args::ValveArgs {
         valve: a.valve.clone(),
+        lift_max: a.lift_max,
+        r_stop: a.r_stop,
+        area: a.area.clone(),
+        discharge: a.discharge.clone(),
         ..Default::default()
     }
     .params()?;
@@ -121,6 +137,9 @@ fn parse_study(a: &MapArgs) -> CliResult<(MapStudy, Shard)> {
             })?;
             fixed.insert(name.to_string(), v);
         }
+    }
+    for (name, v) in poppet::valve::studies::map::extras(&base) {
+        fixed.insert(name.to_string(), v);
     }
     if axes.len() != 2 {
         return Err(CliError(format!(

@@ -1466,3 +1466,94 @@ fn data_is_never_mixed_across_runs() {
         );
     }
 }
+
+fn example(name: &str) -> String {
+    format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn check_prints_the_designers_json_and_writes_its_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("check");
+    let v = json_of(&[
+        "check",
+        &example("oil-valve.toml"),
+        "--points",
+        "12",
+        "--lift-limit",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    for key in [
+        "set_pressure_bar",
+        "rated_flow_lpm",
+        "ranges",
+        "hopf",
+        "overpressure_percent",
+        "blowdown_percent",
+        "verdicts",
+        "what_if",
+    ] {
+        assert!(v.get(key).is_some(), "no {key} in {v}");
+    }
+    // The oil valve: set pressure from its file (spring × precompression / area), rated flow
+    // its pump's 10 l/min, no lift dependence (no blowdown).
+    assert!((v["rated_flow_lpm"].as_f64().unwrap() - 10.0).abs() < 1e-9);
+    assert!(v["blowdown_percent"].is_null());
+    for r in v["ranges"].as_array().unwrap() {
+        for k in ["from_lpm", "to_lpm", "regime", "direction"] {
+            assert!(r.get(k).is_some(), "range lacks {k}: {r}");
+        }
+        assert!(r["from_lpm"].as_f64() <= r["to_lpm"].as_f64());
+    }
+    for verdict in v["verdicts"].as_array().unwrap() {
+        for k in ["name", "threshold", "value", "pass"] {
+            assert!(verdict.get(k).is_some(), "verdict lacks {k}: {verdict}");
+        }
+    }
+    // The what-if has a stop at half the full lift, and is pinned at the rated flow.
+    let w = &v["what_if"];
+    assert!(w["max_lift_mm"].as_f64().unwrap() > 0.0);
+    let stable = w["verdicts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["name"] == "stable-at-rated-flow")
+        .unwrap();
+    assert_eq!(stable["pass"], true);
+    for f in [
+        "check.json",
+        "check.html",
+        "points.csv",
+        "points-limited.csv",
+        "check.png",
+        "check-limited.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let html = std::fs::read_to_string(out.join("check.html")).unwrap();
+    assert!(html.contains("lift limited to") && html.contains("overpressure"));
+}
+
+#[test]
+fn check_refuses_bad_requests_in_one_line() {
+    let oil = example("oil-valve.toml");
+    for (args, needle) in [
+        (vec!["check", "/nonexistent.toml"], "cannot read"),
+        (vec!["check", &oil, "--points", "1"], "points"),
+        (vec!["check", &oil, "--lift-limit", "2"], "lift_limit"),
+        (vec!["check", &oil, "--flow", "10 bar"], "--flow"),
+        (vec!["check", &oil, "--flow-range", "5"], "--flow-range"),
+        (
+            vec!["check", &oil, "--flow-range", "0:5"],
+            "outside the flow range",
+        ),
+        (vec!["check", &oil, "--blowdown-band", "20,2"], "blowdown"),
+        (vec!["check", &oil, "--lift-max", "-1"], "lift_max"),
+        (vec!["check", &oil, "--valve", &oil], "not --valve"),
+    ] {
+        fails_cleanly(&args, needle);
+    }
+}

@@ -397,3 +397,67 @@ fn bad_requests_are_refused_before_any_work() {
     thresholds.thresholds.blowdown_percent = [20.0, 2.0];
     assert!(thresholds.validate(&v).is_err());
 }
+
+#[test]
+fn the_charts_pinned_border_is_the_closed_form_and_the_map_agrees() {
+    use poppet::study::Quiet as Q;
+    use poppet::sweep::Grid;
+    use poppet::valve::studies::chart::pinned_border;
+    use poppet::valve::studies::MapStudy;
+    for top in [0.5f64, 1.0, 2.0] {
+        let base = Valve::new(ValveParams {
+            lift_max: Some(top),
+            ..ValveParams::default()
+        })
+        .unwrap();
+        let border = pinned_border(&base, (0.05, 12.0), (1.0, 20.0), 64).unwrap();
+        assert!(border.len() >= 32, "top {top}: {} points", border.len());
+        for (q, d) in &border {
+            let exact = top * (top + d).sqrt();
+            assert!(
+                (q - exact).abs() <= 1e-10 * exact,
+                "top {top}, δ {d}: {q} vs {exact}"
+            );
+        }
+        // The brute-force map (20 × 20) on both sides of the border: every cell clearly right
+        // of it is pinned, none clearly left of it is.
+        let map = MapStudy {
+            poppet_version: env!("CARGO_PKG_VERSION").into(),
+            fixed: [("kappa", 1.25), ("beta", 20.0), ("r", 0.8)]
+                .into_iter()
+                .map(|(n, v)| (n.to_string(), v))
+                .chain(
+                    poppet::valve::studies::map::extras(&base.p)
+                        .into_iter()
+                        .map(|(n, v)| (n.to_string(), v)),
+                )
+                .collect(),
+            grid: Grid::new(
+                Axis::new("q", 0.2, 12.0, 20).unwrap(),
+                Axis::new("delta", 1.0, 20.0, 20).unwrap(),
+            )
+            .unwrap(),
+            window: WindowSettings {
+                transient: 100.0,
+                window: 50.0,
+                ..WindowSettings::default()
+            },
+            tol: 1e-8,
+            probe: false,
+        };
+        let cells = map.compute(&Q).unwrap();
+        let mut right = 0;
+        for (i, c) in cells.iter().enumerate() {
+            let c = c.as_ref().expect("every cell computed");
+            let (q, d) = map.grid.point(i);
+            let qb = top * (top + d).sqrt();
+            if q > 1.05 * qb {
+                right += 1;
+                assert_eq!(c.class(), "pinned", "top {top}: q {q}, δ {d} (border {qb})");
+            } else if q < 0.95 * qb {
+                assert_ne!(c.class(), "pinned", "top {top}: q {q}, δ {d} (border {qb})");
+            }
+        }
+        assert!(right > 20, "top {top}: {right} cells right of the border");
+    }
+}

@@ -52,6 +52,10 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
             "equilibrium" => ("stable valve", RGBColor(200, 235, 200)),
             "periodic" => ("non-impacting oscillation", RGBColor(170, 200, 240)),
             "chatter-sticking" => ("chatter with sticking", RGBColor(150, 150, 150)),
+            "pinned" => ("pinned on the upper stop", RGBColor(120, 200, 160)),
+            c if c.starts_with("impacting-stop") => {
+                ("bouncing on the upper stop", RGBColor(240, 200, 150))
+            }
             c if c.starts_with("impacting-periodic") => {
                 ("impacting oscillation", RGBColor(245, 160, 120))
             }
@@ -75,13 +79,14 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
             ))
         }))
         .map_err(fig_err)?;
-    let styles: [(&str, RGBColor, bool); 6] = [
+    let styles: [(&str, RGBColor, bool); 7] = [
         ("hopf-supercritical", RGBColor(20, 60, 160), false),
         ("hopf-subcritical", RGBColor(20, 60, 160), true),
         ("grazing", RGBColor(200, 0, 0), false),
         ("period-doubling", RGBColor(0, 120, 0), false),
         ("fold", RGBColor(150, 60, 0), true),
         ("sticking-onset", RGBColor(90, 0, 120), false),
+        ("pinned-border", RGBColor(0, 110, 60), true),
     ];
     let mut labelled = std::collections::BTreeSet::new();
     for c in curves {
@@ -104,6 +109,7 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
             "grazing" => "grazing of the Hopf cycle",
             "fold" => "fold of cycles (from the Bautin point)",
             "sticking-onset" => "end of sticking (located points)",
+            "pinned-border" => "pinned on the upper stop above this flow",
             _ => "period doubling (period-1 impacting)",
         };
         let s = if *dashed {

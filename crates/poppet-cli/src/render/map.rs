@@ -14,7 +14,9 @@ pub(super) fn class_colour(class: &str) -> RGBColor {
         "impacting-periodic-1" => RGBColor(255, 170, 60),
         "impacting-periodic-2" => RGBColor(230, 90, 40),
         "chatter-sticking" => RGBColor(90, 90, 90),
+        "pinned" => RGBColor(26, 152, 80),
         "irregular" => RGBColor(200, 60, 170),
+        c if c.starts_with("impacting-stop-") => RGBColor(240, 200, 150),
         c if c.starts_with("impacting-periodic-") => RGBColor(150, 40, 40),
         _ => RGBColor(255, 255, 255),
     }

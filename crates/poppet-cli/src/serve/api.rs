@@ -454,6 +454,7 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
             ("r", base.p.r),
         ]
         .into_iter()
+        .chain(poppet::valve::studies::map::extras(&base.p))
         .map(|(n, v)| (n.to_string(), v))
         .collect(),
         grid: Grid {

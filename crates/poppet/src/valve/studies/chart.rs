@@ -37,6 +37,9 @@ pub enum ChartCurveKind {
     Fold,
     /// Chatter accumulates exactly at release: where sticking ends.
     StickingOnset,
+    /// With an upper lift stop: above this flow the valve can rest pinned on the stop (the
+    /// force on it through zero at the pseudo-equilibrium).
+    PinnedBorder,
 }
 
 impl ChartCurveKind {
@@ -49,6 +52,7 @@ impl ChartCurveKind {
             ChartCurveKind::PeriodDoubling => "period-doubling",
             ChartCurveKind::Fold => "fold",
             ChartCurveKind::StickingOnset => "sticking-onset",
+            ChartCurveKind::PinnedBorder => "pinned-border",
         }
     }
 
@@ -156,6 +160,9 @@ pub struct ChartCurves {
     pub curves: Vec<ChartCurve>,
     /// The curves that could not be computed.
     pub failures: Vec<Failure>,
+    /// What was left out and why (with an upper stop: points of the Hopf-cycle family whose
+    /// equilibrium lies beyond it).
+    pub notes: Vec<String>,
     /// Whether the observer stopped the study before every curve was tried.
     pub interrupted: bool,
 }
@@ -494,6 +501,85 @@ impl ChartCurvesStudy {
             }
         }
 
+        // With an upper stop: the border of the pinned state.
+        if base.p.lift_max.is_some() && !watch.stopped() {
+            obs.progress("pinned-border", 0, 1);
+            match pinned_border(base, (q0, q1), (d0, d1), 64) {
+                Ok(pts) if pts.len() >= 2 => curves.push(ChartCurve {
+                    kind: ChartCurveKind::PinnedBorder,
+                    points: pts,
+                    special: Vec::new(),
+                }),
+                Ok(_) => fail(
+                    &mut failures,
+                    ChartCurveKind::PinnedBorder,
+                    "the border lies in the flow range at fewer than two values of δ".into(),
+                ),
+                Err(e) => fail(&mut failures, ChartCurveKind::PinnedBorder, e.to_string()),
+            }
+        }
+
+        // With an upper stop, the Hopf point and the cycle born there exist only where the
+        // open equilibrium lies below the stop: their curves keep those points (in pieces).
+        let mut notes = Vec::new();
+        if let Some(top) = base.p.lift_max {
+            let below = |q: f64, d: f64| {
+                base.with_param("delta", d)
+                    .and_then(|m| m.with_param("q", q))
+                    .is_ok_and(|m| m.equilibrium_lift() < top)
+            };
+            let mut kept = Vec::new();
+            for c in std::mem::take(&mut curves) {
+                let family = c.kind.family();
+                if !(family == "hopf"
+                    || c.kind == ChartCurveKind::Grazing
+                    || c.kind == ChartCurveKind::Fold)
+                {
+                    kept.push(c);
+                    continue;
+                }
+                let mut dropped = 0;
+                let mut run: Vec<(f64, f64)> = Vec::new();
+                let mut pieces = Vec::new();
+                for &(q, d) in &c.points {
+                    if below(q, d) {
+                        run.push((q, d));
+                    } else {
+                        dropped += 1;
+                        if run.len() >= 2 {
+                            pieces.push(std::mem::take(&mut run));
+                        }
+                        run.clear();
+                    }
+                }
+                if run.len() >= 2 {
+                    pieces.push(run);
+                }
+                if dropped > 0 {
+                    notes.push(format!(
+                        "{}: {dropped} of {} points left out, where the open equilibrium lies \
+                         beyond the upper stop",
+                        c.kind.name(),
+                        c.points.len()
+                    ));
+                }
+                for points in pieces {
+                    let special = c
+                        .special
+                        .iter()
+                        .copied()
+                        .filter(|sp| below(sp.q, sp.delta))
+                        .collect();
+                    kept.push(ChartCurve {
+                        kind: c.kind,
+                        points,
+                        special,
+                    });
+                }
+            }
+            curves = kept;
+        }
+
         // Where the grazing curve meets the Hopf curve.
         let mut hopf_sorted: Vec<(f64, f64)> = curves
             .iter()
@@ -525,6 +611,7 @@ impl ChartCurvesStudy {
                 .collect(),
             curves,
             failures,
+            notes,
             interrupted,
         })
     }
@@ -553,6 +640,34 @@ pub fn sticking_onset(
         &valve_release,
         o,
     )
+}
+
+/// The border of the pinned state on the upper stop at `n` values of δ: at each, the
+/// pseudo-equilibria followed in q over `q_range` (200 values) and the flow where the force
+/// on the stop passes through zero. Values of δ whose border lies outside the range are left
+/// out.
+pub fn pinned_border(
+    base: &Valve,
+    (q0, q1): (f64, f64),
+    (d0, d1): (f64, f64),
+    n: usize,
+) -> Result<Vec<(f64, f64)>, Error> {
+    let top = base.p.lift_max.ok_or_else(|| {
+        Error::InvalidRequest("the pinned border needs an upper stop (lift_max)".into())
+    })?;
+    let qs: Vec<f64> = (0..200)
+        .map(|i| q0.max(1e-6) + (q1 - q0.max(1e-6)) * i as f64 / 199.0)
+        .collect();
+    let mut out = Vec::new();
+    for i in 0..n {
+        let d = d0 + (d1 - d0) * i as f64 / (n.max(2) - 1) as f64;
+        let m = base.with_param("delta", d)?;
+        let b = crate::equilibria::pseudo_branch(&m, 1, "q", &qs, &[top, 0.0, top + d])?;
+        if let Some(&q) = b.borders.first() {
+            out.push((q, d));
+        }
+    }
+    Ok(out)
 }
 
 /// The valve's release point: on the seat at rest, the pressure at the opening value δ.

@@ -4,6 +4,7 @@
 //! oscillates). The study is the part every shard of a map shares; cells can be computed one
 //! by one (for sharded, resumable runs) or all at once under an observer.
 
+use crate::model::Parameters;
 use crate::sim::SimOptions;
 use crate::study::Observer;
 use crate::sweep::{probe, Grid, Probe, WindowSettings};
@@ -18,10 +19,33 @@ use std::collections::BTreeMap;
 pub fn valve_starts(v: &Valve) -> ([f64; 3], [f64; 3]) {
     let delta = v.p.delta;
     let y1 = v.equilibrium_lift();
-    (
-        [0.0, 0.0, 0.5 * delta],
-        [y1 * 1.001 + 1e-4, 0.0, y1 + delta],
-    )
+    // Beside the equilibrium, or on the upper stop when the equilibrium lies beyond it.
+    let near =
+        v.p.lift_max
+            .map_or(y1 * 1.001 + 1e-4, |top| (y1 * 1.001 + 1e-4).min(top));
+    ([0.0, 0.0, 0.5 * delta], [near, 0.0, y1 + delta])
+}
+
+/// Parameters beyond the paper's five that a map's valve carries as fixed values: the upper
+/// stop and its restitution, the lift shape's coefficients.
+pub const EXTRA_NAMES: [&str; 6] = ["lift_max", "r_stop", "area1", "area2", "cd1", "cd2"];
+
+/// The fixed values of [`EXTRA_NAMES`] that `p` has (none for the paper's valve).
+pub fn extras(p: &ValveParams) -> Vec<(&'static str, f64)> {
+    let mut out = Vec::new();
+    if let Some(y) = p.lift_max {
+        out.push(("lift_max", y));
+        out.push(("r_stop", p.stop_restitution()));
+    }
+    if let Some(sh) = p.shape {
+        out.extend([
+            ("area1", sh.area[0]),
+            ("area2", sh.area[1]),
+            ("cd1", sh.discharge[0]),
+            ("cd2", sh.discharge[1]),
+        ]);
+    }
+    out
 }
 
 /// The valve's parameter names, in the order of [`ValveParams::new`].
@@ -146,13 +170,19 @@ impl MapStudy {
                 self.fixed.get(n).copied().unwrap_or(f64::NAN)
             }
         };
-        Valve::new(ValveParams::new(
+        let mut v = Valve::new(ValveParams::new(
             get("kappa"),
             get("delta"),
             get("beta"),
             get("q"),
             get("r"),
-        )?)
+        )?)?;
+        for name in EXTRA_NAMES {
+            if let Some(&value) = self.fixed.get(name) {
+                v = v.with_param(name, value)?;
+            }
+        }
+        Ok(v)
     }
 
     /// The valve at grid point `index`.
