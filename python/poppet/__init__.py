@@ -44,6 +44,7 @@ __all__ = [
     "chart",
     "preimages",
     "units",
+    "check",
 ]
 
 ValveLike = Union[None, str, "os.PathLike[str]", Dict[str, Any]]
@@ -527,3 +528,45 @@ def units(valve: ValveLike) -> Dict[str, Any]:
     if valve is None:
         raise ValueError("units needs a physical valve (a TOML file path or a dict)")
     return json.loads(_poppet.units(_spec(valve)))
+
+
+def check(
+    valve: ValveLike,
+    *,
+    flow_lpm: Optional[float] = None,
+    flow_range_lpm: Optional[Tuple[float, float]] = None,
+    points: int = 40,
+    lift_limit: Optional[float] = None,
+    max_overpressure: float = 10.0,
+    blowdown_band: Tuple[float, float] = (2.0, 20.0),
+    lift_max: Optional[float] = None,
+    q: Optional[float] = None,
+    delta: Optional[float] = None,
+    kappa: Optional[float] = None,
+    beta: Optional[float] = None,
+    r: Optional[float] = None,
+) -> Dict[str, Any]:
+    """The designer's verdict on a physical valve, as ``poppet check`` gives it: the regimes
+    over a flow range swept up and down (``ranges``), the Hopf point (``hopf``) and grazing,
+    ``overpressure_percent`` at the rated flow, ``blowdown_percent`` (None for a constant
+    area), peak pressure and impact velocity, and ``verdicts`` (each ``name``, ``threshold``,
+    ``value``, ``pass``); every flow under ``points``. Flows are in l/min, pressures in bar.
+
+    ``flow_lpm`` is the rated flow (default: the valve file's pump flow), ``flow_range_lpm``
+    the range checked (default 0 to 1.2 x rated), ``lift_limit`` a fraction of the full lift
+    for a side-by-side check with the lift stopped there (``what_if``). The dimensionless
+    keywords (``lift_max`` the upper stop) override the file's values.
+    """
+    if valve is None:
+        raise ValueError("check needs a physical valve (a TOML file path or a dict)")
+    return json.loads(
+        _poppet.check(
+            _spec(valve, q=q, delta=delta, kappa=kappa, beta=beta, r=r, lift_max=lift_max),
+            None if flow_lpm is None else float(flow_lpm),
+            None if flow_range_lpm is None else (float(flow_range_lpm[0]), float(flow_range_lpm[1])),
+            int(points),
+            None if lift_limit is None else float(lift_limit),
+            float(max_overpressure),
+            (float(blowdown_band[0]), float(blowdown_band[1])),
+        )
+    )

@@ -541,6 +541,41 @@ fn preimages(
     to_json(&pts)
 }
 
+/// The designer's check of a physical valve (see `poppet.check`).
+#[pyfunction]
+#[pyo3(signature = (spec, rated_lpm, flow_range, points, lift_limit, max_overpressure, blowdown_band))]
+#[allow(clippy::too_many_arguments)]
+fn check(
+    py: Python<'_>,
+    spec: &str,
+    rated_lpm: Option<f64>,
+    flow_range: Option<(f64, f64)>,
+    points: usize,
+    lift_limit: Option<f64>,
+    max_overpressure: f64,
+    blowdown_band: (f64, f64),
+) -> PyResult<String> {
+    use poppet::valve::studies::{CheckStudy, Thresholds};
+    let (valve, physical) = valve_of(spec)?;
+    let physical = physical.ok_or_else(|| bad("check needs a physical valve (valve=...)"))?;
+    // The keywords' dimensionless overrides, back in the physical valve.
+    let physical = physical.with_dimensionless(&valve.p).map_err(py_err)?;
+    let study = CheckStudy {
+        rated_flow_lpm: rated_lpm,
+        flow_range_lpm: flow_range,
+        points,
+        lift_limit,
+        thresholds: Thresholds {
+            max_overpressure_percent: max_overpressure,
+            blowdown_percent: [blowdown_band.0, blowdown_band.1],
+        },
+        ..CheckStudy::default()
+    };
+    study.validate(&physical).map_err(py_err)?;
+    let r = interruptible(py, |flag| study.compute(&physical, &Deadline::on(flag)))?;
+    to_json(&r)
+}
+
 /// The dimensionless parameters and reference scales of a physical valve (see
 /// `poppet.units`).
 #[pyfunction]
@@ -574,5 +609,6 @@ fn _poppet(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(chart, m)?)?;
     m.add_function(wrap_pyfunction!(preimages, m)?)?;
     m.add_function(wrap_pyfunction!(units, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
     Ok(())
 }

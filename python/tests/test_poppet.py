@@ -229,3 +229,24 @@ def test_to_pandas_gives_the_samples_and_the_events():
     assert len(samples) == len(r.t) and np.array_equal(samples["y3"].to_numpy(), r.y[:, 2])
     assert list(events.columns) == ["kind", "t", "y1", "y2", "y3"]
     assert (events["kind"] == "impact").sum() == r.impacts
+
+
+def test_check_is_the_clis_check(cli, tmp_path):
+    """poppet.check and `poppet check --json` give the same verdicts, ranges and margins."""
+    valve = str(ROOT / "examples" / "oil-valve-lift.toml")
+    mine = poppet.check(valve, points=10)
+    cli = run_json(cli, "check", valve, "--points", "10", "--json", "--out", str(tmp_path))
+    for key in ["set_pressure_bar", "rated_flow_lpm", "ranges", "hopf", "overpressure_percent",
+                "blowdown_percent", "verdicts", "pinned_from"]:
+        assert mine[key] == cli[key], key
+    assert any(v["name"] == "stable-at-rated-flow" and v["pass"] for v in mine["verdicts"])
+
+
+def test_check_refuses_bad_requests():
+    valve = str(ROOT / "examples" / "oil-valve.toml")
+    for kwargs in [dict(points=1), dict(lift_limit=2.0), dict(flow_lpm=-1.0),
+                   dict(flow_range_lpm=(5.0, 1.0)), dict(lift_max=-1.0)]:
+        with pytest.raises(ValueError):
+            poppet.check(valve, **kwargs)
+    with pytest.raises(ValueError):
+        poppet.check(None)

@@ -100,6 +100,9 @@ pub struct ParamsReq {
     /// Restitution.
     #[serde(default = "d_r")]
     pub r: f64,
+    /// Upper lift stop (0 or absent: none).
+    #[serde(default)]
+    pub lift_max: f64,
 }
 
 fn d_q() -> f64 {
@@ -120,9 +123,11 @@ fn d_r() -> f64 {
 
 impl ParamsReq {
     fn valve(&self) -> ApiResult<Valve> {
-        Ok(Valve::new(ValveParams::new(
-            self.kappa, self.delta, self.beta, self.q, self.r,
-        )?)?)
+        let mut p = ValveParams::new(self.kappa, self.delta, self.beta, self.q, self.r)?;
+        if self.lift_max != 0.0 {
+            p = p.with_lift_max(self.lift_max)?;
+        }
+        Ok(Valve::new(p)?)
     }
 }
 
@@ -689,6 +694,8 @@ pub struct UnitsResp {
     pub q: f64,
     /// r.
     pub r: f64,
+    /// The upper lift stop (0: none).
+    pub lift_max: f64,
     /// mm per unit of y1.
     pub lift_mm: f64,
     /// bar per unit of y3 (and of δ).
@@ -719,6 +726,7 @@ pub fn units(req: &UnitsReq) -> ApiResult<UnitsResp> {
         beta: p.beta,
         q: p.q,
         r: p.r,
+        lift_max: p.lift_max.unwrap_or(0.0),
         lift_mm: sc.lift.value() * 1e3,
         pressure_bar: sc.pressure.value() / 1e5,
         time_ms: sc.time.value() * 1e3,
