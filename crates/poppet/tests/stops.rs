@@ -733,3 +733,51 @@ fn the_classification_tells_pinned_and_bouncing_on_the_stop_from_seat_motions() 
     assert_eq!(Class::parse(&a.class.name()), Some(a.class));
     assert_eq!(Class::parse("pinned"), Some(Class::Pinned));
 }
+
+#[test]
+fn a_branch_of_orbits_through_both_stops_is_continued_in_the_stops_height() {
+    use poppet::cont::Settings;
+    use poppet::orbits::branch::continue_orbit;
+    use poppet::orbits::OrbitKind;
+    // The period-1 orbit at q = 2, δ = 10 cut by a stop at 1.32, followed in the stop's
+    // height: every point is a fixed point of the map (applied afresh), and the stop is hit
+    // once per period all along.
+    let opts = SimOptions::at_tolerance(1e-11);
+    let v = valve(2.0, 10.0, Some(1.32));
+    let orbit = attracting_orbit(&v, v.default_start(), &opts, &WindowSettings::default()).unwrap();
+    let y0: [f64; 3] = orbit.point.clone().try_into().unwrap();
+    let settings = Settings {
+        step: 0.005,
+        max_step: 0.01,
+        max_points: 40,
+        ..Settings::default()
+    };
+    let branch = continue_orbit(
+        &v,
+        OrbitKind::Impacting(1),
+        &y0,
+        "lift_max",
+        1.4,
+        &opts,
+        &settings,
+    )
+    .unwrap();
+    assert!(branch.len() >= 5, "{} points", branch.len());
+    for p in &branch {
+        let m = v.with_param("lift_max", p.param).unwrap();
+        let y: [f64; 3] = p.state.clone().try_into().unwrap();
+        let s = map(&m, Section::Impact, &y, &opts).unwrap();
+        for i in [1, 2] {
+            assert!(
+                (s.next[i] - y[i]).abs() <= 1e-8 * (1.0 + y[i].abs()),
+                "top {}: component {i} maps to {} from {}",
+                p.param,
+                s.next[i],
+                y[i]
+            );
+        }
+        let (rec, _) = record(&m, opts, m.impact(&y), 0.999 * p.period);
+        let at_top = impacts(&rec).iter().filter(|i| i.1[0] == p.param).count();
+        assert_eq!(at_top, 1, "top {}: {at_top} impacts at the stop", p.param);
+    }
+}
