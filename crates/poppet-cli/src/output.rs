@@ -98,22 +98,40 @@ fn part_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// A CSV table streamed to `NAME.part` and renamed to `NAME` by [`Table::finish`].
+/// A CSV table streamed to `NAME.part` and renamed to `NAME` by [`Table::finish`]. Fields are
+/// quoted only where they must be (a comma, a quote or a line break inside), records end in
+/// `\n`; numbers are written straight into the buffer.
 pub struct Table {
-    w: csv::Writer<BufWriter<File>>,
+    w: BufWriter<File>,
     path: PathBuf,
+}
+
+/// Writes one field, quoted (quotes doubled) only if it holds a comma, a quote or a line break.
+fn field(w: &mut impl Write, f: &[u8]) -> std::io::Result<()> {
+    if f.iter().any(|c| matches!(c, b',' | b'"' | b'\n' | b'\r')) {
+        w.write_all(b"\"")?;
+        for part in f.split_inclusive(|c| *c == b'"') {
+            w.write_all(part)?;
+            if part.last() == Some(&b'"') {
+                w.write_all(b"\"")?;
+            }
+        }
+        w.write_all(b"\"")
+    } else {
+        w.write_all(f)
+    }
 }
 
 impl Table {
     /// Starts a table with a header row.
     pub fn create(path: &Path, header: &[&str]) -> CliResult<Self> {
         let f = File::create(part_path(path))?;
-        let mut w = csv::Writer::from_writer(BufWriter::new(f));
-        w.write_record(header)?;
-        Ok(Table {
-            w,
+        let mut t = Table {
+            w: BufWriter::with_capacity(1 << 16, f),
             path: path.to_path_buf(),
-        })
+        };
+        t.row(header)?;
+        Ok(t)
     }
 
     /// Writes one row of fields.
@@ -122,23 +140,43 @@ impl Table {
         I: IntoIterator<Item = S>,
         S: AsRef<[u8]>,
     {
-        self.w.write_record(fields)?;
+        for (i, f) in fields.into_iter().enumerate() {
+            if i > 0 {
+                self.w.write_all(b",")?;
+            }
+            field(&mut self.w, f.as_ref())?;
+        }
+        self.w.write_all(b"\n")?;
         Ok(())
     }
 
-    /// Writes one row of an optional text field followed by numbers, each formatted into a
-    /// stack buffer (no allocation per value; the shortest form that round-trips, as [`num`]).
+    /// Writes one row of an optional text field followed by numbers, each formatted by the
+    /// shortest-round-trip algorithm straight into the buffer (no allocation per value).
     pub fn row_nums(&mut self, first: Option<&str>, t: f64, values: &[f64]) -> CliResult<()> {
         if let Some(f) = first {
-            self.w.write_field(f)?;
+            field(&mut self.w, f.as_bytes())?;
+            self.w.write_all(b",")?;
         }
-        for &v in std::iter::once(&t).chain(values) {
-            let mut b = NumBuf::default();
-            use std::fmt::Write as _;
-            let _ = write!(b, "{v:e}");
-            self.w.write_field(b.as_bytes())?;
+        // The numbers of a row gathered on the stack (at most 24 bytes and a comma each), so
+        // the buffer takes one copy per row; longer rows go out in pieces.
+        let mut line = [0u8; 512];
+        let mut n = 0;
+        let mut b = ryu::Buffer::new();
+        for (i, &v) in std::iter::once(&t).chain(values).enumerate() {
+            if n + 26 > line.len() {
+                self.w.write_all(&line[..n])?;
+                n = 0;
+            }
+            if i > 0 {
+                line[n] = b',';
+                n += 1;
+            }
+            let s = format_num(&mut b, v).as_bytes();
+            line[n..n + s.len()].copy_from_slice(s);
+            n += s.len();
         }
-        self.w.write_record(None::<&[u8]>)?;
+        line[n] = b'\n';
+        self.w.write_all(&line[..n + 1])?;
         Ok(())
     }
 
@@ -193,34 +231,23 @@ impl<T> Decimated<T> {
     }
 }
 
-/// A number's text in a fixed buffer (the longest `{:e}` form of an f64 has 24 bytes).
-#[derive(Default)]
-struct NumBuf {
-    b: [u8; 32],
-    n: usize,
-}
-
-impl NumBuf {
-    fn as_bytes(&self) -> &[u8] {
-        &self.b[..self.n]
+/// The shortest text that reads back as `v` (`NaN`, `inf` and `-inf` for the others), in
+/// `buf`.
+pub fn format_num(buf: &mut ryu::Buffer, v: f64) -> &str {
+    if v.is_finite() {
+        buf.format_finite(v)
+    } else if v.is_nan() {
+        "NaN"
+    } else if v > 0.0 {
+        "inf"
+    } else {
+        "-inf"
     }
 }
 
-impl std::fmt::Write for NumBuf {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        let end = self.n + s.len();
-        if end > self.b.len() {
-            return Err(std::fmt::Error);
-        }
-        self.b[self.n..end].copy_from_slice(s.as_bytes());
-        self.n = end;
-        Ok(())
-    }
-}
-
-/// Format a float for CSV: shortest representation that round-trips.
+/// Format a float for CSV: the shortest representation that round-trips.
 pub fn num(x: f64) -> String {
-    format!("{x:e}")
+    format_num(&mut ryu::Buffer::new(), x).to_string()
 }
 
 /// Decimated trajectory samples kept for the figures.
@@ -237,6 +264,8 @@ pub struct RunWriter<const N: usize> {
     pub chatter: Table,
     pub plot_samples: PlotSamples<N>,
     pub plot_events: PlotEvents<N>,
+    /// Whether the decimated copies are wanted (figures, the physical summary).
+    pub keep_plots: bool,
     pub io_error: Option<CliError>,
 }
 
@@ -289,7 +318,7 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
             _ => self.events.row_nums(Some(e.kind()), t, vals),
         };
         self.keep(res);
-        if !matches!(e, Event::Maximum { .. }) {
+        if self.keep_plots && !matches!(e, Event::Maximum { .. }) {
             self.plot_events.push((e.kind(), t, y));
         }
     }
@@ -299,6 +328,8 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
             let res = tr.row_nums(None, t, y);
             self.keep(res);
         }
-        self.plot_samples.push((t, *y));
+        if self.keep_plots {
+            self.plot_samples.push((t, *y));
+        }
     }
 }

@@ -109,7 +109,10 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
         },
         velocity_floor: a.velocity_floor,
         reuse_chatter: !a.no_chatter_reuse,
+        // Samples only where something takes them: the trajectory file, the figures or the
+        // physical summary (the events are the same either way).
         sampling: match a.dt {
+            _ if a.no_trajectory && a.no_figures && a.valve.valve.is_none() => Sampling::None,
             Some(dt) => Sampling::Every(dt),
             None => Sampling::Steps,
         },
@@ -217,6 +220,7 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
         )?,
         plot_samples: Decimated::new(200_000),
         plot_events: Decimated::new(20_000),
+        keep_plots: !a.no_figures || a.valve.valve.is_some(),
         io_error: None,
     };
     let start = Instant::now();
