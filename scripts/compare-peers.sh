@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Side-by-side speed of `poppet bench` and the numba peer (../shared/peers/prv_numba.py) on the
-# two reference cases, in one run on this machine. Each side: best of REPEAT runs.
+# reference cases, in one run on this machine (w2 with the peer on as many threads as poppet
+# has cores), and the whole `poppet simulate` (files written) against its own engine. Each
+# side: best of REPEAT runs.
 # Usage: scripts/compare-peers.sh [REPEAT]   (sets up a Python venv in /tmp/peers if needed)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,13 +29,30 @@ fresh=$(./target/release/poppet bench --json --repeat "$repeat" --case b --no-ch
   sed 's/"case":"b"/"case":"b-fresh"/')
 pa=$(best_peer 2 10)
 pb=$(best_peer 0.1 20)
+threads=$(nproc)
 pd=1e9
 for _ in $(seq "$repeat"); do
-  w=$("$py" "$peers/prv_numba.py" w2 --nq 200 --delta 10 --tend 500 --ttrans 300 --rtol 1e-8 --atol 1e-8 |
+  w=$("$py" "$peers/prv_numba.py" w2 --nq 200 --delta 10 --tend 500 --ttrans 300 --rtol 1e-8 --atol 1e-8 --threads "$threads" |
     python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
   pd=$(python3 -c "print(min($pd, $w))")
 done
-python3 - "$pa" "$pb" "$pd" <<PY
+# The whole `poppet simulate` of cases (a) and (b), files written (no trajectory, no figures).
+best_simulate() { # q delta
+  local best=1e9 dir
+  dir=$(mktemp -d)
+  for _ in $(seq "$repeat"); do
+    local w
+    w=$(./target/release/poppet simulate --q "$1" --delta "$2" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
+      --no-trajectory --no-figures --out "$dir" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    best=$(python3 -c "print(min($best, $w))")
+  done
+  rm -rf "$dir"
+  echo "$best"
+}
+sa=$(best_simulate 2 10)
+sb=$(best_simulate 0.1 20)
+echo "$(date -u +%Y-%m-%d), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
+python3 - "$pa" "$pb" "$pd" "$sa" "$sb" <<PY
 import json, sys
 peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2]), "b-fresh": float(sys.argv[2]), "d": float(sys.argv[3])}
 print(f"{'case':<8}{'poppet wall_s':>15}{'peer wall_s':>14}{'speed-up':>10}{'impacts':>10}{'summed':>9}{'sticks':>8}")
@@ -43,5 +62,14 @@ $fresh""".splitlines():
     n = c["case"]
     if n not in peer:
         continue
-    print(f"{n:<8}{c['wall_s']:>15.4f}{peer[n]:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c.get('impacts', c.get('window_impacts', 0)):>10}{c.get('impacts_summed', ''):>9}{c.get('sticks', ''):>8}")
+    print(f"{n:<8}{c['wall_s']:>15.4f}{peer[n] / 1:>14.4f}{peer[n] / c['wall_s']:>9.2f}x{c.get('impacts', c.get('window_impacts', 0)):>10}{c.get('impacts_summed', ''):>9}{c.get('sticks', ''):>8}")
+    engine = {"a": c["wall_s"]} if n == "a" else ({"b": c["wall_s"]} if n == "b" else {})
+    if engine:
+        globals().setdefault("engines", {}).update(engine)
+sim = {"a": float(sys.argv[4]), "b": float(sys.argv[5])}
+print()
+print(f"{'case':<8}{'simulate wall_s':>17}{'engine wall_s':>15}{'ratio':>8}")
+for n in ["a", "b"]:
+    e = engines[n]
+    print(f"{n:<8}{sim[n]:>17.4f}{e:>15.4f}{sim[n] / e:>7.2f}x")
 PY

@@ -248,6 +248,17 @@ fn text(c: &Check) -> String {
     for v in &c.verdicts {
         s += &format!("  {:<5} {:<22} {}\n", mark(v.pass), v.name, v.note);
     }
+    let t = &c.study.thresholds;
+    let d = Thresholds::default();
+    s += &format!(
+        "  thresholds: --max-overpressure {} (default {}), --blowdown-band {},{} (default {},{})\n",
+        t.max_overpressure_percent,
+        d.max_overpressure_percent,
+        t.blowdown_percent[0],
+        t.blowdown_percent[1],
+        d.blowdown_percent[0],
+        d.blowdown_percent[1]
+    );
     s += "  regimes:\n";
     for r in &c.ranges {
         s += &format!(
@@ -392,8 +403,16 @@ fn page(c: &Check, figures: bool) -> String {
          tr.pass td{{background:#e3f4e0}}tr.fail td{{background:#f9d6d5}}tr.na td{{background:#f2f2f2}}\
          img{{max-width:100%}}</style></head><body><h1>poppet check: {name}</h1>\
          <p>poppet {} · regimes from sweeps up and down in flow ({} flows each), margins from \
-         the Hopf point and the grazing of its cycle. Thresholds are flags of <code>poppet check</code>.</p>\
+         the Hopf point and the grazing of its cycle. Thresholds are flags of <code>poppet check</code>: \
+         <code>--max-overpressure {}</code> (default {}), <code>--blowdown-band {},{}</code> (default {},{}).</p>\
          <div class=\"cols\">{body}</div></body></html>\n",
-        c.poppet_version, c.study.points
+        c.poppet_version,
+        c.study.points,
+        c.study.thresholds.max_overpressure_percent,
+        Thresholds::default().max_overpressure_percent,
+        c.study.thresholds.blowdown_percent[0],
+        c.study.thresholds.blowdown_percent[1],
+        Thresholds::default().blowdown_percent[0],
+        Thresholds::default().blowdown_percent[1],
     )
 }
