@@ -473,6 +473,47 @@ mod tests {
     }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn an_upper_stop_reaches_the_simulation_and_the_chart() {
+        // Far above the border q = y_max √(y_max + δ) = √11 the valve rests pinned.
+        let (s, v) = post(
+            app(),
+            "/api/simulate",
+            json!({"q": 8, "delta": 10, "lift_max": 1, "t_end": 300}),
+        )
+        .await;
+        assert_eq!(s, 200, "{v}");
+        assert_eq!(v["regime"]["class"], "pinned", "{v}");
+        let (s, v) = post(
+            app(),
+            "/api/chart",
+            json!({"q_range": [0.5, 10], "delta_range": [2, 20], "n": 6, "probe": false,
+                   "curves": true, "lift_max": 1}),
+        )
+        .await;
+        assert_eq!(s, 200, "{v}");
+        let border = v["curves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["kind"] == "pinned-border")
+            .expect("the pinned border among the curves");
+        for p in border["points"].as_array().unwrap() {
+            let (q, d) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+            assert!((q - (1.0 + d).sqrt()).abs() < 1e-9, "{q} at δ = {d}");
+        }
+        assert!(v["classes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c == "pinned"));
+        // No stop: lift_max 0 (or absent) is the paper's valve; a negative one is refused.
+        let (s, _) = post(app(), "/api/simulate", json!({"lift_max": 0})).await;
+        assert_eq!(s, 200);
+        let (s, v) = post(app(), "/api/simulate", json!({"lift_max": -1})).await;
+        assert_eq!(s, 400, "{v}");
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_busy_server_says_so_and_work_is_bounded_in_time() {
         // One permit: while a chart computes, a second request is refused at once.
         let app1 = router(1, Limits::default());
