@@ -8,18 +8,8 @@ use std::path::Path;
 
 /// Colour of an attractor class in maps.
 pub(super) fn class_colour(class: &str) -> RGBColor {
-    match class {
-        "equilibrium" => RGBColor(190, 230, 190),
-        "periodic" => RGBColor(120, 170, 230),
-        "impacting-periodic-1" => RGBColor(255, 170, 60),
-        "impacting-periodic-2" => RGBColor(230, 90, 40),
-        "chatter-sticking" => RGBColor(90, 90, 90),
-        "pinned" => RGBColor(26, 152, 80),
-        "irregular" => RGBColor(200, 60, 170),
-        c if c.starts_with("impacting-stop-") => RGBColor(240, 200, 150),
-        c if c.starts_with("impacting-periodic-") => RGBColor(150, 40, 40),
-        _ => RGBColor(255, 255, 255),
-    }
+    let (r, g, b) = super::palette::class_rgb(class);
+    RGBColor(r, g, b)
 }
 
 pub(super) fn draw_map<DB: DrawingBackend>(

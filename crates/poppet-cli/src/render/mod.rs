@@ -11,6 +11,7 @@ pub mod diagram;
 pub mod geometry;
 pub mod hopf_curve;
 pub mod map;
+pub mod palette;
 pub mod simulation;
 pub mod sweep;
 

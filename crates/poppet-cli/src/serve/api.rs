@@ -263,7 +263,12 @@ impl Observer<3> for Collect {
     }
 }
 
-fn regime_label(class: Class, period: Option<f64>) -> String {
+fn regime_label(a: &poppet::sweep::Attractor) -> String {
+    use poppet::valve::studies::Regime;
+    let (class, period) = (a.class, a.period);
+    if Regime::of(a) == Regime::Closed && class != Class::Equilibrium {
+        return "closed: the valve stays shut on its seat".into();
+    }
     let per = period
         .map(|p| format!(", period {p:.4}"))
         .unwrap_or_default();
@@ -332,7 +337,7 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
     let regime = match attractor(&valve, stats.y_end, &base, &window) {
         Ok(a) => Regime {
             class: a.class.name(),
-            label: regime_label(a.class, a.period),
+            label: regime_label(&a),
             period: a.period,
         },
         Err(e) => Regime {

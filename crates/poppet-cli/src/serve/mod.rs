@@ -97,13 +97,19 @@ async fn method_not_allowed(method: axum::http::Method, uri: axum::http::Uri) ->
     )
 }
 
+/// The page with the class palette of the figures filled in.
+fn page_text() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| PAGE.replace("__CLASS_PALETTE__", &crate::render::palette::palette_json()))
+}
+
 async fn page() -> impl IntoResponse {
     (
         [
             (header::CONTENT_TYPE, "text/html; charset=utf-8"),
             (header::CACHE_CONTROL, "no-store"),
         ],
-        PAGE,
+        page_text(),
     )
 }
 
@@ -507,8 +513,15 @@ mod tests {
             .iter()
             .any(|c| c == "pinned"));
         // No stop: lift_max 0 (or absent) is the paper's valve; a negative one is refused.
-        let (s, _) = post(app(), "/api/simulate", json!({"lift_max": 0})).await;
-        assert_eq!(s, 200);
+        let (s, v) = post(app(), "/api/simulate", json!({"lift_max": 0})).await;
+        assert_eq!(s, 200, "{v}");
+        // Without flow the valve stays shut: said so, not "chatter".
+        let (s, v) = post(app(), "/api/simulate", json!({"q": 0, "t_end": 50})).await;
+        assert_eq!(s, 200, "{v}");
+        assert!(
+            v["regime"]["label"].as_str().unwrap().starts_with("closed"),
+            "{v}"
+        );
         let (s, v) = post(app(), "/api/simulate", json!({"lift_max": -1})).await;
         assert_eq!(s, 400, "{v}");
     }
