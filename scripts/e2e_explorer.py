@@ -1,14 +1,20 @@
 """End-to-end test of `poppet serve` in a real headless browser (Debian's chromium, driven by
 Playwright): load the page, move the q slider and see the regime readout and the plot change,
 open the chart, click it and land in the simulate view, open the bifurcation diagram and drag
-its q line. Screenshots go to the folder given as the second argument.
+its q line; the κ, β, r sliders; stale views marked after a change; a busy server (one worker,
+two heavy views, then a slider move: the final readout is that of a direct API call at the
+final q); the physical view's axes in ms and l/min. Screenshots go to the folder given as the
+second argument.
 
 Usage: python scripts/e2e_explorer.py PATH/TO/poppet OUT_DIR
 """
+import json
 import os
 import subprocess
 import sys
 import time
+import urllib.error
+import urllib.request
 
 from playwright.sync_api import sync_playwright
 
@@ -20,6 +26,36 @@ CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 def fail(msg):
     print(f"e2e: FAIL: {msg}", flush=True)
     sys.exit(1)
+
+
+def start(*extra):
+    """A server on a free port; returns the process and its address."""
+    proc = subprocess.Popen([BIN, "serve", "--port", "0", *extra], stdout=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    if "http://" not in line:
+        fail(f"no address printed: {line!r}")
+    return proc, "http://" + line.split("http://", 1)[1].split()[0]
+
+
+def post(base, path, body):
+    """A direct API call, asked again while the server answers busy (503)."""
+    for _ in range(600):
+        req = urllib.request.Request(base.rstrip("/") + path, data=json.dumps(body).encode(),
+                                     headers={"content-type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=120) as r:
+                return json.loads(r.read())
+        except urllib.error.HTTPError as e:
+            if e.code != 503:
+                raise
+            time.sleep(0.2)
+    fail(f"{path} stayed busy")
+
+
+def slide(page, name, value):
+    page.locator(f"#{name}-slider").evaluate(
+        f"el => {{ el.value = '{value}'; el.dispatchEvent(new Event('input', {{bubbles: true}})); }}"
+    )
 
 
 server = subprocess.Popen([BIN, "serve", "--port", "0"], stdout=subprocess.PIPE, text=True)
@@ -148,7 +184,88 @@ try:
                 if os.path.getsize(path) < 100:
                     fail(f"the {view} {kind} export is empty")
         print("e2e: study files and exports of the three views check", flush=True)
+        # κ, β and r move the simulation too.
+        page.click("#tab-simulate")
+        for name, value in [("kappa", "0.6"), ("beta", "35"), ("r", "0.5")]:
+            v = int(page.get_attribute("#ts-plot", "data-version"))
+            slide(page, name, value)
+            page.wait_for_function(f"+document.getElementById('ts-plot').dataset.version > {v}", timeout=20000)
+            shown = page.evaluate(f"window.poppet.state().sim.params.{name}")
+            if abs(shown - float(value)) > 1e-12:
+                fail(f"the {name} slider did not reach the simulation ({shown})")
+        print("e2e: the κ, β and r sliders reach the simulation", flush=True)
+        # Stale views: the diagram after a δ change, the chart after a κ change, marked.
+        slide(page, "delta", "12")
+        page.wait_for_function("document.getElementById('diagram-stale').classList.contains('on')", timeout=5000)
+        note = page.inner_text("#diagram-stale")
+        if "delta = 12" not in note:
+            fail(f"the diagram's stale note does not name the change: {note!r}")
+        page.click("#tab-chart")
+        page.click("#chart-compute")
+        page.wait_for_function("!document.getElementById('chart-stale').classList.contains('on') && "
+                               "+document.getElementById('chart-canvas').dataset.ready >= 12", timeout=60000)
+        page.click("#tab-simulate")
+        slide(page, "kappa", "1.1")
+        page.wait_for_function("document.getElementById('chart-stale').classList.contains('on')", timeout=5000)
+        page.click("#tab-chart")
+        page.screenshot(path=os.path.join(OUT, "7-chart-stale.png"))
+        print("e2e: stale views marked:", note, "|", page.inner_text("#chart-stale"), flush=True)
+        # The physical view: a valve file loaded, axes in ms and l/min in the exports.
+        page.click("#tab-simulate")
+        page.click("#units-panel summary")
+        with open(os.path.join(os.path.dirname(__file__), "..", "examples", "hand-valve.toml")) as f:
+            page.fill("#valve-text", f.read())
+        v = int(page.get_attribute("#ts-plot", "data-version"))
+        page.click("#valve-apply")
+        page.wait_for_function("!document.getElementById('physical').disabled", timeout=10000)
+        page.check("#physical")
+        page.wait_for_timeout(1500)
+        page.screenshot(path=os.path.join(OUT, "8-simulate-physical.png"))
+        with page.expect_download() as dl:
+            page.click("#sim-svg")
+        path = os.path.join(OUT, "export-simulate-physical.svg")
+        dl.value.save_as(path)
+        svg = open(path, encoding="utf-8").read()
+        for unit in ["ms", "bar", "mm"]:
+            if unit not in svg:
+                fail(f"the physical simulate export has no {unit} axis")
+        print("e2e: the physical view's export is in ms, mm and bar", flush=True)
         browser.close()
+
+    # A busy server: one worker; the chart and the diagram, then a slider move. The readout
+    # must end at the answer of a direct call at the final q.
+    busy, burl = start("--workers", "1")
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+            page = browser.new_page(viewport={"width": 1200, "height": 1000})
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(burl)
+            page.wait_for_function("document.getElementById('regime').textContent.length > 0", timeout=20000)
+            page.click("#tab-chart")
+            page.wait_for_timeout(100)
+            page.click("#tab-diagram")
+            page.wait_for_timeout(100)
+            page.click("#tab-simulate")
+            for q in ["3.1", "3.3", "3.5"]:
+                slide(page, "q", q)
+                page.wait_for_timeout(50)
+            page.wait_for_function("window.poppet.state().sim && window.poppet.state().sim.params.q === 3.5 && "
+                                   "!document.getElementById('sim-stale').classList.contains('on')", timeout=120000)
+            want = post(burl, "/api/simulate", {"q": 3.5, "delta": 10, "kappa": 1.25, "beta": 20, "r": 0.8,
+                                                "t_end": 200, "samples": 2000})
+            got = page.inner_text("#regime")
+            busy_answers = page.evaluate("window.poppet.state().busyAnswers")
+            if busy_answers == 0:
+                fail("the busy path was not exercised (no 503 answer seen by the page)")
+            if got != want["regime"]["label"]:
+                fail(f"after the busy server the readout is {got!r}, a direct call says {want['regime']['label']!r}")
+            page.screenshot(path=os.path.join(OUT, "9-busy-settled.png"))
+            print(f"e2e: busy server ({busy_answers} busy answers asked again): the readout settled at q = 3.5 on {got!r}", flush=True)
+            browser.close()
+    finally:
+        busy.terminate()
+        busy.wait(timeout=10)
     if errors:
         fail("browser errors: " + "; ".join(errors))
     print("e2e: 1 passed, 0 failed", flush=True)
