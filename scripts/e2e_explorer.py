@@ -194,6 +194,17 @@ try:
             if abs(shown - float(value)) > 1e-12:
                 fail(f"the {name} slider did not reach the simulation ({shown})")
         print("e2e: the κ, β and r sliders reach the simulation", flush=True)
+        # A bad initial state is one plain line, not a parser's message.
+        page.fill("#y0-1", "abc")
+        page.dispatch_event("#y0-1", "change")
+        page.wait_for_function("document.getElementById('sim-stats').textContent.includes('not a number')", timeout=5000)
+        msg = page.inner_text("#sim-stats")
+        if "invalid type" in msg or "expected" in msg:
+            fail(f"a raw message for a bad initial state: {msg!r}")
+        page.fill("#y0-1", "")
+        page.dispatch_event("#y0-1", "change")
+        page.wait_for_function("!document.getElementById('sim-stats').classList.contains('error')", timeout=20000)
+        print(f"e2e: a bad initial state reads: {msg}", flush=True)
         # Stale views: the diagram after a δ change, the chart after a κ change, marked.
         slide(page, "delta", "12")
         page.wait_for_function("document.getElementById('diagram-stale').classList.contains('on')", timeout=5000)
