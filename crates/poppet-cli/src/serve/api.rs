@@ -6,7 +6,7 @@ use crate::render::thin;
 use poppet::cont::Special;
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
 use poppet::study::Deadline;
-use poppet::sweep::{attractor, Axis, Class, Grid, SampleKind, WindowSettings};
+use poppet::sweep::{attractor, Axis, Class, Direction, Grid, SampleKind, WindowSettings};
 use poppet::valve::studies::{DiagramStudy, MapStudy};
 use poppet::valve::{Valve, ValveParams};
 use serde::{Deserialize, Serialize};
@@ -568,10 +568,11 @@ pub struct BranchOut {
 /// The answer to `/api/diagram`.
 #[derive(Debug, Clone, Serialize)]
 pub struct DiagramResp {
-    /// Brute-force lift maxima `[q, y1]` (thinned to the plot's pixels).
-    pub cloud_max: Vec<[f64; 2]>,
-    /// Brute-force impact speeds `[q, |y2|]`.
-    pub cloud_impact: Vec<[f64; 2]>,
+    /// Brute-force lift maxima `[q, y1, direction]` (direction 0 up, 1 down; thinned to the
+    /// plot's pixels).
+    pub cloud_max: Vec<[f64; 3]>,
+    /// Brute-force impact speeds `[q, |y2|, direction]`.
+    pub cloud_impact: Vec<[f64; 3]>,
     /// Continuation branches.
     pub branches: Vec<BranchOut>,
     /// What could not be computed.
@@ -592,26 +593,42 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
         )));
     }
     let valve = req.p.valve()?;
-    let study = DiagramStudy::new((q0, q1), req.n);
+    // With the doubled branch from the first period doubling, as the report draws it.
+    let study = DiagramStudy {
+        switch: true,
+        ..DiagramStudy::new((q0, q1), req.n)
+    };
     let d = study.compute(&valve, &Deadline::at(deadline))?;
     if d.interrupted {
         return Err(ApiError::timeout());
     }
-    let pick = |kind: SampleKind| -> Vec<(f64, f64)> {
+    let pick = |kind: SampleKind, dir: Direction| -> Vec<(f64, f64)> {
         d.samples
             .iter()
-            .filter(|s| s.kind == kind)
+            .filter(|s| s.kind == kind && s.direction == dir)
             .map(|s| (s.q, s.value))
             .collect()
     };
-    let (maxima, impacts) = (pick(SampleKind::Maximum), pick(SampleKind::Impact));
     let ymax = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(1e-9, f64::max) * 1.05;
-    let cloud_max = thin(&maxima, (q0, q1), (0.0, ymax(&maxima)))
-        .map(|p| [p.0, p.1])
-        .collect();
-    let cloud_impact = thin(&impacts, (q0, q1), (0.0, ymax(&impacts)))
-        .map(|p| [p.0, p.1])
-        .collect();
+    // Each sweep direction thinned on its own, so that both stay visible.
+    let cloud = |kind: SampleKind| -> Vec<[f64; 3]> {
+        let all: Vec<(f64, f64)> = [Direction::Up, Direction::Down]
+            .into_iter()
+            .flat_map(|dir| pick(kind, dir))
+            .collect();
+        let top = ymax(&all);
+        [Direction::Up, Direction::Down]
+            .into_iter()
+            .enumerate()
+            .flat_map(|(i, dir)| {
+                thin(&pick(kind, dir), (q0, q1), (0.0, top))
+                    .map(|p| [p.0, p.1, i as f64])
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let cloud_max = cloud(SampleKind::Maximum);
+    let cloud_impact = cloud(SampleKind::Impact);
     let mut branches = Vec::new();
     if !d.equilibrium.is_empty() {
         branches.push(BranchOut {
@@ -662,6 +679,10 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
             "impacting orbit, {k} impact{}",
             if *k == 1 { "" } else { "s" }
         );
+        branches.push(to_branch(&label, "impacting", pts));
+    }
+    if let Some((k, pts)) = &d.doubled {
+        let label = format!("doubled orbit, {k} impacts");
         branches.push(to_branch(&label, "impacting", pts));
     }
     let warnings = d
