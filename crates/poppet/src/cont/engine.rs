@@ -553,4 +553,66 @@ mod tests {
         assert_eq!(found[1].0, Special::Hopf);
         assert!((found[1].1 - 0.9).abs() < 1e-12, "{found:?}");
     }
+
+    /// The unit circle `x0² + x1² = 1`: two folds in x1 per turn.
+    struct Circle;
+
+    impl ZeroProblem for Circle {
+        fn equations(&self) -> usize {
+            1
+        }
+        fn unknown_names(&self) -> Vec<String> {
+            vec!["x0".into(), "x1".into()]
+        }
+        fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
+            Ok(DVector::from_element(1, x[0] * x[0] + x[1] * x[1] - 1.0))
+        }
+    }
+
+    #[test]
+    fn the_branch_goes_on_through_a_fold_in_its_direction() {
+        // From (1, 0) upwards: the angle grows through both folds (x1 = ±1) and on, never
+        // turning back where the tangent's sign is ambiguous.
+        let s = Settings {
+            max_step: 0.1,
+            step: 0.05,
+            max_points: 120,
+            ..Settings::default()
+        };
+        let x0 = DVector::from_vec(vec![1.0, 0.0]);
+        let dir = DVector::from_vec(vec![0.0, 1.0]);
+        let b = continuation(&Circle, &x0, &dir, &s).unwrap();
+        let mut last = 0.0;
+        let mut turned = 0.0;
+        for p in &b.points {
+            let angle = p.x[1].atan2(p.x[0]);
+            let mut d = angle - last;
+            if d < -std::f64::consts::PI {
+                d += 2.0 * std::f64::consts::PI;
+            }
+            assert!(d >= 0.0, "turned back at {:?} ({d})", p.x);
+            turned += d;
+            last = angle;
+        }
+        assert!(turned > 1.5 * std::f64::consts::PI, "went {turned} round");
+    }
+
+    #[test]
+    fn a_start_or_direction_of_the_wrong_shape_is_refused() {
+        let s = Settings::default();
+        let ok = DVector::from_vec(vec![1.0, 0.0]);
+        for (x0, dir) in [
+            (ok.clone(), DVector::from_vec(vec![0.0, 0.0])),
+            (ok.clone(), DVector::from_vec(vec![0.0, 1.0, 0.0])),
+            (
+                DVector::from_vec(vec![1.0]),
+                DVector::from_vec(vec![0.0, 1.0]),
+            ),
+        ] {
+            assert!(
+                continuation(&Circle, &x0, &dir, &s).is_err(),
+                "{x0:?} {dir:?}"
+            );
+        }
+    }
 }
