@@ -309,3 +309,26 @@ fn the_fold_curve_of_cycles_emanates_from_the_bautin_point() {
         f40.param
     );
 }
+
+#[test]
+fn crossings_of_two_polylines_are_where_their_segments_meet() {
+    use poppet::orbits::curves::crossings;
+    // Two diagonals of a 2 × 2 square, and a zigzag against a line: closed-form points.
+    let x = crossings(&[(0.0, 0.0), (2.0, 2.0)], &[(0.0, 2.0), (2.0, 0.0)]);
+    assert_eq!(x.len(), 1);
+    assert!(
+        (x[0].0 - 1.0).abs() < 1e-15 && (x[0].1 - 1.0).abs() < 1e-15,
+        "{x:?}"
+    );
+    let zigzag = [(0.0, 0.0), (1.0, 3.0), (2.0, 0.0), (3.0, 3.0)];
+    let line = [(-1.0, 1.5), (4.0, 1.5)];
+    let mut x = crossings(&zigzag, &line);
+    x.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(x.len(), 3, "{x:?}");
+    for (p, want) in x.iter().zip([0.5, 1.5, 2.5]) {
+        assert!(
+            (p.0 - want).abs() < 1e-12 && (p.1 - 1.5).abs() < 1e-12,
+            "{p:?} vs {want}"
+        );
+    }
+}
