@@ -312,7 +312,7 @@ impl VectorField<3> for Valve {
         ["y1", "y2", "y3"]
     }
 
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         let p = &self.p;
         if let Some(sh) = &p.shape {
