@@ -41,18 +41,9 @@ pub struct MapArgs {
     /// Restitution r: a value or an axis A:B:N [default: 0.8, or the valve file's].
     #[arg(long, allow_hyphen_values = true)]
     pub r: Option<String>,
-    /// Upper lift stop (dimensionless, fixed) [default: none, or the valve file's max_lift].
-    #[arg(long, value_name = "Y", allow_negative_numbers = true)]
-    pub lift_max: Option<f64>,
-    /// Restitution at the upper stop [default: r].
-    #[arg(long, value_name = "R", allow_negative_numbers = true)]
-    pub r_stop: Option<f64>,
-    /// Lift-dependent area coefficients `a1,a2` (fixed) [default: 0,0, or the valve file's].
-    #[arg(long, value_name = "A1,A2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
-    pub area: Option<Vec<f64>>,
-    /// Lift-dependent discharge coefficients `c1,c2` (fixed) [default: 0,0, or the file's].
-    #[arg(long, value_name = "C1,C2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
-    pub discharge: Option<Vec<f64>>,
+    /// The upper stop and the lift shape (fixed values, not axes).
+    #[command(flatten)]
+    pub extras: crate::valve_args::ValveExtras,
     /// Time discarded before classifying.
     #[arg(long, default_value_t = 100.0)]
     pub transient: f64,
@@ -110,10 +101,7 @@ pub struct StudyFile {
 fn parse_study(a: &MapArgs) -> CliResult<(MapStudy, Shard)> {
     let base = crate::valve_args::ValveArgs {
         valve: a.valve.clone(),
-        lift_max: a.lift_max,
-        r_stop: a.r_stop,
-        area: a.area.clone(),
-        discharge: a.discharge.clone(),
+        extras: a.extras.clone(),
         ..Default::default()
     }
     .params()?;

@@ -29,6 +29,15 @@ pub struct ValveArgs {
     /// Restitution coefficient r in [0, 1) [default: 0.8, or the valve file's].
     #[arg(long, allow_negative_numbers = true)]
     pub r: Option<f64>,
+    /// The upper stop and the lift shape.
+    #[command(flatten)]
+    pub extras: ValveExtras,
+}
+
+/// The valve's parameters beyond the paper's five: the upper lift stop and the lift-dependent
+/// area and discharge (fixed values; shared by every command that takes a valve, `map` too).
+#[derive(Args, Debug, Clone, Default)]
+pub struct ValveExtras {
     /// Upper lift stop: the lift y1 is limited to at most this (dimensionless) [default: no
     /// stop, or the valve file's max_lift].
     #[arg(long, value_name = "Y", allow_negative_numbers = true)]
@@ -44,6 +53,37 @@ pub struct ValveArgs {
     /// [default: 0,0, or the valve file's]
     #[arg(long, value_name = "C1,C2", value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true)]
     pub discharge: Option<Vec<f64>>,
+}
+
+impl ValveExtras {
+    /// The flags of a valve's stop and shape, so that a command can hand them on.
+    pub fn of(p: &ValveParams) -> Self {
+        ValveExtras {
+            lift_max: p.lift_max,
+            r_stop: p.r_stop,
+            area: p.shape.map(|s| s.area.to_vec()),
+            discharge: p.shape.map(|s| s.discharge.to_vec()),
+        }
+    }
+
+    /// `base` with these flags over its stop and shape.
+    fn over(&self, base: ValveParams) -> ValveParams {
+        ValveParams {
+            lift_max: self.lift_max.or(base.lift_max),
+            r_stop: self.r_stop.or(base.r_stop),
+            shape: match (&self.area, &self.discharge, base.shape) {
+                (None, None, base) => base,
+                (a, d, base) => {
+                    let b = base.unwrap_or_default();
+                    Some(LiftShape {
+                        area: a.as_deref().map_or(b.area, pair),
+                        discharge: d.as_deref().map_or(b.discharge, pair),
+                    })
+                }
+            },
+            ..base
+        }
+    }
 }
 
 /// Two coefficients from a flag's one or two values (a missing second one is 0).
@@ -98,25 +138,14 @@ impl ValveArgs {
             None => reference(),
             Some(path) => load_physical(path)?.dimensionless()?.0,
         };
-        Ok(ValveParams {
+        Ok(self.extras.over(ValveParams {
             kappa: self.kappa.unwrap_or(base.kappa),
             delta: self.delta.unwrap_or(base.delta),
             beta: self.beta.unwrap_or(base.beta),
             q: self.q.unwrap_or(base.q),
             r: self.r.unwrap_or(base.r),
-            lift_max: self.lift_max.or(base.lift_max),
-            r_stop: self.r_stop.or(base.r_stop),
-            shape: match (&self.area, &self.discharge, base.shape) {
-                (None, None, base) => base,
-                (a, d, base) => {
-                    let b = base.unwrap_or_default();
-                    Some(LiftShape {
-                        area: a.as_deref().map_or(b.area, pair),
-                        discharge: d.as_deref().map_or(b.discharge, pair),
-                    })
-                }
-            },
-        })
+            ..base
+        }))
     }
 
     /// The validated valve.

@@ -262,11 +262,18 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         Ok(())
     }
 
-    /// Samples in `(.., t_hi]` from a dense output (uniform sampling only).
-    fn samples_dense(&mut self, dense: &Dense<[f64; N]>, t_hi: f64) {
+    /// Samples in `(.., t_hi]` from a dense output in the coordinates of `frame` (the seat's
+    /// frame for a flight; uniform sampling only).
+    fn samples_dense(&mut self, frame: Frame, dense: &Dense<[f64; N]>, t_hi: f64) {
         if let Sampling::Every(dt) = self.sim.opts.sampling {
             while self.next_sample <= t_hi {
-                let y = dense.eval(dense.theta(self.next_sample));
+                let z = dense.eval(dense.theta(self.next_sample));
+                // The seat's frame is the identity (kept exact for a position of -0).
+                let y = if frame == Frame::SEAT {
+                    z
+                } else {
+                    frame.from(&z, M::POS, M::VEL)
+                };
                 self.obs.sample(self.next_sample, &y);
                 self.advance_sample(dt);
             }
@@ -427,7 +434,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 _ => step.t1(),
             };
             if let Some(d) = &dense {
-                self.samples_dense(d, t_stop);
+                self.samples_dense(Frame::SEAT, d, t_stop);
                 for th in std::mem::take(&mut scan.maxima) {
                     let y = d.eval(th);
                     self.t = d.time(th);
@@ -791,12 +798,12 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 let rho = |th: f64| seat.seat_force(&d.eval(th));
                 let th = illinois(0.0, 1.0, rho);
                 let tr = d.time(th);
-                self.samples_dense_in(frame, &d, tr);
+                self.samples_dense(frame, &d, tr);
                 let zr = d.eval(th);
                 break release(self, tr, zr);
             }
             if let Some(d) = &dense {
-                self.samples_dense_in(frame, d, step.t1());
+                self.samples_dense(frame, d, step.t1());
             }
             self.t = if step.t1() >= self.t_end {
                 self.t_end
@@ -824,21 +831,6 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         self.stats.nfev += st.nfev;
         self.stats.rejected += st.rejected;
         result
-    }
-
-    /// Samples in `(.., t_hi]` from a dense output in the coordinates of `frame`.
-    fn samples_dense_in(&mut self, frame: Frame, dense: &Dense<[f64; N]>, t_hi: f64) {
-        if frame == Frame::SEAT {
-            return self.samples_dense(dense, t_hi);
-        }
-        if let Sampling::Every(dt) = self.sim.opts.sampling {
-            while self.next_sample <= t_hi {
-                let z = dense.eval(dense.theta(self.next_sample));
-                let y = frame.from(&z, M::POS, M::VEL);
-                self.obs.sample(self.next_sample, &y);
-                self.advance_sample(dt);
-            }
-        }
     }
 }
 
