@@ -7,6 +7,7 @@
 
 use poppet::cont::Special;
 use poppet::equilibria;
+use poppet::orbits::OrbitPoint;
 use poppet::study::{Deadline, HopfCycleStudy, Quiet};
 use poppet::sweep::{Axis, Grid, WindowSettings};
 use poppet::valve::studies::{
@@ -24,7 +25,7 @@ fn valve(q: f64, delta: f64) -> Valve {
     .unwrap()
 }
 
-fn labelled(pts: &[poppet::orbits::OrbitPoint], k: Special) -> Vec<f64> {
+fn labelled(pts: &[OrbitPoint], k: Special) -> Vec<f64> {
     pts.iter()
         .filter(|p| p.label == Some(k))
         .map(|p| p.param)
@@ -74,14 +75,30 @@ fn the_diagram_s_two_routes_to_grazing_meet_and_its_parts_are_consistent() {
             assert_eq!(p.stable, p.q > hopf[0], "q = {}", p.q);
         }
     }
-    // The doubled branch is born at a period doubling of the period-1 branch.
-    let pds = labelled(imp, Special::PeriodDoubling);
+    // The doubled branch is born at a period doubling of the period-1 branch: continued from
+    // the switch point back to the doubling, it ends on the single orbit there (its impact
+    // speed and twice its period), which the single branch located independently.
+    let pds: Vec<&OrbitPoint> = imp
+        .iter()
+        .filter(|p| p.label == Some(Special::PeriodDoubling))
+        .collect();
     let (k2, doubled) = d.doubled.as_ref().unwrap();
     assert_eq!(*k2, 2);
-    let born = doubled.first().unwrap().param;
+    let born = doubled.first().unwrap();
+    let pd = pds
+        .iter()
+        .min_by(|a, b| {
+            (a.param - born.param)
+                .abs()
+                .total_cmp(&(b.param - born.param).abs())
+        })
+        .unwrap();
     assert!(
-        pds.iter().any(|q| (q - born).abs() < 0.05),
-        "doubled branch starts at {born}, doublings at {pds:?}"
+        (pd.param - born.param).abs() < 1e-6
+            && (pd.amplitude - born.amplitude).abs() < 1e-3
+            && (2.0 * pd.period - born.period).abs() < 1e-4,
+        "doubled branch starts at q = {}, |y2| = {}, T = {}; the doubling at q = {}, |y2| = {}, T = {}",
+        born.param, born.amplitude, born.period, pd.param, pd.amplitude, pd.period
     );
     // Both sweeps reported samples over the whole range.
     assert!(d.samples.iter().any(|s| s.q < 0.1) && d.samples.iter().any(|s| s.q > 9.9));

@@ -336,17 +336,7 @@ impl DiagramStudy {
                 {
                     Some(pd) => {
                         let doubled = switch_at_period_doubling(&m, pd, k, "q", 0.02, &o).and_then(
-                            |(m2, y2)| {
-                                continue_orbit(
-                                    &m2,
-                                    OrbitKind::Impacting(2 * k),
-                                    &y2,
-                                    "q",
-                                    i0,
-                                    &o,
-                                    &orbit_settings,
-                                )
-                            },
+                            |(m2, y2)| doubled_branch(&m2, &y2, pd, 2 * k, i0, &o, &orbit_settings),
                         );
                         match doubled {
                             Ok(b) => d.doubled = Some((2 * k, b)),
@@ -374,4 +364,34 @@ impl DiagramStudy {
         d.interrupted = watch.stopped();
         Ok(d)
     }
+}
+
+/// The doubled branch through the switch point `(m2, y2)`: from the period doubling `pd`
+/// (where it meets the single branch, traversed twice) down to `to`. The piece between the
+/// switch point and the doubling is continued too, so that the branch joins its doubling.
+fn doubled_branch(
+    m2: &Valve,
+    y2: &[f64; 3],
+    pd: &OrbitPoint,
+    k2: usize,
+    to: f64,
+    o: &SimOptions,
+    settings: &Settings,
+) -> Result<Vec<OrbitPoint>, Error> {
+    let kind = OrbitKind::Impacting(k2);
+    let away = continue_orbit(m2, kind, y2, "q", to, o, settings)?;
+    let fine = Settings {
+        step: settings.step * 0.1,
+        max_step: settings.step,
+        ..settings.clone()
+    };
+    let mut pts = continue_orbit(m2, kind, y2, "q", pd.param, o, &fine).unwrap_or_default();
+    pts.reverse();
+    pts.pop();
+    // Its end at the doubling is the doubling of the single branch, marked there.
+    if let Some(end) = pts.first_mut() {
+        end.label = None;
+    }
+    pts.extend(away);
+    Ok(pts)
 }
