@@ -341,22 +341,38 @@ fn reproduce_quick_writes_every_figure_and_the_report() {
             "the report does not show {f}"
         );
     }
-    assert_eq!(
-        html.matches("<svg").count(),
-        figures.len(),
-        "every figure inline, once"
-    );
+    // Each figure once: inlined when small, an image of its file beside the page when large
+    // (so the page stays small).
+    let large = figures
+        .iter()
+        .filter(|f| std::fs::metadata(out.join(f)).unwrap().len() > 120_000)
+        .count();
+    assert_eq!(html.matches("<svg").count(), figures.len() - large);
+    assert_eq!(html.matches("<img ").count(), large);
+    for f in figures.iter() {
+        if std::fs::metadata(out.join(f)).unwrap().len() > 120_000 {
+            assert!(html.contains(&format!("<img src=\"{f}\"")), "{f} not shown");
+        }
+    }
+    assert!(html.len() < 2_000_000, "the page is {} bytes", html.len());
     assert!(!html.contains("class=\"fail\""), "a part failed");
     assert!(
         !html.contains("src=\"http") && !html.contains("href=\"http"),
         "self-contained"
     );
-    for part in ["regimes", "equilibria", "diagram", "chart", "geometry"] {
+    for part in [
+        "regimes",
+        "equilibria",
+        "diagram",
+        "chart",
+        "geometry",
+        "points",
+    ] {
         assert!(html.contains(&format!("<section id=\"{part}\">")), "{part}");
     }
     assert!(html.contains(env!("CARGO_PKG_VERSION")));
     let rep: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(rep["failures"].as_array().unwrap().len(), 0);
-    assert_eq!(rep["parts"].as_array().unwrap().len(), 5);
+    assert_eq!(rep["parts"].as_array().unwrap().len(), 6);
 }

@@ -354,3 +354,56 @@ fn diagram_part_names_are_their_json_names() {
         assert_eq!(serde_json::to_value(p).unwrap(), p.name());
     }
 }
+
+#[test]
+fn the_located_points_move_less_than_their_tolerance_allows_between_two_tolerances() {
+    use poppet::valve::studies::{ConvergenceStudy, LocatedPoint};
+    let c = ConvergenceStudy::default()
+        .compute(&valve(2.0, 10.0))
+        .unwrap();
+    assert_eq!(c.rows.len(), LocatedPoint::ALL.len());
+    for r in &c.rows {
+        assert_eq!(r.q.len(), 2);
+        let spread = r
+            .spread()
+            .unwrap_or_else(|| panic!("{:?}: {:?}", r.point, r.q));
+        // Integration at 1e-8 and 1e-10: a located flow moves by about 1e-8 relative, far
+        // below the 1e-6 that a point located on the wrong branch or by a loose stop would.
+        let q = *r.q[1].as_ref().unwrap();
+        assert!(spread < 1e-6 * q.max(1.0), "{:?}: {:?}", r.point, r.q);
+    }
+    // The doublings straddle the orbit's start flow, the grazing lies above them.
+    let at = |p| {
+        *c.rows.iter().find(|r| r.point == p).unwrap().q[1]
+            .as_ref()
+            .unwrap()
+    };
+    assert!(at(LocatedPoint::PeriodDoublingBelow) < 2.0);
+    assert!(at(LocatedPoint::PeriodDoublingAbove) > 2.0);
+    assert!(at(LocatedPoint::HopfCycleGrazing) > at(LocatedPoint::PeriodDoublingAbove));
+}
+
+#[test]
+fn the_convergence_study_checks_its_recipe() {
+    use poppet::valve::studies::ConvergenceStudy;
+    for bad in [
+        ConvergenceStudy {
+            tolerances: vec![],
+            ..Default::default()
+        },
+        ConvergenceStudy {
+            tolerances: vec![1e-2],
+            ..Default::default()
+        },
+        ConvergenceStudy {
+            delta: f64::NAN,
+            ..Default::default()
+        },
+        ConvergenceStudy {
+            orbit_q: -1.0,
+            ..Default::default()
+        },
+    ] {
+        assert!(bad.validate().is_err(), "{bad:?}");
+    }
+}

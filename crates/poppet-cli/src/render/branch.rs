@@ -35,14 +35,29 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
         .first()
         .map(|p| p.max_position == f64::NEG_INFINITY || p.max_position == 0.0)
         .unwrap_or(false);
+    // An impacting orbit's impact speed and the equilibrium's lift are different quantities:
+    // the equilibrium then gets a panel of its own below, on the same q axis.
+    let (top, bottom) = if impacting && !eq_pts.is_empty() {
+        let h = root.dim_in_pixel().1;
+        let (a, b) = root.split_vertically(h * 7 / 10);
+        (a, Some(b))
+    } else {
+        (root.clone(), None)
+    };
+    let eq_here: &[(f64, f64, Option<poppet::cont::Special>)] =
+        if bottom.is_some() { &[] } else { &eq_pts };
     let (_, y1) = range(
         branch
             .iter()
             .map(|p| p.amplitude)
-            .chain(eq_pts.iter().map(|p| p.1))
+            .chain(eq_here.iter().map(|p| p.1))
             .chain([0.0]),
     );
-    let mut chart = ChartBuilder::on(&root)
+    let rows = 1
+        + usize::from(branch.iter().any(|p| p.stable) && branch.iter().any(|p| !p.stable))
+        + usize::from(!eq_here.is_empty());
+    let (_, y1) = headroom((0.0, y1), rows, 14, top.dim_in_pixel().1 as f64 - 110.0);
+    let mut chart = ChartBuilder::on(&top)
         .caption(
             if impacting {
                 "one-parameter bifurcation diagram: impact speed of the orbit"
@@ -60,11 +75,14 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(param)
         .y_desc(if impacting {
-            "|y2| at impact (orbit), y1 (equilibrium)"
+            "|y2| at impact"
         } else {
             "max y1 (lift)"
         })
-        .label_style(("sans-serif", 15))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     let blue = RGBColor(31, 119, 180);
@@ -116,32 +134,8 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
         }
     }
     flush(&mut chart, &run, stable)?;
-    if !eq_pts.is_empty() {
-        let grey = RGBColor(90, 90, 90);
-        chart
-            .draw_series(LineSeries::new(
-                eq_pts.iter().map(|p| (p.0, p.1)),
-                grey.stroke_width(2),
-            ))
-            .map_err(fig_err)?
-            .label("equilibrium y1")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2))
-            });
-        for p in eq_pts
-            .iter()
-            .filter(|p| p.2 == Some(poppet::cont::Special::Hopf))
-        {
-            chart
-                .draw_series([EmptyElement::at((p.0, p.1))
-                    + Circle::new((0, 0), 6, BLACK.filled())
-                    + Text::new(
-                        format!("Hopf {param} = {:.4}", p.0),
-                        offset(p.0),
-                        ("sans-serif", 14),
-                    )])
-                .map_err(fig_err)?;
-        }
+    if !eq_here.is_empty() {
+        equilibrium_curve(&mut chart, eq_here, param, &offset)?;
     }
     for p in branch.iter().filter(|p| p.label.is_some()) {
         let l = p.label.map(|l| l.to_string()).unwrap_or_default();
@@ -160,10 +154,66 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::LowerLeft)
+        .position(SeriesLabelPosition::UpperLeft)
         .draw()
         .map_err(fig_err)?;
+    if let Some(area) = bottom {
+        let (_, e1) = range(eq_pts.iter().map(|p| p.1).chain([0.0]));
+        let mut eq_chart = ChartBuilder::on(&area)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, 0.0..e1)
+            .map_err(fig_err)?;
+        eq_chart
+            .configure_mesh()
+            .x_desc(param)
+            .y_desc("equilibrium y1")
+            .label_style(("sans-serif", AXIS_FONT))
+            .axis_desc_style(("sans-serif", AXIS_FONT))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .draw()
+            .map_err(fig_err)?;
+        equilibrium_curve(&mut eq_chart, &eq_pts, param, &offset)?;
+    }
     root.present().map_err(fig_err)
+}
+
+/// The equilibrium branch (its lift y1) with its Hopf points.
+fn equilibrium_curve<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    eq_pts: &[(f64, f64, Option<poppet::cont::Special>)],
+    param: &str,
+    offset: &dyn Fn(f64) -> (i32, i32),
+) -> CliResult<()> {
+    let grey = RGBColor(90, 90, 90);
+    chart
+        .draw_series(LineSeries::new(
+            eq_pts.iter().map(|p| (p.0, p.1)),
+            grey.stroke_width(2),
+        ))
+        .map_err(fig_err)?
+        .label("equilibrium y1")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+    for p in eq_pts
+        .iter()
+        .filter(|p| p.2 == Some(poppet::cont::Special::Hopf))
+    {
+        chart
+            .draw_series([EmptyElement::at((p.0, p.1))
+                + Circle::new((0, 0), 6, BLACK.filled())
+                + Text::new(
+                    format!("Hopf {param} = {:.4}", p.0),
+                    offset(p.0),
+                    ("sans-serif", 14),
+                )])
+            .map_err(fig_err)?;
+    }
+    Ok(())
 }
 
 /// Writes `branch.{png,svg}`: the orbit branch (maximum lift) with stability and special

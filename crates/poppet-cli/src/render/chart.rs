@@ -1,6 +1,7 @@
 //! The stability chart: regions from the map with the bifurcation curves on top.
 
 use super::common::*;
+use super::key;
 use crate::error::CliResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -16,7 +17,7 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
 ) -> CliResult<()> {
     let g = &study.grid;
     root.fill(&WHITE).map_err(fig_err)?;
-    let (plot, legend) = root.split_horizontally(root.dim_in_pixel().0 - 280);
+    let (plot, legend) = root.split_horizontally(root.dim_in_pixel().0 - 330);
     let mut chart = ChartBuilder::on(&plot)
         .caption("stability chart of the relief valve", ("sans-serif", 22))
         .margin(12)
@@ -29,7 +30,10 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
         .disable_mesh()
         .x_desc("flow rate q")
         .y_desc("precompression δ")
-        .label_style(("sans-serif", 15))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     let half = |a: &poppet::sweep::Axis| {
@@ -79,22 +83,15 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
             ))
         }))
         .map_err(fig_err)?;
-    let styles: [(&str, RGBColor, bool); 7] = [
-        ("hopf-supercritical", RGBColor(20, 60, 160), false),
-        ("hopf-subcritical", RGBColor(20, 60, 160), true),
-        ("grazing", RGBColor(200, 0, 0), false),
-        ("period-doubling", RGBColor(0, 120, 0), false),
-        ("fold", RGBColor(150, 60, 0), true),
-        ("sticking-onset", RGBColor(90, 0, 120), false),
-        ("pinned-border", RGBColor(0, 110, 60), true),
-    ];
-    let mut labelled = std::collections::BTreeSet::new();
+    let mut curve_keys: Vec<(key::Swatch, String)> = Vec::new();
+    // Special points: one dot each; points closer than 20 px share one text.
+    let mut specials: Vec<((f64, f64), String)> = Vec::new();
     for c in curves {
         let (name, pts, special) = (c.kind.name(), &c.points, &c.special);
-        let Some((_, colour, dashed)) = styles.iter().find(|s| s.0 == name) else {
+        let Some(((r, g, b), dashed, label)) = super::palette::curve_style(name) else {
             continue;
         };
-        let colour = *colour;
+        let colour = RGBColor(r, g, b);
         let inside: Vec<(f64, f64)> = pts
             .iter()
             .copied()
@@ -103,69 +100,68 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
         if inside.len() < 2 {
             continue;
         }
-        let label = match name {
-            "hopf-supercritical" => "Hopf, supercritical",
-            "hopf-subcritical" => "Hopf, subcritical",
-            "grazing" => "grazing of the Hopf cycle",
-            "fold" => "fold of cycles (from the Bautin point)",
-            "sticking-onset" => "end of sticking (located points)",
-            "pinned-border" => "pinned on the upper stop above this flow",
-            _ => "period doubling (period-1 impacting)",
-        };
-        let s = if *dashed {
+        if dashed {
             chart
                 .draw_series(DashedLineSeries::new(inside, 10, 6, colour.stroke_width(3)))
-                .map_err(fig_err)?
+                .map_err(fig_err)?;
         } else {
             chart
                 .draw_series(LineSeries::new(inside, colour.stroke_width(3)))
-                .map_err(fig_err)?
-        };
-        if labelled.insert(label) {
-            s.label(label).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
-            });
+                .map_err(fig_err)?;
+        }
+        if !curve_keys.iter().any(|(_, l)| l == label) {
+            let swatch = if dashed {
+                key::Swatch::Dashed(colour)
+            } else {
+                key::Swatch::Line(colour)
+            };
+            curve_keys.push((swatch, label.to_string()));
         }
         for sp in special {
             let (q, d) = (sp.q, sp.delta);
             if q >= q0 && q <= q1 && d >= d0 && d <= d1 {
-                chart
-                    .draw_series([EmptyElement::at((q, d))
-                        + Circle::new((0, 0), 6, BLACK.filled())
-                        + Text::new(sp.kind.name(), (8, -14), ("sans-serif", 14))])
-                    .map_err(fig_err)?;
+                let px = chart.backend_coord(&(q, d));
+                let near = specials.iter_mut().find(|(p, _)| {
+                    let o = chart.backend_coord(p);
+                    (o.0 - px.0).abs() + (o.1 - px.1).abs() < 20
+                });
+                match near {
+                    Some((_, text)) if !text.contains(sp.kind.name()) => {
+                        text.push_str(" / ");
+                        text.push_str(sp.kind.name());
+                    }
+                    Some(_) => {}
+                    None => specials.push(((q, d), sp.kind.name().to_string())),
+                }
             }
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(fig_err)?;
-    legend
-        .draw(&Text::new(
-            "regions (brute force)",
-            (10, 30),
-            ("sans-serif", 17),
-        ))
-        .map_err(fig_err)?;
-    let mut yy = 60;
-    for (name, (_, _, n, colour)) in &centroids {
-        legend
-            .draw(&Rectangle::new([(10, yy), (30, yy + 16)], colour.filled()))
+    for ((q, d), text) in &specials {
+        chart
+            .draw_series([EmptyElement::at((*q, *d))
+                + Circle::new((0, 0), 6, BLACK.filled())
+                + Text::new(text.clone(), (10, 4), ("sans-serif", 15))])
             .map_err(fig_err)?;
-        legend
-            .draw(&Text::new(
-                format!("{name} ({n})"),
-                (38, yy + 2),
-                ("sans-serif", 13),
-            ))
-            .map_err(fig_err)?;
-        yy += 24;
     }
+    let regions = centroids
+        .iter()
+        .map(|(name, (_, _, n, colour))| {
+            (key::Swatch::Fill(*colour), format!("{name} ({n} cells)"))
+        })
+        .collect();
+    key::draw(
+        &legend,
+        &[
+            key::Group {
+                title: "curves".into(),
+                entries: curve_keys,
+            },
+            key::Group {
+                title: "regions (brute force)".into(),
+                entries: regions,
+            },
+        ],
+    )?;
     root.present().map_err(fig_err)
 }
 

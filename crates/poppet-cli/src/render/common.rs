@@ -88,3 +88,61 @@ pub(super) fn marker(kind: &str) -> Option<(RGBColor, &'static str)> {
 
 pub(super) type Samples = [(f64, [f64; 3])];
 pub(super) type Events = [(&'static str, f64, [f64; 3])];
+
+/// Tick text of an axis value: at most 12 significant digits, no "-0".
+pub fn tick(v: &f64) -> String {
+    let r: f64 = format!("{v:.11e}").parse().unwrap_or(*v);
+    if r == 0.0 {
+        "0".into()
+    } else if r.abs() >= 1e-4 && r.abs() < 1e7 {
+        format!("{r}")
+    } else {
+        format!("{r:e}")
+    }
+}
+
+/// Font size of tick labels and axis names in every figure.
+pub const AXIS_FONT: u32 = 16;
+
+/// Pixel height of a legend box of `rows` entries in a `font`-pixel font, with its margins.
+pub fn legend_px(rows: usize, font: u32) -> f64 {
+    if rows == 0 {
+        0.0
+    } else {
+        rows as f64 * (font as f64 + 9.0) + 24.0
+    }
+}
+
+/// The range `y` raised at the top so that a legend of `rows` rows at the top of a plot
+/// `plot_px` pixels high lies above every value of `y`: the legend never covers data.
+pub fn headroom(y: (f64, f64), rows: usize, font: u32, plot_px: f64) -> (f64, f64) {
+    let free = plot_px - legend_px(rows, font);
+    if rows == 0 || free < 0.3 * plot_px {
+        return y;
+    }
+    (y.0, y.0 + (y.1 - y.0) * plot_px / free)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_read_as_numbers_without_negative_zero() {
+        assert_eq!(tick(&-0.0), "0");
+        assert_eq!(tick(&-0.04), "-0.04");
+        assert_eq!(tick(&0.30000000000000004), "0.3");
+        assert_eq!(tick(&2.0), "2");
+        assert_eq!(tick(&-2.5), "-2.5");
+        assert_eq!(tick(&1e-6), "1e-6");
+    }
+
+    #[test]
+    fn headroom_leaves_the_legend_band_free() {
+        let (lo, hi) = headroom((0.0, 1.0), 3, 14, 400.0);
+        // The old top maps below the legend band.
+        let band = legend_px(3, 14);
+        assert!(((1.0 - lo) / (hi - lo) * 400.0 - (400.0 - band)).abs() < 1e-9);
+        assert_eq!(headroom((0.0, 1.0), 0, 14, 400.0), (0.0, 1.0));
+    }
+}

@@ -3,7 +3,9 @@
 //! equilibrium and the smooth cycle, and the impact speeds with the impacting orbits.
 
 use crate::error::CliResult;
-use crate::render::common::{fig_err, png_and_svg, range, register_font, thin};
+use crate::render::common::{
+    fig_err, headroom, png_and_svg, range, register_font, thin, tick, AXIS_FONT,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -66,10 +68,14 @@ fn panel<DB: DrawingBackend>(
             .chain(curves.iter().flat_map(|c| c.points.iter().map(|p| p.1)))
             .chain([0.0]),
     );
+    // Room above the data for the legend (cloud and branches), and for the labels of marks.
+    let rows = usize::from(!cloud.is_empty()) + curves.len();
+    let plot_px = area.dim_in_pixel().1 as f64 - 100.0;
+    let (_, y1) = headroom((0.0, y1), rows, 14, plot_px);
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 18))
         .margin(10)
-        .x_label_area_size(40)
+        .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(x.0..x.1, 0.0..y1)
         .map_err(fig_err)?;
@@ -77,7 +83,10 @@ fn panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(d.param)
         .y_desc(ydesc)
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     // The cloud first, the branches over it.
@@ -136,12 +145,8 @@ fn panel<DB: DrawingBackend>(
         .configure_series_labels()
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(if which == 0 {
-            SeriesLabelPosition::UpperLeft
-        } else {
-            SeriesLabelPosition::UpperRight
-        })
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperLeft)
         .draw()
         .map_err(fig_err)?;
     Ok(())

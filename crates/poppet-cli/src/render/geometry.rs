@@ -1,6 +1,7 @@
 //! The geometry of chatter: pre-image curves of the grazing set over the basins of complete chatter.
 
 use super::common::*;
+use super::key;
 use crate::error::CliResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -47,8 +48,11 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
             (a, b, c, d)
         }
     };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+    // The key goes beside the plot, never over the cells.
+    let root = root.titled(title, ("sans-serif", 20)).map_err(fig_err)?;
+    let (plot, side) = root.split_horizontally(root.dim_in_pixel().0 - 300);
+    let mut keys = Vec::new();
+    let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -63,7 +67,10 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
             "y2 just before impact"
         })
         .y_desc(if lift_section { "y3" } else { "y3 at impact" })
-        .label_style(("sans-serif", 15))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     if let Some((ax, ay, cells)) = basins {
@@ -85,22 +92,21 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
                 )
             }))
             .map_err(fig_err)?;
-        for (label, colour) in [
-            (
-                "complete chatter (darker: fewer impacts)",
-                fate_colour("complete", 0),
-            ),
-            ("incomplete chatter", fate_colour("incomplete", 0)),
-        ] {
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(fig_err)?
-                .label(label)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled())
-                });
-        }
+        keys.push(key::Group {
+            title: "basins".into(),
+            entries: vec![
+                (
+                    key::Swatch::Fill(fate_colour("complete", 0)),
+                    "complete chatter (accumulates and sticks; lighter: more impacts)".into(),
+                ),
+                (
+                    key::Swatch::Fill(fate_colour("incomplete", 0)),
+                    "incomplete chatter (lighter: more impacts)".into(),
+                ),
+            ],
+        });
     }
+    let mut curves = Vec::new();
     let palette = [
         RGBColor(0, 0, 0),
         RGBColor(200, 0, 0),
@@ -129,26 +135,22 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
             if line.len() < 2 {
                 continue;
             }
-            let s = chart
+            chart
                 .draw_series(LineSeries::new(line, colour.stroke_width(2)))
                 .map_err(fig_err)?;
             if first {
-                s.label(format!("pre-image k = {k} of the grazing set"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-                    });
+                curves.push((key::Swatch::Line(colour), format!("pre-image k = {k}")));
                 first = false;
             }
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(fig_err)?;
+    if !curves.is_empty() {
+        keys.push(key::Group {
+            title: "pre-images of the grazing set".into(),
+            entries: curves,
+        });
+    }
+    key::draw(&side, &keys)?;
     root.present().map_err(fig_err)
 }
 
@@ -181,7 +183,7 @@ pub fn geometry(
     png_and_svg!(
         dir,
         name,
-        (1100, 850),
+        (1350, 850),
         draw_geometry(&title, basins, pts, lift_section)
     )
 }

@@ -34,7 +34,10 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("flow rate q")
         .y_desc("precompression δ")
-        .label_style(("sans-serif", 15))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     // Runs of equal kind, drawn solid (supercritical) or dashed (subcritical).
@@ -52,7 +55,12 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
             }
         }
     }
-    let (sup, sub) = (RGBColor(31, 119, 180), RGBColor(214, 39, 40));
+    let style = |k: &str| {
+        let ((r, g, b), _, label) = super::palette::curve_style(k).expect("a curve kind");
+        (RGBColor(r, g, b), label)
+    };
+    let ((sup, sup_label), (sub, sub_label)) =
+        (style("hopf-supercritical"), style("hopf-subcritical"));
     let (mut sup_labelled, mut sub_labelled) = (false, false);
     for (kind, pts) in runs {
         if kind == HopfKind::Supercritical {
@@ -60,10 +68,9 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
                 .draw_series(LineSeries::new(pts, sup.stroke_width(3)))
                 .map_err(fig_err)?;
             if !sup_labelled {
-                s.label("Hopf, supercritical (l1 < 0)")
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], sup.stroke_width(3))
-                    });
+                s.label(sup_label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], sup.stroke_width(3))
+                });
                 sup_labelled = true;
             }
         } else {
@@ -71,7 +78,7 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
                 .draw_series(DashedLineSeries::new(pts, 10, 6, sub.stroke_width(3)))
                 .map_err(fig_err)?;
             if !sub_labelled {
-                s.label("Hopf, subcritical (l1 > 0)").legend(move |(x, y)| {
+                s.label(sub_label).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], sub.stroke_width(3))
                 });
                 sub_labelled = true;
@@ -104,7 +111,15 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
             format!("range end δ = {d:.3}")
         };
         // Labels near the right edge go to the left of their marker.
-        let offset = if q > 0.7 * q_hi { (-150, 8) } else { (10, 4) };
+        // Labels near the right edge go to the left of their marker, those on the q axis above it
+        // (clear of the tick labels).
+        let offset = if q > 0.7 * q_hi {
+            (-150, 8)
+        } else if d < 0.05 * d_hi {
+            (10, -22)
+        } else {
+            (10, 4)
+        };
         chart
             .draw_series([EmptyElement::at((q, d))
                 + Rectangle::new([(-5, -5), (5, 5)], BLACK.filled())

@@ -54,7 +54,10 @@ pub(super) fn draw_map<DB: DrawingBackend>(
         .disable_mesh()
         .x_desc(g.first.name.as_str())
         .y_desc(g.second.name.as_str())
-        .label_style(("sans-serif", 15))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     chart
@@ -76,7 +79,7 @@ pub(super) fn draw_map<DB: DrawingBackend>(
             .map_err(fig_err)?;
     }
     let mut classes = cells.classes.clone();
-    classes.sort();
+    classes.sort_by_key(|c| super::palette::class_order(c));
     let mut y = 60;
     legend
         .draw(&Text::new("regimes", (10, 30), ("sans-serif", 17)))

@@ -10,6 +10,7 @@ pub mod curves;
 pub mod diagram;
 pub mod geometry;
 pub mod hopf_curve;
+pub mod key;
 pub mod map;
 pub mod palette;
 pub mod simulation;

@@ -60,3 +60,76 @@ pub fn palette_json() -> String {
         .collect();
     format!("{{{}}}", body.join(", "))
 }
+
+/// The style of a two-parameter curve kind (as
+/// [`poppet::valve::studies::chart::ChartCurveKind::name`] writes it): colour, dashed, key
+/// text. The chart, the Hopf-curve figure and the explorer draw every curve alike.
+pub fn curve_style(kind: &str) -> Option<((u8, u8, u8), bool, &'static str)> {
+    Some(match kind {
+        "hopf-supercritical" => ((20, 60, 160), false, "Hopf, supercritical (l1 < 0)"),
+        "hopf-subcritical" => ((20, 60, 160), true, "Hopf, subcritical (l1 > 0)"),
+        "grazing" => ((200, 0, 0), false, "grazing of the Hopf cycle"),
+        "period-doubling" => ((0, 120, 0), false, "period doubling (period-1 impacting)"),
+        "fold" => ((150, 60, 0), true, "fold of cycles (from the Bautin point)"),
+        "sticking-onset" => ((90, 0, 120), false, "end of sticking (located points)"),
+        "pinned-border" => (
+            (0, 110, 60),
+            true,
+            "pinned on the upper stop above this flow",
+        ),
+        _ => return None,
+    })
+}
+
+/// The reading order of class names in a key: the equilibrium, smooth oscillation, impacting
+/// orbits by their number of impacts per period, then the rest (not the text order, which
+/// puts `impacting-periodic-16` before `-2`).
+pub fn class_order(class: &str) -> (usize, usize, String) {
+    let numbered = |prefix: &str| {
+        class
+            .strip_prefix(prefix)
+            .and_then(|k| k.parse::<usize>().ok())
+    };
+    match class {
+        "equilibrium" => (0, 0, String::new()),
+        "periodic" => (1, 0, String::new()),
+        _ => {
+            if let Some(k) = numbered("impacting-periodic-") {
+                (2, k, String::new())
+            } else if let Some(k) = numbered("impacting-stop-") {
+                (3, k, String::new())
+            } else {
+                (4, 0, class.to_string())
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::class_order;
+
+    #[test]
+    fn classes_are_keyed_by_their_number_of_impacts_not_as_text() {
+        let mut c = vec![
+            "irregular",
+            "impacting-periodic-16",
+            "impacting-periodic-2",
+            "periodic",
+            "impacting-periodic-1",
+            "equilibrium",
+        ];
+        c.sort_by_key(|s| class_order(s));
+        assert_eq!(
+            c,
+            [
+                "equilibrium",
+                "periodic",
+                "impacting-periodic-1",
+                "impacting-periodic-2",
+                "impacting-periodic-16",
+                "irregular"
+            ]
+        );
+    }
+}

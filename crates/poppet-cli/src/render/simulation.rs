@@ -16,21 +16,31 @@ pub(super) fn time_panel<DB: DrawingBackend>(
 ) -> CliResult<()> {
     let (t0, t1) = range(samples.iter().map(|s| s.0));
     let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
+    let kinds = ["impact", "graze", "chatter", "stick", "release"];
+    let rows = 1 + kinds
+        .iter()
+        .filter(|k| events.iter().any(|e| e.0 == **k))
+        .count();
+    let plot_px = area.dim_in_pixel().1 as f64 - if caption.is_some() { 100.0 } else { 70.0 };
+    let (lo, hi) = headroom((lo, hi), rows, 14, plot_px);
     let mut b = ChartBuilder::on(area);
     if let Some(c) = caption {
         b.caption(c, ("sans-serif", 20));
     }
     let mut chart = b
         .margin(12)
-        .x_label_area_size(38)
-        .y_label_area_size(62)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
         .build_cartesian_2d(t0..t1, lo..hi)
         .map_err(fig_err)?;
     chart
         .configure_mesh()
         .x_desc("t")
         .y_desc(name)
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     chart
@@ -41,7 +51,7 @@ pub(super) fn time_panel<DB: DrawingBackend>(
         .map_err(fig_err)?
         .label(name)
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RGBColor(31, 119, 180)));
-    for kind in ["impact", "graze", "chatter", "stick", "release"] {
+    for kind in kinds {
         let Some((color, label)) = marker(kind) else {
             continue;
         };
@@ -63,7 +73,7 @@ pub(super) fn time_panel<DB: DrawingBackend>(
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 13))
+        .label_font(("sans-serif", 14))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(fig_err)?;
@@ -79,17 +89,22 @@ pub(super) fn phase_panel<DB: DrawingBackend>(
 ) -> CliResult<()> {
     let (x_lo, x_hi) = range(samples.iter().map(|s| s.1[0]).chain([0.0]));
     let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
+    let rows = 1 + usize::from(events.iter().any(|e| e.0 == "impact"));
+    let (lo, hi) = headroom((lo, hi), rows, 14, area.dim_in_pixel().1 as f64 - 70.0);
     let mut chart = ChartBuilder::on(area)
         .margin(12)
-        .x_label_area_size(38)
-        .y_label_area_size(62)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
         .build_cartesian_2d(x_lo..x_hi, lo..hi)
         .map_err(fig_err)?;
     chart
         .configure_mesh()
         .x_desc("y1 (lift)")
         .y_desc(name)
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     chart
@@ -123,8 +138,8 @@ pub(super) fn phase_panel<DB: DrawingBackend>(
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(fig_err)?;
     Ok(())

@@ -21,6 +21,11 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(fig_err)?;
     let (x0, x1) = range(points.iter().map(|p| p.0));
     let (y0, y1) = range(points.iter().map(|p| p.2).chain([0.0]));
+    let rows = ["up", "down", "fresh"]
+        .iter()
+        .filter(|d| points.iter().any(|p| p.1 == **d))
+        .count();
+    let (y0, y1) = headroom((y0, y1), rows, 14, root.dim_in_pixel().1 as f64 - 110.0);
     let mut chart = ChartBuilder::on(&root)
         .caption(
             "brute-force bifurcation diagram: impact speed |y2| at impact",
@@ -35,7 +40,10 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(param)
         .y_desc("|y2| at impact")
-        .label_style(("sans-serif", 15))
+        .label_style(("sans-serif", AXIS_FONT))
+        .axis_desc_style(("sans-serif", AXIS_FONT))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(fig_err)?;
     for (dir, colour) in [
@@ -63,6 +71,7 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(fig_err)?;
     root.present().map_err(fig_err)

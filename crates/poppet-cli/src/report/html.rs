@@ -1,5 +1,6 @@
-//! The self-contained HTML report: sections of text, inline SVG figures and tables, with the
-//! parameters, versions and timings. No external asset is referenced.
+//! The HTML report: sections of text, SVG figures and tables, with the parameters, versions
+//! and timings. Small figures are inlined; large ones are images of the files beside the page
+//! (the folder is the report). Nothing outside the folder is referenced.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -67,6 +68,10 @@ fn inline_svg(dir: &Path, file: &str) -> Option<String> {
     Some(svg)
 }
 
+/// SVG files up to this size are inlined in the page; larger ones are shown as images of the
+/// file beside it.
+pub const INLINE_MAX_BYTES: u64 = 120_000;
+
 /// Writes the report as one HTML string.
 pub fn render(dir: &Path, title: &str, intro: &[Block], sections: &[Section]) -> String {
     let mut h = String::new();
@@ -75,7 +80,7 @@ pub fn render(dir: &Path, title: &str, intro: &[Block], sections: &[Section]) ->
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
          <title>{}</title><style>\
          body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}}\
-         figure{{margin:1.2em 0}} figure svg{{width:100%;height:auto;border:1px solid #ddd}}\
+         figure{{margin:1.2em 0}} figure svg,figure img{{width:100%;height:auto;border:1px solid #ddd}}\
          figcaption{{font-size:0.92em;color:#444}} table{{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}}\
          td,th{{border:1px solid #ccc;padding:0.25em 0.6em;text-align:left}} th{{background:#f3f3f3}}\
          .fail{{color:#b00;font-weight:bold}} nav a{{margin-right:1em}}\
@@ -116,23 +121,38 @@ fn block(h: &mut String, dir: &Path, b: &Block) {
         Block::Failure(t) => {
             let _ = writeln!(h, "<p class=\"fail\">{}</p>", esc(t));
         }
-        Block::Figure { file, caption } => match inline_svg(dir, file) {
-            Some(svg) => {
-                let png = file.trim_end_matches(".svg").to_string() + ".png";
-                let _ = writeln!(
-                    h,
-                    "<figure data-file=\"{}\">{svg}<figcaption>{} \
-                     (<a href=\"{}\">SVG</a>, <a href=\"{}\">PNG</a>)</figcaption></figure>",
+        Block::Figure { file, caption } => {
+            let png = file.trim_end_matches(".svg").to_string() + ".png";
+            let links = format!(
+                "(<a href=\"{}\">SVG</a>, <a href=\"{}\">PNG</a>)",
+                esc(file),
+                esc(&png)
+            );
+            let size = std::fs::metadata(dir.join(file)).map(|m| m.len()).ok();
+            let picture = match size {
+                // Large figures are images of the file beside the page (the page stays small).
+                Some(n) if n > INLINE_MAX_BYTES => Some(format!(
+                    "<img src=\"{}\" alt=\"{}\" loading=\"lazy\">",
                     esc(file),
-                    esc(caption),
-                    esc(file),
-                    esc(&png)
-                );
+                    esc(caption)
+                )),
+                Some(_) => inline_svg(dir, file),
+                None => None,
+            };
+            match picture {
+                Some(p) => {
+                    let _ = writeln!(
+                        h,
+                        "<figure data-file=\"{}\">{p}<figcaption>{} {links}</figcaption></figure>",
+                        esc(file),
+                        esc(caption),
+                    );
+                }
+                None => {
+                    let _ = writeln!(h, "<p class=\"fail\">figure {} is missing</p>", esc(file));
+                }
             }
-            None => {
-                let _ = writeln!(h, "<p class=\"fail\">figure {} is missing</p>", esc(file));
-            }
-        },
+        }
         Block::Table { head, rows } => {
             h.push_str("<table><tr>");
             for c in head {

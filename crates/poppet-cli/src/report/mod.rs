@@ -5,6 +5,7 @@
 //! `--quick` runs the same parts at reduced resolution (for tests and a first look).
 
 pub mod html;
+mod points;
 
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, write_atomic, write_json, Table};
@@ -15,7 +16,7 @@ use plotters::style::RGBColor;
 use poppet::cont::Special;
 use poppet::orbits::OrbitPoint;
 use poppet::sweep::SampleKind;
-use poppet::valve::studies::{Diagram, DiagramStudy};
+use poppet::valve::studies::{ConvergenceStudy, Diagram, DiagramStudy};
 use poppet::valve::Valve;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -190,8 +191,8 @@ fn parts(quick: bool) -> Vec<Part> {
                     "geometry/basins",
                     &[
                         "basins", "--q", "0.1", "--delta", "20",
-                        "--y2", pick("-1:-0.005:160", "-1:-0.005:24"),
-                        "--y3", pick("10:20:160", "10:20:24"),
+                        "--y2", pick("-0.75:-0.005:160", "-0.75:-0.005:24"),
+                        "--y3", pick("17.2:20:160", "17.2:20:24"),
                         "--preimages", pick("5", "3"), "--quiet",
                     ],
                 ),
@@ -487,13 +488,7 @@ fn blocks(
                 if p["kind"] == "hopf" {
                     let y = [p["y"][0].as_f64(), p["y"][1].as_f64(), p["y"][2].as_f64()];
                     if let ([Some(a), Some(b), Some(c)], Some(q)) = (y, p["q"].as_f64()) {
-                        let v = crate::valve_args::ValveArgs {
-                            q: Some(q),
-                            ..Default::default()
-                        }
-                        .valve()?;
-                        if let Ok((w, l)) = poppet::equilibria::hopf::first_lyapunov(&v, &[a, b, c])
-                        {
+                        if let Some((w, l)) = points::hopf_l1(q, [a, b, c]) {
                             omega = format!("{w:.6}");
                             l1 = format!("{l:.4e}");
                             kind = if l < 0.0 {
@@ -644,12 +639,16 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
     let total_jobs: usize = parts
         .iter()
         .map(|p| p.jobs.len() + usize::from(p.diagram.is_some()))
-        .sum();
+        .sum::<usize>()
+        + 1;
     let pb = crate::progress::bar(total_jobs as u64, "reproduce", a.quiet);
     let clock = Instant::now();
     let mut sections = Vec::new();
     let mut failures = Vec::new();
     let mut timings = Vec::new();
+    // Every part's results and the diagram, for the table of special points.
+    let mut all = BTreeMap::new();
+    let mut kept_diagram: Option<Diagram> = None;
     for p in &parts {
         let start = Instant::now();
         let mut failed = Vec::new();
@@ -702,6 +701,12 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
                 failed.push(e.0.clone());
             }
         }
+        for (k, v) in &results {
+            all.insert(k.clone(), v.clone());
+        }
+        if diagram.is_some() {
+            kept_diagram = diagram.take();
+        }
         let wall = start.elapsed().as_secs_f64();
         timings.push(vec![
             p.title.to_string(),
@@ -712,6 +717,55 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
         sections.push(Section {
             id: p.id.to_string(),
             title: p.title.to_string(),
+            blocks: content,
+            wall_s: wall,
+        });
+    }
+    // The special points located by the parts, and a few located again at two tolerances.
+    {
+        let start = Instant::now();
+        pb.set_message("special points: convergence");
+        let mut failed = Vec::new();
+        let conv = ConvergenceStudy::default();
+        let conv = Valve::new(crate::valve_args::reference())
+            .map_err(CliError::from)
+            .and_then(|v| conv.compute(&v).map_err(CliError::from));
+        let mut content = vec![Block::Text(
+            "Every special point the parts above located, with its values; then four of them located \
+             again at two integration tolerances (10⁻⁸ and 10⁻¹⁰): the change is the accuracy to give them."
+                .into(),
+        )];
+        match &conv {
+            Ok(c) => {
+                for r in &c.rows {
+                    for e in r.q.iter().filter_map(|q| q.as_ref().err()) {
+                        failed.push(format!("{}: {e}", r.point.describe()));
+                    }
+                }
+            }
+            Err(e) => failed.push(format!("convergence: {e}")),
+        }
+        for e in &failed {
+            content.push(Block::Failure(e.clone()));
+        }
+        content.push(points::special_points_table(
+            &all,
+            kept_diagram.as_ref(),
+            conv.as_ref().ok(),
+        ));
+        if let Ok(c) = &conv {
+            content.push(points::convergence_table(c));
+        }
+        let wall = start.elapsed().as_secs_f64();
+        timings.push(vec![
+            "Special points".into(),
+            "1".into(),
+            format!("{wall:.2}"),
+        ]);
+        failures.extend(failed.iter().map(|e| format!("Special points: {e}")));
+        sections.push(Section {
+            id: "points".into(),
+            title: "Special points and their accuracy".into(),
             blocks: content,
             wall_s: wall,
         });

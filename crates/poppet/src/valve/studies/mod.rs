@@ -12,12 +12,14 @@
 //! * [`geometry`]: the geometry of chatter (basins of complete chatter, pre-images of the
 //!   grazing set);
 //! * [`chart`]: the curves of the stability chart in (q, δ);
+//! * [`convergence`]: the paper's located points located again at several tolerances;
 //! * [`check`]: the designer's check of a physical valve (regimes over a flow range both
 //!   ways, margins, overpressure, blowdown, verdicts, and the same with the lift limited).
 
 pub mod branch;
 pub mod chart;
 pub mod check;
+pub mod convergence;
 pub mod curve;
 pub mod diagram;
 pub mod geometry;
@@ -28,6 +30,7 @@ pub mod orbit;
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
 pub use check::{Check, CheckStudy, Regime, Thresholds};
+pub use convergence::{Convergence, ConvergenceStudy, LocatedPoint};
 pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
 pub use diagram::{Diagram, DiagramPart, DiagramStudy};
 pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
