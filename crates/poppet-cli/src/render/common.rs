@@ -89,10 +89,11 @@ pub(super) fn marker(kind: &str) -> Option<(RGBColor, &'static str)> {
 pub(super) type Samples = [(f64, [f64; 3])];
 pub(super) type Events = [(&'static str, f64, [f64; 3])];
 
-/// Tick text of an axis value: at most 12 significant digits, no "-0".
+/// Tick text of an axis value: at most 12 significant digits, no "-0". Values below 1e-13 in
+/// size are the rounding residue of a tick at zero (no figure has an axis that fine).
 pub fn tick(v: &f64) -> String {
     let r: f64 = format!("{v:.11e}").parse().unwrap_or(*v);
-    if r == 0.0 {
+    if r.abs() < 1e-13 {
         "0".into()
     } else if r.abs() >= 1e-4 && r.abs() < 1e7 {
         format!("{r}")
@@ -131,6 +132,8 @@ mod tests {
     fn ticks_read_as_numbers_without_negative_zero() {
         assert_eq!(tick(&-0.0), "0");
         assert_eq!(tick(&-0.04), "-0.04");
+        assert_eq!(tick(&(-0.5 + 0.05 * 10.0)), "0");
+        assert_eq!(tick(&-5.551115123125783e-17), "0");
         assert_eq!(tick(&0.30000000000000004), "0.3");
         assert_eq!(tick(&2.0), "2");
         assert_eq!(tick(&-2.5), "-2.5");

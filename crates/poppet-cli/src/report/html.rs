@@ -47,6 +47,24 @@ pub struct Section {
     pub wall_s: f64,
 }
 
+/// The width and height of an SVG file, from its opening tag.
+fn svg_size(dir: &Path, file: &str) -> Option<(u32, u32)> {
+    use std::io::Read;
+    let mut head = [0u8; 1024];
+    let n = std::fs::File::open(dir.join(file))
+        .ok()?
+        .read(&mut head)
+        .ok()?;
+    let text = String::from_utf8_lossy(&head[..n]);
+    let tag = &text[text.find("<svg")?..];
+    let attr = |name: &str| -> Option<u32> {
+        let i = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+        let j = tag[i..].find('"')? + i;
+        tag[i..j].trim_end_matches("px").parse().ok()
+    };
+    Some((attr("width")?, attr("height")?))
+}
+
 /// The SVG text of `file`, ready to inline: the XML prolog removed and a viewBox added so it
 /// scales with the page.
 fn inline_svg(dir: &Path, file: &str) -> Option<String> {
@@ -131,11 +149,15 @@ fn block(h: &mut String, dir: &Path, b: &Block) {
             let size = std::fs::metadata(dir.join(file)).map(|m| m.len()).ok();
             let picture = match size {
                 // Large figures are images of the file beside the page (the page stays small).
-                Some(n) if n > INLINE_MAX_BYTES => Some(format!(
-                    "<img src=\"{}\" alt=\"{}\" loading=\"lazy\">",
-                    esc(file),
-                    esc(caption)
-                )),
+                Some(n) if n > INLINE_MAX_BYTES => {
+                    // Its size from the SVG (so the page does not move as images load).
+                    let (w, hgt) = svg_size(dir, file).unwrap_or((1200, 800));
+                    Some(format!(
+                        "<img src=\"{}\" alt=\"{}\" width=\"{w}\" height=\"{hgt}\" loading=\"lazy\">",
+                        esc(file),
+                        esc(caption)
+                    ))
+                }
                 Some(_) => inline_svg(dir, file),
                 None => None,
             };
