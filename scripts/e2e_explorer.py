@@ -152,7 +152,7 @@ try:
         px = page.evaluate(
             "(() => { const c = document.getElementById('diagram-canvas'); "
             "const q = window.poppet.P.q; const lo = +document.getElementById('bq0').value, "
-            "hi = +document.getElementById('bq1').value; return 62 + (q - lo) / (hi - lo) * (c.width - 74); })()"
+            "hi = +document.getElementById('bq1').value; return 62 + (q - lo) / (hi - lo) * (c._w - 74); })()"
         )
         y = dbox["y"] + 150
         page.mouse.move(dbox["x"] + px, y)
@@ -241,6 +241,104 @@ try:
             if unit not in svg:
                 fail(f"the physical simulate export has no {unit} axis")
         print("e2e: the physical view's export is in ms, mm and bar", flush=True)
+        # Exports carry the parameters and the key; the PNG is drawn at twice the size.
+        for key_text in ["poppet, relief valve:", "impact", "sticking on the seat", "l/min"]:
+            if key_text not in svg:
+                fail(f"the simulate export lacks {key_text!r}")
+        with page.expect_download() as dl:
+            page.click("#sim-png")
+        path = os.path.join(OUT, "export-simulate-physical.png")
+        dl.value.save_as(path)
+        with open(path, "rb") as f:
+            head = f.read(24)
+        png_w = int.from_bytes(head[16:20], "big")
+        svg_w = int(svg.split('width="', 1)[1].split('"', 1)[0])
+        if png_w != 2 * svg_w:
+            fail(f"the PNG export is {png_w} px wide, not twice the figure's {svg_w}")
+        print(f"e2e: exports carry parameters and key; PNG at 2x ({png_w} px)", flush=True)
+        # Events visible: chatter at q = 0.1, δ = 20, zoomed by a drag on the time series;
+        # the transient dropped with "show from"; the impact map filled.
+        page.uncheck("#physical")
+        slide(page, "kappa", "1.25"); slide(page, "beta", "20"); slide(page, "r", "0.8")
+        slide(page, "delta", "20")
+        v = int(page.get_attribute("#ts-plot", "data-version"))
+        slide(page, "q", "0.1")
+        page.wait_for_function(f"+document.getElementById('ts-plot').dataset.version > {v} && "
+                               "document.getElementById('regime').textContent.includes('chatter')", timeout=20000)
+        box = page.locator("#ts-plot").bounding_box()
+        v = int(page.get_attribute("#ts-plot", "data-version"))
+        page.mouse.move(box["x"] + 0.30 * box["width"], box["y"] + 100)
+        page.mouse.down()
+        page.mouse.move(box["x"] + 0.36 * box["width"], box["y"] + 100, steps=5)
+        page.mouse.up()
+        page.wait_for_function(f"+document.getElementById('ts-plot').dataset.version > {v}", timeout=20000)
+        w = page.evaluate("window.poppet.state().sim.window")
+        if not w or not (0 < w[0] < w[1] < 200) or w[1] - w[0] > 40:
+            fail(f"the drag did not zoom the time series: window {w}")
+        orange = page.evaluate("""(() => { const c = document.getElementById('ts-plot'), g = c.getContext('2d');
+            const d = g.getImageData(0, 0, c.width, c.height / 2).data; let n = 0;
+            for (let i = 0; i < d.length; i += 4) if (d[i] > 240 && Math.abs(d[i + 1] - 159) < 20 && d[i + 2] < 60) n++;
+            return n; })()""")
+        if orange < 20:
+            fail(f"no chatter marker visible in the zoomed window {w} ({orange} orange pixels)")
+        page.screenshot(path=os.path.join(OUT, "10-simulate-zoomed-chatter.png"))
+        page.click("#zoom-reset")
+        page.fill("#t-from", "100")
+        page.dispatch_event("#t-from", "change")
+        page.wait_for_function("(window.poppet.state().sim.window || [0])[0] === 100", timeout=20000)
+        st = page.evaluate("(() => { const s = window.poppet.state().sim; return [s.window, Math.min(...s.t)]; })()")
+        if st[0] != [100, 200] or st[1] < 100:
+            fail(f"show from t = 100 did not drop the transient: {st}")
+        hits = page.evaluate("(document.getElementById('impact-map')._ops || []).filter(o => o.t === 'dots').reduce((n, o) => n + o.pts.length, 0)")
+        if hits < 10:
+            fail(f"the impact map shows {hits} impacts")
+        print(f"e2e: zoom {w[0]:.1f} to {w[1]:.1f} shows chatter ({orange} px); transient dropped; impact map of {hits} impacts", flush=True)
+        page.fill("#t-from", "0")
+        page.dispatch_event("#t-from", "change")
+        # The oil valve's diagram study file, with its valve file beside it, runs.
+        page.fill("#valve-text", open(os.path.join(os.path.dirname(__file__), "..", "examples", "oil-valve.toml")).read())
+        page.click("#valve-apply")
+        page.wait_for_timeout(800)
+        page.click("#tab-diagram")
+        page.click("#diagram-compute")
+        page.wait_for_function("document.getElementById('diagram-status').textContent.startsWith('computed')", timeout=90000)
+        page.check("#physical")
+        page.wait_for_timeout(500)
+        page.screenshot(path=os.path.join(OUT, "11-diagram-oil-physical.png"))
+        run_dir = os.path.join(OUT, "oil-study")
+        os.makedirs(run_dir, exist_ok=True)
+        got = []
+        page.on("download", lambda d: got.append(d))
+        page.click("#diagram-study")
+        for _ in range(50):
+            if len(got) >= 2:
+                break
+            page.wait_for_timeout(100)
+        if len(got) != 2:
+            fail(f"the study file of a physical valve came with {len(got) - 1} valve files")
+        for d in got:
+            d.save_as(os.path.join(run_dir, d.suggested_filename))
+        valve_name = got[1].suggested_filename
+        res = subprocess.run([os.path.abspath(BIN), "run", "study.toml"], cwd=run_dir, capture_output=True, text=True)
+        if res.returncode != 0:
+            fail(f"the oil valve's diagram study file fails: {res.stderr.strip()}")
+        print(f"e2e: the oil valve's diagram study file runs ({valve_name} beside it)", flush=True)
+        browser.close()
+
+        # High-DPI and a narrow window: canvases drawn at the pixel density, nothing wider
+        # than a 700 px window.
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 700, "height": 1000}, device_scale_factor=2)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(url)
+        page.wait_for_function("document.getElementById('regime').textContent.length > 0", timeout=20000)
+        dims = page.evaluate("(() => { const c = document.getElementById('ts-plot'); return [c.width, c._w, document.documentElement.scrollWidth]; })()")
+        if dims[0] != 2 * dims[1]:
+            fail(f"the canvas is not drawn at the pixel density 2: {dims}")
+        if dims[2] > 700:
+            fail(f"the page is {dims[2]} px wide in a 700 px window")
+        page.screenshot(path=os.path.join(OUT, "12-narrow-hidpi.png"), full_page=True)
+        print(f"e2e: high-DPI canvas {dims[0]} px for {dims[1]} logical; page {dims[2]} px wide in 700", flush=True)
         browser.close()
 
     # A busy server: one worker; the chart and the diagram, then a slider move. The readout

@@ -6,6 +6,7 @@ mod chart;
 mod check;
 mod continuation;
 mod curve;
+mod diagram;
 mod equilibrium;
 mod error;
 mod geometry;
@@ -53,6 +54,9 @@ pub(crate) enum Command {
     Curve(curve::CurveArgs),
     /// A one-parameter brute-force bifurcation diagram (up/down sweeps show hysteresis).
     Sweep(sweep::SweepArgs),
+    /// The bifurcation diagram in q: sweeps both ways with the equilibrium, smooth-cycle and
+    /// impacting branches and their special points (what the report draws).
+    Diagram(diagram::DiagramArgs),
     /// A two-parameter map of attractor classes (parallel, resumable, shardable).
     Map(map::MapArgs),
     /// Merge the shard folders of one map study.
@@ -128,6 +132,7 @@ pub(crate) fn check(command: &Command) -> error::CliResult<()> {
         Command::Curve(a) => curve::check(a),
         Command::Chart(a) => chart::check(a),
         Command::Sweep(a) => sweep::check(a),
+        Command::Diagram(a) => diagram::check(a),
         Command::Map(a) => map::check(a),
         Command::Merge(a) => map::check_merge(a),
         Command::Preimages(a) => geometry::check_preimages(a),
@@ -151,6 +156,7 @@ pub(crate) fn dispatch(command: Command) -> error::CliResult<()> {
         Command::Curve(a) => curve::run(&a),
         Command::Chart(a) => chart::run(&a),
         Command::Sweep(a) => sweep::run(&a),
+        Command::Diagram(a) => diagram::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Merge(a) => map::merge(&a),
         Command::Preimages(a) => geometry::run_preimages(&a),

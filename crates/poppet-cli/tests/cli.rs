@@ -1557,3 +1557,51 @@ fn check_refuses_bad_requests_in_one_line() {
         fails_cleanly(&args, needle);
     }
 }
+
+#[test]
+fn diagram_writes_its_parts_and_locates_the_hopf_point_of_the_hopf_scan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("diagram");
+    let out = dir.to_str().unwrap();
+    succeeds(&[
+        "diagram", "--delta", "10", "--q-range", "0.3:9", "--n", "12", "--out", out, "--quiet",
+    ]);
+    for f in [
+        "samples.csv",
+        "equilibrium.csv",
+        "smooth-cycle.csv",
+        "impacting.csv",
+        "doubled.csv",
+        "summary.json",
+        "diagram.png",
+        "diagram.svg",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["failures"].as_array().unwrap().len(), 0, "{s}");
+    // The equilibrium branch's Hopf point is the Hopf scan's (an independent search).
+    let eq = std::fs::read_to_string(dir.join("equilibrium.csv")).unwrap();
+    let q_branch: f64 = eq
+        .lines()
+        .find(|l| l.ends_with(",hopf"))
+        .expect("a Hopf point on the branch")
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let h = json_of(&["hopf", "--delta", "10", "--json"]);
+    let q_scan = h["points"][0]["q"].as_f64().unwrap();
+    assert!((q_branch - q_scan).abs() < 1e-6, "{q_branch} vs {q_scan}");
+    // Every impacting point lies inside the range it was given.
+    let imp = std::fs::read_to_string(dir.join("impacting.csv")).unwrap();
+    for l in imp.lines().skip(1) {
+        let q: f64 = l.split(',').next().unwrap().parse().unwrap();
+        assert!((0.3..=9.0).contains(&q), "impacting point at q = {q}");
+    }
+    fails_cleanly(&["diagram", "--n", "1", "--out", out], "--n");
+    fails_cleanly(&["diagram", "--q-range", "5:1", "--out", out], "q-range");
+    fails_cleanly(&["diagram", "--impacting-range", "x", "--out", out], "impacting-range");
+}

@@ -518,3 +518,48 @@ fn the_sticking_onset_curve_bounds_chatter_with_sticking() {
         assert_eq!(above.sticks, 0, "δ = {d}: sticking just above q = {q}");
     }
 }
+
+/// An impacting branch stays inside the range it is given: its grazing approach (at fixed
+/// impact speeds) must not carry it past the range's end. Down from q = 2 the impact speed
+/// falls to zero only as q → 0 (the valve shuts), so every lower end above 0 is a boundary;
+/// up, the branch grazes at q ≈ 7.557 (δ = 10) and ends there only when the range holds it.
+#[test]
+fn an_impacting_branch_ends_at_its_range_or_at_a_grazing_inside_it() {
+    use poppet::orbits::{continue_orbit, OrbitKind};
+    let o = branch_opts();
+    let settings = branch_settings();
+    let v = valve(2.0, 10.0);
+    let orb = attracting_orbit(&v, [0.1, 0.0, 10.0], &o, &WindowSettings::default()).unwrap();
+    let y0 = [orb.point[0], orb.point[1], orb.point[2]];
+    for lo in [0.02, 0.05, 0.1, 0.2, 0.5] {
+        let b = continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", lo, &o, &settings).unwrap();
+        assert!(
+            b.iter().all(|p| p.param >= lo),
+            "down to {lo}: a point below"
+        );
+        assert_eq!(
+            b.last().unwrap().label,
+            Some(Special::Boundary),
+            "down to {lo}"
+        );
+        assert!(
+            b.iter().all(|p| p.label != Some(Special::Grazing)),
+            "down to {lo}"
+        );
+    }
+    for (hi, grazes) in [(7.0, false), (7.5, false), (7.6, true), (8.0, true)] {
+        let b = continue_orbit(&v, OrbitKind::Impacting(1), &y0, "q", hi, &o, &settings).unwrap();
+        let end = b.last().unwrap();
+        assert!(b.iter().all(|p| p.param <= hi), "up to {hi}: a point above");
+        if grazes {
+            assert_eq!(end.label, Some(Special::Grazing), "up to {hi}");
+            assert!(
+                (end.param - 7.5572).abs() < 1e-3,
+                "up to {hi}: {}",
+                end.param
+            );
+        } else {
+            assert_eq!(end.label, Some(Special::Boundary), "up to {hi}");
+        }
+    }
+}

@@ -105,9 +105,48 @@ pub fn class_order(class: &str) -> (usize, usize, String) {
     }
 }
 
+/// The curve styles as a JSON object `{kind: {"colour": "#rrggbb", "dashed": bool, "label":
+/// text}}` for the explorer.
+pub fn curve_styles_json() -> String {
+    let kinds = [
+        "hopf-supercritical",
+        "hopf-subcritical",
+        "grazing",
+        "period-doubling",
+        "fold",
+        "sticking-onset",
+        "pinned-border",
+    ];
+    let body: Vec<String> = kinds
+        .iter()
+        .filter_map(|k| {
+            let ((r, g, b), dashed, label) = curve_style(k)?;
+            Some(format!(
+                "\"{k}\": {{\"colour\": \"#{r:02x}{g:02x}{b:02x}\", \"dashed\": {dashed}, \"label\": \"{label}\"}}"
+            ))
+        })
+        .collect();
+    format!("{{{}}}", body.join(", "))
+}
+
 #[cfg(test)]
 mod tests {
     use super::class_order;
+
+    #[test]
+    fn the_curve_styles_are_json_with_every_chart_curve() {
+        let v: serde_json::Value = serde_json::from_str(&super::curve_styles_json()).unwrap();
+        for k in [
+            "hopf-supercritical",
+            "grazing",
+            "period-doubling",
+            "fold",
+            "sticking-onset",
+        ] {
+            assert!(v[k]["colour"].as_str().unwrap().starts_with('#'), "{k}");
+        }
+        assert_eq!(v["hopf-subcritical"]["dashed"], true);
+    }
 
     #[test]
     fn classes_are_keyed_by_their_number_of_impacts_not_as_text() {

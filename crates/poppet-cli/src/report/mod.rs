@@ -8,14 +8,9 @@ pub mod html;
 mod points;
 
 use crate::error::{CliError, CliResult};
-use crate::output::{prepare_dir, write_atomic, write_json, Table};
-use crate::render::diagram::{self, Curve, Diagram as DiagramFigure, Mark};
+use crate::output::{prepare_dir, write_atomic, write_json};
 use clap::Args;
 use html::{Block, Section};
-use plotters::style::RGBColor;
-use poppet::cont::Special;
-use poppet::orbits::OrbitPoint;
-use poppet::sweep::SampleKind;
 use poppet::valve::studies::{ConvergenceStudy, Diagram, DiagramStudy};
 use poppet::valve::Valve;
 use serde_json::{json, Value};
@@ -202,202 +197,6 @@ fn parts(quick: bool) -> Vec<Part> {
     ]
 }
 
-/// A branch as a diagram curve: (q, amplitude, stable).
-fn branch_curve(pts: &[OrbitPoint], label: &str, colour: RGBColor) -> Curve {
-    Curve {
-        label: label.to_string(),
-        points: pts
-            .iter()
-            .map(|p| (p.param, p.amplitude, p.stable))
-            .filter(|p| p.0.is_finite() && p.1.is_finite())
-            .collect(),
-        colour,
-    }
-}
-
-/// Writes a branch of the diagram as CSV.
-fn branch_table(path: &Path, pts: &[OrbitPoint], impacts: usize) -> CliResult<()> {
-    let mut t = Table::create(
-        path,
-        &[
-            "q",
-            "period",
-            "amplitude",
-            "impacts_per_period",
-            "stable",
-            "label",
-        ],
-    )?;
-    for p in pts {
-        t.row([
-            p.param.to_string(),
-            p.period.to_string(),
-            p.amplitude.to_string(),
-            impacts.to_string(),
-            p.stable.to_string(),
-            p.label.map(|l| l.to_string()).unwrap_or_default(),
-        ])?;
-    }
-    t.finish()
-}
-
-/// Writes the diagram's data (CSV, summary) and figure into `<out>/diagram` and returns the
-/// table of its special points.
-fn combined_diagram(out: &Path, d: &Diagram) -> CliResult<Vec<Vec<String>>> {
-    let dir = out.join("diagram");
-    prepare_dir(&dir)?;
-    let mut t = Table::create(
-        &dir.join("samples.csv"),
-        &["q", "direction", "kind", "value"],
-    )?;
-    for p in &d.samples {
-        t.row([
-            p.q.to_string(),
-            p.direction.name().to_string(),
-            p.kind.name().to_string(),
-            p.value.to_string(),
-        ])?;
-    }
-    t.finish()?;
-    let mut t = Table::create(
-        &dir.join("equilibrium.csv"),
-        &["q", "y1", "y2", "y3", "stable", "label"],
-    )?;
-    for p in &d.equilibrium {
-        t.row([
-            p.q.to_string(),
-            p.y[0].to_string(),
-            p.y[1].to_string(),
-            p.y[2].to_string(),
-            p.stable.to_string(),
-            p.label.map(|l| l.to_string()).unwrap_or_default(),
-        ])?;
-    }
-    t.finish()?;
-    branch_table(&dir.join("smooth-cycle.csv"), &d.smooth, 0)?;
-    if let Some((k, pts)) = &d.impacting {
-        branch_table(&dir.join("impacting.csv"), pts, *k)?;
-    }
-    if let Some((k, pts)) = &d.doubled {
-        branch_table(&dir.join("doubled.csv"), pts, *k)?;
-    }
-    write_json(
-        &dir.join("summary.json"),
-        &json!({
-            "poppet_version": d.poppet_version, "study": d.study,
-            "parameters": d.parameters.iter().copied().collect::<BTreeMap<_, _>>(),
-            "samples": d.samples.len(), "failures": d.failures, "interrupted": d.interrupted,
-        }),
-    )?;
-    let pick = |kind: SampleKind| -> Vec<(f64, f64)> {
-        d.samples
-            .iter()
-            .filter(|s| s.kind == kind)
-            .map(|s| (s.q, s.value))
-            .collect()
-    };
-    let (cloud_max, cloud_impact) = (pick(SampleKind::Maximum), pick(SampleKind::Impact));
-    let mut specials = Vec::new();
-    let mut marks = Vec::new();
-    let marked = |l: Option<Special>| {
-        l.filter(|l| {
-            matches!(
-                l,
-                Special::Hopf
-                    | Special::Grazing
-                    | Special::PeriodDoubling
-                    | Special::Fold
-                    | Special::Torus
-            )
-        })
-    };
-    for p in &d.equilibrium {
-        if let Some(l) = marked(p.label) {
-            marks.push(Mark {
-                x: p.q,
-                y: p.y[0],
-                label: format!("{l} {:.4}", p.q),
-                panel: 0,
-            });
-            specials.push(vec![
-                "equilibrium".into(),
-                l.to_string(),
-                format!("{:.6}", p.q),
-                String::new(),
-            ]);
-        }
-    }
-    let mut note = |pts: &[OrbitPoint], what: &str, panel: usize| {
-        for p in pts {
-            if let Some(l) = marked(p.label) {
-                marks.push(Mark {
-                    x: p.param,
-                    y: p.amplitude,
-                    label: format!("{l} {:.4}", p.param),
-                    panel,
-                });
-                specials.push(vec![
-                    what.to_string(),
-                    l.to_string(),
-                    format!("{:.6}", p.param),
-                    p.period.to_string(),
-                ]);
-            }
-        }
-    };
-    note(&d.smooth, "smooth cycle", 0);
-    if let Some((k, pts)) = &d.impacting {
-        note(pts, &format!("period-{k} impacting"), 1);
-    }
-    if let Some((k, pts)) = &d.doubled {
-        note(pts, &format!("period-{k} impacting"), 1);
-    }
-    let top = vec![
-        Curve {
-            label: "equilibrium".into(),
-            points: d
-                .equilibrium
-                .iter()
-                .map(|p| (p.q, p.y[0], p.stable))
-                .collect(),
-            colour: RGBColor(40, 40, 40),
-        },
-        branch_curve(&d.smooth, "smooth cycle (max lift)", RGBColor(31, 119, 180)),
-    ];
-    let mut bottom = Vec::new();
-    if let Some((k, pts)) = &d.impacting {
-        bottom.push(branch_curve(
-            pts,
-            &format!("period-{k} impacting orbit"),
-            RGBColor(214, 39, 40),
-        ));
-    }
-    if let Some((k, pts)) = &d.doubled {
-        bottom.push(branch_curve(
-            pts,
-            &format!("period-{k} impacting orbit"),
-            RGBColor(44, 160, 44),
-        ));
-    }
-    diagram::write(
-        &dir,
-        "diagram",
-        &DiagramFigure {
-            param: "q",
-            cloud_max: &cloud_max,
-            cloud_impact: &cloud_impact,
-            top: &top,
-            bottom: &bottom,
-            marks: &marks,
-            captions: [
-                "lift: maxima of y1 (brute force, dots) with the equilibrium and the smooth cycle",
-                "impacts: |y2| at impact (brute force, dots) with the impacting orbits",
-            ],
-        },
-    )?;
-    Ok(specials)
-}
-
 fn now_utc() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -551,7 +350,8 @@ fn blocks(
             let Some(d) = diagram else {
                 return Ok(b);
             };
-            let specials = combined_diagram(out, d)?;
+            prepare_dir(&out.join("diagram"))?;
+            let specials = crate::diagram::write(&out.join("diagram"), d, true)?;
             b.push(fig(
                 "diagram/diagram.svg",
                 "Continuation branches over the brute-force diagram, δ = 10",

@@ -154,9 +154,13 @@ pub struct SimulateReq {
     /// End time (default 200).
     #[serde(default = "d_t_end")]
     pub t_end: f64,
-    /// Trajectory samples (default 2000).
+    /// Trajectory samples (default 2000), spread over `window`.
     #[serde(default = "d_samples")]
     pub samples: usize,
+    /// The part of the run `[from, to]` that the samples cover (default the whole run): zoom
+    /// and a dropped transient. Events are returned over the whole run.
+    #[serde(default)]
+    pub window: Option<[f64; 2]>,
 }
 
 fn d_t_end() -> f64 {
@@ -215,6 +219,9 @@ pub struct SimulateResp {
 }
 
 struct Collect {
+    /// Samples are kept inside this time window only.
+    from: f64,
+    to: f64,
     t: Vec<f64>,
     y: Vec<[f64; 3]>,
     events: Vec<EventOut>,
@@ -224,8 +231,10 @@ struct Collect {
 
 impl Observer<3> for Collect {
     fn sample(&mut self, t: f64, y: &[f64; 3]) {
-        self.t.push(t);
-        self.y.push(*y);
+        if t >= self.from && t <= self.to {
+            self.t.push(t);
+            self.y.push(*y);
+        }
     }
     fn event(&mut self, e: &Event<3>) {
         // The states at events join the samples, so the curves reach the seat exactly.
@@ -305,14 +314,33 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
             req.samples, lim.samples
         )));
     }
+    let (from, to) = match req.window {
+        None => (0.0, req.t_end),
+        Some([a, b]) => {
+            // At most 2000 windows of the run: the samples before the window are computed and
+            // dropped, so their number stays bounded.
+            if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= req.t_end)
+                || b - a < req.t_end / 2000.0
+            {
+                return Err(ApiError::bad(format!(
+                    "window [{a}, {b}] must lie in [0, t_end = {}] and span at least t_end / 2000",
+                    req.t_end
+                )));
+            }
+            (a, b)
+        }
+    };
     let y0 = req.y0.unwrap_or_else(|| valve.default_start());
     let opts = SimOptions {
-        sampling: Sampling::Every(req.t_end / (req.samples - 1) as f64),
+        // Spaced for the window, from t = 0 (the sampler's origin).
+        sampling: Sampling::Every((to - from) / (req.samples - 1) as f64),
         max_steps: 5_000_000,
         max_events: 5_000_000,
         ..SimOptions::default()
     };
     let mut c = Collect {
+        from,
+        to,
         t: Vec::with_capacity(req.samples + 1),
         y: Vec::with_capacity(req.samples + 1),
         events: Vec::new(),

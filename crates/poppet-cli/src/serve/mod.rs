@@ -100,7 +100,13 @@ async fn method_not_allowed(method: axum::http::Method, uri: axum::http::Uri) ->
 /// The page with the class palette of the figures filled in.
 fn page_text() -> &'static str {
     static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    TEXT.get_or_init(|| PAGE.replace("__CLASS_PALETTE__", &crate::render::palette::palette_json()))
+    TEXT.get_or_init(|| {
+        PAGE.replace("__CLASS_PALETTE__", &crate::render::palette::palette_json())
+            .replace(
+                "__CURVE_STYLES__",
+                &crate::render::palette::curve_styles_json(),
+            )
+    })
 }
 
 async fn page() -> impl IntoResponse {

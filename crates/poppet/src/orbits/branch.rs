@@ -368,6 +368,18 @@ pub fn continue_orbit_along<M: ImpactingSystem<N>, const N: usize>(
             if !matches!(out.last(), Some(p) if p.label == Some(Special::Grazing)) {
                 stop = cont::BranchStop::StepTooSmall;
             }
+            // The approach runs at fixed impact speeds, not within the parameter's range:
+            // a grazing beyond the range is not on this branch; it ends at the range.
+            if let Some(k) = out
+                .iter()
+                .position(|p| p.param < range.0 || p.param > range.1)
+            {
+                out.truncate(k);
+                if let Some(last) = out.last_mut() {
+                    last.label = Some(Special::Boundary);
+                }
+                stop = cont::BranchStop::Boundary;
+            }
         } else if let cont::BranchStop::StepTooSmall = &branch.stop {
             // An impacting branch whose steps collapse while its impact speed vanishes has
             // reached grazing without the approach (it started too close to it).
