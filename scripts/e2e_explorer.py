@@ -123,6 +123,17 @@ try:
         page.wait_for_function("+document.getElementById('chart-canvas').dataset.ready >= 12", timeout=60000)
         page.screenshot(path=os.path.join(OUT, "3-chart.png"))
         box = page.locator("#chart-canvas").bounding_box()
+        # Hovering reads out the point and its class (that of the map's cell there).
+        page.mouse.move(box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"])
+        page.wait_for_function("document.getElementById('chart-hover').textContent.includes('δ =')", timeout=5000)
+        hover = page.inner_text("#chart-hover")
+        cell = page.evaluate("""(() => { const d = window.poppet.state().chartData, t = document.getElementById('chart-hover').textContent;
+            const m = /q = ([0-9.e+-]+), δ = ([0-9.e+-]+)/.exec(t); const q = +m[1], dl = +m[2];
+            const near = (v, x) => v.reduce((b, w, i) => Math.abs(w - x) < Math.abs(v[b] - x) ? i : b, 0);
+            return d.classes[near(d.delta, dl) * d.q.length + near(d.q, q)]; })()""")
+        if cell not in hover:
+            fail(f"the hover readout {hover!r} does not name the cell's class {cell!r}")
+        print(f"e2e: chart hover: {hover}", flush=True)
         # Click in the middle of the plot area.
         page.mouse.click(box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"])
         page.wait_for_selector("#view-simulate.active", timeout=5000)
