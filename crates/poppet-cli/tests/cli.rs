@@ -1564,7 +1564,16 @@ fn diagram_writes_its_parts_and_locates_the_hopf_point_of_the_hopf_scan() {
     let dir = tmp.path().join("diagram");
     let out = dir.to_str().unwrap();
     succeeds(&[
-        "diagram", "--delta", "10", "--q-range", "0.3:9", "--n", "12", "--out", out, "--quiet",
+        "diagram",
+        "--delta",
+        "10",
+        "--q-range",
+        "0.3:9",
+        "--n",
+        "12",
+        "--out",
+        out,
+        "--quiet",
     ]);
     for f in [
         "samples.csv",
@@ -1603,5 +1612,8 @@ fn diagram_writes_its_parts_and_locates_the_hopf_point_of_the_hopf_scan() {
     }
     fails_cleanly(&["diagram", "--n", "1", "--out", out], "--n");
     fails_cleanly(&["diagram", "--q-range", "5:1", "--out", out], "q-range");
-    fails_cleanly(&["diagram", "--impacting-range", "x", "--out", out], "impacting-range");
+    fails_cleanly(
+        &["diagram", "--impacting-range", "x", "--out", out],
+        "impacting-range",
+    );
 }

@@ -312,6 +312,9 @@ fn chatter_map_agrees_with_resolved_chatter_within_its_error_estimate() {
                 e <= chatter_tol,
                 "{label}: estimate {e:e} above tolerance {chatter_tol:e}"
             );
+            // An error estimate is a sum of sizes: never negative, and not zero for a
+            // sequence summed from a truncated series and map.
+            assert!(e > 0.0, "{label}, tol {chatter_tol:e}: estimate {e:e}");
         }
     }
 }
