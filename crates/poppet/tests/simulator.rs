@@ -781,3 +781,29 @@ fn an_observer_can_stop_a_run_and_keeps_what_came_before() {
         assert_eq!(o.rec.samples[..], full.samples[..got]);
     }
 }
+
+/// A start on a stop is a start (on the seat, as on the upper stop); one beyond either is
+/// refused.
+#[test]
+fn a_start_on_a_stop_is_accepted_and_one_beyond_it_refused() {
+    let v = Valve::new(ValveParams {
+        q: 2.0,
+        delta: 10.0,
+        lift_max: Some(1.0),
+        ..ValveParams::default()
+    })
+    .unwrap();
+    let sim = Simulator::new(&v, SimOptions::default()).unwrap();
+    for y1 in [0.0, 0.5, 1.0] {
+        assert!(
+            sim.check_start(0.0, [y1, 0.0, 10.0], 1.0).is_ok(),
+            "y1 = {y1}"
+        );
+    }
+    for y1 in [-1e-12, 1.0 + 1e-12] {
+        assert!(
+            sim.check_start(0.0, [y1, 0.0, 10.0], 1.0).is_err(),
+            "y1 = {y1}"
+        );
+    }
+}
