@@ -807,3 +807,26 @@ fn a_start_on_a_stop_is_accepted_and_one_beyond_it_refused() {
         );
     }
 }
+
+/// A run that never meets the seat is one free flight: its step counts (accepted and
+/// rejected) are those of the stepper integrating the same field alone.
+#[test]
+fn a_free_flight_counts_the_steps_of_the_stepper_alone() {
+    let v = valve(9.5, 10.0);
+    let y0 = [2.5, 0.3, 10.5];
+    let mut o = tol(1e-10);
+    o.settle_tol = None;
+    o.sampling = Sampling::None;
+    let stats = Simulator::new(&v, o)
+        .unwrap()
+        .run(0.0, y0, 40.0, &mut Recorder::default())
+        .unwrap();
+    assert_eq!(stats.impacts, 0);
+    let f = |y: &[f64; 3]| Some(v.rhs(y));
+    let (y1, st) = integrate(&f, 0.0, y0, 40.0, o.stepper).unwrap();
+    assert!(st.rejected > 0, "the case should reject some steps");
+    assert_eq!((stats.steps, stats.rejected), (st.accepted, st.rejected));
+    for i in 0..3 {
+        assert!((stats.y_end[i] - y1[i]).abs() < 1e-12 * (1.0 + y1[i].abs()));
+    }
+}
