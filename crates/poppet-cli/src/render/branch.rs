@@ -23,10 +23,11 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
                 .collect()
         })
         .unwrap_or_default();
-    // Labels near the right edge go to the left of their marker.
+    // Labels go above their marker (clear of the tick labels under the axis), to its left
+    // near the right edge.
     let offset = |x: f64| {
         if x > x0 + 0.7 * (x1 - x0) {
-            (-190, 8)
+            (-190, -22)
         } else {
             (8, -16)
         }
