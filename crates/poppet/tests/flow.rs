@@ -198,3 +198,28 @@ fn unrolled_stages_match_the_published_tableau() {
         }
     }
 }
+
+/// The first step follows Hairer's heuristic for order 8, worked out by hand for the
+/// oscillator at (1, 0) with rtol = atol = 1e-6: an explicit Euler probe of h0 = 0.01 d0/d1,
+/// then h1 = (0.01 / max(d1, d2))^(1/8), and the smaller of 100 h0 and h1.
+#[test]
+fn the_first_step_is_hairers_for_order_eight() {
+    let opts = StepperOptions {
+        rtol: 1e-6,
+        atol: 1e-6,
+        ..StepperOptions::default()
+    };
+    let mut st: Dop853<[f64; 2]> = Dop853::new(opts);
+    let y = [1.0, 0.0];
+    let h = st.initial_step(&osc, &y, &osc(&y).unwrap());
+    let sk = [2e-6, 1e-6];
+    let rms = |a: f64, b: f64| ((a * a + b * b) / 2.0).sqrt();
+    let (d0, d1) = (rms(1.0 / sk[0], 0.0), rms(0.0, 1.0 / sk[1]));
+    let h0 = 0.01 * d0 / d1;
+    // f at the Euler probe (1, -h0) is (-h0, -1); it differs from f(y) = (0, -1) by (-h0, 0).
+    let d2 = rms(-h0 / sk[0], 0.0) / h0;
+    let h1 = (0.01 / d1.max(d2)).powf(1.0 / 8.0);
+    let want = (100.0 * h0).min(h1);
+    assert!((h - want).abs() < 1e-12 * want, "{h} vs {want}");
+    assert!((0.1..0.11).contains(&h), "{h}");
+}
