@@ -53,7 +53,8 @@ pub struct ChartArgs {
     pub allow_missing: bool,
 }
 
-fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
+/// A range flag `A:B` with finite `A < B` (`name` is the flag, for the message).
+pub(crate) fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
     let bad = || CliError(format!("--{name} '{s}': expected A:B with A < B"));
     let (a, b) = s.split_once(':').ok_or_else(bad)?;
     let (a, b): (f64, f64) = (

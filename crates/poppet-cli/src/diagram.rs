@@ -3,6 +3,7 @@
 //! cycle to its grazing, the impacting orbit both ways with its period doublings and the
 //! doubled branch; CSV per part, summary.json, the figure. The report draws the same.
 
+use crate::chart::range;
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, write_json, Table};
 use crate::render as figures;
@@ -61,19 +62,6 @@ pub struct DiagramArgs {
     pub allow_missing: bool,
 }
 
-fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
-    let bad = || CliError(format!("--{name} '{s}': expected A:B with A < B"));
-    let (a, b) = s.split_once(':').ok_or_else(bad)?;
-    let (a, b): (f64, f64) = (
-        a.trim().parse().map_err(|_| bad())?,
-        b.trim().parse().map_err(|_| bad())?,
-    );
-    if !(a.is_finite() && b.is_finite() && a < b) {
-        return Err(bad());
-    }
-    Ok((a, b))
-}
-
 fn plan(a: &DiagramArgs) -> CliResult<(poppet::valve::Valve, DiagramStudy)> {
     let valve = a.valve.valve()?;
     if a.n < 2 || a.n > 5000 {
@@ -110,10 +98,7 @@ pub fn run(a: &DiagramArgs) -> CliResult<()> {
     let specials = write(&a.out, &d, !a.no_figures)?;
     let wall = clock.elapsed().as_secs_f64();
     if a.json {
-        println!(
-            "{}",
-            std::fs::read_to_string(a.out.join("summary.json")).unwrap_or_default()
-        );
+        println!("{}", summary(&d));
     } else {
         println!(
             "diagram: {} values each way, {} special points in {wall:.2} s, written to {}",
@@ -185,6 +170,15 @@ fn branch_table(path: &Path, pts: &[OrbitPoint], impacts: usize) -> CliResult<()
     t.finish()
 }
 
+/// The diagram's `summary.json`: version, study, parameters, sample count, failures.
+fn summary(d: &Diagram) -> serde_json::Value {
+    json!({
+        "poppet_version": d.poppet_version, "study": d.study,
+        "parameters": d.parameters.iter().copied().collect::<BTreeMap<_, _>>(),
+        "samples": d.samples.len(), "failures": d.failures, "interrupted": d.interrupted,
+    })
+}
+
 /// Writes the diagram's data (CSV, summary) and, when `figure`, its figure into `dir` (which
 /// must exist) and returns the table of its special points: branch, point, q, period.
 pub fn write(dir: &Path, d: &Diagram, figure: bool) -> CliResult<Vec<Vec<String>>> {
@@ -223,14 +217,7 @@ pub fn write(dir: &Path, d: &Diagram, figure: bool) -> CliResult<Vec<Vec<String>
     if let Some((k, pts)) = &d.doubled {
         branch_table(&dir.join("doubled.csv"), pts, *k)?;
     }
-    write_json(
-        &dir.join("summary.json"),
-        &json!({
-            "poppet_version": d.poppet_version, "study": d.study,
-            "parameters": d.parameters.iter().copied().collect::<BTreeMap<_, _>>(),
-            "samples": d.samples.len(), "failures": d.failures, "interrupted": d.interrupted,
-        }),
-    )?;
+    write_json(&dir.join("summary.json"), &summary(d))?;
     let pick = |kind: SampleKind| -> Vec<(f64, f64)> {
         d.samples
             .iter()

@@ -357,10 +357,21 @@ fn diagram_part_names_are_their_json_names() {
 
 #[test]
 fn the_located_points_move_less_than_their_tolerance_allows_between_two_tolerances() {
+    // The paper's δ and a grid around it (the end of sticking 10 above), both sides of δ = 10.
+    for delta in [7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0] {
+        located_points_converge(delta);
+    }
+}
+
+fn located_points_converge(delta: f64) {
     use poppet::valve::studies::{ConvergenceStudy, LocatedPoint};
-    let c = ConvergenceStudy::default()
-        .compute(&valve(2.0, 10.0))
-        .unwrap();
+    let c = ConvergenceStudy {
+        delta,
+        sticking_delta: delta + 10.0,
+        ..ConvergenceStudy::default()
+    }
+    .compute(&valve(2.0, 10.0))
+    .unwrap();
     assert_eq!(c.rows.len(), LocatedPoint::ALL.len());
     for r in &c.rows {
         assert_eq!(r.q.len(), 2);
@@ -370,7 +381,12 @@ fn the_located_points_move_less_than_their_tolerance_allows_between_two_toleranc
         // Integration at 1e-8 and 1e-10: a located flow moves by about 1e-8 relative, far
         // below the 1e-6 that a point located on the wrong branch or by a loose stop would.
         let q = *r.q[1].as_ref().unwrap();
-        assert!(spread < 1e-6 * q.max(1.0), "{:?}: {:?}", r.point, r.q);
+        assert!(
+            spread < 1e-6 * q.max(1.0),
+            "δ = {delta}, {:?}: {:?}",
+            r.point,
+            r.q
+        );
     }
     // The doublings straddle the orbit's start flow, the grazing lies above them.
     let at = |p| {

@@ -80,10 +80,7 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
         } else {
             "max y1 (lift)"
         })
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     let blue = RGBColor(31, 119, 180);
@@ -170,10 +167,7 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
             .configure_mesh()
             .x_desc(param)
             .y_desc("equilibrium y1")
-            .label_style(("sans-serif", AXIS_FONT))
-            .axis_desc_style(("sans-serif", AXIS_FONT))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .figure_axes()
             .draw()
             .map_err(fig_err)?;
         equilibrium_curve(&mut eq_chart, &eq_pts, param, &offset)?;

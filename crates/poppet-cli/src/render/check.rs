@@ -72,10 +72,7 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Cl
         .configure_mesh()
         .x_desc("pump flow (l/min)")
         .y_desc("chamber pressure (bar)")
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     let hline = |y: f64| vec![(x0, y), (x1, y)];
@@ -186,10 +183,7 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Cl
         .disable_mesh()
         .y_labels(0)
         .x_desc("pump flow (l/min)")
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     for (dir, row) in [(Direction::Up, 2.0), (Direction::Down, 1.0)] {

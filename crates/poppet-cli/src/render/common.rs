@@ -105,6 +105,30 @@ pub fn tick(v: &f64) -> String {
 /// Font size of tick labels and axis names in every figure.
 pub const AXIS_FONT: u32 = 16;
 
+/// The axes every figure shares: tick labels and axis names at [`AXIS_FONT`], tick text by
+/// [`tick`].
+pub trait FigureAxes {
+    /// Applies the shared axis style.
+    fn figure_axes(&mut self) -> &mut Self;
+}
+
+impl<DB: DrawingBackend> FigureAxes
+    for plotters::chart::MeshStyle<
+        '_,
+        '_,
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+        DB,
+    >
+{
+    fn figure_axes(&mut self) -> &mut Self {
+        self.label_style(("sans-serif", AXIS_FONT))
+            .axis_desc_style(("sans-serif", AXIS_FONT))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+    }
+}
+
 /// Pixel height of a legend box of `rows` entries in a `font`-pixel font, with its margins.
 pub fn legend_px(rows: usize, font: u32) -> f64 {
     if rows == 0 {

@@ -36,10 +36,7 @@ pub(super) fn draw_curves<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("flow rate q")
         .y_desc("precompression δ")
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     if let Some(h) = hopf {

@@ -4,7 +4,7 @@
 
 use crate::error::CliResult;
 use crate::render::common::{
-    fig_err, headroom, png_and_svg, range, register_font, thin, tick, AXIS_FONT,
+    fig_err, headroom, png_and_svg, range, register_font, thin, FigureAxes,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -83,10 +83,7 @@ fn panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(d.param)
         .y_desc(ydesc)
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     // The cloud first, the branches over it.

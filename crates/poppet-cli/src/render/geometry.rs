@@ -67,10 +67,7 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
             "y2 just before impact"
         })
         .y_desc(if lift_section { "y3" } else { "y3 at impact" })
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     if let Some((ax, ay, cells)) = basins {

@@ -54,10 +54,7 @@ pub(super) fn draw_map<DB: DrawingBackend>(
         .disable_mesh()
         .x_desc(g.first.name.as_str())
         .y_desc(g.second.name.as_str())
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     chart

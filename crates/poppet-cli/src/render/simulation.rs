@@ -37,10 +37,7 @@ pub(super) fn time_panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("t")
         .y_desc(name)
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     chart
@@ -101,10 +98,7 @@ pub(super) fn phase_panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("y1 (lift)")
         .y_desc(name)
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     chart

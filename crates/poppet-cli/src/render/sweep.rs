@@ -40,10 +40,7 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(param)
         .y_desc("|y2| at impact")
-        .label_style(("sans-serif", AXIS_FONT))
-        .axis_desc_style(("sans-serif", AXIS_FONT))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .figure_axes()
         .draw()
         .map_err(fig_err)?;
     for (dir, colour) in [

@@ -47,6 +47,13 @@ pub struct Section {
     pub wall_s: f64,
 }
 
+/// The value of attribute `name` in an opening tag.
+fn tag_attr<'t>(tag: &'t str, name: &str) -> Option<&'t str> {
+    let i = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+    let j = tag[i..].find('"')? + i;
+    Some(&tag[i..j])
+}
+
 /// The width and height of an SVG file, from its opening tag.
 fn svg_size(dir: &Path, file: &str) -> Option<(u32, u32)> {
     use std::io::Read;
@@ -57,12 +64,8 @@ fn svg_size(dir: &Path, file: &str) -> Option<(u32, u32)> {
         .ok()?;
     let text = String::from_utf8_lossy(&head[..n]);
     let tag = &text[text.find("<svg")?..];
-    let attr = |name: &str| -> Option<u32> {
-        let i = tag.find(&format!(" {name}=\""))? + name.len() + 3;
-        let j = tag[i..].find('"')? + i;
-        tag[i..j].trim_end_matches("px").parse().ok()
-    };
-    Some((attr("width")?, attr("height")?))
+    let px = |name| tag_attr(tag, name)?.trim_end_matches("px").parse().ok();
+    Some((px("width")?, px("height")?))
 }
 
 /// The SVG text of `file`, ready to inline: the XML prolog removed and a viewBox added so it
@@ -71,16 +74,11 @@ fn inline_svg(dir: &Path, file: &str) -> Option<String> {
     let text = std::fs::read_to_string(dir.join(file)).ok()?;
     let start = text.find("<svg")?;
     let mut svg = text[start..].to_string();
-    let tag_end = svg.find('>')?;
-    let tag = &svg[..tag_end];
+    let tag = &svg[..svg.find('>')?];
     if !tag.contains("viewBox") {
-        let attr = |name: &str| -> Option<String> {
-            let i = tag.find(&format!("{name}=\""))? + name.len() + 2;
-            let j = tag[i..].find('"')? + i;
-            Some(tag[i..j].to_string())
-        };
-        if let (Some(w), Some(h)) = (attr("width"), attr("height")) {
-            svg.insert_str(4, &format!(" viewBox=\"0 0 {w} {h}\""));
+        if let (Some(w), Some(h)) = (tag_attr(tag, "width"), tag_attr(tag, "height")) {
+            let view = format!(" viewBox=\"0 0 {w} {h}\"");
+            svg.insert_str(4, &view);
         }
     }
     Some(svg)

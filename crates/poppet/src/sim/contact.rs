@@ -173,9 +173,8 @@ mod tests {
     use super::*;
     use crate::flow::{Dop853, StepperOptions};
 
-    /// One dense step of free fall `x'' = -1` from `(x, v)` over `h` (the interpolant of a
-    /// quadratic is exact).
-    fn fall(x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
+    /// One step of free fall `x'' = -1` from `(x, v)` over `h`, with its stepper.
+    fn fall_step(x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
         let f = |y: &[f64; 2]| Some([y[1], -1.0]);
         let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
         let y = [x, v];
@@ -190,7 +189,13 @@ mod tests {
             f1,
             h_next: h,
         };
-        st.dense(&f, &step).unwrap()
+        (step, st)
+    }
+
+    /// Its dense output (the interpolant of a quadratic is exact).
+    fn fall(x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
+        let (step, mut st) = fall_step(x, v, h);
+        st.dense(&|y: &[f64; 2]| Some([y[1], -1.0]), &step).unwrap()
     }
 
     #[test]
@@ -217,22 +222,7 @@ mod tests {
     #[test]
     fn a_step_above_the_seat_that_cannot_reach_it_is_skipped_and_one_that_can_is_not() {
         // Falling from 1 at rest: x = 1 - t²/2 reaches the seat at √2.
-        let step = |x: f64, v: f64, h: f64| {
-            let f = |y: &[f64; 2]| Some([y[1], -1.0]);
-            let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
-            let y = [x, v];
-            let fy = f(&y).unwrap();
-            let (y1, f1, _) = st.attempt(&f, &y, &fy, h).unwrap();
-            Step {
-                t0: 0.0,
-                h,
-                y0: y,
-                f0: fy,
-                y1,
-                f1,
-                h_next: h,
-            }
-        };
+        let step = |x, v, h| fall_step(x, v, h).0;
         assert!(!may_touch(&step(1.0, 0.0, 0.5), 0, 1, Frame::SEAT));
         assert!(may_touch(&step(1.0, 0.0, 1.5), 0, 1, Frame::SEAT));
     }

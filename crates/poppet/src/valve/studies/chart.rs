@@ -629,11 +629,21 @@ pub fn sticking_onset(
     let values: Vec<f64> = (0..n)
         .map(|i| d0 + (d1 - d0) * i as f64 / (n.max(2) - 1) as f64)
         .collect();
+    sticking_onset_at(base, &values, o)
+}
+
+/// The valve's end of sticking at each δ of `values`, as (q, δ); values where none of the
+/// starts sticks are left out.
+pub fn sticking_onset_at(
+    base: &Valve,
+    values: &[f64],
+    o: &SimOptions,
+) -> Result<Vec<(f64, f64)>, Error> {
     crate::orbits::sticking::sticking_onset_curve(
         base,
         "q",
         "delta",
-        &values,
+        values,
         // Small flows relative to δ (sticking ends near q ≈ 0.005 δ), up to 0.05 δ.
         &|d| vec![0.0025 * d, 0.001 * d, 0.0005 * d],
         &|d| 0.05 * d,

@@ -8,7 +8,7 @@ use crate::model::Parameters;
 use crate::orbits::{attracting_orbit, Section};
 use crate::sim::SimOptions;
 use crate::sweep::WindowSettings;
-use crate::valve::studies::chart::valve_release;
+use crate::valve::studies::chart::sticking_onset_at;
 use crate::valve::studies::curve::{grazing_start, period_doubling_start, Towards};
 use crate::valve::Valve;
 use crate::Error;
@@ -192,20 +192,11 @@ impl ConvergenceStudy {
     }
 }
 
-/// The end of sticking at the model's δ, from the chart's starts.
+/// The end of sticking at the model's δ, by the chart's recipe.
 fn sticking_end(model: &Valve, o: &SimOptions) -> Result<f64, Error> {
     let d = model.p.delta;
-    crate::orbits::sticking::sticking_onset_curve(
-        model,
-        "q",
-        "delta",
-        &[d],
-        &|d| vec![0.0025 * d, 0.001 * d, 0.0005 * d],
-        &|d| 0.05 * d,
-        &valve_release,
-        o,
-    )?
-    .first()
-    .map(|p| p.0)
-    .ok_or_else(|| Error::NoSolution(format!("no end of sticking found at δ = {d}")))
+    sticking_onset_at(model, &[d], o)?
+        .first()
+        .map(|p| p.0)
+        .ok_or_else(|| Error::NoSolution(format!("no end of sticking found at δ = {d}")))
 }
