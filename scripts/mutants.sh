@@ -1,29 +1,38 @@
 #!/usr/bin/env bash
 # Mutation testing of the core modules with cargo-mutants (installed from crates.io when
-# missing). Too long for CI: every mutant is a rebuild of the library and a test run (33 s
-# each here), and sim and flow alone have 1743 mutants.
+# missing). Too long for CI: every mutant is a rebuild of the library and a test run, about
+# 6 s each here with the incremental `mutants` profile (Cargo.toml), and sim and flow alone
+# have 1807 mutants (about 3 hours on 2 cores with JOBS=2).
 #
 #   scripts/mutants.sh [MODULES] [SHARD]
 #
 # MODULES: space-separated library modules (default "sim flow"); SHARD: k/n to run every n-th
 # mutant only (round-robin, so a shard samples every file; default: all). The tests run are
-# the library's unit tests and the suites that exercise the modules (override with TESTS, e.g.
-# TESTS="--test equilibria"); results go to OUT/mutants.out/ (OUT default .) and a per-module
-# summary is printed.
+# the suites that exercise the modules, and the library's unit tests when a module other than
+# sim and flow is mutated (override with TESTS, e.g. TESTS="--test equilibria"); JOBS builds
+# in parallel (default 1). Results go to OUT/mutants.out/ (OUT default .) and a per-module
+# summary is printed. ITERATE=1 skips the mutants caught in the previous run in OUT.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MODULES=${1:-"sim flow"}
 SHARD=${2:-}
 OUT=${OUT:-.}
-TESTS=${TESTS:-"--test simulator --test flow --test ball --test sweep --test orbits"}
+CORE="--test contact --test simulator --test flow --test ball --test sweep --test orbits --test stops --test reversal"
+case " $MODULES " in
+*" orbits "* | *" cont "* | *" equilibria "*)
+    CORE="--lib $CORE --test equilibria --test curves"
+    ;;
+esac
+TESTS=${TESTS:-$CORE}
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
 ARGS=()
 for m in $MODULES; do ARGS+=(-f "crates/poppet/src/$m/*.rs"); done
 [ -n "$SHARD" ] && ARGS+=(--shard "$SHARD" --sharding round-robin)
+[ -n "${ITERATE:-}" ] && ARGS+=(--iterate)
 # shellcheck disable=SC2086
-cargo mutants "${ARGS[@]}" --package poppet --profile release -j 1 --no-shuffle \
-    --minimum-test-timeout 60 --output "$OUT" \
-    -- --lib $TESTS || true
+cargo mutants "${ARGS[@]}" --package poppet --profile mutants -j ${JOBS:-1} --no-shuffle \
+    --minimum-test-timeout 20 --output "$OUT" \
+    -- $TESTS || true
 echo "== per module: caught / missed / timeout / unviable"
 for m in $MODULES; do
     c=$(grep -c "src/$m/" "$OUT/mutants.out/caught.txt" 2>/dev/null || true)
