@@ -29,10 +29,10 @@ ARGS=()
 for m in $MODULES; do ARGS+=(-f "crates/poppet/src/$m/*.rs"); done
 [ -n "$SHARD" ] && ARGS+=(--shard "$SHARD" --sharding round-robin)
 [ -n "${ITERATE:-}" ] && ARGS+=(--iterate)
-# shellcheck disable=SC2086
-cargo mutants "${ARGS[@]}" --package poppet --profile mutants -j ${JOBS:-1} --no-shuffle \
-    --minimum-test-timeout 20 --output "$OUT" \
-    -- $TESTS || true
+# The test targets go to every cargo call (the build too, which otherwise builds them all).
+for t in $TESTS; do ARGS+=(--cargo-arg="$t"); done
+cargo mutants "${ARGS[@]}" --package poppet --profile mutants -j "${JOBS:-1}" --no-shuffle \
+    --minimum-test-timeout ${TIMEOUT:-20} --timeout ${TIMEOUT:-20} --output "$OUT" || true
 echo "== per module: caught / missed / timeout / unviable"
 for m in $MODULES; do
     c=$(grep -c "src/$m/" "$OUT/mutants.out/caught.txt" 2>/dev/null || true)

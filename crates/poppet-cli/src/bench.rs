@@ -22,6 +22,9 @@ pub struct BenchArgs {
     /// Sum every chatter sequence afresh (no reuse of recurring sequences).
     #[arg(long)]
     pub no_chatter_reuse: bool,
+    /// Stepper of the free flights (as for `simulate`).
+    #[arg(long, value_enum, default_value_t = crate::simulate::Flights::Auto)]
+    pub flights: crate::simulate::Flights,
 }
 
 struct Case {
@@ -98,7 +101,8 @@ fn w2_case(a: &BenchArgs) -> CliResult<()> {
         window: 200.0,
         ..WindowSettings::default()
     };
-    let o = SimOptions::at_tolerance(1e-8);
+    let mut o = SimOptions::at_tolerance(1e-8);
+    o.flights = a.flights.method();
     let mut best = f64::INFINITY;
     let mut impacts = 0;
     for _ in 0..a.repeat.max(1) {
@@ -261,6 +265,7 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         let mut opts = SimOptions::at_tolerance(1e-10);
         opts.maxima = false;
         opts.reuse_chatter = !a.no_chatter_reuse;
+        opts.flights = a.flights.method();
         let sim = Simulator::new(&valve, opts)?;
         let y0 = [0.1, 0.0, c.delta];
         let mut best = f64::INFINITY;

@@ -44,6 +44,10 @@ pub struct SimulateArgs {
     /// nearby one (with its linearisation error in the estimate).
     #[arg(long)]
     pub no_chatter_reuse: bool,
+    /// Stepper of the free flights: `auto` (Taylor steps from the valve's series), `dop853`
+    /// or `taylor`.
+    #[arg(long, value_enum, default_value_t = Flights::Auto)]
+    pub flights: Flights,
     /// Error bound on chatter accumulation times for the chatter map.
     #[arg(long, default_value_t = 1e-11, allow_negative_numbers = true)]
     pub chatter_tol: f64,
@@ -109,6 +113,7 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
         },
         velocity_floor: a.velocity_floor,
         reuse_chatter: !a.no_chatter_reuse,
+        flights: a.flights.method(),
         // Samples only where something takes them: the trajectory file, the figures or the
         // physical summary (the events are the same either way).
         sampling: match a.dt {
@@ -269,4 +274,26 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
         )));
     }
     Ok(s)
+}
+
+/// The `--flights` choices (see [`poppet::flow::Method`]).
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flights {
+    /// The faster stepper for the model (Taylor where the model has series).
+    Auto,
+    /// DOP853 always.
+    Dop853,
+    /// Taylor steps wherever the model has series.
+    Taylor,
+}
+
+impl Flights {
+    /// The library's method.
+    pub fn method(self) -> poppet::flow::Method {
+        match self {
+            Flights::Auto => poppet::flow::Method::Auto,
+            Flights::Dop853 => poppet::flow::Method::Dop853,
+            Flights::Taylor => poppet::flow::Method::Taylor,
+        }
+    }
 }

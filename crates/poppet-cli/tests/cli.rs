@@ -550,8 +550,9 @@ fn sweep_writes_classes_samples_and_figure() {
         }
     }
     // Just below the Hopf point (above grazing at 7.56) a smooth cycle, and at a small flow
-    // chatter with sticking.
-    for (q, class) in [("8", "periodic"), ("0.1", "chatter-sticking")] {
+    // periodic chatter with sticking (up to q ≈ 0.02 at δ = 10; from 0.03 the motion is
+    // irregular, with sticking in some windows only).
+    for (q, class) in [("8", "periodic"), ("0.02", "chatter-sticking")] {
         succeeds(&[
             "sweep",
             "--delta",

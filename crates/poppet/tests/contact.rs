@@ -4,7 +4,7 @@
 
 use poppet::flow::{Dense, Dop853, Step, StepperOptions};
 use poppet::model::Frame;
-use poppet::sim::contact::{may_touch, scan};
+use poppet::sim::contact::{may_touch, scan, SAMPLES};
 
 /// One step of free fall `x'' = -1` from `(x, v)` over `h`, with its stepper.
 fn fall_step(x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
@@ -35,13 +35,13 @@ fn fall(x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
 fn a_departure_with_no_upward_motion_is_a_contact_at_its_start() {
     for v in [0.0, -1e-3, -0.5] {
         let d = fall(0.0, v, 0.5);
-        let s = scan(&d, 0, 1, Frame::SEAT, true, false);
+        let s = scan(&d, 0, 1, Frame::SEAT, true, false, SAMPLES, None);
         assert_eq!(s.contact, Some(0.0), "leaving at v = {v}");
     }
     // Leaving upwards, it rises first and comes back at t = 2v, the parabola's root.
     for v in [0.05, 0.2] {
         let d = fall(0.0, v, 0.5);
-        let s = scan(&d, 0, 1, Frame::SEAT, true, true);
+        let s = scan(&d, 0, 1, Frame::SEAT, true, true, SAMPLES, None);
         let t = d.time(s.contact.expect("a contact"));
         assert!(
             (t - 2.0 * v).abs() < 1e-12,

@@ -66,14 +66,20 @@ fn there_and_back_at<M: Reversible<N>, const N: usize>(
 
 #[test]
 fn a_bouncing_ball_run_backwards_returns_to_its_start() {
-    // Dropped from heights 0.5 to 2 with speeds up and down, over 1.5 to 3 time units: two to
-    // five bounces forwards, the same number backwards, and back to the start.
+    // Dropped from heights 0.5 to 2 with speeds up and down, over 1.5 to 3 time units or to
+    // shortly before the bounces accumulate (where flights become shorter than the time's
+    // rounding): two or more bounces forwards, the same number backwards, and back to the
+    // start.
     let mut cases = 0;
     for (i, r) in [0.5, 0.7, 0.9].into_iter().enumerate() {
-        let b = BouncingBall::new(9.81, r).unwrap();
+        let g = 9.81;
+        let b = BouncingBall::new(g, r).unwrap();
         for j in 0..10 {
-            let y0 = [0.5 + 0.15 * j as f64, -2.0 + 0.4 * j as f64];
-            let t = 1.5 + 0.5 * i as f64;
+            let y0: [f64; 2] = [0.5 + 0.15 * j as f64, -2.0 + 0.4 * j as f64];
+            // First impact at t1 with speed w; the bounces accumulate 2 r w / (g (1 - r)) later.
+            let w = (y0[1] * y0[1] + 2.0 * g * y0[0]).sqrt();
+            let t_acc = (y0[1] + w) / g + 2.0 * r * w / (g * (1.0 - r));
+            let t = (1.5 + 0.5 * i as f64).min(0.95 * t_acc);
             let (nf, nb, y) = there_and_back(&b, y0, t).expect("a ball never sticks so soon");
             assert!(nf >= 2, "r = {r}, {y0:?}: {nf} bounces");
             assert_eq!(nf, nb, "r = {r}, {y0:?}");

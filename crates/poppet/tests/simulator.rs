@@ -815,6 +815,7 @@ fn a_free_flight_counts_the_steps_of_the_stepper_alone() {
     let v = valve(9.5, 10.0);
     let y0 = [2.5, 0.3, 10.5];
     let mut o = tol(1e-10);
+    o.flights = poppet::flow::Method::Dop853;
     o.settle_tol = None;
     o.sampling = Sampling::None;
     let stats = Simulator::new(&v, o)

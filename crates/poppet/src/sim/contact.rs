@@ -1,11 +1,13 @@
-//! Locating contacts with the seat and extrema of the position inside one step, on the dense
-//! output. A contact that dips through the seat and back within a step is found by sampling
-//! the interpolant and locating every interior minimum of the position.
+//! Locating contacts with the seat and extrema of the position inside one step, on the step's
+//! interpolant (DOP853's dense output or a Taylor step's polynomial). A contact that dips
+//! through the seat and back within a step is found by sampling the interpolant and locating
+//! every interior minimum of the position.
 
-use crate::flow::{Dense, Step};
+use crate::flow::{Interpolant, Step};
 use crate::model::Frame;
 
-/// Number of sub-intervals sampled in a step that might touch the seat.
+/// Number of sub-intervals sampled in a DOP853 step that might touch the seat (a Taylor step
+/// is sampled as densely in time: this many per order-8 step it spans).
 pub const SAMPLES: usize = 8;
 
 /// What the scan of one step found.
@@ -31,14 +33,31 @@ pub fn may_touch<const N: usize>(
     vel: usize,
     frame: Frame,
 ) -> bool {
+    may_touch_within(step, pos, vel, frame, acceleration_estimate(step, vel))
+}
+
+/// The acceleration bound [`may_touch`] takes for a step from its ends alone: twice the larger
+/// end value plus their difference.
+pub fn acceleration_estimate<const N: usize>(step: &Step<[f64; N]>, vel: usize) -> f64 {
+    let (a0, a1) = (step.f0[vel], step.f1[vel]);
+    2.0 * a0.abs().max(a1.abs()) + (a1 - a0).abs()
+}
+
+/// [`may_touch`] with a given bound `a` on the acceleration over the step (a Taylor step
+/// bounds its polynomial's second derivative from its coefficients).
+pub fn may_touch_within<const N: usize>(
+    step: &Step<[f64; N]>,
+    pos: usize,
+    vel: usize,
+    frame: Frame,
+    a: f64,
+) -> bool {
     let (g0, g1) = (frame.gap(step.y0[pos]), frame.gap(step.y1[pos]));
     if g1 <= 0.0 || g0 <= 0.0 {
         return true;
     }
     let s = frame.sign;
     let (v0, v1) = (s * step.y0[vel], s * step.y1[vel]);
-    let (a0, a1) = (s * step.f0[vel], s * step.f1[vel]);
-    let a = 2.0 * a0.abs().max(a1.abs()) + (a1 - a0).abs();
     // First positive root of g + v t - a t^2 / 2 (infinite if it never vanishes).
     let reach = |g: f64, v: f64| {
         if a > 0.0 {
@@ -100,33 +119,75 @@ pub fn bracketed_root(mut a: f64, mut b: f64, phi: impl Fn(f64) -> (f64, f64)) -
 /// maxima of the gap to it before the contact (for the seat: of the position).
 ///
 /// `departing` marks a step that starts on the seat (after an impact or a release): its start
-/// is not a contact. `want_maxima` asks for the maxima to be located.
-pub fn scan<const N: usize>(
-    dense: &Dense<[f64; N]>,
+/// is not a contact. `want_maxima` asks for the maxima to be located. The step is sampled at
+/// `samples` sub-intervals ([`SAMPLES`] for DOP853). With `bound`, a bound on the
+/// acceleration over the whole step (a Taylor step's from its coefficients, a DOP853 step's
+/// estimated by [`acceleration_estimate`]), a sub-interval
+/// between two samples above the seat is halved until the bound shows that the gap cannot
+/// vanish inside it (as in [`may_touch_within`]), so that no dip through the seat between
+/// samples is missed.
+#[allow(clippy::too_many_arguments)]
+pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
+    dense: &D,
     pos: usize,
     vel: usize,
     frame: Frame,
     departing: bool,
     want_maxima: bool,
+    samples: usize,
+    bound: Option<f64>,
 ) -> Scan {
     // Values with their derivatives with respect to the normalised time of the step.
     let s = frame.sign;
+    let h = dense.h();
     let g = |th: f64| {
         let (val, der) = dense.component(pos, th);
-        (frame.gap(val), s * der * dense.h)
+        (frame.gap(val), s * der * h)
     };
     let v = |th: f64| {
         let (val, der) = dense.component(vel, th);
-        (s * val, s * der * dense.h)
+        (s * val, s * der * h)
     };
     let mut out = Scan::default();
     let mut prev = (0.0, g(0.0).0, v(0.0).0);
     if departing {
         prev.1 = 0.0;
     }
-    for j in 1..=SAMPLES {
-        let th = j as f64 / SAMPLES as f64;
-        let cur = (th, g(th).0, v(th).0);
+    // The samples still to visit, the next on top; halving inserts midpoints.
+    let mut next: Vec<f64> = (1..=samples)
+        .rev()
+        .map(|j| j as f64 / samples as f64)
+        .collect();
+    // The bound in normalised time, and the narrowest sub-interval it is halved to.
+    let a_theta = bound.map(|a| a * h * h);
+    let narrowest = 1.0 / (samples as f64 * 4096.0);
+    let mut prev_slope = g(0.0).1;
+    while let Some(th) = next.pop() {
+        let (gap, slope) = g(th);
+        let cur = (th, gap, v(th).0);
+        if let Some(a) = a_theta {
+            // First positive root of g + v t - a t²/2 (infinite if none).
+            let reach = |g: f64, v: f64| {
+                if a > 0.0 {
+                    (v + (v * v + 2.0 * a * g).sqrt()) / a
+                } else if v < 0.0 {
+                    g / -v
+                } else {
+                    f64::INFINITY
+                }
+            };
+            let width = th - prev.0;
+            if prev.1 > 0.0
+                && cur.1 > 0.0
+                && width > narrowest
+                && reach(prev.1, prev_slope) + reach(cur.1, -slope) < width
+            {
+                next.push(th);
+                next.push(prev.0 + 0.5 * width);
+                continue;
+            }
+        }
+        prev_slope = slope;
         // An interior extremum of the position between the samples.
         let turning = |lo: f64, hi: f64| bracketed_root(lo, hi, v);
         if prev.2 > 0.0 && cur.2 < 0.0 {

@@ -1,7 +1,7 @@
 //! Settings of a hybrid run. Every tolerance has a name, a default and a place in the
 //! results' metadata.
 
-use crate::flow::StepperOptions;
+use crate::flow::{Method, StepperOptions};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
@@ -64,6 +64,10 @@ pub struct SimOptions {
     /// files, it reads as `true`.
     #[serde(default = "reuse_by_default")]
     pub reuse_chatter: bool,
+    /// Which stepper takes the free flights ([`Method::Auto`]: Taylor steps for models with
+    /// series, DOP853 for the others). Absent from older option files, it reads as `Auto`.
+    #[serde(default)]
+    pub flights: Method,
 }
 
 fn reuse_by_default() -> bool {
@@ -83,6 +87,7 @@ impl Default for SimOptions {
             max_events: 100_000_000,
             settle_tol: None,
             reuse_chatter: true,
+            flights: Method::Auto,
         }
     }
 }

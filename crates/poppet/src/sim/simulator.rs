@@ -5,7 +5,7 @@ use super::contact;
 use super::events::{Event, Observer};
 use super::options::{ChatterMode, Sampling, SimOptions};
 use super::recurrence::Recurrence;
-use crate::flow::{Dense, Dop853, FreeFlight};
+use crate::flow::{Dop853, FlightStepper, FreeFlight, Interpolant};
 use crate::model::{AtStop, Frame, ImpactingSystem};
 use crate::Error;
 use serde::Serialize;
@@ -41,8 +41,11 @@ pub struct RunStats<const N: usize> {
     pub y_end: [f64; N],
     /// Vector-field evaluations.
     pub nfev: u64,
-    /// Accepted steps.
+    /// Accepted steps (flights and sticking phases).
     pub steps: u64,
+    /// Of those, flight steps taken by the Taylor stepper (see
+    /// [`SimOptions::flights`](super::SimOptions::flights)).
+    pub series_steps: u64,
     /// Rejected trial steps.
     pub rejected: u64,
     /// Impacts resolved by the integrator.
@@ -200,6 +203,7 @@ impl<'m, M> Simulator<'m, M> {
                 y_end: y0,
                 nfev: 0,
                 steps: 0,
+                series_steps: 0,
                 rejected: 0,
                 impacts: 0,
                 impacts_summed: 0,
@@ -264,7 +268,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
 
     /// Samples in `(.., t_hi]` from a dense output in the coordinates of `frame` (the seat's
     /// frame for a flight; uniform sampling only).
-    fn samples_dense(&mut self, frame: Frame, dense: &Dense<[f64; N]>, t_hi: f64) {
+    fn samples_dense<D: Interpolant<[f64; N]>>(&mut self, frame: Frame, dense: &D, t_hi: f64) {
         if let Sampling::Every(dt) = self.sim.opts.sampling {
             while self.next_sample <= t_hi {
                 let z = dense.eval(dense.theta(self.next_sample));
@@ -351,11 +355,11 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         let (pos, vel) = (M::POS, M::VEL);
         let stops = model.stops();
         let f = FreeFlight(model);
-        let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
+        let mut st = FlightStepper::<N>::new(opts.stepper, opts.flights);
         let mut fy = model.rhs(&self.y);
-        st.nfev += 1;
+        st.dop.nfev += 1;
         if self.h.is_nan() || self.h <= 0.0 {
-            self.h = st.initial_step(&f, &self.y, &fy);
+            self.h = st.dop.initial_step(&f, &self.y, &fy);
         }
         let result = loop {
             if self.t >= self.t_end {
@@ -378,12 +382,19 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             let (v0, v1) = (step.y0[vel], step.y1[vel]);
             let h = step.h;
             let seat_departing = departing == Some(0);
-            let risk = seat_departing || contact::may_touch(&step, pos, vel, Frame::SEAT);
+            // A Taylor step bounds its own acceleration; a DOP853 step estimates it from its
+            // ends.
+            let bound = st
+                .series_bound(&step, pos)
+                .unwrap_or_else(|| contact::acceleration_estimate(&step, vel));
+            let samples = st.scan_samples(&step, contact::SAMPLES);
+            let touch = |frame: Frame| contact::may_touch_within(&step, pos, vel, frame, bound);
+            let risk = seat_departing || touch(Frame::SEAT);
             // Further stops: each its own test, in its own frame.
             let mut other_risk = false;
             for k in 1..stops {
                 let frame = model.stop_bound(k).frame();
-                other_risk |= departing == Some(k) || contact::may_touch(&step, pos, vel, frame);
+                other_risk |= departing == Some(k) || touch(frame);
             }
             let want_max = opts.maxima && v0 > 0.0 && v1 <= 0.0;
             let want_samples =
@@ -402,13 +413,23 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                                 Frame::SEAT,
                                 seat_departing,
                                 opts.maxima,
+                                samples,
+                                Some(bound),
                             );
                         }
                         if other_risk {
                             for k in 1..stops {
                                 let frame = model.stop_bound(k).frame();
-                                let sk =
-                                    contact::scan(&d, pos, vel, frame, departing == Some(k), false);
+                                let sk = contact::scan(
+                                    &d,
+                                    pos,
+                                    vel,
+                                    frame,
+                                    departing == Some(k),
+                                    false,
+                                    samples,
+                                    Some(bound),
+                                );
                                 if let Some(th) = sk.contact {
                                     if scan.contact.is_none_or(|c| th < c) {
                                         scan.contact = Some(th);
@@ -478,8 +499,9 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 }
             }
         };
-        self.stats.nfev += st.nfev;
-        self.stats.rejected += st.rejected;
+        self.stats.nfev += st.nfev();
+        self.stats.rejected += st.rejected();
+        self.stats.series_steps += st.series_steps();
         result
     }
 
