@@ -172,6 +172,7 @@ pub fn summary(
         "nfev": stats.nfev,
         "steps": stats.steps,
         "rejected": stats.rejected,
+        "series_steps": stats.series_steps,
         "impacts": stats.impacts,
         "impacts_summed": stats.impacts_summed,
         "grazes": stats.grazes,

@@ -124,15 +124,6 @@ impl<const N: usize> FlightStepper<N> {
         }
     }
 
-    /// Sub-intervals for scanning the last step: `per_step` for a DOP853 step, as many for a
-    /// Taylor step as DOP853 would take steps over it, times `per_step`.
-    pub fn scan_samples(&self, step: &Step<[f64; N]>, per_step: usize) -> usize {
-        match (&self.taylor, self.series_last) {
-            (Some(ts), true) => ts.samples(step, per_step),
-            _ => per_step,
-        }
-    }
-
     /// The interpolant of the last step; `None` if a DOP853 dense stage leaves the domain.
     pub fn dense<F: SeriesField<N>>(
         &mut self,

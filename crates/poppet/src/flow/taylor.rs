@@ -106,7 +106,6 @@ pub struct Taylor<const N: usize> {
     pub accepted: u64,
     /// Halved trial steps (an end state outside the domain).
     pub rejected: u64,
-    h8: f64,
 }
 
 impl<const N: usize> Taylor<N> {
@@ -126,7 +125,6 @@ impl<const N: usize> Taylor<N> {
             series: 0,
             accepted: 0,
             rejected: 0,
-            h8: f64::INFINITY,
         }
     }
 
@@ -180,13 +178,6 @@ impl<const N: usize> Taylor<N> {
             }
         };
         let mut h = (SAFETY * reach(r1, k - 1).min(reach(r2, k - 2))).min(self.opts.max_step);
-        // The length of an order-8 step at this tolerance (where the ninth term reaches it),
-        // for scanning the step as densely as DOP853's steps are scanned.
-        let mut r9 = 0.0f64;
-        for i in 0..N {
-            r9 = r9.max(self.c[9][i].abs() / (self.opts.atol + self.opts.rtol * y[i].abs()));
-        }
-        self.h8 = reach(r9, 9);
         if h.is_nan() || h <= 0.0 {
             return Err(Error::StepSizeUnderflow { t, h });
         }
@@ -235,17 +226,6 @@ impl<const N: usize> Taylor<N> {
             hk *= h;
         }
         b
-    }
-
-    /// How many sub-intervals a scan of `step` (the last step) needs to sample it as densely
-    /// as `per_step` samples per order-8 step at the same tolerance (within 1..=1024).
-    pub fn samples(&self, step: &Step<[f64; N]>, per_step: usize) -> usize {
-        let n = (per_step as f64 * step.h / self.h8).ceil();
-        if n.is_finite() {
-            (n as usize).clamp(1, 1024)
-        } else {
-            per_step
-        }
     }
 
     /// The polynomial of the step most recently taken by [`advance`](Self::advance).

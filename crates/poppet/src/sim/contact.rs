@@ -6,8 +6,8 @@
 use crate::flow::{Interpolant, Step};
 use crate::model::Frame;
 
-/// Number of sub-intervals sampled in a DOP853 step that might touch the seat (a Taylor step
-/// is sampled as densely in time: this many per order-8 step it spans).
+/// Number of sub-intervals sampled in a step that might touch the seat (before the halving
+/// that the acceleration bound asks for).
 pub const SAMPLES: usize = 8;
 
 /// What the scan of one step found.
@@ -120,7 +120,7 @@ pub fn bracketed_root(mut a: f64, mut b: f64, phi: impl Fn(f64) -> (f64, f64)) -
 ///
 /// `departing` marks a step that starts on the seat (after an impact or a release): its start
 /// is not a contact. `want_maxima` asks for the maxima to be located. The step is sampled at
-/// `samples` sub-intervals ([`SAMPLES`] for DOP853). With `bound`, a bound on the
+/// `samples` sub-intervals (the simulator takes [`SAMPLES`]). With `bound`, a bound on the
 /// acceleration over the whole step (a Taylor step's from its coefficients, a DOP853 step's
 /// estimated by [`acceleration_estimate`]), a sub-interval
 /// between two samples above the seat is halved until the bound shows that the gap cannot

@@ -387,7 +387,6 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             let bound = st
                 .series_bound(&step, pos)
                 .unwrap_or_else(|| contact::acceleration_estimate(&step, vel));
-            let samples = st.scan_samples(&step, contact::SAMPLES);
             let touch = |frame: Frame| contact::may_touch_within(&step, pos, vel, frame, bound);
             let risk = seat_departing || touch(Frame::SEAT);
             // Further stops: each its own test, in its own frame.
@@ -413,7 +412,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                                 Frame::SEAT,
                                 seat_departing,
                                 opts.maxima,
-                                samples,
+                                contact::SAMPLES,
                                 Some(bound),
                             );
                         }
@@ -427,7 +426,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                                     frame,
                                     departing == Some(k),
                                     false,
-                                    samples,
+                                    contact::SAMPLES,
                                     Some(bound),
                                 );
                                 if let Some(th) = sk.contact {
