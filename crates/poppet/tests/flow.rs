@@ -223,3 +223,38 @@ fn the_first_step_is_hairers_for_order_eight() {
     assert!((h - want).abs() < 1e-12 * want, "{h} vs {want}");
     assert!((0.1..0.11).contains(&h), "{h}");
 }
+
+#[test]
+fn stepper_options_refuse_every_setting_outside_their_ranges() {
+    let ok = StepperOptions {
+        max_step: 0.5,
+        ..StepperOptions::default()
+    };
+    assert!(ok.validate().is_ok());
+    assert!(
+        StepperOptions::default().validate().is_ok(),
+        "an infinite max_step is allowed"
+    );
+    let with = |f: &dyn Fn(&mut StepperOptions)| {
+        let mut o = ok;
+        f(&mut o);
+        o.validate()
+    };
+    for v in [0.0, -1e-10, 1.0, 2.0, f64::NAN] {
+        assert!(with(&|o| o.rtol = v).is_err(), "rtol {v}");
+        assert!(with(&|o| o.atol = v).is_err(), "atol {v}");
+    }
+    // A bad max_step is named as such (min_step < max_step alone would refuse it too, but
+    // blame min_step).
+    for v in [0.0, -1.0, f64::NAN] {
+        match with(&|o| o.max_step = v) {
+            Err(poppet::Error::InvalidSetting { name, .. }) => assert_eq!(name, "max_step"),
+            r => panic!("max_step {v}: {r:?}"),
+        }
+    }
+    // min_step: finite, positive and below max_step (0.5 here).
+    for v in [0.0, -1e-15, f64::NAN, f64::INFINITY, 0.5, 1.0] {
+        assert!(with(&|o| o.min_step = v).is_err(), "min_step {v}");
+    }
+    assert!(with(&|o| o.min_step = 0.4999).is_ok());
+}
