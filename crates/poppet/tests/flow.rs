@@ -225,6 +225,40 @@ fn the_first_step_is_hairers_for_order_eight() {
 }
 
 #[test]
+fn the_first_step_is_hairers_where_the_state_is_small_against_its_rate() {
+    // Two more branches of the heuristic, worked out by hand at rtol = atol = 1e-6.
+    let opts = StepperOptions {
+        rtol: 1e-6,
+        atol: 1e-6,
+        ..StepperOptions::default()
+    };
+    let rms = |a: f64, b: f64| ((a * a + b * b) / 2.0).sqrt();
+    // A fast oscillator x'' = -10⁶ x from (1, 0): h0 = 0.01 d0 / d1 is small, and 100 h0 is
+    // the step.
+    let fast = |y: &[f64; 2]| Some([y[1], -1e6 * y[0]]);
+    let y = [1.0, 0.0];
+    let h = Dop853::new(opts).initial_step(&fast, &y, &fast(&y).unwrap());
+    let sk = [2e-6, 1e-6];
+    let (d0, d1) = (rms(1.0 / sk[0], 0.0), rms(0.0, 1e6 / sk[1]));
+    let h0 = 0.01 * d0 / d1;
+    // At the Euler probe (1, -10⁶ h0) the field differs from f(y) by (-10⁶ h0, 0).
+    let d2 = rms(1e6 * h0 / sk[0], 0.0) / h0;
+    let h1 = (0.01 / d1.max(d2)).powf(1.0 / 8.0);
+    assert!(100.0 * h0 < h1);
+    assert!((h - 100.0 * h0).abs() < 1e-12 * h, "{h} vs {}", 100.0 * h0);
+    // Falling from rest at the origin: the state is zero, so h0 = 1e-6; the probe moves
+    // (0, -1e-6), where the field differs by (-1e-6, 0).
+    let fall = |y: &[f64; 2]| Some([y[1], -1.0]);
+    let y = [0.0, 0.0];
+    let h = Dop853::new(opts).initial_step(&fall, &y, &fall(&y).unwrap());
+    let d1 = rms(0.0, 1.0 / 1e-6);
+    let d2 = rms(1e-6 / 1e-6, 0.0) / 1e-6;
+    let h1 = (0.01 / d1.max(d2)).powf(1.0 / 8.0);
+    let want = (100.0 * 1e-6f64).min(h1);
+    assert!((h - want).abs() < 1e-12 * want, "{h} vs {want}");
+}
+
+#[test]
 fn stepper_options_refuse_every_setting_outside_their_ranges() {
     let ok = StepperOptions {
         max_step: 0.5,
