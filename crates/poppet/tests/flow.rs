@@ -256,6 +256,27 @@ fn the_first_step_is_hairers_where_the_state_is_small_against_its_rate() {
     let h1 = (0.01 / d1.max(d2)).powf(1.0 / 8.0);
     let want = (100.0 * 1e-6f64).min(h1);
     assert!((h - want).abs() < 1e-12 * want, "{h} vs {want}");
+    // x'' = -4 x from (0, 1): the field's change along the probe, d2, is the larger rate.
+    let osc4 = |y: &[f64; 2]| Some([y[1], -4.0 * y[0]]);
+    let y = [0.0, 1.0];
+    let h = Dop853::new(opts).initial_step(&osc4, &y, &osc4(&y).unwrap());
+    let sk = [1e-6, 2e-6];
+    let (d0, d1) = (rms(0.0, 1.0 / sk[1]), rms(1.0 / sk[0], 0.0));
+    let h0 = 0.01 * d0 / d1;
+    // At the probe (h0, 1) the field is (1, -4 h0): it differs by (0, -4 h0).
+    let d2 = rms(0.0, 4.0 * h0 / sk[1]) / h0;
+    assert!(d2 > d1);
+    let want = (100.0 * h0).min((0.01 / d2).powf(1.0 / 8.0));
+    assert!((h - want).abs() < 1e-12 * want, "{h} vs {want}");
+    // At an equilibrium away from the origin (x'' = 1 - x at x = 1) the rates vanish: h0 =
+    // 1e-6, the probe does not move, and the step is max(1e-3 h0, 1e-6) = 1e-6.
+    let shifted = |y: &[f64; 2]| Some([y[1], 1.0 - y[0]]);
+    let y = [1.0, 0.0];
+    let mut st = Dop853::new(opts);
+    let h = st.initial_step(&shifted, &y, &shifted(&y).unwrap());
+    assert_eq!(h, 1e-6);
+    // The heuristic costs one evaluation, at the probe.
+    assert_eq!(st.nfev, 1);
 }
 
 #[test]
