@@ -277,6 +277,19 @@ fn the_first_step_is_hairers_where_the_state_is_small_against_its_rate() {
     assert_eq!(h, 1e-6);
     // The heuristic costs one evaluation, at the probe.
     assert_eq!(st.nfev, 1);
+    // A probe outside the field's domain (here y2 < 0, with x'' = -x from (1, 0), h0 = 0.005
+    // as in the first case) gives 1e-3 h0, or ten times min_step if that is larger.
+    let guarded = |y: &[f64; 2]| (y[1] >= 0.0).then_some([y[1], -y[0]]);
+    let y = [1.0, 0.0];
+    let h0 = 0.01 * rms(1.0 / 2e-6, 0.0) / rms(0.0, 1.0 / 1e-6);
+    let h = Dop853::new(opts).initial_step(&guarded, &y, &[0.0, -1.0]);
+    assert!((h - 1e-3 * h0).abs() < 1e-12 * h, "{h} vs {}", 1e-3 * h0);
+    let coarse = StepperOptions {
+        min_step: 1e-3,
+        ..opts
+    };
+    let h = Dop853::new(coarse).initial_step(&guarded, &y, &[0.0, -1.0]);
+    assert!((h - 1e-2).abs() < 1e-15, "{h}");
 }
 
 #[test]
