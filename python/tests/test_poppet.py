@@ -193,7 +193,10 @@ def test_sweep_map_chart_and_preimages_have_their_shapes():
 
 def test_a_long_call_releases_the_gil_and_stops_on_ctrl_c():
     # While a long run computes, another Python thread keeps running (the GIL is released);
-    # SIGINT after 0.3 s ends the run with KeyboardInterrupt within a second.
+    # SIGINT after 0.3 s ends the run with KeyboardInterrupt within a second. Python's own
+    # handler is installed first: a process started in the background by a shell without job
+    # control inherits SIGINT ignored, and Python then keeps it ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ticks = []
     stop = threading.Event()
 
