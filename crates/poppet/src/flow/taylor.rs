@@ -50,17 +50,6 @@ pub struct Polynomial<const N: usize> {
     p: [[f64; N]; MAX_TERMS],
 }
 
-impl<const N: usize> Polynomial<N> {
-    /// A bound on the second time derivative of component `i` over the whole step.
-    pub fn second_derivative_bound(&self, i: usize) -> f64 {
-        let mut b = 0.0;
-        for k in 2..self.terms {
-            b += (k * (k - 1)) as f64 * self.p[k][i].abs();
-        }
-        b / (self.h * self.h)
-    }
-}
-
 impl<const N: usize> Interpolant<[f64; N]> for Polynomial<N> {
     #[inline]
     fn t0(&self) -> f64 {

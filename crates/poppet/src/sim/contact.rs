@@ -58,17 +58,19 @@ pub fn may_touch_within<const N: usize>(
     }
     let s = frame.sign;
     let (v0, v1) = (s * step.y0[vel], s * step.y1[vel]);
-    // First positive root of g + v t - a t^2 / 2 (infinite if it never vanishes).
-    let reach = |g: f64, v: f64| {
-        if a > 0.0 {
-            (v + (v * v + 2.0 * a * g).sqrt()) / a
-        } else if v < 0.0 {
-            g / -v
-        } else {
-            f64::INFINITY
-        }
-    };
-    reach(g0, v0) + reach(g1, -v1) < step.h
+    reach(g0, v0, a) + reach(g1, -v1, a) < step.h
+}
+
+/// First positive root of `g + v t - a t² / 2` for a gap `g > 0` (infinite if it never
+/// vanishes): how long the gap surely stays open under acceleration at most `a`.
+fn reach(g: f64, v: f64, a: f64) -> f64 {
+    if a > 0.0 {
+        (v + (v * v + 2.0 * a * g).sqrt()) / a
+    } else if v < 0.0 {
+        g / -v
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Root of `phi` in `[a, b]`, where `phi(a)` and `phi(b)` have opposite signs (or one is zero),
@@ -166,21 +168,11 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
         let (gap, slope) = g(th);
         let cur = (th, gap, v(th).0);
         if let Some(a) = a_theta {
-            // First positive root of g + v t - a t²/2 (infinite if none).
-            let reach = |g: f64, v: f64| {
-                if a > 0.0 {
-                    (v + (v * v + 2.0 * a * g).sqrt()) / a
-                } else if v < 0.0 {
-                    g / -v
-                } else {
-                    f64::INFINITY
-                }
-            };
             let width = th - prev.0;
             if prev.1 > 0.0
                 && cur.1 > 0.0
                 && width > narrowest
-                && reach(prev.1, prev_slope) + reach(cur.1, -slope) < width
+                && reach(prev.1, prev_slope, a) + reach(cur.1, -slope, a) < width
             {
                 next.push(th);
                 next.push(prev.0 + 0.5 * width);
