@@ -36,23 +36,41 @@ for _ in $(seq "$repeat"); do
     python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
   pd=$(python3 -c "print(min($pd, $w))")
 done
-# The whole `poppet simulate` of cases (a) and (b), files written (no trajectory, no figures).
-best_simulate() { # q delta
-  local best=1e9 dir
-  dir=$(mktemp -d)
+# The whole `poppet simulate` of cases (a) and (b), files written (no trajectory, no figures),
+# with the maxima located (the default) and without (--no-maxima: the engine's work). Each run
+# writes into a fresh folder, as a first run does: rerunning into the same folder also times
+# the kernel writing back the previous run's files.
+best_simulate() { # q delta [flags]
+  local best=1e9 dir q=$1 delta=$2
+  shift 2
   for _ in $(seq "$repeat"); do
     local w
-    w=$(./target/release/poppet simulate --q "$1" --delta "$2" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
-      --no-trajectory --no-figures --out "$dir" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    dir=$(mktemp -d)
+    w=$(./target/release/poppet simulate --q "$q" --delta "$delta" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
+      --no-trajectory --no-figures --out "$dir" --json "$@" | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    rm -rf "$dir"
     best=$(python3 -c "print(min($best, $w))")
   done
-  rm -rf "$dir"
+  echo "$best"
+}
+# The engine in a process of its own, run once (as `simulate` runs it): best of REPEAT processes.
+best_single() { # case
+  local best=1e9
+  for _ in $(seq "$repeat"); do
+    local w
+    w=$(./target/release/poppet bench --json --repeat 1 --case "$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    best=$(python3 -c "print(min($best, $w))")
+  done
   echo "$best"
 }
 sa=$(best_simulate 2 10)
 sb=$(best_simulate 0.1 20)
+na=$(best_simulate 2 10 --no-maxima)
+nb=$(best_simulate 0.1 20 --no-maxima)
+ea=$(best_single a)
+eb=$(best_single b)
 echo "$(date -u +%Y-%m-%d), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
-python3 - "$pa" "$pb" "$pd" "$sa" "$sb" <<PY
+python3 - "$pa" "$pb" "$pd" "$sa" "$sb" "$na" "$nb" "$ea" "$eb" <<PY
 import json, sys
 peer = {"a": float(sys.argv[1]), "b": float(sys.argv[2]), "b-fresh": float(sys.argv[2]), "d": float(sys.argv[3])}
 print(f"{'case':<8}{'poppet wall_s':>15}{'peer wall_s':>14}{'speed-up':>10}{'impacts':>10}{'summed':>9}{'sticks':>8}")
@@ -67,9 +85,13 @@ $fresh""".splitlines():
     if engine:
         globals().setdefault("engines", {}).update(engine)
 sim = {"a": float(sys.argv[4]), "b": float(sys.argv[5])}
+nomax = {"a": float(sys.argv[6]), "b": float(sys.argv[7])}
+single = {"a": float(sys.argv[8]), "b": float(sys.argv[9])}
 print()
-print(f"{'case':<8}{'simulate wall_s':>17}{'engine wall_s':>15}{'ratio':>8}")
+print("simulate: files written, maxima located (default) and not (--no-maxima); the engine")
+print("best of REPEAT runs in one process, and run once in a process of its own")
+print(f"{'case':<6}{'simulate':>10}{'no-maxima':>11}{'engine':>9}{'engine once':>13}{'ratio':>8}{'no-max ratio':>14}{'vs once':>9}")
 for n in ["a", "b"]:
     e = engines[n]
-    print(f"{n:<8}{sim[n]:>17.4f}{e:>15.4f}{sim[n] / e:>7.2f}x")
+    print(f"{n:<6}{sim[n]:>10.4f}{nomax[n]:>11.4f}{e:>9.4f}{single[n]:>13.4f}{sim[n] / e:>7.2f}x{nomax[n] / e:>13.2f}x{nomax[n] / single[n]:>8.2f}x")
 PY

@@ -18,6 +18,7 @@ mod physical;
 mod progress;
 mod render;
 mod report;
+mod run_writer;
 mod serve;
 mod simulate;
 mod study;

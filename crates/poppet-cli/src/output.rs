@@ -2,7 +2,6 @@
 //! atomic JSON, and a bounded, decimated copy of the trajectory for the figures.
 
 use crate::error::{CliError, CliResult};
-use poppet::sim::{Event, Observer};
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -161,7 +160,7 @@ impl Table {
         // the buffer takes one copy per row; longer rows go out in pieces.
         let mut line = [0u8; 512];
         let mut n = 0;
-        let mut b = ryu::Buffer::new();
+        let mut b = zmij::Buffer::new();
         for (i, &v) in std::iter::once(&t).chain(values).enumerate() {
             if n + 26 > line.len() {
                 self.w.write_all(&line[..n])?;
@@ -184,6 +183,14 @@ impl Table {
     pub fn finish(mut self) -> CliResult<()> {
         self.w.flush()?;
         drop(self.w);
+        // The earlier run's table is removed first: renaming over an existing file makes
+        // ext4 (auto_da_alloc) allocate and start writing the new file's blocks at once,
+        // which costs more than writing the table itself. A reader still sees either no
+        // table or a whole one.
+        match fs::remove_file(&self.path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+            _ => {}
+        }
         fs::rename(part_path(&self.path), &self.path)?;
         Ok(())
     }
@@ -233,7 +240,7 @@ impl<T> Decimated<T> {
 
 /// The shortest text that reads back as `v` (`NaN`, `inf` and `-inf` for the others), in
 /// `buf`.
-pub fn format_num(buf: &mut ryu::Buffer, v: f64) -> &str {
+pub fn format_num(buf: &mut zmij::Buffer, v: f64) -> &str {
     if v.is_finite() {
         buf.format_finite(v)
     } else if v.is_nan() {
@@ -247,89 +254,5 @@ pub fn format_num(buf: &mut ryu::Buffer, v: f64) -> &str {
 
 /// Format a float for CSV: the shortest representation that round-trips.
 pub fn num(x: f64) -> String {
-    format_num(&mut ryu::Buffer::new(), x).to_string()
-}
-
-/// Decimated trajectory samples kept for the figures.
-pub type PlotSamples<const N: usize> = Decimated<(f64, [f64; N])>;
-/// Decimated events (kind, time, state) kept for the figures.
-pub type PlotEvents<const N: usize> = Decimated<(&'static str, f64, [f64; N])>;
-
-/// The observer of `poppet simulate`: streams samples and events to CSV and keeps bounded
-/// copies for the figures. The first i/o error is kept and reported after the run.
-pub struct RunWriter<const N: usize> {
-    pub trajectory: Option<Table>,
-    pub events: Table,
-    pub maxima: Table,
-    pub chatter: Table,
-    pub plot_samples: PlotSamples<N>,
-    pub plot_events: PlotEvents<N>,
-    /// Whether the decimated copies are wanted (figures, the physical summary).
-    pub keep_plots: bool,
-    pub io_error: Option<CliError>,
-}
-
-impl<const N: usize> RunWriter<N> {
-    fn keep(&mut self, r: CliResult<()>) {
-        if let (Err(e), None) = (r, &self.io_error) {
-            self.io_error = Some(e);
-        }
-    }
-
-    /// Finishes every table (renaming them into place).
-    pub fn finish(self) -> CliResult<(PlotSamples<N>, PlotEvents<N>)> {
-        if let Some(e) = self.io_error {
-            return Err(e);
-        }
-        if let Some(t) = self.trajectory {
-            t.finish()?;
-        }
-        self.events.finish()?;
-        self.maxima.finish()?;
-        self.chatter.finish()?;
-        Ok((self.plot_samples, self.plot_events))
-    }
-}
-
-impl<const N: usize> Observer<N> for RunWriter<N> {
-    fn event(&mut self, e: &Event<N>) {
-        let (t, y) = e.time_state();
-        let vals = &y[..];
-        let res = match e {
-            Event::Maximum { .. } => self.maxima.row_nums(Some("maximum"), t, vals),
-            Event::Chatter {
-                t_start,
-                t_end,
-                impacts,
-                complete,
-                error,
-                ..
-            } => {
-                let r = self.chatter.row([
-                    num(*t_start),
-                    num(*t_end),
-                    impacts.to_string(),
-                    complete.to_string(),
-                    num(*error),
-                ]);
-                self.keep(r);
-                self.events.row_nums(Some(e.kind()), t, vals)
-            }
-            _ => self.events.row_nums(Some(e.kind()), t, vals),
-        };
-        self.keep(res);
-        if self.keep_plots && !matches!(e, Event::Maximum { .. }) {
-            self.plot_events.push((e.kind(), t, y));
-        }
-    }
-
-    fn sample(&mut self, t: f64, y: &[f64; N]) {
-        if let Some(tr) = &mut self.trajectory {
-            let res = tr.row_nums(None, t, y);
-            self.keep(res);
-        }
-        if self.keep_plots {
-            self.plot_samples.push((t, *y));
-        }
-    }
+    format_num(&mut zmij::Buffer::new(), x).to_string()
 }

@@ -1,8 +1,9 @@
 //! `poppet simulate`: one run of the valve with its data files, summary and figures.
 
 use crate::error::{CliError, CliResult};
-use crate::output::{prepare_dir, write_json, Decimated, RunWriter, Table};
+use crate::output::{prepare_dir, write_json, Table};
 use crate::render as figures;
+use crate::run_writer::{RunTables, RunWriter};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;
@@ -70,6 +71,9 @@ pub struct SimulateArgs {
     /// Do not write trajectory.csv (events and summary only).
     #[arg(long)]
     pub no_trajectory: bool,
+    /// Do not locate the maxima of the lift (no maxima.csv): the same work as `poppet bench`.
+    #[arg(long)]
+    pub no_maxima: bool,
     /// Print one JSON line with the run's summary on stdout.
     #[arg(long)]
     pub json: bool,
@@ -123,6 +127,7 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
         },
         max_steps: a.max_steps,
         max_events: a.max_events,
+        maxima: !a.no_maxima,
         ..SimOptions::default()
     };
     opts.validate()?;
@@ -203,6 +208,9 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     if a.no_trajectory {
         stale.push("trajectory.csv");
     }
+    if a.no_maxima {
+        stale.push("maxima.csv");
+    }
     if a.no_figures {
         stale.extend(["timeseries.png", "timeseries.svg", "phase.png", "phase.svg"]);
     }
@@ -212,27 +220,37 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     head.extend(names);
     let mut ev_head = vec!["kind", "t"];
     ev_head.extend(names);
-    let mut w = RunWriter::<3> {
+    let tables = RunTables {
         trajectory: if a.no_trajectory {
             None
         } else {
             Some(Table::create(&a.out.join("trajectory.csv"), &head)?)
         },
         events: Table::create(&a.out.join("events.csv"), &ev_head)?,
-        maxima: Table::create(&a.out.join("maxima.csv"), &ev_head)?,
+        maxima: if a.no_maxima {
+            None
+        } else {
+            Some(Table::create(&a.out.join("maxima.csv"), &ev_head)?)
+        },
         chatter: Table::create(
             &a.out.join("chatter.csv"),
             &["t_start", "t_end", "impacts_summed", "complete", "error"],
         )?,
-        plot_samples: Decimated::new(200_000),
-        plot_events: Decimated::new(20_000),
-        keep_plots: !a.no_figures || a.valve.valve.is_some(),
-        io_error: None,
     };
+    let keep_plots = !a.no_figures || a.valve.valve.is_some();
+    // The wall time covers the run and its tables, written and in place.
     let start = Instant::now();
-    let stats = sim.run(0.0, y0, a.t_end, &mut w)?;
+    let mut w = RunWriter::<3>::start(tables, keep_plots, 200_000, 20_000)?;
+    let stats = match sim.run(0.0, y0, a.t_end, &mut w) {
+        Ok(s) => s,
+        Err(e) => {
+            w.abandon();
+            return Err(e.into());
+        }
+    };
+    let written = w.finish();
     let wall = start.elapsed().as_secs_f64();
-    let (samples, events) = w.finish()?;
+    let (samples, events) = written?;
     let mut s = summary(&valve, &opts, &y0, &stats, wall);
     crate::physical::attach(&mut s, &a.valve, |u| {
         let (mut lift, mut pmin, mut pmax) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);

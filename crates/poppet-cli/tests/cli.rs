@@ -1618,3 +1618,173 @@ fn diagram_writes_its_parts_and_locates_the_hopf_point_of_the_hopf_scan() {
         "impacting-range",
     );
 }
+
+/// The rows of a CSV table after its header: the first field and the numbers after it.
+fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut f = l.split(',');
+            let kind = f.next().unwrap().to_string();
+            (kind, f.map(|x| x.parse().unwrap()).collect())
+        })
+        .collect()
+}
+
+#[test]
+fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
+    // Case (b) over [0, 2000]: about 30 000 events, so the tables cross many of the writer's
+    // batches. Every row must be the library's event, in order, with every number reading
+    // back to the same bits; with --no-maxima, the same events and no maxima table.
+    use poppet::sim::{Event, Recorder, SimOptions, Simulator};
+    use poppet::valve::{Valve, ValveParams};
+    let v = Valve::new(ValveParams {
+        q: 0.1,
+        delta: 20.0,
+        ..ValveParams::default()
+    })
+    .unwrap();
+    let opts = SimOptions::at_tolerance(1e-10);
+    let mut rec = Recorder::default();
+    Simulator::new(&v, opts)
+        .unwrap()
+        .run(0.0, [0.1, 0.0, 20.0], 2000.0, &mut rec)
+        .unwrap();
+    let row = |e: &Event<3>| {
+        let (t, y) = e.time_state();
+        (e.kind().to_string(), vec![t, y[0], y[1], y[2]])
+    };
+    let events: Vec<_> = rec
+        .events
+        .iter()
+        .filter(|e| !matches!(e, Event::Maximum { .. }))
+        .map(row)
+        .collect();
+    let maxima: Vec<_> = rec
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::Maximum { .. }))
+        .map(row)
+        .collect();
+    let chatter: Vec<Vec<f64>> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Chatter {
+                t_start,
+                t_end,
+                impacts,
+                error,
+                ..
+            } => Some(vec![*t_start, *t_end, *impacts as f64, *error]),
+            _ => None,
+        })
+        .collect();
+    assert!(events.len() > 20_000 && maxima.len() > 1000 && chatter.len() > 500);
+    let dir = tempfile::tempdir().unwrap();
+    for no_maxima in [false, true] {
+        let o = dir.path().join(format!("b{no_maxima}"));
+        let mut args = vec![
+            "simulate",
+            "--q",
+            "0.1",
+            "--delta",
+            "20",
+            "--t-end",
+            "2000",
+            "--no-trajectory",
+            "--no-figures",
+            "--out",
+            o.to_str().unwrap(),
+        ];
+        if no_maxima {
+            args.push("--no-maxima");
+        }
+        succeeds(&args);
+        assert_eq!(table(&o.join("events.csv")), events);
+        if no_maxima {
+            assert!(!o.join("maxima.csv").exists());
+        } else {
+            assert_eq!(table(&o.join("maxima.csv")), maxima);
+        }
+        // chatter.csv: t_start, t_end, impacts_summed, complete, error.
+        let text = std::fs::read_to_string(o.join("chatter.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                [0, 1, 2, 4]
+                    .iter()
+                    .map(|&i| f[i].parse().unwrap())
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows, chatter);
+        let leftovers: Vec<_> = std::fs::read_dir(&o)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".part"))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+    }
+}
+
+#[test]
+fn simulate_trajectory_is_the_library_runs_samples_bit_for_bit() {
+    // Uniform samples (dt = 0.01 over [0, 300]: 30 001 rows, many batches) and step samples.
+    use poppet::sim::{Recorder, Sampling, SimOptions, Simulator};
+    use poppet::valve::{Valve, ValveParams};
+    let v = Valve::new(ValveParams {
+        q: 0.1,
+        delta: 20.0,
+        ..ValveParams::default()
+    })
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for dt in [Some(0.01), None] {
+        let mut opts = SimOptions::at_tolerance(1e-10);
+        opts.sampling = match dt {
+            Some(dt) => Sampling::Every(dt),
+            None => Sampling::Steps,
+        };
+        let mut rec = Recorder::default();
+        Simulator::new(&v, opts)
+            .unwrap()
+            .run(0.0, [0.1, 0.0, 20.0], 300.0, &mut rec)
+            .unwrap();
+        let o = dir.path().join(format!("{dt:?}"));
+        let dt_text = dt.map(|d| d.to_string());
+        let mut args = vec![
+            "simulate",
+            "--q",
+            "0.1",
+            "--delta",
+            "20",
+            "--t-end",
+            "300",
+            "--no-figures",
+            "--out",
+            o.to_str().unwrap(),
+        ];
+        if let Some(d) = &dt_text {
+            args.extend(["--dt", d]);
+        }
+        succeeds(&args);
+        let text = std::fs::read_to_string(o.join("trajectory.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        let want: Vec<Vec<f64>> = rec
+            .samples
+            .iter()
+            .map(|(t, y)| vec![*t, y[0], y[1], y[2]])
+            .collect();
+        assert!(want.len() > 8 * 1024, "{}", want.len());
+        assert_eq!(rows, want);
+    }
+}
