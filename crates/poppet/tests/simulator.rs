@@ -200,6 +200,49 @@ fn contact_inside_one_step_is_found() {
     assert!((imp[0].1[1] - reference[0].1[1]).abs() < 1e-8);
 }
 
+#[test]
+fn a_short_hop_from_the_seat_inside_one_step_is_found() {
+    // Leaving the seat slowly while the pressure rises towards lift-off, the valve returns
+    // after about 2v/|A| (the first hop) and, if that is missed, rises again before the
+    // next sample of a long step: both ends and the first sample lie above the seat.
+    // The first impact must be found by both steppers at every tolerance, where the small
+    // root of the cubic Taylor polynomial v + A t/2 + J t²/6 puts it (its truncation
+    // error is of relative size t·S/J, below 1e-3 here).
+    use poppet::flow::Method;
+    let (mut checked, delta) = (0, 10.0);
+    let m = valve(0.1, delta);
+    for gap in [0.005, 0.02, 0.1] {
+        for k in 0..20 {
+            let speed = 1e-8 * 10f64.powf(3.0 * k as f64 / 19.0);
+            let y = [0.0, speed, delta - gap];
+            let f = m.rhs(&y);
+            let jac = m.jacobian(&y);
+            let (a, j) = (f[1], (0..3).map(|i| jac[1][i] * f[i]).sum::<f64>());
+            let disc = 0.25 * a * a - 4.0 * (j / 6.0) * speed;
+            if disc <= 0.0 {
+                continue; // no return before the seat lets go
+            }
+            let expected = 2.0 * speed / (-0.5 * a + disc.sqrt());
+            for method in [Method::Taylor, Method::Dop853] {
+                for rtol in [1e-8, 1e-10, 1e-12, 1e-13] {
+                    let mut o = tol(rtol);
+                    o.chatter = ChatterMode::Resolve;
+                    o.flights = method;
+                    o.maxima = false;
+                    let rec = run(&m, o, y, 0.5);
+                    let first = rec.impacts().first().map(|i| i.0);
+                    assert!(
+                        first.is_some_and(|t| (t - expected).abs() <= 1e-3 * expected),
+                        "{method:?} rtol {rtol:e} from {y:?}: first impact {first:?}, expected {expected:e}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 300, "{checked}");
+}
+
 /// First sticking time (with its error estimate) of a cycle started at the release point.
 fn first_stick<M: ImpactingSystem<3>>(m: &M, opts: SimOptions) -> (f64, f64) {
     let delta = m.param("delta").unwrap();

@@ -160,16 +160,22 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
         .rev()
         .map(|j| j as f64 / samples as f64)
         .collect();
-    // The bound in normalised time, and the narrowest sub-interval it is halved to.
+    // The bound in normalised time, and the narrowest sub-interval it is halved to: 2^-40
+    // of the step (below a step's time resolution), so that a hop from the seat as short as
+    // 2v/a (v the speed it leaves with) is still resolved. Only sub-intervals the bound
+    // cannot clear are halved, so the depth is spent only next to the seat.
     let a_theta = bound.map(|a| a * h * h);
-    let narrowest = 1.0 / (samples as f64 * 4096.0);
+    let narrowest = (-40f64).exp2();
     let mut prev_slope = g(0.0).1;
     while let Some(th) = next.pop() {
         let (gap, slope) = g(th);
         let cur = (th, gap, v(th).0);
         if let Some(a) = a_theta {
             let width = th - prev.0;
-            if prev.1 > 0.0
+            // A sub-interval from the seat itself counts when the gap opens there (a
+            // departure upwards): it may close again before the next sample.
+            let open = prev.1 > 0.0 || (prev.1 == 0.0 && prev_slope > 0.0);
+            if open
                 && cur.1 > 0.0
                 && width > narrowest
                 && reach(prev.1, prev_slope, a) + reach(cur.1, -slope, a) < width
@@ -178,6 +184,19 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
                 next.push(prev.0 + 0.5 * width);
                 continue;
             }
+        }
+        // Departing upwards and found below the seat again while rising: the hop's top and
+        // its fall lie in between. Look closer until a sample brackets them; a hop shorter
+        // than the narrowest sub-interval is a contact at the start.
+        if prev.1 == 0.0 && prev.2 > 0.0 && cur.1 <= 0.0 && cur.2 > 0.0 {
+            let width = th - prev.0;
+            if width > narrowest {
+                next.push(th);
+                next.push(prev.0 + 0.5 * width);
+                continue;
+            }
+            out.contact = Some(prev.0);
+            return out;
         }
         prev_slope = slope;
         // An interior extremum of the position between the samples.

@@ -1,0 +1,168 @@
+//! The chatter map against resolved chatter over a grid of post-impact states of the valve
+//! (both sides of where the map takes over, seat forces from nearly zero to large), and
+//! against the closed-form accumulation time of the bouncing ball.
+
+use poppet::ball::BouncingBall;
+use poppet::model::ImpactingSystem;
+use poppet::sim::chatter::{cubic_sum, sum, Outcome, SeriesMemory};
+use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator};
+use poppet::valve::{Valve, ValveParams};
+
+fn valve(q: f64, delta: f64) -> Valve {
+    Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
+/// The first sticking time from the post-impact state `y`, every impact resolved down to
+/// velocity 1e-13 at `rtol`, with the geometric tail of flights below that speed added (the
+/// simulator reports it as the stick's error; with the force constant over a tail that
+/// short, it is exact to a relative 1e-8). None when the sequence ends in a release.
+fn resolved_stick(m: &Valve, y: [f64; 3], rtol: f64) -> Option<(f64, f64)> {
+    let mut o = SimOptions::at_tolerance(rtol);
+    o.chatter = ChatterMode::Resolve;
+    o.velocity_floor = 1e-13;
+    o.maxima = false;
+    let mut rec = Recorder::default();
+    Simulator::new(m, o)
+        .unwrap()
+        .run(0.0, y, 5.0, &mut rec)
+        .unwrap();
+    rec.events.iter().find_map(|e| match e {
+        Event::Stick { t, error, .. } => Some((*t + error, *error)),
+        _ => None,
+    })
+}
+
+/// Post-impact states (0, v, p) with the seat force from nearly zero to large: p below δ.
+fn states(delta: f64, speeds: &[f64]) -> Vec<[f64; 3]> {
+    let mut out = Vec::new();
+    for gap in [0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0] {
+        for &v in speeds {
+            out.push([0.0, v, delta - gap]);
+        }
+    }
+    out
+}
+
+/// Checks one summed accumulation time against resolved chatter; returns whether it was
+/// checked (a complete sequence whose reference converged).
+fn agrees(m: &Valve, y: [f64; 3], t: f64, error: f64, what: &str) -> bool {
+    let (Some((r14, tail)), Some((r13, _))) =
+        (resolved_stick(m, y, 1e-14), resolved_stick(m, y, 1e-13))
+    else {
+        panic!("{what} from {y:?}: the map summed to sticking, resolved chatter did not stick");
+    };
+    // The reference's own error: its change from rtol 1e-13, and a hundredth of the tail
+    // it adds in closed form.
+    let reference = (r14 - r13).abs() + 0.01 * tail;
+    assert!(
+        (t - r14).abs() <= error + reference,
+        "{what} from {y:?}: {t} vs resolved {r14}: {:e} > {error:e} + {reference:e}",
+        (t - r14).abs()
+    );
+    true
+}
+
+#[test]
+fn the_cubic_map_agrees_with_resolved_chatter_within_its_estimate_over_a_grid() {
+    // Speeds from where the map never applies (1e-3) to well inside it (1e-7).
+    let speeds = [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7];
+    let (mut checked, mut refused) = (0, 0);
+    for delta in [10.0, 20.0, 40.0] {
+        let m = valve(0.1, delta);
+        for y in states(delta, &speeds) {
+            for tol in [1e-9, 1e-11] {
+                let (outcome, estimate) = cubic_sum(&m, 0.0, &y, tol);
+                match outcome {
+                    Outcome::Complete {
+                        t, error, y: at, ..
+                    } => {
+                        assert!(
+                            error <= tol && estimate <= tol,
+                            "{y:?}: {error:e} {estimate:e}"
+                        );
+                        assert!(error > 0.0, "{y:?}: an estimate of zero");
+                        assert_eq!([at[0], at[1]], [0.0, 0.0]);
+                        assert!(
+                            m.seat_force(&at) < 0.0,
+                            "{y:?}: sticks where the seat lets go"
+                        );
+                        if agrees(&m, y, t, error, "cubic map") {
+                            checked += 1;
+                        }
+                    }
+                    Outcome::NotApplicable => refused += 1,
+                    Outcome::Incomplete { .. } => {}
+                }
+            }
+        }
+    }
+    // Neither vacuous nor always refusing: both sides of the take-over are on the grid.
+    assert!(checked >= 150, "checked {checked}");
+    assert!(refused >= 60, "refused {refused}");
+}
+
+#[test]
+fn series_flights_and_the_cubic_map_agree_with_resolved_chatter_over_a_grid() {
+    // From fast first impacts (0.3) through the series flights to the cubic map.
+    let speeds = [0.3, 0.1, 0.05, 3e-2, 1e-2, 5e-3, 3e-3, 1e-3];
+    let (mut checked, mut other) = (0, 0);
+    for (q, delta) in [
+        (0.01, 10.0),
+        (0.01, 20.0),
+        (0.01, 40.0),
+        (0.1, 20.0),
+        (0.1, 40.0),
+    ] {
+        let m = valve(q, delta);
+        let mut memory = SeriesMemory::default();
+        for y in states(delta, &speeds) {
+            let mut impacts = Vec::new();
+            let outcome = sum(&m, 0.0, &y, 1e-11, &mut memory, &mut |t, before, after| {
+                impacts.push((t, *before, *after))
+            });
+            // Every impact reported individually obeys the law at the seat.
+            for (_, before, after) in &impacts {
+                assert_eq!(before[0], 0.0);
+                assert!(before[1] < 0.0);
+                assert_eq!(*after, m.impact(before));
+            }
+            if let Outcome::Complete { t, error, .. } = outcome {
+                assert!(error <= 1e-11 && error > 0.0, "{y:?}: {error:e}");
+                if agrees(&m, y, t, error, "series + cubic map") {
+                    checked += 1;
+                }
+            } else {
+                other += 1;
+            }
+        }
+    }
+    assert!(checked >= 100, "checked {checked}, other {other}");
+}
+
+#[test]
+fn the_cubic_map_gives_the_balls_closed_form_accumulation_time() {
+    // Constant gravity: the flights are exactly parabolic, the sequence exactly geometric,
+    // so the map's time is the closed form to rounding, for every speed and restitution.
+    for r in [0.3, 0.6, 0.8, 0.95] {
+        for g in [1.0, 9.81, 100.0] {
+            let ball = BouncingBall::new(g, r).unwrap();
+            for v in [1e-7, 1e-5, 1e-3, 0.1, 1.0] {
+                let (outcome, _) = cubic_sum(&ball, 2.0, &[0.0, v], 1e-11);
+                let Outcome::Complete { t, y, .. } = outcome else {
+                    panic!("r {r}, g {g}, v {v}: {outcome:?}");
+                };
+                let exact = 2.0 + 2.0 * v / g / (1.0 - r);
+                assert!(
+                    (t - exact).abs() <= 1e-14 * exact,
+                    "r {r}, g {g}, v {v}: {t} vs {exact}"
+                );
+                assert_eq!(y, [0.0, 0.0]);
+            }
+        }
+    }
+}
