@@ -3,7 +3,7 @@
 //! against the closed-form accumulation time of the bouncing ball.
 
 use poppet::ball::BouncingBall;
-use poppet::model::ImpactingSystem;
+use poppet::model::{ImpactingSystem, VectorField};
 use poppet::sim::chatter::{cubic_sum, sum, Outcome, SeriesMemory};
 use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator};
 use poppet::valve::{Valve, ValveParams};
@@ -22,6 +22,11 @@ fn valve(q: f64, delta: f64) -> Valve {
 /// simulator reports it as the stick's error; with the force constant over a tail that
 /// short, it is exact to a relative 1e-8). None when the sequence ends in a release.
 fn resolved_stick(m: &Valve, y: [f64; 3], rtol: f64) -> Option<(f64, f64)> {
+    resolved(m, y, rtol).0
+}
+
+/// [`resolved_stick`] with the times of the impacts before it.
+fn resolved(m: &Valve, y: [f64; 3], rtol: f64) -> (Option<(f64, f64)>, Vec<f64>) {
     let mut o = SimOptions::at_tolerance(rtol);
     o.chatter = ChatterMode::Resolve;
     o.velocity_floor = 1e-13;
@@ -31,10 +36,18 @@ fn resolved_stick(m: &Valve, y: [f64; 3], rtol: f64) -> Option<(f64, f64)> {
         .unwrap()
         .run(0.0, y, 5.0, &mut rec)
         .unwrap();
-    rec.events.iter().find_map(|e| match e {
+    let stick = rec.events.iter().find_map(|e| match e {
         Event::Stick { t, error, .. } => Some((*t + error, *error)),
         _ => None,
-    })
+    });
+    let until = stick.map_or(f64::INFINITY, |s| s.0);
+    let impacts = rec
+        .impacts()
+        .iter()
+        .map(|i| i.0)
+        .filter(|&t| t < until)
+        .collect();
+    (stick, impacts)
 }
 
 /// Post-impact states (0, v, p) with the seat force from nearly zero to large: p below δ.
@@ -119,25 +132,49 @@ fn series_flights_and_the_cubic_map_agree_with_resolved_chatter_over_a_grid() {
         (0.1, 40.0),
     ] {
         let m = valve(q, delta);
-        let mut memory = SeriesMemory::default();
         for y in states(delta, &speeds) {
+            // A fresh memory: what one state taught about the orders must not refuse the
+            // next state's flights.
+            let mut memory = SeriesMemory::default();
             let mut impacts = Vec::new();
             let outcome = sum(&m, 0.0, &y, 1e-11, &mut memory, &mut |t, before, after| {
                 impacts.push((t, *before, *after))
             });
-            // Every impact reported individually obeys the law at the seat.
-            for (_, before, after) in &impacts {
+            // Every impact reported individually obeys the law at the seat, at the time of
+            // the resolved run's impact (within the error estimates so far).
+            let (stick, times) = resolved(&m, y, 1e-14);
+            let mut so_far = 0.0;
+            for (k, (t, before, after)) in impacts.iter().enumerate() {
                 assert_eq!(before[0], 0.0);
                 assert!(before[1] < 0.0);
                 assert_eq!(*after, m.impact(before));
+                so_far = 1e-11f64.min(so_far + 1e-11 / ((k + 1) * (k + 2)) as f64);
+                assert!(
+                    (t - times[k]).abs() <= so_far + 1e-12,
+                    "{y:?}: impact {k} at {t}, resolved {}",
+                    times[k]
+                );
             }
-            if let Outcome::Complete { t, error, .. } = outcome {
-                assert!(error <= 1e-11 && error > 0.0, "{y:?}: {error:e}");
-                if agrees(&m, y, t, error, "series + cubic map") {
-                    checked += 1;
+            match outcome {
+                Outcome::Complete { t, error, .. } => {
+                    assert!(error <= 1e-11 && error > 0.0, "{y:?}: {error:e}");
+                    if agrees(&m, y, t, error, "series + cubic map") {
+                        checked += 1;
+                    }
                 }
-            } else {
-                other += 1;
+                // Where the first flight is short (0.1 at constant acceleration; the series
+                // took flights up to 0.28 in case b) and the resolved sequence sticks within
+                // 1.5 times its constant-acceleration accumulation time (it does not lift
+                // off first), the series and the map sum it: it is not handed back to the
+                // integrator.
+                _ if {
+                    let first = 2.0 * y[1] / -m.rhs(&y)[1];
+                    first <= 0.1 && stick.is_some_and(|s| s.0 <= 1.5 * first / (1.0 - m.p.r))
+                } =>
+                {
+                    panic!("{y:?}: {outcome:?}, but resolved chatter sticks")
+                }
+                _ => other += 1,
             }
         }
     }
@@ -165,4 +202,43 @@ fn the_cubic_map_gives_the_balls_closed_form_accumulation_time() {
             }
         }
     }
+}
+
+#[test]
+fn the_cubic_maps_estimate_is_its_leading_truncation_term() {
+    // The estimate is S τ⁴/(24 v) for the first flight plus the shift S τ⁴/(6 v (1 - r)) of
+    // the later ones, summed over the sequence (1/(1 - r³)), with S the fourth time
+    // derivative of the position. The map estimates S from the change of the jerk over the
+    // first flight; here S comes exactly from the model's Taylor series (24 c₄) and τ from
+    // the cubic root, and the two must agree to the difference quotient's accuracy (a
+    // relative O(τ)).
+    let mut compared = 0;
+    for delta in [10.0, 20.0, 40.0] {
+        let m = valve(0.1, delta);
+        let r = m.p.r;
+        for gap in [0.5, 1.0, 2.0, 4.0] {
+            for k in 0..12 {
+                let v = 1e-6 * 10f64.powf(3.0 * k as f64 / 11.0);
+                let y = [0.0, v, delta - gap];
+                let (_, estimate) = cubic_sum(&m, 0.0, &y, 1e-11);
+                let mut c = [[0.0; 3]; 7];
+                assert!(m.taylor(&y, &mut c));
+                let (a, j) = (2.0 * c[2][0], 6.0 * c[3][0]);
+                let disc = 0.25 * a * a - 4.0 * (j / 6.0) * v;
+                let tau = 2.0 * v / (-0.5 * a + disc.sqrt());
+                let s = (24.0 * c[4][0]).abs();
+                let exact = s * tau.powi(4) * (1.0 / (24.0 * v) + 1.0 / (6.0 * v * (1.0 - r)))
+                    / (1.0 - r.powi(3));
+                // The difference quotient (J(τ) - J(0))/τ is S + S' τ/2 + O(τ²): a relative
+                // deviation of (120 c₅ / 24 c₄) τ/2 to first order, allowed twice over.
+                let first_order = (2.5 * c[5][0] / c[4][0] * tau).abs();
+                assert!(
+                    (estimate / exact - 1.0).abs() <= 2.0 * first_order + 1e-9,
+                    "{y:?}: estimate {estimate:e}, from the series {exact:e}"
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 144);
 }
