@@ -618,3 +618,48 @@ fn preimages_of_the_grazing_set_reach_it_after_exactly_k_impacts() {
     let plastic = Autonomous(Coco(Oscillator { e: 0.0, ..*o }));
     assert!(preimages(&plastic, &set, &opts).is_err());
 }
+
+#[test]
+fn release_from_the_wall_is_at_the_closed_form_phase() {
+    // Held on the wall (p = w = 0) the seat force k d - A u(t), with u = cos(ωt + φ0), is
+    // not linear in time; the release is where A cos(ωt + φ0) = k d, at
+    // t = (arccos(k d / A) - φ0)/ω. Phases from just after the force turns holding to just
+    // before it lets go, three amplitudes and three frequencies.
+    use poppet::sim::{Event, Recorder, Simulator};
+    let mut checked = 0;
+    for a in [1.5, 2.0, 5.0] {
+        for omega in [0.5, 1.0, 3.0] {
+            let m = oscillator(0.1, a, omega);
+            let edge = (m.k * m.d / a).acos();
+            for j in 0..8 {
+                let phi0 = -edge + 2.0 * edge * (j as f64 + 0.5) / 8.0;
+                let y0 = [0.0, 0.0, phi0.cos(), phi0.sin()];
+                let mut rec = Recorder::default();
+                Simulator::new(&m, opts())
+                    .unwrap()
+                    .run(0.0, y0, 20.0, &mut rec)
+                    .unwrap();
+                assert!(
+                    matches!(rec.events.first(), Some(Event::Stick { t, .. }) if *t == 0.0),
+                    "a {a}, ω {omega}, φ0 {phi0}: {:?}",
+                    rec.events.first()
+                );
+                let t_rel = rec
+                    .events
+                    .iter()
+                    .find_map(|e| match e {
+                        Event::Release { t, .. } => Some(*t),
+                        _ => None,
+                    })
+                    .expect("a release");
+                let exact = (edge - phi0) / omega;
+                assert!(
+                    (t_rel - exact).abs() <= 1e-9 * exact.max(1.0),
+                    "a {a}, ω {omega}, φ0 {phi0}: release at {t_rel}, closed form {exact}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 72);
+}

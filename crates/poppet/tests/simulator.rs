@@ -874,3 +874,49 @@ fn a_free_flight_counts_the_steps_of_the_stepper_alone() {
         assert!((stats.y_end[i] - y1[i]).abs() < 1e-12 * (1.0 + y1[i].abs()));
     }
 }
+
+#[test]
+fn simulator_options_refuse_every_setting_outside_their_ranges() {
+    // Each range is probed on both sides of its edge; a simulator keeps the options it was
+    // given.
+    let v = valve(0.1, 20.0);
+    let ok = tol(1e-10);
+    let sim = Simulator::new(&v, ok).unwrap();
+    assert_eq!(*sim.options(), ok);
+    let with = |f: &dyn Fn(&mut SimOptions)| {
+        let mut o = ok;
+        f(&mut o);
+        Simulator::new(&v, o).map(|_| ())
+    };
+    for t in [1e-300, 1e-11, 0.5, 1.0 - 1e-16] {
+        assert!(
+            with(&|o| o.chatter = ChatterMode::Sum { tol: t }).is_ok(),
+            "{t}"
+        );
+    }
+    for t in [0.0, -1e-11, 1.0, 2.0, f64::NAN] {
+        assert!(
+            with(&|o| o.chatter = ChatterMode::Sum { tol: t }).is_err(),
+            "{t}"
+        );
+    }
+    for x in [0.0, 1e-300, 1.0] {
+        assert!(with(&|o| o.velocity_floor = x).is_ok());
+        assert!(with(&|o| o.graze_velocity = x).is_ok());
+    }
+    for x in [-1e-300, f64::INFINITY, f64::NAN] {
+        assert!(with(&|o| o.velocity_floor = x).is_err(), "{x}");
+        assert!(with(&|o| o.graze_velocity = x).is_err(), "{x}");
+    }
+    assert!(with(&|o| o.sampling = Sampling::Every(1e-300)).is_ok());
+    for dt in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+        assert!(with(&|o| o.sampling = Sampling::Every(dt)).is_err(), "{dt}");
+    }
+    assert!(with(&|o| o.settle_tol = Some(1e-300)).is_ok());
+    for s in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+        assert!(with(&|o| o.settle_tol = Some(s)).is_err(), "{s}");
+    }
+    assert!(with(&|o| o.max_steps = 1).is_ok() && with(&|o| o.max_events = 1).is_ok());
+    assert!(with(&|o| o.max_steps = 0).is_err() && with(&|o| o.max_events = 0).is_err());
+    assert!(with(&|o| o.stepper.rtol = 0.0).is_err());
+}
