@@ -17,7 +17,7 @@ cd "$(dirname "$0")/.."
 MODULES=${1:-"sim flow"}
 SHARD=${2:-}
 OUT=${OUT:-.}
-CORE="--test contact --test simulator --test chatter --test flow --test taylor --test geometry --test ball --test sweep --test orbits --test stops --test reversal"
+CORE="--test contact --test simulator --test chatter --test forced --test flow --test taylor --test geometry --test ball --test sweep --test orbits --test stops --test reversal"
 case " $MODULES " in
 *" orbits "* | *" cont "* | *" equilibria "*)
     CORE="--lib $CORE --test equilibria --test curves"
