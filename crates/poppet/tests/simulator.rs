@@ -711,7 +711,7 @@ fn uniform_samples_are_increasing_and_end_at_t_end_once() {
     // t_end whether or not the grid lands on it; through summed chatter the pressure stays
     // continuous (it is interpolated across the sequence, lift and velocity on the seat).
     let v = valve(0.1, 20.0);
-    for (dt, t_end) in [(0.25, 1.0), (0.3, 1.0), (1e-3, 3.0)] {
+    for (dt, t_end) in [(0.25, 1.0), (0.3, 1.0), (1e-3, 3.0), (2e-5, 4.0)] {
         let mut o = tol(1e-10);
         o.sampling = Sampling::Every(dt);
         let rec = run(&v, o, [0.0, 0.0, 20.0], t_end);
@@ -722,6 +722,33 @@ fn uniform_samples_are_increasing_and_end_at_t_end_once() {
         );
         assert_eq!(*ts.last().unwrap(), t_end, "dt {dt}");
         assert_eq!(ts.iter().filter(|t| **t == t_end).count(), 1);
+        // No gap: the k-th sample is at k dt (the last at t_end), through flights, summed
+        // chatter and sticking alike.
+        let on_grid = (t_end / dt + 1e-9).floor() as usize + 1;
+        let expected = on_grid + usize::from((t_end - (on_grid - 1) as f64 * dt) > 1e-9 * dt);
+        assert_eq!(ts.len(), expected, "dt {dt}");
+        for (k, t) in ts.iter().take(on_grid).enumerate() {
+            assert!(
+                (t - k as f64 * dt).abs() <= 1e-12 * t_end,
+                "dt {dt}: sample {k} at {t}"
+            );
+        }
+        // Inside a summed chatter sequence the samples sit on the seat at rest.
+        let mut inside = 0;
+        for e in &rec.events {
+            if let Event::Chatter {
+                t_start, t_end: te, ..
+            } = e
+            {
+                for (t, y) in rec.samples.iter().filter(|(t, _)| t > t_start && t < te) {
+                    assert_eq!([y[0], y[1]], [0.0, 0.0], "dt {dt}: at {t}");
+                    inside += 1;
+                }
+            }
+        }
+        if dt < 1e-4 {
+            assert!(inside > 0, "dt {dt}: no sample inside a summed sequence");
+        }
         for w in rec.samples.windows(2) {
             let dp = (w[1].1[2] - w[0].1[2]).abs();
             assert!(
