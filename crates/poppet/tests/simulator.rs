@@ -703,6 +703,21 @@ fn run_statistics_count_what_the_events_record() {
     assert_eq!(stats.chatters, chatters);
     assert_eq!(stats.sticks, sticks);
     assert_eq!(stats.releases, releases);
+    // Grazes and maxima: near the smooth cycle's grazing (q = 7.557 at δ = 10), with slow
+    // contacts on a seat that does not hold counted as grazes below 0.1.
+    let v = valve(7.55, 10.0);
+    let mut o = tol(1e-10);
+    o.graze_velocity = 0.1;
+    let mut rec = Recorder::default();
+    let stats = Simulator::new(&v, o)
+        .unwrap()
+        .run(0.0, [0.1, 0.0, 10.0], 300.0, &mut rec)
+        .unwrap();
+    let count = |kind: &str| rec.events.iter().filter(|e| e.kind() == kind).count() as u64;
+    assert!(count("graze") > 0 && count("maximum") > 100);
+    assert_eq!(stats.grazes, count("graze"));
+    assert_eq!(stats.maxima, count("maximum"));
+    assert_eq!(stats.impacts, count("impact"));
 }
 
 #[test]
