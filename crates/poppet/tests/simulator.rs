@@ -923,8 +923,13 @@ fn simulator_options_refuse_every_setting_outside_their_ranges() {
     // given.
     let v = valve(0.1, 20.0);
     let ok = tol(1e-10);
-    let sim = Simulator::new(&v, ok).unwrap();
-    assert_eq!(*sim.options(), ok);
+    // Options unlike the defaults in every field the check below reads.
+    let mut given = tol(1e-7);
+    given.maxima = !given.maxima;
+    given.max_events = 12_345;
+    assert_ne!(given, SimOptions::default());
+    let sim = Simulator::new(&v, given).unwrap();
+    assert_eq!(*sim.options(), given);
     let with = |f: &dyn Fn(&mut SimOptions)| {
         let mut o = ok;
         f(&mut o);
