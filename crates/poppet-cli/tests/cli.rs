@@ -1633,12 +1633,9 @@ fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
         .collect()
 }
 
-#[test]
-fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
-    // Case (b) over [0, 2000]: about 30 000 events, so the tables cross many of the writer's
-    // batches. Every row must be the library's event, in order, with every number reading
-    // back to the same bits; with --no-maxima, the same events and no maxima table.
-    use poppet::sim::{Event, Recorder, SimOptions, Simulator};
+/// The library's run of case (b) (q = 0.1, δ = 20, from (0.1, 0, 20)) with `opts` over
+/// [0, t_end], recorded: the reference the CLI's tables must reproduce.
+fn library_run_b(opts: poppet::sim::SimOptions, t_end: f64) -> poppet::sim::Recorder<3> {
     use poppet::valve::{Valve, ValveParams};
     let v = Valve::new(ValveParams {
         q: 0.1,
@@ -1646,12 +1643,21 @@ fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
         ..ValveParams::default()
     })
     .unwrap();
-    let opts = SimOptions::at_tolerance(1e-10);
-    let mut rec = Recorder::default();
-    Simulator::new(&v, opts)
+    let mut rec = poppet::sim::Recorder::default();
+    poppet::sim::Simulator::new(&v, opts)
         .unwrap()
-        .run(0.0, [0.1, 0.0, 20.0], 2000.0, &mut rec)
+        .run(0.0, [0.1, 0.0, 20.0], t_end, &mut rec)
         .unwrap();
+    rec
+}
+
+#[test]
+fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
+    // Case (b) over [0, 2000]: about 30 000 events, so the tables cross many of the writer's
+    // batches. Every row must be the library's event, in order, with every number reading
+    // back to the same bits; with --no-maxima, the same events and no maxima table.
+    use poppet::sim::{Event, SimOptions};
+    let rec = library_run_b(SimOptions::at_tolerance(1e-10), 2000.0);
     let row = |e: &Event<3>| {
         let (t, y) = e.time_state();
         (e.kind().to_string(), vec![t, y[0], y[1], y[2]])
@@ -1735,14 +1741,7 @@ fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
 #[test]
 fn simulate_trajectory_is_the_library_runs_samples_bit_for_bit() {
     // Uniform samples (dt = 0.01 over [0, 300]: 30 001 rows, many batches) and step samples.
-    use poppet::sim::{Recorder, Sampling, SimOptions, Simulator};
-    use poppet::valve::{Valve, ValveParams};
-    let v = Valve::new(ValveParams {
-        q: 0.1,
-        delta: 20.0,
-        ..ValveParams::default()
-    })
-    .unwrap();
+    use poppet::sim::{Sampling, SimOptions};
     let dir = tempfile::tempdir().unwrap();
     for dt in [Some(0.01), None] {
         let mut opts = SimOptions::at_tolerance(1e-10);
@@ -1750,11 +1749,7 @@ fn simulate_trajectory_is_the_library_runs_samples_bit_for_bit() {
             Some(dt) => Sampling::Every(dt),
             None => Sampling::Steps,
         };
-        let mut rec = Recorder::default();
-        Simulator::new(&v, opts)
-            .unwrap()
-            .run(0.0, [0.1, 0.0, 20.0], 300.0, &mut rec)
-            .unwrap();
+        let rec = library_run_b(opts, 300.0);
         let o = dir.path().join(format!("{dt:?}"));
         let dt_text = dt.map(|d| d.to_string());
         let mut args = vec![

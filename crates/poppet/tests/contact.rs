@@ -6,9 +6,9 @@ use poppet::flow::{Dense, Dop853, Step, StepperOptions};
 use poppet::model::Frame;
 use poppet::sim::contact::{may_touch, scan, SAMPLES};
 
-/// One step of free fall `x'' = -1` from `(x, v)` over `h`, with its stepper.
-fn fall_step(x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
-    let f = |y: &[f64; 2]| Some([y[1], -1.0]);
+/// One step of `x'' = accel` from `(x, v)` over `h`, with its stepper.
+fn parabola_step(accel: f64, x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
+    let f = |y: &[f64; 2]| Some([y[1], accel]);
     let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
     let y = [x, v];
     let fy = f(&y).unwrap();
@@ -26,9 +26,20 @@ fn fall_step(x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
 }
 
 /// Its dense output (the interpolant of a quadratic is exact).
+fn parabola(accel: f64, x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
+    let (step, mut st) = parabola_step(accel, x, v, h);
+    st.dense(&|y: &[f64; 2]| Some([y[1], accel]), &step)
+        .unwrap()
+}
+
+/// One step of free fall `x'' = -1` from `(x, v)` over `h`, with its stepper.
+fn fall_step(x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
+    parabola_step(-1.0, x, v, h)
+}
+
+/// Free fall's dense output.
 fn fall(x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
-    let (step, mut st) = fall_step(x, v, h);
-    st.dense(&|y: &[f64; 2]| Some([y[1], -1.0]), &step).unwrap()
+    parabola(-1.0, x, v, h)
 }
 
 #[test]
@@ -60,24 +71,10 @@ fn a_step_above_the_seat_that_cannot_reach_it_is_skipped_and_one_that_can_is_not
     assert!(may_touch(&step(1.0, 0.0, 1.5), 0, 1, Frame::SEAT));
 }
 
-/// One step of `x'' = +1` from `(x, v)` over `h` (a parabola opening upwards: falling, it
-/// can dip through the seat and come back), with its exact dense output.
+/// One step of `x'' = +1` (a parabola opening upwards: falling, it can dip through the
+/// seat and come back), with its exact dense output.
 fn rise(x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
-    let f = |y: &[f64; 2]| Some([y[1], 1.0]);
-    let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
-    let y = [x, v];
-    let fy = f(&y).unwrap();
-    let (y1, f1, _) = st.attempt(&f, &y, &fy, h).unwrap();
-    let step = Step {
-        t0: 0.0,
-        h,
-        y0: y,
-        f0: fy,
-        y1,
-        f1,
-        h_next: h,
-    };
-    st.dense(&f, &step).unwrap()
+    parabola(1.0, x, v, h)
 }
 
 #[test]
