@@ -6,7 +6,8 @@
 #
 #   scripts/mutants.sh [MODULES] [SHARD]
 #
-# MODULES: space-separated library modules (default "sim flow"); SHARD: k/n to run every n-th
+# MODULES: space-separated library modules or files (default "sim flow"; "flow/taylor" is
+# one file of a module); SHARD: k/n to run every n-th
 # mutant only (round-robin, so a shard samples every file; default: all). The tests run are
 # the suites that exercise the modules, and the library's unit tests when a module other than
 # sim and flow is mutated (override with TESTS, e.g. TESTS="--test equilibria"); JOBS builds
@@ -26,7 +27,12 @@ esac
 TESTS=${TESTS:-$CORE}
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
 ARGS=()
-for m in $MODULES; do ARGS+=(-f "crates/poppet/src/$m/*.rs"); done
+for m in $MODULES; do
+    case $m in
+    */*) ARGS+=(-f "crates/poppet/src/$m.rs") ;;
+    *) ARGS+=(-f "crates/poppet/src/$m/*.rs") ;;
+    esac
+done
 [ -n "$SHARD" ] && ARGS+=(--shard "$SHARD" --sharding round-robin)
 [ -n "${ITERATE:-}" ] && ARGS+=(--iterate)
 # The test targets go to every cargo call (the build too, which otherwise builds them all).
@@ -35,9 +41,10 @@ cargo mutants "${ARGS[@]}" --package poppet --profile mutants -j "${JOBS:-1}" --
     --minimum-test-timeout ${TIMEOUT:-20} --timeout ${TIMEOUT:-20} --output "$OUT" || true
 echo "== per module: caught / missed / timeout / unviable"
 for m in $MODULES; do
-    c=$(grep -c "src/$m/" "$OUT/mutants.out/caught.txt" 2>/dev/null || true)
-    x=$(grep -c "src/$m/" "$OUT/mutants.out/missed.txt" 2>/dev/null || true)
-    t=$(grep -c "src/$m/" "$OUT/mutants.out/timeout.txt" 2>/dev/null || true)
-    u=$(grep -c "src/$m/" "$OUT/mutants.out/unviable.txt" 2>/dev/null || true)
+    case $m in */*) m=$m.rs ;; *) m=$m/ ;; esac
+    c=$(grep -c "src/$m" "$OUT/mutants.out/caught.txt" 2>/dev/null || true)
+    x=$(grep -c "src/$m" "$OUT/mutants.out/missed.txt" 2>/dev/null || true)
+    t=$(grep -c "src/$m" "$OUT/mutants.out/timeout.txt" 2>/dev/null || true)
+    u=$(grep -c "src/$m" "$OUT/mutants.out/unviable.txt" 2>/dev/null || true)
     echo "$m: caught ${c:-0}, missed ${x:-0}, timeout ${t:-0}, unviable ${u:-0}"
 done
