@@ -4,7 +4,7 @@
 
 use poppet::flow::{Dense, Dop853, Step, StepperOptions};
 use poppet::model::Frame;
-use poppet::sim::contact::{may_touch, scan, SAMPLES};
+use poppet::sim::contact::{acceleration_estimate, may_touch, scan, SAMPLES};
 
 /// One step of `x'' = accel` from `(x, v)` over `h`, with its stepper.
 fn parabola_step(accel: f64, x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
@@ -108,4 +108,68 @@ fn a_dip_through_the_seat_between_two_samples_is_found_with_and_without_the_boun
         }
     }
     assert_eq!(checked, 24);
+}
+
+/// One DOP853 step over `h` of the cubic `x = (j/6) t (t - t1)(t - t2)` (state `(x, x', x'')`,
+/// constant jerk `j`), leaving the seat at `t = 0`, with its dense output (exact for a cubic).
+fn cubic_hop(j: f64, t1: f64, t2: f64, h: f64) -> (Step<[f64; 3]>, Dense<[f64; 3]>) {
+    let f = |y: &[f64; 3]| Some([y[1], y[2], j]);
+    let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
+    let y = [0.0, j / 6.0 * t1 * t2, -j / 3.0 * (t1 + t2)];
+    let fy = f(&y).unwrap();
+    let (y1, f1, _) = st.attempt(&f, &y, &fy, h).unwrap();
+    let step = Step {
+        t0: 0.0,
+        h,
+        y0: y,
+        f0: fy,
+        y1,
+        f1,
+        h_next: h,
+    };
+    let d = st.dense(&f, &step).unwrap();
+    (step, d)
+}
+
+#[test]
+fn a_hop_under_large_accelerations_is_found_with_the_steps_acceleration_estimate() {
+    // Leaving the seat at speed j t1 t2 / 6, the cubic falls back to it at t1 and rises
+    // through it again at t2, before the first of the eight samples: both ends of every
+    // sub-interval up to the first sample lie above the seat, so only halving with a bound
+    // on x'' finds the hop. The bound comes from the step's ends (DOP853 has no other), and
+    // the accelerations here are 1e2 to 1e5 (j chosen so that x'' starts at -g): a bound of
+    // order one would stop halving long before the hop is resolved (when g t1 > t2).
+    let mut checked = 0;
+    for h in [1e-2, 1.0] {
+        for g in [1e2, 1e3, 1e5] {
+            for ratio in [0.01, 0.1, 0.5] {
+                for frac in [0.3, 0.6, 0.9] {
+                    let t2 = frac * h / SAMPLES as f64;
+                    let t1 = ratio * t2;
+                    if g * t1 < 10.0 * t2 {
+                        continue;
+                    }
+                    let j = 3.0 * g / (t1 + t2);
+                    let (step, d) = cubic_hop(j, t1, t2, h);
+                    assert!(d.eval(1.0 / SAMPLES as f64)[0] > 0.0);
+                    let a = acceleration_estimate(&step, 1);
+                    let a_max = g.max((j * h - g).abs());
+                    assert!(a >= a_max, "the estimate {a} bounds |x''| <= {a_max}");
+                    let s = scan(&d, 0, 1, Frame::SEAT, true, false, SAMPLES, Some(a));
+                    let t = d.time(s.contact.expect("the hop"));
+                    // The root to the interpolant's rounding: the cubic's terms over the step,
+                    // a few ulps of its largest value, over the slope at t1.
+                    let x_big = j / 6.0 * h * h * h;
+                    let slope = j / 6.0 * t1 * (t2 - t1);
+                    let slack = 64.0 * f64::EPSILON * (x_big / slope + t1);
+                    assert!(
+                        (t - t1).abs() <= slack,
+                        "h {h}, g {g}, t1/t2 {ratio}, t2 {t2}: {t} vs {t1} (slack {slack:e})"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 30, "{checked} cases");
 }
