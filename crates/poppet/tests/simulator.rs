@@ -581,6 +581,33 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
     rec.sum(&v, 0.0, &again, tol, &mut memory, &mut ignore);
     assert_eq!(rec.reused, 0);
     let ((t_kept, _, _), _) = fresh(&again);
+    // The kept sequence's estimate and its probes', summed in the order the recurrence sums
+    // them (the series memory, shared along the way, sets each flight's order and so the
+    // estimates): the first visit, the second, then each probed component (velocity and
+    // pressure) moved by its reach either way.
+    let mut mirror = SeriesMemory::default();
+    let mut estimate = |y: &[f64; 3]| {
+        let out = chatter::sum(
+            &v,
+            0.0,
+            y,
+            tol,
+            &mut mirror,
+            &mut |_, _: &[f64; 3], _: &[f64; 3]| {},
+        );
+        end(&out).2
+    };
+    estimate(&start);
+    let e_kept = estimate(&again);
+    let reach = |i: usize| REACH * (again[i] + REACH);
+    let mut slope_error = [0.0; 2];
+    for (k, i) in [1, 2].into_iter().enumerate() {
+        for sign in [1.0, -1.0] {
+            let mut z = again;
+            z[i] += sign * reach(i);
+            slope_error[k] += estimate(&z) / (2.0 * reach(i));
+        }
+    }
     for (dv, dp) in [(0.3, 0.0), (0.0, -0.3), (-0.2, 0.2), (0.15, 0.15)] {
         let mut y = again;
         y[1] += dv * REACH * (again[1] + REACH);
@@ -598,6 +625,14 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
         assert_eq!(rec.reused, before + 1, "not reused at ({dv}, {dp})");
         let (t, y_end, e) = end(&out);
         let ((t_ref, y_ref, e_ref), impacts_ref) = fresh(&y);
+        // The estimate carries the kept sequence's own and the differences' error (the
+        // probes' estimates over twice the probe distance, times the distance moved).
+        let moved =
+            slope_error[0] * (y[1] - again[1]).abs() + slope_error[1] * (y[2] - again[2]).abs();
+        assert!(
+            e >= (e_kept + moved) * (1.0 - 1e-12),
+            "({dv}, {dp}): estimate {e:e} below the kept {e_kept:e} + the differences' {moved:e}"
+        );
         assert!(
             (t - t_ref).abs() <= e + e_ref,
             "({dv}, {dp}): {t} vs {t_ref}, estimates {e:e} + {e_ref:e}"
@@ -613,6 +648,39 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
             assert!((ya[1] - yb[1]).abs() <= 1e-9 * yb[1].abs().max(1e-6));
         }
     }
+}
+
+/// A periodic motion with two chatter sequences per period (starts far apart, each coming
+/// back to within rounding): once reuses have paid for the first kept sequence, the second
+/// is kept too, and from then on both are taken from the kept ones.
+#[test]
+fn two_recurring_sequences_are_both_kept_and_reused() {
+    use poppet::sim::chatter::SeriesMemory;
+    use poppet::sim::recurrence::{Recurrence, PROBES, REACH};
+    let v = valve(0.1, 20.0);
+    let starts = [[0.0, 0.05, 18.0], [0.0, 0.08, 19.0]];
+    let mut rec = Recurrence::default();
+    let mut memory = SeriesMemory::default();
+    let mut ignore = |_: f64, _: &[f64; 3], _: &[f64; 3]| {};
+    let rounds: u64 = 20;
+    for k in 0..rounds {
+        for y in starts {
+            let mut z = y;
+            // Rounding-level differences between visits.
+            z[2] += (k % 3) as f64 * 1e-3 * REACH * y[2];
+            rec.sum(&v, 0.0, &z, 1e-11, &mut memory, &mut ignore);
+        }
+    }
+    assert_eq!(rec.kept, 2, "reused {}", rec.reused);
+    // The first is kept at its second visit; the second once the first's reuses reach the
+    // cost of its probes (two components, PROBES sums each), plus one visit to remember it.
+    let second_kept_after = 2 + 2 * PROBES + 1;
+    assert!(
+        rec.reused >= 2 * rounds - 2 - second_kept_after,
+        "{} of {} sequences reused",
+        rec.reused,
+        2 * rounds
+    );
 }
 
 /// A motion whose chatter starts drift (each near the last) must not pay for probes on every
