@@ -1035,3 +1035,102 @@ fn simulator_options_refuse_every_setting_outside_their_ranges() {
     assert!(with(&|o| o.max_steps = 0).is_err() && with(&|o| o.max_events = 0).is_err());
     assert!(with(&|o| o.stepper.rtol = 0.0).is_err());
 }
+
+/// The valve without its series, counting every evaluation of its free and held vector
+/// fields.
+#[derive(Clone)]
+struct Counting {
+    inner: Valve,
+    calls: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl Counting {
+    fn count(&self) {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+impl poppet::model::Parameters for Counting {
+    fn param_names(&self) -> &'static [&'static str] {
+        self.inner.param_names()
+    }
+    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
+        self.inner.param(name)
+    }
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, poppet::Error> {
+        Ok(Counting {
+            inner: self.inner.with_param(name, value)?,
+            calls: self.calls.clone(),
+        })
+    }
+}
+
+impl VectorField<3> for Counting {
+    fn name(&self) -> &'static str {
+        "counting-valve"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        self.inner.state_names()
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.count();
+        self.inner.rhs(y)
+    }
+    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        self.inner.jacobian(y)
+    }
+    fn in_domain(&self, y: &[f64; 3]) -> bool {
+        self.inner.in_domain(y)
+    }
+}
+
+impl ImpactingSystem<3> for Counting {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.inner.impact(y)
+    }
+    fn impact_jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        self.inner.impact_jacobian(y)
+    }
+    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        self.count();
+        self.inner.stuck_rhs(y)
+    }
+    fn seat_force(&self, y: &[f64; 3]) -> f64 {
+        self.inner.seat_force(y)
+    }
+}
+
+#[test]
+fn the_evaluation_counter_counts_every_evaluation_of_the_fields() {
+    // Chatter resolved impact by impact, so that every evaluation is the integrators' or an
+    // impact's: a motion with chatter and sticking (q = 0.1, δ = 20) and an impacting cycle
+    // (q = 7, δ = 10), at two tolerances.
+    let mut checked = 0;
+    for (q, delta, y0) in [(0.1, 20.0, [0.0, 0.0, 20.0]), (7.0, 10.0, [0.3, 0.0, 10.0])] {
+        for rtol in [1e-8, 1e-11] {
+            let m = Counting {
+                inner: valve(q, delta),
+                calls: Default::default(),
+            };
+            let mut o = tol(rtol);
+            o.chatter = ChatterMode::Resolve;
+            o.velocity_floor = 1e-9;
+            let mut rec = Recorder::default();
+            let stats = Simulator::new(&m, o)
+                .unwrap()
+                .run(0.0, y0, 30.0, &mut rec)
+                .unwrap();
+            let calls = m.calls.load(std::sync::atomic::Ordering::Relaxed);
+            assert_eq!(stats.nfev, calls, "q {q}, δ {delta}, rtol {rtol:e}");
+            assert!(stats.impacts > 0);
+            if q < 1.0 {
+                assert!(stats.sticks > 0, "no sticking phase to count");
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 4);
+}

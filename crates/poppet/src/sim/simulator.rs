@@ -39,7 +39,9 @@ pub struct RunStats<const N: usize> {
     /// State reached.
     #[serde(serialize_with = "state")]
     pub y_end: [f64; N],
-    /// Vector-field evaluations.
+    /// Vector-field evaluations by the integrators (free flight and held phases; a Taylor
+    /// step's series counts as one) and after each impact. The chatter map's own few per
+    /// sequence are not counted.
     pub nfev: u64,
     /// Accepted steps (flights and sticking phases).
     pub steps: u64,
@@ -699,6 +701,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         }
         // Restart the flight with a step no longer than the predicted flight.
         let a = seat.rhs(&state)[vel];
+        self.stats.nfev += 1;
         self.h = if a < 0.0 {
             let tau = -2.0 * state[vel] / a;
             let h_cap = 1.1 * tau;
