@@ -150,6 +150,22 @@ fn stage_outside_domain_rejects_the_step_instead_of_failing() {
 }
 
 #[test]
+fn a_step_whose_end_field_is_not_finite_is_refused() {
+    // x' = 1 with a pole at the end of a step of 0.3 from 0 (where no stage lands): the new
+    // state is finite, its field is not.
+    let f = |_: &[f64; 1]| Some([1.0]);
+    let mut st: Dop853<[f64; 1]> = Dop853::new(StepperOptions::default());
+    let (y1, _, _) = st.attempt(&f, &[0.0], &[1.0], 0.3).unwrap();
+    let pole = y1[0];
+    let g = |y: &[f64; 1]| Some([if y[0] == pole { f64::INFINITY } else { 1.0 }]);
+    let mut st: Dop853<[f64; 1]> = Dop853::new(StepperOptions::default());
+    assert!(st.attempt(&g, &[0.0], &[1.0], 0.3).is_none());
+    // A pole a little further on is not seen.
+    let g = |y: &[f64; 1]| Some([if y[0] == 0.31 { f64::INFINITY } else { 1.0 }]);
+    assert!(st.attempt(&g, &[0.0], &[1.0], 0.3).is_some());
+}
+
+#[test]
 fn unrolled_stages_match_the_published_tableau() {
     use poppet::flow::tableau::{A, B, D, E3, E5};
     let valve = Valve::default();
@@ -181,8 +197,47 @@ fn unrolled_stages_match_the_published_tableau() {
     for s in 13..16 {
         k[s] = valve.rhs(&stage(&k, s));
     }
-    let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
-    let (y1u, f1u, _) = st.attempt(&f, &y, &k[0], h).unwrap();
+    let opts = StepperOptions::default();
+    let mut st: Dop853<[f64; 3]> = Dop853::new(opts);
+    let calls = std::cell::Cell::new(0u64);
+    let counted = |y: &[f64; 3]| {
+        calls.set(calls.get() + 1);
+        f(y)
+    };
+    let (y1u, f1u, err) = st.attempt(&counted, &y, &k[0], h).unwrap();
+    // Twelve evaluations (eleven stages and the end), each counted.
+    assert_eq!((calls.get(), st.nfev), (12, 12));
+    // Hairer's error norm: the 5th- and 3rd-order estimates scaled by atol + rtol max(|y|,
+    // |y1|), err = h E5 / sqrt(n (E5 + 0.01 E3)) with E5, E3 their sums of squares.
+    let (mut sum5, mut sum3) = (0.0, 0.0);
+    for i in 0..3 {
+        let sk = opts.atol + opts.rtol * y[i].abs().max(y1[i].abs());
+        let e5: f64 = (0..13).map(|j| E5[j] * k[j][i]).sum();
+        let e3: f64 = (0..13).map(|j| E3[j] * k[j][i]).sum();
+        sum5 += (e5 / sk).powi(2);
+        sum3 += (e3 / sk).powi(2);
+    }
+    let hairer = h * sum5 / (3.0 * (sum5 + 0.01 * sum3)).sqrt();
+    assert!(
+        hairer > 1e-6 && sum3 > 0.0,
+        "a step with an error to measure: {hairer:e}"
+    );
+    assert!(
+        (err - hairer).abs() <= 1e-10 * hairer,
+        "error norm {err:e} vs Hairer's {hairer:e}"
+    );
+    let step = poppet::flow::Step {
+        t0: 0.0,
+        h,
+        y0: y,
+        f0: k[0],
+        y1: y1u,
+        f1: f1u,
+        h_next: h,
+    };
+    st.dense(&counted, &step).unwrap();
+    // The dense output's three extra stages.
+    assert_eq!((calls.get(), st.nfev), (15, 15));
     for i in 0..3 {
         assert!((y1u[i] - y1[i]).abs() <= 1e-15 * (1.0 + y1[i].abs()));
         assert!((f1u[i] - k[12][i]).abs() <= 1e-13 * (1.0 + k[12][i].abs()));
