@@ -781,3 +781,62 @@ fn a_branch_of_orbits_through_both_stops_is_continued_in_the_stops_height() {
         assert_eq!(at_top, 1, "top {}: {at_top} impacts at the stop", p.param);
     }
 }
+
+#[test]
+fn bounces_between_floor_and_ceiling_are_not_summed_as_chatter_on_the_floor() {
+    // Thrown up from 0.1 h under gravity, the ball bounces between ceiling and floor. The
+    // seat holds it (gravity points into the floor), so after each floor impact the chatter
+    // map is a candidate, but it sees the floor alone: it must not sum bounces that reach
+    // the ceiling. Each impact is compared with the closed form, stop by stop, while the ball
+    // still reaches the ceiling, over gaps from 1e-3 to 2.
+    let g = 9.81;
+    let mut checked = 0;
+    for h in [1e-3, 0.02, 0.5, 2.0] {
+        for (r, e) in [(0.95, 0.9), (0.9, 0.8)] {
+            for k in [3.0, 6.0, 10.0] {
+                let model = FloorAndCeiling {
+                    inner: Ceiling { g, e, h },
+                    r,
+                };
+                let reach = (2.0 * g * h).sqrt();
+                // The closed-form sequence: (time, at the ceiling).
+                let mut want = Vec::new();
+                let v0 = k * reach;
+                let u = (v0 * v0 - 2.0 * g * 0.9 * h).sqrt();
+                let mut t = (v0 - u) / g;
+                let mut up = u;
+                loop {
+                    want.push((t, true));
+                    let w = (e * e * up * up + 2.0 * g * h).sqrt();
+                    t += (w - e * up) / g;
+                    want.push((t, false));
+                    let s = r * w;
+                    if s * s < 2.0 * g * h * 1.01 {
+                        break;
+                    }
+                    let u = (s * s - 2.0 * g * h).sqrt();
+                    t += (s - u) / g;
+                    up = u;
+                }
+                let t_end = want.last().unwrap().0 * (1.0 + 1e-9);
+                let (rec, _) = record(
+                    &model,
+                    SimOptions::at_tolerance(1e-12),
+                    [0.1 * h, v0],
+                    t_end,
+                );
+                let got = impacts(&rec);
+                assert_eq!(got.len(), want.len(), "h {h} r {r} e {e} k {k}");
+                for ((tg, before, _), (tw, ceiling)) in got.iter().zip(&want) {
+                    assert_eq!(before[0] == h, *ceiling, "h {h} r {r} e {e} k {k}: at {tw}");
+                    assert!(
+                        (tg - tw).abs() <= 1e-10 * tw,
+                        "h {h} r {r} e {e} k {k}: {tg} vs {tw}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 100, "{checked}");
+}

@@ -604,7 +604,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         }
         let mut state = after;
         let mut t_now = t;
-        if force < 0.0 {
+        if force < 0.0 && self.chatter_stays_clear(seat, k, &after) {
             if let ChatterMode::Sum { tol } = opts.chatter {
                 let mut failure = None;
                 let (mut memory, mut recurrence) = self.memories(k);
@@ -720,6 +720,41 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
 
     /// Samples over a summed chatter sequence: on the stop of `frame`, other components
     /// interpolated.
+    /// Whether a chatter sequence from the post-impact state `after` (in the frame of stop `k`)
+    /// stays clear of the model's other stops, which the chatter map does not see. Its first
+    /// flight is the highest: on its cubic `v t + a t²/2 + j t³/6` it rises at most
+    /// v²/(2|a|) + |j| τ³/6 over its length τ = 2v/|a|. The map is tried only when that height,
+    /// with a quarter more for the series' higher terms, lies below the nearest other stop;
+    /// otherwise the flights are integrated, each contact with every stop located.
+    fn chatter_stays_clear<S: ImpactingSystem<N>>(
+        &mut self,
+        seat: &S,
+        k: usize,
+        after: &[f64; N],
+    ) -> bool {
+        let model = self.sim.model;
+        let stops = model.stops();
+        if stops == 1 {
+            return true;
+        }
+        let here = model.stop_bound(k).value();
+        let nearest = (0..stops)
+            .filter(|&j| j != k)
+            .map(|j| (model.stop_bound(j).value() - here).abs())
+            .fold(f64::INFINITY, f64::min);
+        let f = seat.rhs(after);
+        self.stats.nfev += 1;
+        let jac = seat.jacobian(after);
+        let (vel, v, a) = (M::VEL, after[M::VEL], f[M::VEL]);
+        let jerk: f64 = (0..N).map(|i| jac[vel][i] * f[i]).sum();
+        if a.is_nan() || a >= 0.0 {
+            return false;
+        }
+        let tau = 2.0 * v / -a;
+        let rise = v * v / (2.0 * -a) + jerk.abs() * tau * tau * tau / 6.0;
+        1.25 * rise < nearest
+    }
+
     fn samples_on_stop(&mut self, frame: Frame, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
         if let Sampling::Every(dt) = self.sim.opts.sampling {
             let on_stop = |t: f64| {
