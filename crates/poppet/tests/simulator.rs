@@ -1134,3 +1134,92 @@ fn the_evaluation_counter_counts_every_evaluation_of_the_fields() {
     }
     assert_eq!(checked, 4);
 }
+
+#[test]
+fn uniform_samples_lie_on_the_grid_from_the_runs_own_start() {
+    // A run that starts at t0 > 0 samples at t0 + k dt (not at multiples of dt).
+    let v = valve(0.1, 20.0);
+    for t0 in [2.5, 117.3] {
+        for dt in [0.3, 1e-3] {
+            let mut o = tol(1e-10);
+            o.sampling = Sampling::Every(dt);
+            let mut rec = Recorder::default();
+            Simulator::new(&v, o)
+                .unwrap()
+                .run(t0, [0.0, 0.0, 20.0], t0 + 1.0, &mut rec)
+                .unwrap();
+            let on_grid = (1.0 / dt + 1e-9).floor() as usize + 1;
+            assert!(rec.samples.len() >= on_grid, "t0 {t0}, dt {dt}");
+            for (k, (t, _)) in rec.samples.iter().take(on_grid).enumerate() {
+                let want = t0 + k as f64 * dt;
+                assert!(
+                    (t - want).abs() <= 1e-12 * (t0 + 1.0),
+                    "t0 {t0}, dt {dt}: sample {k} at {t}, grid {want}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_run_that_settles_on_the_stable_equilibrium_stops_there() {
+    // Above the Hopf point the open equilibrium (y1*, 0, y1* + δ), y1* sqrt(y1* + δ) = q,
+    // attracts: with settle_tol the run stops at the first step end where |f(y)| <= tol (1 +
+    // |y|) (max norms), which holds at its end state; without it the run goes on to t_end.
+    let stable = |q: f64, delta: f64| {
+        let v = valve(q, delta);
+        let lift = v.equilibrium_lift();
+        poppet::equilibria::analyse(&v, &[lift, 0.0, lift + delta]).stable
+    };
+    let mut cases = Vec::new();
+    for delta in [5.0, 10.0, 20.0] {
+        // The Hopf point from below on a grid of q, then two values above it.
+        let hopf = (1..400)
+            .map(|i| 0.1 * i as f64)
+            .find(|&q| stable(q, delta))
+            .expect("a stable equilibrium below q = 40");
+        assert!(!stable(hopf - 0.1, delta));
+        cases.extend([(1.3 * hopf, delta), (2.0 * hopf, delta)]);
+    }
+    for (q, delta) in cases {
+        let v = valve(q, delta);
+        let lift = v.equilibrium_lift();
+        let start = [1.1 * lift, 0.0, lift + delta];
+        for settle in [1e-6, 1e-9] {
+            let mut o = tol(1e-11);
+            o.settle_tol = Some(settle);
+            let mut rec = Recorder::default();
+            let stats = Simulator::new(&v, o)
+                .unwrap()
+                .run(0.0, start, 1e4, &mut rec)
+                .unwrap();
+            assert_eq!(
+                stats.stop,
+                Stop::Settled,
+                "q {q}, δ {delta}, tol {settle:e}"
+            );
+            assert!(stats.t_end < 1e4);
+            let y = stats.y_end;
+            let size = |v: &[f64; 3]| v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+            assert!(size(&v.rhs(&y)) <= settle * (1.0 + size(&y)));
+            // Settled near the closed-form equilibrium: linearised, J δ = f(y) gives the lift's
+            // distance |δ1| = |f3/β + c (f2 + κ f1)| / (√y3 + c) with c = y1 / (2 √y3) (the
+            // second-order term adds a relative 1e-3 at most here).
+            let f = v.rhs(&y);
+            let (beta, kappa) = (ValveParams::default().beta, ValveParams::default().kappa);
+            let c = y[0] / (2.0 * y[2].sqrt());
+            let linear = (f[2] / beta + c * (f[1] + kappa * f[0])).abs() / (y[2].sqrt() + c);
+            assert!(
+                ((y[0] - lift).abs() - linear).abs() <= 1e-3 * linear + 1e-13,
+                "q {q}, δ {delta}: lift {} from {lift}, linearised {linear:e}",
+                y[0]
+            );
+            o.settle_tol = None;
+            let stats = Simulator::new(&v, o)
+                .unwrap()
+                .run(0.0, start, 50.0, &mut Recorder::default())
+                .unwrap();
+            assert_eq!((stats.stop, stats.t_end), (Stop::Completed, 50.0));
+        }
+    }
+}
