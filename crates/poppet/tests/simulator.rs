@@ -1036,12 +1036,13 @@ fn simulator_options_refuse_every_setting_outside_their_ranges() {
     assert!(with(&|o| o.stepper.rtol = 0.0).is_err());
 }
 
-/// The valve without its series, counting every evaluation of its free and held vector
-/// fields.
+/// The valve, with its series or without, counting every evaluation of its free and held
+/// vector fields.
 #[derive(Clone)]
 struct Counting {
     inner: Valve,
     calls: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    series: bool,
 }
 
 impl Counting {
@@ -1062,6 +1063,7 @@ impl poppet::model::Parameters for Counting {
         Ok(Counting {
             inner: self.inner.with_param(name, value)?,
             calls: self.calls.clone(),
+            series: self.series,
         })
     }
 }
@@ -1101,6 +1103,9 @@ impl ImpactingSystem<3> for Counting {
     fn seat_force(&self, y: &[f64; 3]) -> f64 {
         self.inner.seat_force(y)
     }
+    fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
+        self.series && self.inner.taylor(y, c)
+    }
 }
 
 #[test]
@@ -1108,14 +1113,18 @@ fn the_evaluation_counter_counts_every_evaluation_of_the_fields() {
     // Chatter resolved impact by impact, so that every evaluation is the integrators' or an
     // impact's: a motion with chatter and sticking (q = 0.1, δ = 20) and an impacting cycle
     // (q = 7, δ = 10), at two tolerances.
+    // Both steppers: DOP853 (the model without its series) and Taylor steps (with it; a
+    // step's series is not a field evaluation, its end's field is).
     let mut checked = 0;
     for (q, delta, y0) in [(0.1, 20.0, [0.0, 0.0, 20.0]), (7.0, 10.0, [0.3, 0.0, 10.0])] {
-        for rtol in [1e-8, 1e-11] {
+        for (rtol, series) in [(1e-8, false), (1e-11, false), (1e-8, true), (1e-11, true)] {
             let m = Counting {
                 inner: valve(q, delta),
                 calls: Default::default(),
+                series,
             };
             let mut o = tol(rtol);
+            o.flights = poppet::flow::Method::Taylor;
             o.chatter = ChatterMode::Resolve;
             o.velocity_floor = 1e-9;
             let mut rec = Recorder::default();
@@ -1124,7 +1133,11 @@ fn the_evaluation_counter_counts_every_evaluation_of_the_fields() {
                 .run(0.0, y0, 30.0, &mut rec)
                 .unwrap();
             let calls = m.calls.load(std::sync::atomic::Ordering::Relaxed);
-            assert_eq!(stats.nfev, calls, "q {q}, δ {delta}, rtol {rtol:e}");
+            assert_eq!(
+                stats.nfev, calls,
+                "q {q}, δ {delta}, rtol {rtol:e}, series {series}"
+            );
+            assert_eq!(stats.series_steps > 0, series);
             assert!(stats.impacts > 0);
             if q < 1.0 {
                 assert!(stats.sticks > 0, "no sticking phase to count");
@@ -1132,7 +1145,7 @@ fn the_evaluation_counter_counts_every_evaluation_of_the_fields() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 4);
+    assert_eq!(checked, 8);
 }
 
 #[test]
