@@ -253,3 +253,57 @@ fn a_flight_from_rest_just_above_the_seat_finds_its_first_contact_with_either_st
         "{hits} {misses} {cubic}"
     );
 }
+
+/// [`Oscillator`] counting its field evaluations and series.
+#[derive(Default)]
+struct CountingOscillator {
+    evals: std::cell::Cell<u64>,
+    series: std::cell::Cell<u64>,
+}
+
+impl Field<[f64; 2]> for CountingOscillator {
+    fn eval(&self, y: &[f64; 2]) -> Option<[f64; 2]> {
+        self.evals.set(self.evals.get() + 1);
+        Oscillator.eval(y)
+    }
+}
+
+impl SeriesField<2> for CountingOscillator {
+    fn series<const K: usize>(&self, y: &[f64; 2], c: &mut [[f64; 2]; K]) -> bool {
+        self.series.set(self.series.get() + 1);
+        Oscillator.series(y, c)
+    }
+}
+
+#[test]
+fn a_taylor_stepper_counts_its_series_and_evaluations_and_keeps_its_order() {
+    // The number of terms is one of 12, 16, 20, 24, 28 (a request clamped to that range and
+    // rounded down to a multiple of four); each step computes one series and evaluates the
+    // field once at its end.
+    for (asked, terms) in [
+        (1, 12),
+        (12, 12),
+        (15, 12),
+        (16, 16),
+        (22, 20),
+        (24, 24),
+        (99, 28),
+    ] {
+        let f = CountingOscillator::default();
+        let mut st = Taylor::<2>::with_terms(opts(1e-10), asked);
+        assert_eq!(st.terms(), terms, "asked for {asked}");
+        let (mut t, mut y) = (0.0, [1.0, 0.0]);
+        while t < 10.0 {
+            let fy = Oscillator.eval(&y).unwrap();
+            let step = st.advance(&f, t, &y, &fy, 10.0).unwrap().unwrap();
+            t = if step.t1() >= 10.0 { 10.0 } else { step.t1() };
+            y = step.y1;
+        }
+        assert_eq!(st.series, f.series.get(), "{terms} terms");
+        assert_eq!(st.nfev, f.evals.get());
+        assert_eq!(st.series, st.accepted);
+        assert_eq!(st.nfev, st.accepted + st.rejected);
+        // The end state to the tolerance (the oscillator's closed form), whatever the order.
+        assert!((y[0] - 10f64.cos()).abs() < 1e-8 && (y[1] + 10f64.sin()).abs() < 1e-8);
+    }
+}
