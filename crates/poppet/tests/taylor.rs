@@ -307,3 +307,48 @@ fn a_taylor_stepper_counts_its_series_and_evaluations_and_keeps_its_order() {
         assert!((y[0] - 10f64.cos()).abs() < 1e-8 && (y[1] + 10f64.sin()).abs() < 1e-8);
     }
 }
+
+#[test]
+fn a_taylor_step_is_as_long_as_its_last_two_coefficients_allow() {
+    // Jorba & Zou's rule with K terms: h = min(ρ_{K-1}^(-1/(K-1)), ρ_{K-2}^(-1/(K-2))), ρ_j the
+    // largest |c_j,i| / (atol + rtol |y_i|). On the oscillator through (A cos φ, -A sin φ) the
+    // coefficients are closed forms, c_j = (A cos(φ + jπ/2), -A sin(φ + jπ/2)) / j!. Over
+    // amplitudes, phases, tolerances and orders.
+    let mut checked = 0;
+    for amp in [1e-3, 1.0, 1e3] {
+        for phi in [0.0, 0.4, 1.3, 2.9] {
+            for (rtol, atol) in [(1e-10, 1e-10), (1e-8, 1e-12), (1e-12, 1e-6)] {
+                for terms in [12, 16, 20, 24, 28] {
+                    let opts = StepperOptions {
+                        rtol,
+                        atol,
+                        ..StepperOptions::default()
+                    };
+                    let y = [amp * f64::cos(phi), -amp * f64::sin(phi)];
+                    let mut st = Taylor::<2>::with_terms(opts, terms);
+                    let fy = Oscillator.eval(&y).unwrap();
+                    let step = st.advance(&Oscillator, 0.0, &y, &fy, 1e9).unwrap().unwrap();
+                    let rho = |j: usize| {
+                        let fact: f64 = (1..=j).map(|i| i as f64).product();
+                        let angle = phi + j as f64 * std::f64::consts::FRAC_PI_2;
+                        let c = [amp * angle.cos() / fact, -amp * angle.sin() / fact];
+                        (0..2)
+                            .map(|i| c[i].abs() / (atol + rtol * y[i].abs()))
+                            .fold(0.0, f64::max)
+                    };
+                    let (k1, k2) = (terms - 1, terms - 2);
+                    let want = rho(k1)
+                        .powf(-1.0 / k1 as f64)
+                        .min(rho(k2).powf(-1.0 / k2 as f64));
+                    assert!(
+                        (step.h - want).abs() <= 1e-12 * want,
+                        "A {amp}, φ {phi}, tol ({rtol:e}, {atol:e}), {terms} terms: {} vs {want}",
+                        step.h
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 180);
+}
