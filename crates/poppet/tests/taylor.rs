@@ -352,3 +352,45 @@ fn a_taylor_step_is_as_long_as_its_last_two_coefficients_allow() {
     }
     assert_eq!(checked, 180);
 }
+
+#[test]
+fn a_taylor_steps_second_derivative_bound_is_the_sum_over_its_terms() {
+    // Σ_{j>=2} j (j-1) |c_j,i| h^(j-2) over the step's terms, from the closed-form coefficients
+    // of the oscillator; it bounds |y_i''| over the step (sampled at 65 points).
+    for amp in [1e-3, 1.0, 1e3] {
+        for phi in [0.0, 0.4, 1.3] {
+            for terms in [12, 16, 28] {
+                let y = [amp * f64::cos(phi), -amp * f64::sin(phi)];
+                let mut st = Taylor::<2>::with_terms(opts(1e-10), terms);
+                let fy = Oscillator.eval(&y).unwrap();
+                let step = st.advance(&Oscillator, 0.0, &y, &fy, 1e9).unwrap().unwrap();
+                let h = step.h;
+                for i in 0..2 {
+                    let coefficient = |j: usize| {
+                        let fact: f64 = (1..=j).map(|m| m as f64).product();
+                        let angle = phi + j as f64 * std::f64::consts::FRAC_PI_2;
+                        let c = [amp * angle.cos() / fact, -amp * angle.sin() / fact];
+                        c[i]
+                    };
+                    let want: f64 = (2..terms)
+                        .map(|j| (j * (j - 1)) as f64 * coefficient(j).abs() * h.powi(j as i32 - 2))
+                        .sum();
+                    let b = st.second_derivative_bound(i, h);
+                    assert!(
+                        (b - want).abs() <= 1e-12 * want,
+                        "A {amp}, φ {phi}, {terms} terms, component {i}: {b} vs {want}"
+                    );
+                    // y'' = -y: |y_i''| over the step is the amplitude's projection.
+                    let worst = (0..=64)
+                        .map(|s| {
+                            let t = h * s as f64 / 64.0;
+                            let yy = [amp * (phi + t).cos(), -amp * (phi + t).sin()];
+                            yy[i].abs()
+                        })
+                        .fold(0.0, f64::max);
+                    assert!(b >= worst * (1.0 - 1e-12), "{b} < {worst}");
+                }
+            }
+        }
+    }
+}
