@@ -840,3 +840,36 @@ fn bounces_between_floor_and_ceiling_are_not_summed_as_chatter_on_the_floor() {
     }
     assert!(checked > 100, "{checked}");
 }
+
+#[test]
+fn a_valve_held_on_its_lift_stop_settles_on_the_pseudo_equilibrium() {
+    // Above the border q = y_max √(y_max + δ) the valve comes to rest on its upper stop with
+    // y3 = (q / y_max)²: with settle_tol the run stops there (Settled) once the held flow is
+    // below the tolerance, and without it goes on to the end, still on the stop.
+    for top in [0.5f64, 1.0] {
+        for delta in [5.0, 10.0] {
+            let qb = top * (top + delta).sqrt();
+            for q in [1.2 * qb, 2.0 * qb] {
+                let v = valve(q, delta, Some(top));
+                let mut o = SimOptions::at_tolerance(1e-10);
+                o.settle_tol = Some(1e-9);
+                let (_, stats) = record(&v, o, [0.5 * top, 0.0, delta], 1e4);
+                assert_eq!(stats.stop, Stop::Settled, "top {top}, δ {delta}, q {q}");
+                let y = stats.y_end;
+                let p = (q / top).powi(2);
+                assert_eq!([y[0], y[1]], [top, 0.0]);
+                // Held, y3' = β (q − y_max √y3): settled within the tolerance's share of it.
+                let beta = ValveParams::default().beta;
+                let rate = (beta * (q - top * y[2].sqrt())).abs();
+                assert!(rate <= 1e-9 * (1.0 + y[2]), "{rate:e}");
+                // and y3 - p = (√y3 − √p)(√y3 + √p) with |√y3 − √p| = rate / (β y_max).
+                let gap = rate / (beta * top) * (y[2].sqrt() + p.sqrt());
+                assert!((y[2] - p).abs() <= gap * (1.0 + 1e-6) + 1e-13 * p);
+                o.settle_tol = None;
+                let (_, stats) = record(&v, o, [0.5 * top, 0.0, delta], 200.0);
+                assert_eq!((stats.stop, stats.t_end), (Stop::Completed, 200.0));
+                assert_eq!([stats.y_end[0], stats.y_end[1]], [top, 0.0]);
+            }
+        }
+    }
+}
