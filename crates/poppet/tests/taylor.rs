@@ -394,3 +394,36 @@ fn a_taylor_steps_second_derivative_bound_is_the_sum_over_its_terms() {
         }
     }
 }
+
+#[test]
+fn a_taylor_step_shorter_than_min_step_fails_unless_it_is_the_last() {
+    // The oscillator's series allows steps of about 2 at 1e-10 with 16 terms: with min_step
+    // 5 the step underflows; a last step cut short by t_max is taken however short.
+    let y = [1.0, 0.0];
+    let fy = Oscillator.eval(&y).unwrap();
+    let coarse = StepperOptions {
+        min_step: 5.0,
+        ..opts(1e-10)
+    };
+    let mut st = Taylor::<2>::new(coarse);
+    assert!(matches!(
+        st.advance(&Oscillator, 0.0, &y, &fy, 100.0),
+        Err(poppet::Error::StepSizeUnderflow { .. })
+    ));
+    for t_max in [1e-3, 0.5, 1.0] {
+        let mut st = Taylor::<2>::new(coarse);
+        let step = st
+            .advance(&Oscillator, 0.0, &y, &fy, t_max)
+            .unwrap()
+            .unwrap();
+        assert_eq!(step.h, t_max);
+        assert!((step.y1[0] - t_max.cos()).abs() < 1e-12);
+    }
+    // With the default min_step the same step is taken.
+    let mut st = Taylor::<2>::new(opts(1e-10));
+    let step = st
+        .advance(&Oscillator, 0.0, &y, &fy, 100.0)
+        .unwrap()
+        .unwrap();
+    assert!(step.h > 1.0 && step.h < 5.0, "{}", step.h);
+}
