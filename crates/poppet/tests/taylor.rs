@@ -427,3 +427,33 @@ fn a_taylor_step_shorter_than_min_step_fails_unless_it_is_the_last() {
         .unwrap();
     assert!(step.h > 1.0 && step.h < 5.0, "{}", step.h);
 }
+
+#[test]
+fn a_taylor_step_ending_outside_the_domain_is_halved_until_it_ends_inside() {
+    // The oscillator from (1, 0) with its field undefined for y2 < -0.5: the series' step
+    // (about 2) ends at y2 = -sin h < -0.5, and so does half of it; a quarter ends inside.
+    struct Guarded;
+    impl Field<[f64; 2]> for Guarded {
+        fn eval(&self, y: &[f64; 2]) -> Option<[f64; 2]> {
+            (y[1] >= -0.5).then(|| Oscillator.eval(y).unwrap())
+        }
+    }
+    impl SeriesField<2> for Guarded {
+        fn series<const K: usize>(&self, y: &[f64; 2], c: &mut [[f64; 2]; K]) -> bool {
+            Oscillator.series(y, c)
+        }
+    }
+    let y = [1.0, 0.0];
+    let fy = Oscillator.eval(&y).unwrap();
+    let full = Taylor::<2>::new(opts(1e-10))
+        .advance(&Oscillator, 0.0, &y, &fy, 100.0)
+        .unwrap()
+        .unwrap()
+        .h;
+    assert!(-full.sin() < -0.5 && -(0.5 * full).sin() < -0.5 && -(0.25 * full).sin() >= -0.5);
+    let mut st = Taylor::<2>::new(opts(1e-10));
+    let step = st.advance(&Guarded, 0.0, &y, &fy, 100.0).unwrap().unwrap();
+    assert_eq!(step.h, 0.25 * full);
+    assert_eq!((st.rejected, st.accepted), (2, 1));
+    assert!((step.y1[1] + step.h.sin()).abs() < 1e-12);
+}
