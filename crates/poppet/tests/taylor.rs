@@ -457,3 +457,42 @@ fn a_taylor_step_ending_outside_the_domain_is_halved_until_it_ends_inside() {
     assert_eq!((st.rejected, st.accepted), (2, 1));
     assert!((step.y1[1] + step.h.sin()).abs() < 1e-12);
 }
+
+#[test]
+fn a_flight_stepper_bounds_the_acceleration_of_its_taylor_steps_only() {
+    // After a Taylor step the flight stepper offers that step's second-derivative bound (the
+    // contact scan halves with it); after a DOP853 step, none (the scan estimates one from the
+    // step's ends). The field without a series at y takes DOP853 steps under either method.
+    use poppet::flow::FlightStepper;
+    struct NoSeries;
+    impl Field<[f64; 2]> for NoSeries {
+        fn eval(&self, y: &[f64; 2]) -> Option<[f64; 2]> {
+            Oscillator.eval(y)
+        }
+    }
+    impl SeriesField<2> for NoSeries {
+        fn series<const K: usize>(&self, _: &[f64; 2], _: &mut [[f64; 2]; K]) -> bool {
+            false
+        }
+    }
+    let y = [0.3, -0.8];
+    let fy = Oscillator.eval(&y).unwrap();
+    for method in [Method::Auto, Method::Taylor, Method::Dop853] {
+        let mut fs = FlightStepper::<2>::new(opts(1e-10), method);
+        let step = fs.advance(&Oscillator, 0.0, &y, &fy, 0.1, 100.0).unwrap();
+        let mut alone = Taylor::<2>::new(opts(1e-10));
+        let same = alone
+            .advance(&Oscillator, 0.0, &y, &fy, 100.0)
+            .unwrap()
+            .unwrap();
+        for i in 0..2 {
+            let want = (method != Method::Dop853).then(|| {
+                assert_eq!(step.h, same.h);
+                alone.second_derivative_bound(i, same.h)
+            });
+            assert_eq!(fs.series_bound(&step, i), want, "{method:?}, component {i}");
+        }
+        let step = fs.advance(&NoSeries, 0.0, &y, &fy, 0.1, 100.0).unwrap();
+        assert_eq!(fs.series_bound(&step, 0), None, "{method:?}");
+    }
+}
