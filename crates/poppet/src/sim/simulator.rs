@@ -718,8 +718,6 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         Ok(Phase::Flight { departing: Some(k) })
     }
 
-    /// Samples over a summed chatter sequence: on the stop of `frame`, other components
-    /// interpolated.
     /// Whether a chatter sequence from the post-impact state `after` (in the frame of stop `k`)
     /// stays clear of the model's other stops, which the chatter map does not see. Its first
     /// flight is the highest: on its cubic `v t + a t²/2 + j t³/6` it rises at most
@@ -755,6 +753,8 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         1.25 * rise < nearest
     }
 
+    /// Samples over a summed chatter sequence: on the stop of `frame`, other components
+    /// interpolated.
     fn samples_on_stop(&mut self, frame: Frame, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
         if let Sampling::Every(dt) = self.sim.opts.sampling {
             let on_stop = |t: f64| {
