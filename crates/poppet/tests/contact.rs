@@ -2,26 +2,15 @@
 //! that never rises, and the cheap test that skips steps that cannot reach the seat, on free
 //! fall, where the interpolant of the parabola is exact.
 
-use poppet::flow::{Dense, Dop853, Step, StepperOptions};
+mod common;
+
+use poppet::flow::{Dense, Dop853, Step};
 use poppet::model::Frame;
 use poppet::sim::contact::{acceleration_estimate, may_touch, scan, SAMPLES};
 
 /// One step of `x'' = accel` from `(x, v)` over `h`, with its stepper.
 fn parabola_step(accel: f64, x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
-    let f = |y: &[f64; 2]| Some([y[1], accel]);
-    let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
-    let y = [x, v];
-    let fy = f(&y).unwrap();
-    let (y1, f1, _) = st.attempt(&f, &y, &fy, h).unwrap();
-    let step = Step {
-        t0: 0.0,
-        h,
-        y0: y,
-        f0: fy,
-        y1,
-        f1,
-        h_next: h,
-    };
+    let (step, st, _) = common::one_step(&|y: &[f64; 2]| Some([y[1], accel]), [x, v], h);
     (step, st)
 }
 
@@ -114,19 +103,8 @@ fn a_dip_through_the_seat_between_two_samples_is_found_with_and_without_the_boun
 /// constant jerk `j`), leaving the seat at `t = 0`, with its dense output (exact for a cubic).
 fn cubic_hop(j: f64, t1: f64, t2: f64, h: f64) -> (Step<[f64; 3]>, Dense<[f64; 3]>) {
     let f = |y: &[f64; 3]| Some([y[1], y[2], j]);
-    let mut st: Dop853<[f64; 3]> = Dop853::new(StepperOptions::default());
     let y = [0.0, j / 6.0 * t1 * t2, -j / 3.0 * (t1 + t2)];
-    let fy = f(&y).unwrap();
-    let (y1, f1, _) = st.attempt(&f, &y, &fy, h).unwrap();
-    let step = Step {
-        t0: 0.0,
-        h,
-        y0: y,
-        f0: fy,
-        y1,
-        f1,
-        h_next: h,
-    };
+    let (step, mut st, _) = common::one_step(&f, y, h);
     let d = st.dense(&f, &step).unwrap();
     (step, d)
 }

@@ -2,6 +2,8 @@
 //! The DOP853 stepper: measured convergence orders of the step and of the dense output, and the
 //! variational equations against finite differences of the flow.
 
+mod common;
+
 use poppet::flow::{integrate, variational_rhs, Dop853, StepperOptions, Tangent};
 use poppet::model::VectorField;
 use poppet::valve::Valve;
@@ -44,19 +46,7 @@ fn step_converges_with_order_eight() {
 fn dense_output_has_order_seven() {
     // Local interpolation error at mid-step from exact data: O(h^8) for a 7th-order interpolant.
     let local = |h: f64| {
-        let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
-        let y = [1.0, 0.0];
-        let fy = osc(&y).unwrap();
-        let (y1, f1, _) = st.attempt(&osc, &y, &fy, h).unwrap();
-        let step = poppet::flow::Step {
-            t0: 0.0,
-            h,
-            y0: y,
-            f0: fy,
-            y1,
-            f1,
-            h_next: h,
-        };
+        let (step, mut st, _) = common::one_step(&osc, [1.0, 0.0], h);
         let d = st.dense(&osc, &step).unwrap();
         let th = 0.37;
         let v = d.eval(th);

@@ -273,51 +273,84 @@ fn summed(rtol: f64, chatter_tol: f64) -> SimOptions {
     o
 }
 
-/// The valve without its Taylor series: the chatter map falls back to the cubic map alone.
+/// The valve, with its series or without, counting every evaluation of its free and held
+/// vector fields.
 #[derive(Clone)]
-struct NoSeries(Valve);
+struct Counting {
+    inner: Valve,
+    calls: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    series: bool,
+}
 
-impl poppet::model::Parameters for NoSeries {
+impl Counting {
+    fn count(&self) {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+impl poppet::model::Parameters for Counting {
     fn param_names(&self) -> &'static [&'static str] {
-        self.0.param_names()
+        self.inner.param_names()
     }
     fn param(&self, name: &str) -> Result<f64, poppet::Error> {
-        self.0.param(name)
+        self.inner.param(name)
     }
     fn with_param(&self, name: &str, value: f64) -> Result<Self, poppet::Error> {
-        self.0.with_param(name, value).map(NoSeries)
+        Ok(Counting {
+            inner: self.inner.with_param(name, value)?,
+            calls: self.calls.clone(),
+            series: self.series,
+        })
     }
 }
 
-impl VectorField<3> for NoSeries {
+impl VectorField<3> for Counting {
     fn name(&self) -> &'static str {
-        "valve-without-series"
+        "counting-valve"
     }
     fn state_names(&self) -> [&'static str; 3] {
-        self.0.state_names()
+        self.inner.state_names()
     }
     fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        self.0.rhs(y)
+        self.count();
+        self.inner.rhs(y)
     }
     fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
-        self.0.jacobian(y)
+        self.inner.jacobian(y)
     }
     fn in_domain(&self, y: &[f64; 3]) -> bool {
-        self.0.in_domain(y)
+        self.inner.in_domain(y)
     }
 }
 
-impl ImpactingSystem<3> for NoSeries {
+impl ImpactingSystem<3> for Counting {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
-        self.0.impact(y)
+        self.inner.impact(y)
     }
     fn impact_jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
-        self.0.impact_jacobian(y)
+        self.inner.impact_jacobian(y)
     }
     fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        self.0.stuck_rhs(y)
+        self.count();
+        self.inner.stuck_rhs(y)
+    }
+    fn seat_force(&self, y: &[f64; 3]) -> f64 {
+        self.inner.seat_force(y)
+    }
+    fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
+        self.series && self.inner.taylor(y, c)
+    }
+}
+
+/// The valve without its Taylor series: the chatter map falls back to the cubic map alone.
+fn without_series(v: Valve) -> Counting {
+    Counting {
+        inner: v,
+        calls: Default::default(),
+        series: false,
     }
 }
 
@@ -333,7 +366,7 @@ fn chatter_map_agrees_with_resolved_chatter_within_its_error_estimate() {
         integration < 1e-10,
         "reference not converged: {integration:e}"
     );
-    let no_series = NoSeries(v);
+    let no_series = without_series(v);
     for chatter_tol in [1e-7, 1e-9, 1e-11, 1e-13] {
         for (label, (t, e)) in [
             (
@@ -1034,78 +1067,6 @@ fn simulator_options_refuse_every_setting_outside_their_ranges() {
     assert!(with(&|o| o.max_steps = 1).is_ok() && with(&|o| o.max_events = 1).is_ok());
     assert!(with(&|o| o.max_steps = 0).is_err() && with(&|o| o.max_events = 0).is_err());
     assert!(with(&|o| o.stepper.rtol = 0.0).is_err());
-}
-
-/// The valve, with its series or without, counting every evaluation of its free and held
-/// vector fields.
-#[derive(Clone)]
-struct Counting {
-    inner: Valve,
-    calls: std::sync::Arc<std::sync::atomic::AtomicU64>,
-    series: bool,
-}
-
-impl Counting {
-    fn count(&self) {
-        self.calls
-            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    }
-}
-
-impl poppet::model::Parameters for Counting {
-    fn param_names(&self) -> &'static [&'static str] {
-        self.inner.param_names()
-    }
-    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
-        self.inner.param(name)
-    }
-    fn with_param(&self, name: &str, value: f64) -> Result<Self, poppet::Error> {
-        Ok(Counting {
-            inner: self.inner.with_param(name, value)?,
-            calls: self.calls.clone(),
-            series: self.series,
-        })
-    }
-}
-
-impl VectorField<3> for Counting {
-    fn name(&self) -> &'static str {
-        "counting-valve"
-    }
-    fn state_names(&self) -> [&'static str; 3] {
-        self.inner.state_names()
-    }
-    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        self.count();
-        self.inner.rhs(y)
-    }
-    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
-        self.inner.jacobian(y)
-    }
-    fn in_domain(&self, y: &[f64; 3]) -> bool {
-        self.inner.in_domain(y)
-    }
-}
-
-impl ImpactingSystem<3> for Counting {
-    const POS: usize = 0;
-    const VEL: usize = 1;
-    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
-        self.inner.impact(y)
-    }
-    fn impact_jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
-        self.inner.impact_jacobian(y)
-    }
-    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        self.count();
-        self.inner.stuck_rhs(y)
-    }
-    fn seat_force(&self, y: &[f64; 3]) -> f64 {
-        self.inner.seat_force(y)
-    }
-    fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
-        self.series && self.inner.taylor(y, c)
-    }
 }
 
 #[test]

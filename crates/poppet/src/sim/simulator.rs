@@ -604,98 +604,101 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         }
         let mut state = after;
         let mut t_now = t;
-        if force < 0.0 && self.chatter_stays_clear(seat, k, &after) {
-            if let ChatterMode::Sum { tol } = opts.chatter {
-                let mut failure = None;
-                let (mut memory, mut recurrence) = self.memories(k);
-                let outcome = {
-                    let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
-                        if failure.is_none() {
-                            let (before, after) = (back(before), back(after));
-                            self.t = ti;
-                            self.sample_point(ti, &before);
-                            let e = Event::Impact {
-                                t: ti,
-                                before,
-                                after,
-                            };
-                            if let Err(e) = self.emit(e) {
-                                failure = Some(e);
-                            }
-                            self.sample_point(ti, &after);
+        let summing = match opts.chatter {
+            ChatterMode::Sum { tol } if force < 0.0 => Some(tol),
+            _ => None,
+        };
+        // The map sees one stop: it is tried only where the flights stay clear of the others.
+        if let Some(tol) = summing.filter(|_| self.chatter_stays_clear(seat, k, &after)) {
+            let mut failure = None;
+            let (mut memory, mut recurrence) = self.memories(k);
+            let outcome = {
+                let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
+                    if failure.is_none() {
+                        let (before, after) = (back(before), back(after));
+                        self.t = ti;
+                        self.sample_point(ti, &before);
+                        let e = Event::Impact {
+                            t: ti,
+                            before,
+                            after,
+                        };
+                        if let Err(e) = self.emit(e) {
+                            failure = Some(e);
                         }
-                    };
-                    if opts.reuse_chatter {
-                        recurrence.sum(seat, t, &after, tol, &mut memory, &mut on_impact)
-                    } else {
-                        chatter::sum(seat, t, &after, tol, &mut memory, &mut on_impact)
+                        self.sample_point(ti, &after);
                     }
                 };
-                self.keep_memories(k, (memory, recurrence));
-                if let Some(e) = failure {
-                    return Err(e);
+                if opts.reuse_chatter {
+                    recurrence.sum(seat, t, &after, tol, &mut memory, &mut on_impact)
+                } else {
+                    chatter::sum(seat, t, &after, tol, &mut memory, &mut on_impact)
                 }
-                match outcome {
-                    Outcome::NotApplicable => {}
-                    Outcome::Complete {
+            };
+            self.keep_memories(k, (memory, recurrence));
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            match outcome {
+                Outcome::NotApplicable => {}
+                Outcome::Complete {
+                    t_start,
+                    t: ta,
+                    y,
+                    impacts,
+                    error,
+                } => {
+                    let y = back(&y);
+                    self.samples_on_stop(frame, t, &after_y, ta, &y);
+                    self.t = ta;
+                    self.y = y;
+                    self.emit(Event::Chatter {
                         t_start,
-                        t: ta,
+                        t_end: ta,
                         y,
                         impacts,
+                        complete: true,
                         error,
-                    } => {
-                        let y = back(&y);
-                        self.samples_on_stop(frame, t, &after_y, ta, &y);
-                        self.t = ta;
-                        self.y = y;
+                    })?;
+                    self.emit(Event::Stick { t: ta, y, error })?;
+                    return Ok(Phase::Stuck(k));
+                }
+                Outcome::Incomplete {
+                    t_start,
+                    t: tk,
+                    y: z,
+                    impacts,
+                    error,
+                } => {
+                    let y = back(&z);
+                    self.samples_on_stop(frame, t, &after_y, tk, &y);
+                    self.t = tk;
+                    self.y = y;
+                    if impacts > 0 {
                         self.emit(Event::Chatter {
                             t_start,
-                            t_end: ta,
+                            t_end: tk,
                             y,
                             impacts,
-                            complete: true,
+                            complete: false,
                             error,
                         })?;
-                        self.emit(Event::Stick { t: ta, y, error })?;
-                        return Ok(Phase::Stuck(k));
                     }
-                    Outcome::Incomplete {
-                        t_start,
-                        t: tk,
-                        y: z,
-                        impacts,
-                        error,
-                    } => {
-                        let y = back(&z);
-                        self.samples_on_stop(frame, t, &after_y, tk, &y);
-                        self.t = tk;
-                        self.y = y;
-                        if impacts > 0 {
-                            self.emit(Event::Chatter {
-                                t_start,
-                                t_end: tk,
-                                y,
-                                impacts,
-                                complete: false,
-                                error,
-                            })?;
+                    if z[vel] <= 0.0 {
+                        // A plastic impact inside the sequence: stick or lift off.
+                        let mut z = z;
+                        z[vel] = 0.0;
+                        self.y = back(&z);
+                        if seat.seat_force(&z) < 0.0 {
+                            let y = self.y;
+                            self.emit(Event::Stick { t: tk, y, error })?;
+                            return Ok(Phase::Stuck(k));
                         }
-                        if z[vel] <= 0.0 {
-                            // A plastic impact inside the sequence: stick or lift off.
-                            let mut z = z;
-                            z[vel] = 0.0;
-                            self.y = back(&z);
-                            if seat.seat_force(&z) < 0.0 {
-                                let y = self.y;
-                                self.emit(Event::Stick { t: tk, y, error })?;
-                                return Ok(Phase::Stuck(k));
-                            }
-                            self.h = 0.0;
-                            return Ok(Phase::Flight { departing: Some(k) });
-                        }
-                        state = z;
-                        t_now = tk;
+                        self.h = 0.0;
+                        return Ok(Phase::Flight { departing: Some(k) });
                     }
+                    state = z;
+                    t_now = tk;
                 }
             }
         }
@@ -742,12 +745,12 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             .fold(f64::INFINITY, f64::min);
         let f = seat.rhs(after);
         self.stats.nfev += 1;
-        let jac = seat.jacobian(after);
         let (vel, v, a) = (M::VEL, after[M::VEL], f[M::VEL]);
-        let jerk: f64 = (0..N).map(|i| jac[vel][i] * f[i]).sum();
         if a.is_nan() || a >= 0.0 {
             return false;
         }
+        let jac = seat.jacobian(after);
+        let jerk: f64 = (0..N).map(|i| jac[vel][i] * f[i]).sum();
         let tau = 2.0 * v / -a;
         let rise = v * v / (2.0 * -a) + jerk.abs() * tau * tau * tau / 6.0;
         1.25 * rise < nearest

@@ -1,12 +1,32 @@
 //! Helpers shared by integration tests: independent computations the tests compare with.
 
-use poppet::flow::{Dop853, StepperOptions};
+use poppet::flow::{Dop853, Field, Step, StepperOptions, Vector};
 use poppet::sim::contact::bracketed_root;
+
+/// One DOP853 step of `f` from `y` over exactly `h` (default options), taken as it is with
+/// no error control: the step, its stepper (for the dense output) and the error norm.
+#[allow(dead_code)]
+pub fn one_step<V: Vector, F: Field<V>>(f: &F, y: V, h: f64) -> (Step<V>, Dop853<V>, f64) {
+    let mut st = Dop853::new(StepperOptions::default());
+    let fy = f.eval(&y).expect("a start inside the field's domain");
+    let (y1, f1, err) = st.attempt(f, &y, &fy, h).expect("a step inside the domain");
+    let step = Step {
+        t0: 0.0,
+        h,
+        y0: y,
+        f0: fy,
+        y1,
+        f1,
+        h_next: h,
+    };
+    (step, st, err)
+}
 
 /// The local minima of the position `y[0]` on the free flight of `f` from the post-impact
 /// state `y` (velocity `y[1]`), up to the first crossing of the seat or time `t_max`: the
 /// state at each, located on the dense output. Integrated directly by DOP853 at 10⁻¹², with
 /// no event logic of the simulator's.
+#[allow(dead_code)]
 pub fn flight_minima<const N: usize>(
     f: impl Fn(&[f64; N]) -> [f64; N],
     y: [f64; N],
