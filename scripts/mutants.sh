@@ -12,7 +12,9 @@
 # the suites that exercise the modules, and the library's unit tests when a module other than
 # sim and flow is mutated (override with TESTS, e.g. TESTS="--test equilibria"); JOBS builds
 # in parallel (default 1). Results go to OUT/mutants.out/ (OUT default .) and a per-module
-# summary is printed. ITERATE=1 skips the mutants caught in the previous run in OUT.
+# summary is printed. ITERATE=1 skips the mutants caught in the previous run in OUT; RE
+# keeps only the mutants whose names (as `cargo mutants --list` shows them) match a regex,
+# e.g. RE='stepper.rs:(1[6-9]|2)' for the stepper from line 160 on.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MODULES=${1:-"sim flow"}
@@ -35,6 +37,7 @@ for m in $MODULES; do
 done
 [ -n "$SHARD" ] && ARGS+=(--shard "$SHARD" --sharding round-robin)
 [ -n "${ITERATE:-}" ] && ARGS+=(--iterate)
+[ -n "${RE:-}" ] && ARGS+=(--re "$RE")
 # The test targets go to every cargo call (the build too, which otherwise builds them all).
 for t in $TESTS; do ARGS+=(--cargo-arg="$t"); done
 cargo mutants "${ARGS[@]}" --package poppet --profile mutants -j "${JOBS:-1}" --no-shuffle \

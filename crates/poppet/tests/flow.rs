@@ -244,6 +244,61 @@ fn unrolled_stages_match_the_published_tableau() {
     }
 }
 
+/// The published tableau satisfies the order conditions of its methods: the nodes are the
+/// row sums of the matrix (dense stages too), the weights integrate c^(k-1) exactly for
+/// k <= 8 and not for k = 9, and the 5th- and 3rd-order error estimators (differences of two
+/// solutions) annihilate c^(k-1) for k <= 5 and k <= 3 but not one order beyond. With the
+/// trees of orders 3 and 4 of the 8th-order weights, these are the conditions that fix the
+/// signs of the coefficients.
+#[test]
+fn the_tableau_satisfies_the_order_conditions_of_its_methods() {
+    use poppet::flow::tableau::{A, B, C, E3, E5};
+    for (i, row) in A.iter().enumerate() {
+        let sum: f64 = row.iter().sum();
+        assert!(
+            (sum - C[i]).abs() < 1e-13,
+            "row {i}: sum {sum} vs c = {}",
+            C[i]
+        );
+    }
+    let moment =
+        |w: &[f64], k: i32| -> f64 { w.iter().zip(C).map(|(w, c)| w * c.powi(k - 1)).sum() };
+    for k in 1..=9 {
+        let exact = 1.0 / k as f64;
+        let b = moment(&B, k) - exact;
+        if k <= 8 {
+            assert!(b.abs() < 1e-14, "weights, c^{}: {b:e}", k - 1);
+        } else {
+            assert!(
+                b.abs() > 1e-6,
+                "an 8th-order rule is not exact for c^8: {b:e}"
+            );
+        }
+    }
+    for (w, order, name) in [(&E5[..], 5, "E5"), (&E3[..], 3, "E3")] {
+        for k in 1..=order {
+            assert!(moment(w, k).abs() < 1e-14, "{name}, c^{}", k - 1);
+        }
+        assert!(
+            moment(w, order + 1).abs() > 1e-4,
+            "{name} of order {order} only"
+        );
+    }
+    // Trees of orders 3 and 4: sum b_i a_ij c_j = 1/6, sum b_i c_i a_ij c_j = 1/8,
+    // sum b_i a_ij c_j^2 = 1/12, sum b_i a_ij a_jk c_k = 1/24.
+    let ac = |i: usize, p: i32| -> f64 { (0..16).map(|j| A[i][j] * C[j].powi(p)).sum() };
+    let tree = |f: &dyn Fn(usize) -> f64| -> f64 { (0..12).map(|i| B[i] * f(i)).sum() };
+    let aac = |i: usize| -> f64 { (0..16).map(|j| A[i][j] * ac(j, 1)).sum() };
+    for (value, exact, name) in [
+        (tree(&|i| ac(i, 1)), 1.0 / 6.0, "b.A.c"),
+        (tree(&|i| C[i] * ac(i, 1)), 1.0 / 8.0, "b.(c A c)"),
+        (tree(&|i| ac(i, 2)), 1.0 / 12.0, "b.A.c^2"),
+        (tree(&aac), 1.0 / 24.0, "b.A.A.c"),
+    ] {
+        assert!((value - exact).abs() < 1e-13, "{name}: {value} vs {exact}");
+    }
+}
+
 /// The first step follows Hairer's heuristic for order 8, worked out by hand for the
 /// oscillator at (1, 0) with rtol = atol = 1e-6: an explicit Euler probe of h0 = 0.01 d0/d1,
 /// then h1 = (0.01 / max(d1, d2))^(1/8), and the smaller of 100 h0 and h1.
@@ -370,4 +425,78 @@ fn stepper_options_refuse_every_setting_outside_their_ranges() {
         assert!(with(&|o| o.min_step = v).is_err(), "min_step {v}");
     }
     assert!(with(&|o| o.min_step = 0.4999).is_ok());
+}
+
+/// A DOP853 step asked for below `min_step` fails at once (no trial step is spent), one of
+/// exactly `min_step` is taken, and a last step cut short by `t_max` is taken however short.
+#[test]
+fn a_dop853_step_shorter_than_min_step_fails_unless_it_is_the_last() {
+    let opts = StepperOptions {
+        min_step: 1e-3,
+        ..StepperOptions::default()
+    };
+    let y = [1.0, 0.0];
+    let fy = osc(&y).unwrap();
+    let mut st: Dop853<[f64; 2]> = Dop853::new(opts);
+    match st.advance(&osc, 0.0, &y, &fy, 5e-4, 10.0) {
+        Err(poppet::Error::StepSizeUnderflow { t, h }) => assert_eq!((t, h), (0.0, 5e-4)),
+        other => panic!("a step of 5e-4 below min_step 1e-3: {other:?}"),
+    }
+    assert_eq!(st.nfev, 0, "no trial step before the underflow");
+    let step = st.advance(&osc, 0.0, &y, &fy, 1e-3, 10.0).unwrap();
+    assert_eq!(step.h, 1e-3, "a step of exactly min_step");
+    for t_max in [1e-6, 4e-4, 0.999e-3] {
+        let step = st.advance(&osc, 0.0, &y, &fy, 1.0, t_max).unwrap();
+        assert_eq!(step.h, t_max, "the last step, to {t_max:e}");
+        assert!((step.y1[0] - t_max.cos()).abs() < 1e-15);
+        assert!((step.y1[1] + t_max.sin()).abs() < 1e-15);
+    }
+}
+
+/// The stepper's counters of rejected steps, against the evaluations of the field: a step
+/// rejected for its error spends all twelve evaluations of a trial step, one rejected for a
+/// stage outside the domain ends at its one evaluation there.
+#[test]
+fn rejected_steps_are_counted_as_the_field_sees_them() {
+    // Rejected for the error only: the oscillator from a first try of 1.0 at 1e-10.
+    let calls = std::cell::Cell::new(0u64);
+    let counted = |y: &[f64; 2]| {
+        calls.set(calls.get() + 1);
+        osc(y)
+    };
+    let y = [1.0, 0.0];
+    let mut st: Dop853<[f64; 2]> = Dop853::new(StepperOptions::default());
+    let step = st
+        .advance(&counted, 0.0, &y, &osc(&y).unwrap(), 1.0, 10.0)
+        .unwrap();
+    assert!(step.h < 0.5, "the first try is too long: {}", step.h);
+    assert_eq!(calls.get() % 12, 0);
+    assert!(calls.get() >= 24);
+    assert_eq!((st.accepted, st.rejected), (1, calls.get() / 12 - 1));
+    // Rejected for the domain only: y' = 1 in y < 1 has no error, so a trial step fails
+    // only where a stage leaves the domain.
+    let (inside, outside) = (std::cell::Cell::new(0u64), std::cell::Cell::new(0u64));
+    let bounded = |y: &[f64; 1]| {
+        if y[0] < 1.0 {
+            inside.set(inside.get() + 1);
+            Some([1.0])
+        } else {
+            outside.set(outside.get() + 1);
+            None
+        }
+    };
+    for h_try in [1.5, 8.0, 100.0] {
+        let mut st: Dop853<[f64; 1]> = Dop853::new(StepperOptions::default());
+        outside.set(0);
+        let step = st
+            .advance(&bounded, 0.0, &[0.0], &[1.0], h_try, 1e3)
+            .unwrap();
+        assert!(step.h < 1.0 && (step.y1[0] - step.h).abs() < 1e-15);
+        assert!(outside.get() >= 1, "h_try {h_try}");
+        assert_eq!(
+            (st.accepted, st.rejected),
+            (1, outside.get()),
+            "h_try {h_try}"
+        );
+    }
 }
