@@ -114,6 +114,45 @@ fn state_transition_matrix_matches_finite_differences() {
     }
 }
 
+/// The dense output of a step of the variational system interpolates the transition matrix
+/// as well as the state: every one of its N + N^2 components (the state, then the matrix by
+/// rows) inside the step against the flow integrated to that time.
+#[test]
+fn dense_output_of_a_tangent_step_interpolates_the_transition_matrix() {
+    use poppet::flow::Vector;
+    let valve = Valve::default();
+    let tangent = |s: &Tangent<3>| Some(variational_rhs(&valve, s));
+    let opts = StepperOptions::default();
+    let s0 = Tangent::identity([1.5, 0.3, 11.0]);
+    let f0 = tangent(&s0).unwrap();
+    let mut st: Dop853<Tangent<3>> = Dop853::new(opts);
+    let step = st.advance(&tangent, 0.0, &s0, &f0, 0.2, 1.0).unwrap();
+    let dense = st.dense(&tangent, &step).unwrap();
+    assert_eq!(Tangent::<3>::LEN, 12);
+    for (i, row) in step.y1.phi.iter().enumerate() {
+        assert_eq!(step.y1.get(i), step.y1.y[i]);
+        for (j, &v) in row.iter().enumerate() {
+            assert_eq!(step.y1.get(3 + 3 * i + j), v);
+        }
+    }
+    let fine = StepperOptions {
+        rtol: 1e-13,
+        atol: 1e-13,
+        ..opts
+    };
+    for theta in [0.3, 0.7, 1.0] {
+        let (exact, _) = integrate(&tangent, 0.0, s0, theta * step.h, fine).unwrap();
+        for i in 0..Tangent::<3>::LEN {
+            let (v, _) = dense.component(i, theta);
+            let e = exact.get(i);
+            assert!(
+                (v - e).abs() < 1e-8 * (1.0 + e.abs()),
+                "component {i} at {theta}: {v} vs {e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn stage_outside_domain_rejects_the_step_instead_of_failing() {
     // No inflow, pressure close to zero, valve open: trial stages take y3 below zero.
