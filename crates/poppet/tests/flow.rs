@@ -153,6 +153,39 @@ fn dense_output_of_a_tangent_step_interpolates_the_transition_matrix() {
     }
 }
 
+/// A tangent step is refused when any component is not finite: the state's or the transition
+/// matrix's alone.
+#[test]
+fn a_tangent_step_with_a_non_finite_component_is_refused() {
+    use poppet::flow::Vector;
+    let s0 = Tangent::identity([1.0, 0.0]);
+    for bad in 0..Tangent::<2>::LEN {
+        // The oscillator's variational field, with one component of the field poisoned away
+        // from the start.
+        let f = |s: &Tangent<2>| {
+            let mut d = Tangent::<2>::zero();
+            d.y = [s.y[1], -s.y[0]];
+            for j in 0..2 {
+                d.phi[0][j] = s.phi[1][j];
+                d.phi[1][j] = -s.phi[0][j];
+            }
+            if s.y[0] < 0.9999 {
+                match bad {
+                    0 | 1 => d.y[bad] = f64::NAN,
+                    k => d.phi[(k - 2) / 2][(k - 2) % 2] = f64::INFINITY,
+                }
+            }
+            Some(d)
+        };
+        let f0 = f(&s0).unwrap();
+        assert!(f0.all_finite());
+        let mut st: Dop853<Tangent<2>> = Dop853::new(StepperOptions::default());
+        assert!(st.attempt(&f, &s0, &f0, 0.1).is_none(), "component {bad}");
+        // Where nothing is poisoned, the same step is taken.
+        assert!(st.attempt(&f, &s0, &f0, 1e-3).is_some(), "component {bad}");
+    }
+}
+
 #[test]
 fn stage_outside_domain_rejects_the_step_instead_of_failing() {
     // No inflow, pressure close to zero, valve open: trial stages take y3 below zero.
