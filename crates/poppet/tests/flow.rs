@@ -576,18 +576,19 @@ fn rejected_steps_are_counted_as_the_field_sees_them() {
 /// `integrate` refuses times that are not finite or not increasing (each of the three
 /// conditions alone), counts every evaluation of the field (the start's included), and ends
 /// on `t1` with its last step: a run from `t0` takes the steps of the same run from 0 (the
-/// field is autonomous), with no sliver of a step left where `t + (t1 - t)` rounds below `t1`.
+/// field is autonomous).
 #[test]
 fn integrate_checks_its_times_counts_its_evaluations_and_ends_on_t1() {
     let opts = StepperOptions::default();
     let unit = |_: &[f64; 1]| Some([1.0]);
+    // The cases that would run on, with a condition dropped, come last.
     for (t0, t1) in [
+        (1.0, 1.0),
+        (1.0, 0.5),
         (0.0, f64::NAN),
         (f64::NAN, 1.0),
         (0.0, f64::INFINITY),
         (f64::NEG_INFINITY, 1.0),
-        (1.0, 1.0),
-        (1.0, 0.5),
     ] {
         assert!(
             integrate(&unit, t0, [0.0], t1, opts).is_err(),
@@ -602,8 +603,7 @@ fn integrate_checks_its_times_counts_its_evaluations_and_ends_on_t1() {
     let (y, st) = integrate(&counted, 0.0, [1.0, 0.0], 3.0, opts).unwrap();
     assert_eq!(st.nfev, calls.get());
     assert!((y[0] - 3f64.cos()).abs() < 1e-9);
-    // Spans from t0 in (0, 1) to t1 in (2, 3): for about one pair in fifty t + (t1 - t)
-    // rounds below t1 at the last step of one of the two runs.
+    // Spans from t0 in (0, 1) to t1 in (2, 3).
     for i in 0..300 {
         let t0 = (0.618_034 * i as f64).fract();
         let t1 = 2.0 + (0.414_214 * i as f64 + 0.3).fract();
