@@ -242,3 +242,54 @@ fn the_cubic_maps_estimate_is_its_leading_truncation_term() {
     }
     assert_eq!(compared, 144);
 }
+
+/// A sequence that the series flights end (a plastic impact, r = 0) reports the error of its
+/// one flight: positive, within the tolerance, and bounding the distance of the impact from
+/// the resolved run's.
+#[test]
+fn a_sequence_ended_by_series_flights_reports_their_error() {
+    let tol = 1e-11;
+    let speeds = [0.3, 0.1, 3e-2, 1e-2, 3e-3, 1e-3];
+    let mut checked = 0;
+    for (q, delta) in [(0.01, 10.0), (0.1, 20.0), (0.1, 40.0)] {
+        let m = Valve::new(ValveParams {
+            q,
+            delta,
+            r: 0.0,
+            ..ValveParams::default()
+        })
+        .unwrap();
+        for y in states(delta, &speeds) {
+            let mut memory = SeriesMemory::default();
+            let mut impacts = Vec::new();
+            let outcome = sum(&m, 0.0, &y, tol, &mut memory, &mut |t, _, after| {
+                impacts.push((t, *after))
+            });
+            let Outcome::Incomplete {
+                t, error, y: at, ..
+            } = outcome
+            else {
+                // A first flight too long for the series is the integrator's.
+                assert!(
+                    matches!(outcome, Outcome::NotApplicable),
+                    "{y:?}: {outcome:?}"
+                );
+                continue;
+            };
+            assert_eq!(impacts.len(), 1, "{y:?}: one plastic impact");
+            assert_eq!((impacts[0].0, at[1]), (t, 0.0));
+            assert!(error > 0.0 && error <= tol, "{y:?}: {error:e}");
+            // The resolved run sticks at its plastic impact (or lifts off again after it).
+            let (stick, times) = resolved(&m, y, 1e-14);
+            let reference = times.first().copied().or(stick.map(|s| s.0)).unwrap();
+            assert!(
+                (t - reference).abs() <= error + 1e-13,
+                "{y:?}: {t} vs resolved {reference}: {:e} > {error:e}",
+                (t - reference).abs()
+            );
+            checked += 1;
+        }
+    }
+    // Of the 144 states, those whose first flight the series takes (79 of them).
+    assert!(checked >= 60, "checked {checked}");
+}
