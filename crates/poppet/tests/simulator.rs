@@ -1197,3 +1197,82 @@ fn a_run_that_settles_on_the_stable_equilibrium_stops_there() {
         }
     }
 }
+
+/// A mass held on its seat by gravity while a third quantity decays at rate 50: the held
+/// phase's steps grow to the explicit stepper's stability limit, where some are rejected.
+#[derive(Debug, Clone, Copy)]
+struct HeldNearEdge;
+
+impl poppet::model::Parameters for HeldNearEdge {
+    fn param_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
+        Err(poppet::Error::InvalidState(name.into()))
+    }
+    fn with_param(&self, name: &str, _value: f64) -> Result<Self, poppet::Error> {
+        Err(poppet::Error::InvalidState(name.into()))
+    }
+}
+
+impl VectorField<3> for HeldNearEdge {
+    fn name(&self) -> &'static str {
+        "held-near-edge"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        ["x", "v", "p"]
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [y[1], -1.0, -50.0 * y[2]]
+    }
+    fn jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[0.0, 1.0, 0.0], [0.0; 3], [0.0, 0.0, -50.0]]
+    }
+}
+
+impl ImpactingSystem<3> for HeldNearEdge {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, -0.5 * y[1], y[2]]
+    }
+    fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[1.0, 0.0, 0.0], [0.0, -0.5, 0.0], [0.0, 0.0, 1.0]]
+    }
+    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, 0.0, -50.0 * y[2]]
+    }
+}
+
+/// The held phase counts its steps, accepted and rejected, as the stepper takes them: the
+/// same as integrating the held field alone over the same time.
+#[test]
+fn a_held_phase_counts_the_steps_of_the_stepper_alone() {
+    let m = HeldNearEdge;
+    let held = |y: &[f64; 3]| Some(m.stuck_rhs(y));
+    for t_end in [2.0, 5.0, 20.0] {
+        let mut o = tol(1e-10);
+        o.settle_tol = None;
+        o.sampling = Sampling::None;
+        let mut rec = Recorder::default();
+        let stats = Simulator::new(&m, o)
+            .unwrap()
+            .run(0.0, [0.0, 0.0, 1.0], t_end, &mut rec)
+            .unwrap();
+        assert!(rec
+            .events
+            .iter()
+            .all(|e| !matches!(e, Event::Release { .. })));
+        assert!((stats.y_end[2] - (-50.0 * t_end).exp()).abs() < 1e-9);
+        let (_, st) = integrate(&held, 0.0, [0.0, 0.0, 1.0], t_end, o.stepper).unwrap();
+        assert!(
+            st.rejected > 0,
+            "t_end {t_end}: the stability limit rejects some steps"
+        );
+        assert_eq!(
+            (stats.steps, stats.rejected),
+            (st.accepted, st.rejected),
+            "t_end {t_end}"
+        );
+    }
+}
