@@ -1276,3 +1276,30 @@ fn a_held_phase_counts_the_steps_of_the_stepper_alone() {
         );
     }
 }
+
+/// An options file from before chatter reuse and the choice of flight stepper reads with
+/// reuse on and the automatic stepper, whatever the rest of the file says; the rest reads
+/// back as written.
+#[test]
+fn options_written_before_reuse_and_flight_steppers_read_with_their_defaults() {
+    let mut o = tol(1e-7);
+    o.reuse_chatter = false;
+    o.flights = poppet::flow::Method::Dop853;
+    o.max_events = 4321;
+    let text = toml::to_string(&o).unwrap();
+    let old: String = text
+        .lines()
+        .filter(|l| !l.starts_with("reuse_chatter") && !l.starts_with("flights"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(old, text);
+    let read: SimOptions = toml::from_str(&old).unwrap();
+    assert!(read.reuse_chatter);
+    assert_eq!(read.flights, poppet::flow::Method::Auto);
+    let back = SimOptions {
+        reuse_chatter: false,
+        flights: poppet::flow::Method::Dop853,
+        ..read
+    };
+    assert_eq!(back, o);
+}
