@@ -1303,3 +1303,35 @@ fn options_written_before_reuse_and_flight_steppers_read_with_their_defaults() {
     };
     assert_eq!(back, o);
 }
+
+/// The end sample: a run whose end lies more than 1e-9 dt past the last grid sample gets one
+/// more sample at t_end, and one whose end lies within that of a grid sample does not.
+#[test]
+fn the_end_gets_its_own_sample_only_when_it_lies_off_the_grid() {
+    let v = valve(0.1, 20.0);
+    for dt in [0.25, 1e-2] {
+        // Past the last grid sample at 1.0 by these fractions of dt.
+        for (past, extra) in [(0.0, false), (1e-11, false), (1e-8, true), (0.3, true)] {
+            let t_end = 1.0 + past * dt;
+            let mut o = tol(1e-10);
+            o.sampling = Sampling::Every(dt);
+            let mut rec = Recorder::default();
+            Simulator::new(&v, o)
+                .unwrap()
+                .run(0.0, [0.0, 0.0, 20.0], t_end, &mut rec)
+                .unwrap();
+            let on_grid = (1.0 / dt).round() as usize + 1;
+            let last = rec.samples.last().unwrap().0;
+            assert_eq!(
+                rec.samples.len(),
+                on_grid + usize::from(extra),
+                "dt {dt}, t_end 1 + {past} dt"
+            );
+            let want = if extra { t_end } else { 1.0 };
+            assert!(
+                (last - want).abs() <= 1e-13,
+                "dt {dt}, t_end 1 + {past} dt: {last}"
+            );
+        }
+    }
+}
