@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Mutation testing of the core modules with cargo-mutants (installed from crates.io when
-# missing). Too long for CI: every mutant is a rebuild of the library and a test run, about
-# 6 s each here with the incremental `mutants` profile (Cargo.toml), and sim and flow alone
-# have 1807 mutants (about 3 hours on 2 cores with JOBS=2).
+# missing). Too long for CI: every mutant is a rebuild of the library (about 5 s with the
+# incremental `mutants` profile of Cargo.toml) and a 20 to 25 s run of the suites, and sim and
+# flow alone have 2 143 mutants (about 4 a minute on 2 cores with JOBS=2: some 9 hours).
 #
 #   scripts/mutants.sh [MODULES] [SHARD]
 #
