@@ -319,9 +319,9 @@ fn unrolled_stages_match_the_published_tableau() {
 /// The published tableau satisfies the order conditions of its methods: the nodes are the
 /// row sums of the matrix (dense stages too), the weights integrate c^(k-1) exactly for
 /// k <= 8 and not for k = 9, and the 5th- and 3rd-order error estimators (differences of two
-/// solutions) annihilate c^(k-1) for k <= 5 and k <= 3 but not one order beyond. With the
-/// trees of orders 3 and 4 of the 8th-order weights, these are the conditions that fix the
-/// signs of the coefficients.
+/// solutions) annihilate c^(k-1) for k <= 5 and k <= 3 but not one order beyond; four trees
+/// of orders 3 and 4 hold for the 8th-order weights. A sign flip of any one coefficient of
+/// the matrix, the weights or the estimators breaks one of these.
 #[test]
 fn the_tableau_satisfies_the_order_conditions_of_its_methods() {
     use poppet::flow::tableau::{A, B, C, E3, E5};
