@@ -1201,9 +1201,9 @@ fn a_run_that_settles_on_the_stable_equilibrium_stops_there() {
 /// A mass held on its seat by gravity while a third quantity decays at rate 50: the held
 /// phase's steps grow to the explicit stepper's stability limit, where some are rejected.
 #[derive(Debug, Clone, Copy)]
-struct HeldNearEdge;
+struct HeldDecaying;
 
-impl poppet::model::Parameters for HeldNearEdge {
+impl poppet::model::Parameters for HeldDecaying {
     fn param_names(&self) -> &'static [&'static str] {
         &[]
     }
@@ -1215,9 +1215,9 @@ impl poppet::model::Parameters for HeldNearEdge {
     }
 }
 
-impl VectorField<3> for HeldNearEdge {
+impl VectorField<3> for HeldDecaying {
     fn name(&self) -> &'static str {
-        "held-near-edge"
+        "held-decaying"
     }
     fn state_names(&self) -> [&'static str; 3] {
         ["x", "v", "p"]
@@ -1230,7 +1230,7 @@ impl VectorField<3> for HeldNearEdge {
     }
 }
 
-impl ImpactingSystem<3> for HeldNearEdge {
+impl ImpactingSystem<3> for HeldDecaying {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
@@ -1248,7 +1248,7 @@ impl ImpactingSystem<3> for HeldNearEdge {
 /// same as integrating the held field alone over the same time.
 #[test]
 fn a_held_phase_counts_the_steps_of_the_stepper_alone() {
-    let m = HeldNearEdge;
+    let m = HeldDecaying;
     let held = |y: &[f64; 3]| Some(m.stuck_rhs(y));
     for t_end in [2.0, 5.0, 20.0] {
         let mut o = tol(1e-10);
