@@ -293,3 +293,242 @@ fn a_sequence_ended_by_series_flights_reports_their_error() {
     // Of the 144 states, those whose first flight the series takes (79 of them).
     assert!(checked >= 60, "checked {checked}");
 }
+
+/// A ball on a seat under a gravity that fades as -w (2 - w) with the time w left until it
+/// is gone (w' = -1; the gravity s² - 1 of a clock s = 1 - w, written without cancellation),
+/// so a chatter sequence started near w = 0 does not accumulate. The position over a flight is
+/// an exact quartic in the flight time, so the impacts have an exact reference.
+#[derive(Debug, Clone, Copy)]
+struct FadingGravity {
+    r: f64,
+}
+
+impl poppet::model::Parameters for FadingGravity {
+    fn param_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
+        Err(poppet::Error::InvalidState(name.into()))
+    }
+    fn with_param(&self, name: &str, _value: f64) -> Result<Self, poppet::Error> {
+        Err(poppet::Error::InvalidState(name.into()))
+    }
+}
+
+impl VectorField<3> for FadingGravity {
+    fn name(&self) -> &'static str {
+        "fading-gravity"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        ["x", "v", "w"]
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [y[1], -y[2] * (2.0 - y[2]), -1.0]
+    }
+    fn jacobian(&self, y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[0.0, 1.0, 0.0], [0.0, 0.0, 2.0 * y[2] - 2.0], [0.0; 3]]
+    }
+}
+
+impl ImpactingSystem<3> for FadingGravity {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, -self.r * y[1], y[2]]
+    }
+    fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[1.0, 0.0, 0.0], [0.0, -self.r, 0.0], [0.0, 0.0, 1.0]]
+    }
+    fn stuck_rhs(&self, _y: &[f64; 3]) -> [f64; 3] {
+        [0.0, 0.0, -1.0]
+    }
+}
+
+/// The exact impacts of [`FadingGravity`] from the post-impact speed `v` at time left `w`, as
+/// (time, post-impact speed), up to the `n`-th, and the accumulation time if the speeds fall
+/// below 1e-17 of `v` first (the flights left are then below rounding). Over a flight of length
+/// τ the position is vτ - w(2 - w)τ²/2 + (1 - w)τ³/3 + τ⁴/12; its first positive root is bracketed on
+/// a grid and bisected to rounding. A flight that does not return (the gravity gone) ends the
+/// list with no accumulation.
+fn fading_impacts(r: f64, v0: f64, mut w: f64, n: usize) -> (Vec<(f64, f64)>, Option<f64>) {
+    let mut out = Vec::new();
+    let (mut t, mut v) = (0.0, v0);
+    while out.len() < n {
+        if v < 1e-17 * v0 {
+            return (out, Some(t));
+        }
+        let a = -w * (2.0 - w);
+        let q = |tau: f64| v + a * tau / 2.0 + (1.0 - w) * tau * tau / 3.0 + tau.powi(3) / 12.0;
+        // The parabolic flight time 2v/|a|, in sixteenths, for a bracket.
+        let dt = 2.0 * v / (-a).max(1e-300) / 16.0;
+        let Some(k) = (1..=1024).find(|&k| q(dt * k as f64) <= 0.0) else {
+            return (out, None);
+        };
+        let (mut lo, mut hi) = (dt * (k - 1) as f64, dt * k as f64);
+        loop {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if q(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let tau = 0.5 * (lo + hi);
+        let back = v + a * tau + (1.0 - w) * tau * tau + tau.powi(3) / 3.0;
+        t += tau;
+        w -= tau;
+        v = -r * back;
+        out.push((t, v));
+    }
+    (out, None)
+}
+
+/// How far the summed times may lie from the exact ones, in units of their estimate. The
+/// cubic map's estimate assumes a nearly constant acceleration over the sequence; as the
+/// seat force fades towards zero within the sequence, the later flights lengthen and grow
+/// more sensitive to the earlier flights' errors than it allows. Measured on this grid: up to
+/// 2.3 times the estimate for complete and 3.1 times for incomplete sequences, next to the
+/// release (the README's known limitations).
+const FADING_LIMIT: f64 = 4.0;
+
+/// Chatter summed under a seat force that fades away, over a grid of post-impact states on
+/// both sides of where the sequence stops accumulating: complete sequences accumulate where
+/// the exact impacts do, and incomplete ones hand back at the time and speed of the exact
+/// impact they stop at, with a positive error.
+#[test]
+fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
+    let r = 0.95;
+    let m = FadingGravity { r };
+    let (mut complete, mut incomplete) = (0, 0);
+    for u in [1e-4, 2e-4, 3e-4] {
+        for k in 0..100 {
+            // v = x u²: the sequence accumulates for x below about 0.03 and the cubic map
+            // stops applying at about 0.05.
+            let x = 0.005 * 12f64.powf(k as f64 / 99.0);
+            let v = x * u * u;
+            let mut memory = SeriesMemory::default();
+            let outcome = sum(&m, 0.0, &[0.0, v, u], 1e-10, &mut memory, &mut |_, _, _| {
+                panic!("no series flights: the model has no Taylor series")
+            });
+            match outcome {
+                Outcome::NotApplicable => {}
+                Outcome::Complete { t, error, .. } => {
+                    let (_, exact) = fading_impacts(r, v, u, usize::MAX);
+                    let exact = exact.unwrap_or_else(|| panic!("x {x}, u {u}: no accumulation"));
+                    assert!(
+                        (t - exact).abs() <= FADING_LIMIT * error,
+                        "x {x}, u {u}: {t} vs exact {exact}, error {error:e}"
+                    );
+                    complete += 1;
+                }
+                Outcome::Incomplete {
+                    t,
+                    y,
+                    impacts,
+                    error,
+                    ..
+                } => {
+                    assert!(
+                        impacts > 0 && error > 0.0,
+                        "x {x}, u {u}: {impacts}, {error:e}"
+                    );
+                    let (exact, _) = fading_impacts(r, v, u, impacts as usize);
+                    assert_eq!(exact.len() as u64, impacts, "x {x}, u {u}");
+                    let (te, ve) = exact[exact.len() - 1];
+                    assert!(
+                        (t - te).abs() <= FADING_LIMIT * error,
+                        "x {x}, u {u}: {t} vs exact {te}, error {error:e}"
+                    );
+                    assert!(
+                        (y[1] / ve - 1.0).abs() < 1e-4,
+                        "x {x}, u {u}: {} vs {ve}",
+                        y[1]
+                    );
+                    assert!((y[2] - (u - t)).abs() <= 1e-15 * u, "the clock");
+                    incomplete += 1;
+                }
+            }
+        }
+    }
+    // 210 complete and 24 incomplete sequences of the 300.
+    assert!(
+        complete >= 150 && incomplete >= 20,
+        "{complete}, {incomplete}"
+    );
+}
+
+/// The simulator under a fading seat force reports every impact: those it integrates, and
+/// those of the chatter sequences it sums, complete or not. The totals are the exact
+/// sequence's, and each sequence ends at the time of its exact impact or accumulation.
+#[test]
+fn a_run_under_a_fading_seat_force_reports_every_impact_of_its_chatter() {
+    let r = 0.95;
+    let m = FadingGravity { r };
+    let mut incomplete = 0;
+    for u in [1e-4, 3e-4] {
+        for k in 0..40 {
+            let x = 0.01 * 5f64.powf(k as f64 / 39.0);
+            let v = x * u * u;
+            let mut o = SimOptions::at_tolerance(1e-12);
+            o.chatter = ChatterMode::Sum { tol: 1e-10 };
+            // Every contact an impact, however slow (the speeds are of order 1e-10).
+            (o.velocity_floor, o.graze_velocity) = (1e-30, 1e-30);
+            o.maxima = false;
+            let mut rec = Recorder::default();
+            let stats = Simulator::new(&m, o)
+                .unwrap()
+                .run(0.0, [0.0, v, u], 3.0 * u, &mut rec)
+                .unwrap();
+            let (exact, accumulation) = fading_impacts(r, v, u, usize::MAX);
+            let (mut n, mut summed) = (0, false);
+            for e in &rec.events {
+                match *e {
+                    Event::Impact { t, .. } => {
+                        n += 1;
+                        // Impacts after a summed sequence carry its error on.
+                        let te = exact[n - 1].0;
+                        assert!(
+                            summed || (t - te).abs() <= 1e-9 * te,
+                            "x {x}, u {u}: impact {n} at {t}, exact {te}"
+                        );
+                    }
+                    Event::Chatter {
+                        t_end,
+                        impacts,
+                        complete,
+                        error,
+                        ..
+                    } => {
+                        assert!(impacts > 0, "x {x}, u {u}: a sequence of no impacts");
+                        n += impacts as usize;
+                        summed = true;
+                        let te = if complete {
+                            accumulation.expect("a complete sequence accumulates")
+                        } else {
+                            incomplete += 1;
+                            exact[n - 1].0
+                        };
+                        assert!(
+                            (t_end - te).abs() <= FADING_LIMIT * error,
+                            "x {x}, u {u}: chatter to {t_end} vs exact {te}, error {error:e}"
+                        );
+                    }
+                    _ => {}
+                }
+            }
+            if accumulation.is_none() {
+                let before_end = exact.iter().filter(|i| i.0 <= 3.0 * u).count();
+                assert_eq!(n, before_end, "x {x}, u {u}: every impact");
+            }
+            assert_eq!(
+                (stats.impacts + stats.impacts_summed) as usize,
+                n,
+                "x {x}, u {u}: the run's counts"
+            );
+        }
+    }
+    assert!(incomplete >= 10, "incomplete sequences: {incomplete}");
+}
