@@ -116,9 +116,12 @@ fn a_hop_under_large_accelerations_is_found_with_the_steps_acceleration_estimate
     // sub-interval up to the first sample lie above the seat, so only halving with a bound
     // on x'' finds the hop. The bound comes from the step's ends (DOP853 has no other), and
     // the accelerations here are 1e2 to 1e5 (j chosen so that x'' starts at -g): a bound of
-    // order one would stop halving long before the hop is resolved (when g t1 > t2).
+    // order one would stop halving long before the hop is resolved (when g t1 > t2). The
+    // long steps check that the bound is scaled to the normalised time as h²: one scaled as
+    // h is larger for steps below about 1, and at 1000 smaller by more than the estimate's
+    // margin (at 10 the margin still covers it).
     let mut checked = 0;
-    for h in [1e-2, 1.0] {
+    for h in [1e-2, 1.0, 10.0, 1e3] {
         for g in [1e2, 1e3, 1e5] {
             for ratio in [0.01, 0.1, 0.5] {
                 for frac in [0.3, 0.6, 0.9] {

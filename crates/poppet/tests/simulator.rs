@@ -588,9 +588,18 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
     let v = valve(0.1, 20.0);
     let tol = 1e-11;
     let end = |o: &Outcome<3>| match *o {
-        Outcome::Complete { t, y, error, .. } => (t, y, error),
+        Outcome::Complete {
+            t_start,
+            t,
+            y,
+            error,
+            ..
+        } => (t_start, t, y, error),
         ref other => panic!("not a complete sequence: {other:?}"),
     };
+    // The sequence is kept at one time and reused at another (times are kept relative to the
+    // start); the fresh sums start at zero.
+    let (t_kept, t_reused) = (1.0, 2.5);
     let fresh = |y: &[f64; 3]| {
         let mut impacts = Vec::new();
         let out = chatter::sum(
@@ -608,12 +617,12 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
     let mut memory = SeriesMemory::default();
     let mut ignore = |_: f64, _: &[f64; 3], _: &[f64; 3]| {};
     // A first visit is remembered; a second one close by keeps the sequence with derivatives.
-    rec.sum(&v, 0.0, &start, tol, &mut memory, &mut ignore);
+    rec.sum(&v, t_kept, &start, tol, &mut memory, &mut ignore);
     let mut again = start;
     again[1] *= 1.0 + 1e-9;
-    rec.sum(&v, 0.0, &again, tol, &mut memory, &mut ignore);
+    rec.sum(&v, t_kept, &again, tol, &mut memory, &mut ignore);
     assert_eq!(rec.reused, 0);
-    let ((t_kept, _, _), _) = fresh(&again);
+    let ((_, t_again, _, _), _) = fresh(&again);
     // The kept sequence's estimate and its probes', summed in the order the recurrence sums
     // them (the series memory, shared along the way, sets each flight's order and so the
     // estimates): the first visit, the second, then each probed component (velocity and
@@ -628,7 +637,7 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
             &mut mirror,
             &mut |_, _: &[f64; 3], _: &[f64; 3]| {},
         );
-        end(&out).2
+        end(&out).3
     };
     estimate(&start);
     let e_kept = estimate(&again);
@@ -649,15 +658,16 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
         let before = rec.reused;
         let out = rec.sum(
             &v,
-            0.0,
+            t_reused,
             &y,
             tol,
             &mut memory,
-            &mut |t, _: &[f64; 3], after: &[f64; 3]| impacts.push((t, *after)),
+            &mut |t, _: &[f64; 3], after: &[f64; 3]| impacts.push((t - t_reused, *after)),
         );
         assert_eq!(rec.reused, before + 1, "not reused at ({dv}, {dp})");
-        let (t, y_end, e) = end(&out);
-        let ((t_ref, y_ref, e_ref), impacts_ref) = fresh(&y);
+        let (t_start, t, y_end, e) = end(&out);
+        let (t_start, t) = (t_start - t_reused, t - t_reused);
+        let ((t_start_ref, t_ref, y_ref, e_ref), impacts_ref) = fresh(&y);
         // The estimate carries the kept sequence's own and the differences' error (the
         // probes' estimates over twice the probe distance, times the distance moved).
         let moved =
@@ -670,9 +680,15 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
             (t - t_ref).abs() <= e + e_ref,
             "({dv}, {dp}): {t} vs {t_ref}, estimates {e:e} + {e_ref:e}"
         );
+        // Series flights come first here, so the summed part starts after the start.
+        assert!(t_start_ref > 0.0, "({dv}, {dp}): no series flights");
+        assert!(
+            (t_start - t_start_ref).abs() <= e + e_ref,
+            "({dv}, {dp}): summed from {t_start} vs {t_start_ref}"
+        );
         assert!((y_end[2] - y_ref[2]).abs() <= 1e-9 * y_ref[2]);
         assert!(
-            (t_ref - t_kept).abs() > 100.0 * (e + e_ref),
+            (t_ref - t_again).abs() > 100.0 * (e + e_ref),
             "the move is too small to test the derivatives"
         );
         assert_eq!(impacts.len(), impacts_ref.len());
@@ -994,6 +1010,32 @@ fn a_start_on_a_stop_is_accepted_and_one_beyond_it_refused() {
     }
 }
 
+/// A start at rest on the seat is no contact: where the seat force holds the valve it sticks
+/// at once (one stick event at the start, no impact), and where the force is zero or lifts it
+/// the run leaves the seat with no event at the start. Pressures on both sides of δ.
+#[test]
+fn a_start_at_rest_on_the_seat_sticks_or_leaves_without_a_contact() {
+    for (q, delta) in [(0.5, 10.0), (5.0, 20.0)] {
+        let v = valve(q, delta);
+        for k in -40..=40 {
+            let gap = 0.01 * k as f64;
+            let mut rec = Recorder::default();
+            Simulator::new(&v, tol(1e-10))
+                .unwrap()
+                .run(0.0, [0.0, 0.0, delta + gap], 0.5, &mut rec)
+                .unwrap();
+            let at_start: Vec<&str> = rec
+                .events
+                .iter()
+                .filter(|e| e.time_state().0 == 0.0)
+                .map(|e| e.kind())
+                .collect();
+            let want: &[&str] = if gap < 0.0 { &["stick"] } else { &[] };
+            assert_eq!(at_start, want, "q {q}, δ {delta}, p - δ = {gap}");
+        }
+    }
+}
+
 /// A run that never meets the seat is one free flight: its step counts (accepted and
 /// rejected) are those of the stepper integrating the same field alone.
 #[test]
@@ -1015,6 +1057,31 @@ fn a_free_flight_counts_the_steps_of_the_stepper_alone() {
     assert_eq!((stats.steps, stats.rejected), (st.accepted, st.rejected));
     for i in 0..3 {
         assert!((stats.y_end[i] - y1[i]).abs() < 1e-12 * (1.0 + y1[i].abs()));
+    }
+}
+
+/// With Taylor flights on a model with series, every step of a free flight is a series step;
+/// with DOP853 none is.
+#[test]
+fn a_free_flight_counts_its_series_steps() {
+    let v = valve(9.5, 10.0);
+    for y0 in [[2.5, 0.3, 10.5], [1.0, -0.2, 9.0], [4.0, 0.0, 11.0]] {
+        for (method, series) in [
+            (poppet::flow::Method::Taylor, true),
+            (poppet::flow::Method::Dop853, false),
+        ] {
+            let mut o = tol(1e-10);
+            o.flights = method;
+            o.settle_tol = None;
+            let stats = Simulator::new(&v, o)
+                .unwrap()
+                .run(0.0, y0, 40.0, &mut Recorder::default())
+                .unwrap();
+            assert_eq!(stats.impacts, 0, "{y0:?}: a free flight");
+            assert!(stats.steps > 10, "{y0:?}");
+            let want = if series { stats.steps } else { 0 };
+            assert_eq!(stats.series_steps, want, "{y0:?}, {method:?}");
+        }
     }
 }
 

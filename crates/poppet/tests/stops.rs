@@ -873,3 +873,103 @@ fn a_valve_held_on_its_lift_stop_settles_on_the_pseudo_equilibrium() {
         }
     }
 }
+
+/// With a second stop in reach of the flights, each step is scanned for both stops, and the
+/// maxima found before the first contact are kept. A ball bounced up towards a ceiling it
+/// does not quite reach, from 0.5 h to 0.999 h: every apex is reported, at the closed-form
+/// time and height, and no contact with the ceiling.
+#[test]
+fn the_apexes_below_a_ceiling_in_reach_are_all_reported() {
+    let g = 9.81;
+    let h = 1.0;
+    let mut near = 0;
+    for r in [0.5, 0.8] {
+        for k in 0..100 {
+            let top = 0.5 + 0.499 * k as f64 / 99.0;
+            let model = FloorAndCeiling {
+                inner: Ceiling { g, e: 0.9, h },
+                r,
+            };
+            // Closed form: flight n leaves the floor at speed rⁿ v0 and peaks halfway.
+            let v0 = (2.0 * g * top * h).sqrt();
+            let mut want = Vec::new();
+            let (mut t, mut v) = (0.0, v0);
+            for _ in 0..4 {
+                want.push((t + v / g, v * v / (2.0 * g)));
+                t += 2.0 * v / g;
+                v *= r;
+            }
+            let mut o = SimOptions::at_tolerance(1e-12);
+            o.chatter = ChatterMode::Resolve;
+            let (rec, _) = record(&model, o, [0.0, v0], t - 0.5 * v / r / g);
+            let maxima: Vec<(f64, f64)> = rec
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Maximum { t, y } => Some((*t, y[0])),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(maxima.len(), want.len(), "r {r}, top {top}: {maxima:?}");
+            for ((t, x), (tw, xw)) in maxima.iter().zip(&want) {
+                assert!(
+                    (t - tw).abs() <= 1e-9 && (x - xw).abs() <= 1e-12,
+                    "r {r}, top {top}: ({t}, {x}) vs ({tw}, {xw})"
+                );
+            }
+            assert!(
+                impacts(&rec).iter().all(|i| i.1[0] < 0.5 * h),
+                "r {r}, top {top}: the ceiling is not reached"
+            );
+            near += usize::from(top > 0.9);
+        }
+    }
+    assert!(near > 20);
+}
+
+/// A ball thrown up to just above or just below a ceiling, with flights long enough for the
+/// steps near the apex to span several time units (the field is exactly parabolic, so the
+/// stepper's steps grow to their cap): the ceiling is hit exactly when the apex lies above
+/// it, at the closed-form time, however short the stretch above it is.
+#[test]
+fn a_ceiling_grazed_by_a_long_flight_is_hit_exactly_when_the_apex_passes_it() {
+    let g = 1.0;
+    let mut hits = 0;
+    for top in [20.0, 50.0, 200.0] {
+        for k in -30i32..=30 {
+            if k == 0 {
+                continue;
+            }
+            // Apex at top + ε, ε from ±1e-8 to ±1e-1 of the height.
+            let eps =
+                (k as f64).signum() * top * 10f64.powf(-8.0 + 7.0 * (k.abs() - 1) as f64 / 29.0);
+            let model = FloorAndCeiling {
+                inner: Ceiling { g, e: 0.5, h: top },
+                r: 0.5,
+            };
+            let v0 = (2.0 * g * (top + eps)).sqrt();
+            let mut o = SimOptions::at_tolerance(1e-12);
+            o.chatter = ChatterMode::Resolve;
+            o.maxima = false;
+            let (rec, _) = record(&model, o, [0.0, v0], 1.5 * v0 / g);
+            let first = impacts(&rec).first().copied();
+            if eps > 0.0 {
+                let (t, before, _) =
+                    first.unwrap_or_else(|| panic!("top {top}, ε {eps:e}: missed"));
+                let want = (v0 - (v0 * v0 - 2.0 * g * top).sqrt()) / g;
+                assert_eq!(before[0], top, "top {top}, ε {eps:e}: at the ceiling");
+                assert!(
+                    (t - want).abs() <= 1e-6 * want,
+                    "top {top}, ε {eps:e}: hit at {t}, closed form {want}"
+                );
+                hits += 1;
+            } else {
+                assert!(
+                    first.is_none_or(|i| i.1[0] == 0.0),
+                    "top {top}, ε {eps:e}: a ceiling below the apex was hit"
+                );
+            }
+        }
+    }
+    assert_eq!(hits, 90);
+}
