@@ -2,6 +2,8 @@
 //! (both sides of where the map takes over, seat forces from nearly zero to large), and
 //! against the closed-form accumulation time of the bouncing ball.
 
+mod common;
+
 use poppet::ball::BouncingBall;
 use poppet::model::{ImpactingSystem, VectorField};
 use poppet::sim::chatter::{cubic_sum, sum, Outcome, SeriesMemory};
@@ -334,10 +336,10 @@ impl ImpactingSystem<3> for FadingGravity {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
-        [0.0, -self.r * y[1], y[2]]
+        common::seat_impact(self.r, y)
     }
     fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
-        [[1.0, 0.0, 0.0], [0.0, -self.r, 0.0], [0.0, 0.0, 1.0]]
+        common::seat_impact_jacobian(self.r)
     }
     fn stuck_rhs(&self, _y: &[f64; 3]) -> [f64; 3] {
         [0.0, 0.0, -1.0]

@@ -3,6 +3,8 @@
 //! convergence of event times, a contact hidden inside one step, chatter map against
 //! resolved chatter, and random runs that must stay physical.
 
+mod common;
+
 use poppet::flow::{integrate, Dop853, StepperOptions};
 use poppet::model::{ImpactingSystem, VectorField};
 use poppet::sim::{ChatterMode, Event, Recorder, Sampling, SimOptions, Simulator, Stop};
@@ -1301,10 +1303,10 @@ impl ImpactingSystem<3> for HeldDecaying {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
-        [0.0, -0.5 * y[1], y[2]]
+        common::seat_impact(0.5, y)
     }
     fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
-        [[1.0, 0.0, 0.0], [0.0, -0.5, 0.0], [0.0, 0.0, 1.0]]
+        common::seat_impact_jacobian(0.5)
     }
     fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         [0.0, 0.0, -50.0 * y[2]]

@@ -3,6 +3,8 @@
 //! upper lift stop (the pinned pressure and the release in closed form, identical events when
 //! the stop is out of reach, chatter into the stop summed against resolved chatter).
 
+mod common;
+
 use poppet::ball::BouncingBall;
 use poppet::equilibria::{pseudo_branch, pseudo_equilibrium};
 use poppet::model::{AtStop, Bound, ImpactingSystem, Parameters, VectorField};
@@ -640,10 +642,10 @@ impl ImpactingSystem<3> for Piston {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
-        [0.0, -0.5 * y[1], y[2]]
+        common::seat_impact(0.5, y)
     }
     fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
-        [[1.0, 0.0, 0.0], [0.0, -0.5, 0.0], [0.0, 0.0, 1.0]]
+        common::seat_impact_jacobian(0.5)
     }
     fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
         [0.0, 0.0, self.a - self.b * y[2] * y[2]]

@@ -59,3 +59,16 @@ pub fn flight_minima<const N: usize>(
     }
     out
 }
+
+/// The impact law of a test model with state (position, velocity, q) on the seat, where an
+/// impact reverses the velocity with restitution `r` and leaves q alone.
+#[allow(dead_code)]
+pub fn seat_impact(r: f64, y: &[f64; 3]) -> [f64; 3] {
+    [0.0, -r * y[1], y[2]]
+}
+
+/// The Jacobian of [`seat_impact`].
+#[allow(dead_code)]
+pub fn seat_impact_jacobian(r: f64) -> [[f64; 3]; 3] {
+    [[1.0, 0.0, 0.0], [0.0, -r, 0.0], [0.0, 0.0, 1.0]]
+}
