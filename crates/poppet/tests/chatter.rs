@@ -388,14 +388,6 @@ fn fading_impacts(r: f64, v0: f64, mut w: f64, n: usize) -> (Vec<(f64, f64)>, Op
     (out, None)
 }
 
-/// How far the summed times may lie from the exact ones, in units of their estimate. The
-/// cubic map's estimate assumes a nearly constant acceleration over the sequence; as the
-/// seat force fades towards zero within the sequence, the later flights lengthen and grow
-/// more sensitive to the earlier flights' errors than it allows. Measured on this grid: up to
-/// 2.3 times the estimate for complete and 3.1 times for incomplete sequences, next to the
-/// release (the README's known limitations).
-const FADING_LIMIT: f64 = 4.0;
-
 /// Chatter summed under a seat force that fades away, over a grid of post-impact states on
 /// both sides of where the sequence stops accumulating: complete sequences accumulate where
 /// the exact impacts do, and incomplete ones hand back at the time and speed of the exact
@@ -421,7 +413,7 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
                     let (_, exact) = fading_impacts(r, v, u, usize::MAX);
                     let exact = exact.unwrap_or_else(|| panic!("x {x}, u {u}: no accumulation"));
                     assert!(
-                        (t - exact).abs() <= FADING_LIMIT * error,
+                        (t - exact).abs() <= error,
                         "x {x}, u {u}: {t} vs exact {exact}, error {error:e}"
                     );
                     complete += 1;
@@ -441,7 +433,7 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
                     assert_eq!(exact.len() as u64, impacts, "x {x}, u {u}");
                     let (te, ve) = exact[exact.len() - 1];
                     assert!(
-                        (t - te).abs() <= FADING_LIMIT * error,
+                        (t - te).abs() <= error,
                         "x {x}, u {u}: {t} vs exact {te}, error {error:e}"
                     );
                     assert!(
@@ -514,7 +506,7 @@ fn a_run_under_a_fading_seat_force_reports_every_impact_of_its_chatter() {
                             exact[n - 1].0
                         };
                         assert!(
-                            (t_end - te).abs() <= FADING_LIMIT * error,
+                            (t_end - te).abs() <= error,
                             "x {x}, u {u}: chatter to {t_end} vs exact {te}, error {error:e}"
                         );
                     }

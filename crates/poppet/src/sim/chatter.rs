@@ -69,6 +69,10 @@ struct Flight<const N: usize> {
     y_pre: [f64; N],
     correction: f64,
     jerk: f64,
+    /// The field, its Jacobian and their product J·f at the start of the flight.
+    f: [f64; N],
+    jac: [[f64; N]; N],
+    jf: [f64; N],
 }
 
 fn flight<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> Option<Flight<N>> {
@@ -104,13 +108,72 @@ fn flight<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> Option<
         y_pre,
         correction,
         jerk,
+        f,
+        jac,
+        jf,
     })
 }
 
-fn jerk_at<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> f64 {
+/// J·f at `y`: the second time derivative of the state along the flow.
+fn second_derivative<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> [f64; N] {
     let f = m.rhs(y);
     let jac = m.jacobian(y);
-    (0..N).map(|k| jac[M::VEL][k] * f[k]).sum()
+    std::array::from_fn(|i| (0..N).map(|k| jac[i][k] * f[k]).sum())
+}
+
+/// First-order propagation of the cubic map's errors along the flights it takes: the
+/// signed error (map minus true) of the state after the last impact and of the elapsed time.
+/// Each flight adds its own truncation (the third derivative `d3`, from the first flight, in
+/// the state, and S τ⁴/24 in the position, S = d3[VEL]) and carries the error it starts with
+/// through its linearised flight map (the state-transition matrix to second order in τ, with
+/// the flight time's sensitivity) and the impact law's Jacobian.
+struct Carried<const N: usize> {
+    d3: [f64; N],
+    dy: [f64; N],
+    dt: f64,
+}
+
+impl<const N: usize> Carried<N> {
+    fn flight<M: ImpactingSystem<N>>(&mut self, m: &M, fl: &Flight<N>) {
+        let (pos, vel) = (M::POS, M::VEL);
+        let tau = fl.tau;
+        let w = fl.y_pre[vel];
+        if w.is_nan() || w >= 0.0 {
+            // A return at zero speed: the flight time's sensitivity is unbounded, and the
+            // estimate falls back to the sum of the flights' terms.
+            self.dt = f64::NAN;
+            return;
+        }
+        // Φ dy with Φ = I + τ J + τ²/2 J².
+        let j_dy: [f64; N] =
+            std::array::from_fn(|i| (0..N).map(|k| fl.jac[i][k] * self.dy[k]).sum());
+        let jj_dy: [f64; N] = std::array::from_fn(|i| (0..N).map(|k| fl.jac[i][k] * j_dy[k]).sum());
+        let phi_dy: [f64; N] =
+            std::array::from_fn(|i| self.dy[i] + tau * j_dy[i] + 0.5 * tau * tau * jj_dy[i]);
+        let s = self.d3[vel];
+        let dtau = -phi_dy[pos] / w - s * tau.powi(4) / (24.0 * -w);
+        let f_pre: [f64; N] = std::array::from_fn(|i| fl.f[i] + tau * fl.jf[i]);
+        let mut dz: [f64; N] =
+            std::array::from_fn(|i| phi_dy[i] - self.d3[i] * tau.powi(3) / 6.0 + f_pre[i] * dtau);
+        dz[pos] = 0.0;
+        let r = m.impact_jacobian(&fl.y_pre);
+        self.dy = std::array::from_fn(|i| (0..N).map(|k| r[i][k] * dz[k]).sum());
+        self.dy[pos] = 0.0;
+        self.dt += dtau;
+    }
+
+    /// The error estimate from the carried time error plus `more` (the tail's share): twice
+    /// its size, a margin for what the first-order propagation leaves out (the change of
+    /// `d3` over the sequence, terms of second order in the errors). Zero when the
+    /// propagation broke down (the sum of the flights' terms then stands alone).
+    fn bound(&self, more: f64) -> f64 {
+        let e = 2.0 * (self.dt + more).abs();
+        if e.is_finite() {
+            e
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Share of the chatter tolerance for all the flights solved from the series in one sequence
@@ -458,8 +521,10 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
     if !(0.0..1.0).contains(&ratio) {
         return na;
     }
-    // Third-order size S from the change of the jerk over the first flight.
-    let s = ((jerk_at(m, &first.y_pre) - first.jerk) / first.tau).abs();
+    // Third derivatives from the change of J·f over the first flight; S is the velocity's.
+    let jf_end = second_derivative(m, &first.y_pre);
+    let d3: [f64; N] = std::array::from_fn(|i| (jf_end[i] - first.jf[i]) / first.tau);
+    let s = d3[M::VEL].abs();
     let term = |tau: f64, v: f64| {
         s * tau.powi(4) / (24.0 * v) + s * tau.powi(3) / (6.0 * v) * tau / (1.0 - ratio)
     };
@@ -480,7 +545,16 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
 
     let mut state = *y;
     let mut elapsed = 0.0;
-    let mut error = 0.0;
+    // Two estimates of the time's error: the sum of each flight's `term`, which assumes
+    // flights that shrink by a constant ratio, and the error carried along the flights
+    // actually taken, which also holds where the seat force fades within the sequence and
+    // the later flights lengthen. The larger is reported.
+    let mut error: f64 = 0.0;
+    let mut carried = Carried {
+        d3,
+        dy: [0.0; N],
+        dt: 0.0,
+    };
     let mut impacts = 0u64;
     loop {
         let v = state[M::VEL];
@@ -496,7 +570,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
                         t: t + elapsed,
                         y: state,
                         impacts,
-                        error,
+                        error: error.max(carried.bound(0.0)),
                     },
                     estimate,
                 );
@@ -504,6 +578,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
         };
         elapsed += fl.tau;
         error += term(fl.tau, v);
+        carried.flight(m, &fl);
         impacts += 1;
         state = m.impact(&fl.y_pre);
         let v_new = state[M::VEL];
@@ -536,6 +611,13 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
                 tail_error.max(0.01 * tail.min(1e-3 * tol))
             };
             let tail = if tail.is_finite() { tail } else { 0.0 };
+            // The tail's flights scale with the speed they start from: shifted by its
+            // relative error.
+            let tail_shift = if tail > 0.0 && v_new > 0.0 {
+                tail * carried.dy[M::VEL] / v_new
+            } else {
+                0.0
+            };
             let f = m.rhs(&state);
             for i in 0..N {
                 state[i] += tail * f[i];
@@ -548,7 +630,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
                     t: t + elapsed + tail,
                     y: state,
                     impacts,
-                    error: error + tail_bound,
+                    error: error.max(carried.bound(tail_shift)) + tail_bound,
                 },
                 estimate,
             );
