@@ -701,6 +701,94 @@ fn a_kept_sequence_moved_by_its_derivatives_matches_a_fresh_sum() {
     }
 }
 
+/// Where the number of flights solved one by one changes inside the probed box, the probes
+/// do not have the kept sequence's shape and cannot be differenced. Around such a boundary
+/// (found by bisection in the start speed), sequences taken through the recurrence agree
+/// with fresh sums, reused or not: same impacts, times within the two estimates.
+#[test]
+fn sequences_kept_next_to_a_change_of_their_shape_agree_with_fresh_sums() {
+    use poppet::sim::chatter::{self, Outcome, SeriesMemory};
+    use poppet::sim::recurrence::{Recurrence, REACH};
+    let v = valve(0.1, 20.0);
+    let tol = 1e-11;
+    let fresh = |speed: f64| {
+        let mut impacts = Vec::new();
+        let out = chatter::sum(
+            &v,
+            0.0,
+            &[0.0, speed, 18.0],
+            tol,
+            &mut SeriesMemory::default(),
+            &mut |t, _: &[f64; 3], _: &[f64; 3]| impacts.push(t),
+        );
+        (out, impacts)
+    };
+    let count = |speed: f64| fresh(speed).1.len();
+    // A change of the count between neighbouring speeds, bisected to rounding.
+    let speeds: Vec<f64> = (0..60)
+        .map(|k| 0.01 * 10f64.powf(k as f64 / 59.0))
+        .collect();
+    let pair = speeds
+        .windows(2)
+        .find(|w| count(w[0]) != count(w[1]))
+        .expect("a change of the number of series flights");
+    let (mut lo, mut hi) = (pair[0], pair[1]);
+    while hi - lo > 1e-15 * hi {
+        let mid = 0.5 * (lo + hi);
+        if count(mid) == count(lo) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let edge = hi;
+    let mut compared = 0;
+    for k in -6..=6 {
+        // Kept a fraction of the box from the edge, then moved inside the box across it.
+        let kept = edge * (1.0 + 0.25 * k as f64 * REACH);
+        let mut rec = Recurrence::default();
+        let mut memory = SeriesMemory::default();
+        let mut ignore = |_: f64, _: &[f64; 3], _: &[f64; 3]| {};
+        rec.sum(&v, 0.0, &[0.0, kept, 18.0], tol, &mut memory, &mut ignore);
+        let again = kept * (1.0 + 1e-9);
+        rec.sum(&v, 0.0, &[0.0, again, 18.0], tol, &mut memory, &mut ignore);
+        for j in -3..=3 {
+            let speed = again * (1.0 + 0.3 * j as f64 * REACH);
+            let mut impacts = Vec::new();
+            let out = rec.sum(
+                &v,
+                0.0,
+                &[0.0, speed, 18.0],
+                tol,
+                &mut memory,
+                &mut |t, _: &[f64; 3], _: &[f64; 3]| impacts.push(t),
+            );
+            let (reference, impacts_ref) = fresh(speed);
+            assert_eq!(impacts.len(), impacts_ref.len(), "k {k}, j {j}: impacts");
+            match (out, reference) {
+                (
+                    Outcome::Complete { t, error, .. },
+                    Outcome::Complete {
+                        t: t_ref,
+                        error: e_ref,
+                        ..
+                    },
+                ) => {
+                    assert!(
+                        (t - t_ref).abs() <= error + e_ref,
+                        "k {k}, j {j}: {t} vs {t_ref}"
+                    );
+                    compared += 1;
+                }
+                (a, b) => panic!("k {k}, j {j}: {a:?} vs {b:?}"),
+            }
+        }
+    }
+    // (None of the 91 is reused: across the edge the probes differ in shape, and away from
+    // it the sequences' estimates leave no room for the differences' error.)
+    assert_eq!(compared, 91);
+}
+
 /// A periodic motion with two chatter sequences per period (starts far apart, each coming
 /// back to within rounding): once reuses have paid for the first kept sequence, the second
 /// is kept too, and from then on both are taken from the kept ones.
