@@ -784,8 +784,8 @@ fn sequences_kept_next_to_a_change_of_their_shape_agree_with_fresh_sums() {
             }
         }
     }
-    // (None of the 91 is reused: across the edge the probes differ in shape, and away from
-    // it the sequences' estimates leave no room for the differences' error.)
+    // (None of the 91 is reused here. Probes differenced across the edge regardless of
+    // their shapes give reuses with the wrong number of impacts.)
     assert_eq!(compared, 91);
 }
 
