@@ -975,3 +975,121 @@ fn a_ceiling_grazed_by_a_long_flight_is_hit_exactly_when_the_apex_passes_it() {
     }
     assert_eq!(hits, 90);
 }
+
+/// Uniform samples while the valve is held against its lift stop lie on the stop, at rest,
+/// with the pressure of the closed-form held phase (the phase is integrated in the stop's
+/// frame; the samples are in the model's coordinates). Both sides of the border, where the
+/// valve stays pinned and where it leaves.
+#[test]
+fn samples_held_on_the_lift_stop_lie_on_it_with_the_closed_form_pressure() {
+    let beta = ValveParams::default().beta;
+    let mut checked = 0;
+    for top in [0.5, 1.0, 2.0, 4.0] {
+        for delta in [5.0, 10.0, 20.0] {
+            let border = top + delta;
+            for factor in [0.5f64, 0.9, 0.99, 1.01, 1.1, 2.0] {
+                let q = top * (factor * border).sqrt();
+                let v = valve(q, delta, Some(top));
+                let y0 = [top, 0.0, 1.05 * border];
+                // Held until the release, or if pinned, until the pressure is halfway to
+                // (q / y_max)².
+                let pinned = (q / top) * (q / top);
+                let held = if factor < 1.0 {
+                    held_time(beta, q, top, y0[2], border)
+                } else {
+                    held_time(beta, q, top, y0[2], 0.5 * (y0[2] + pinned))
+                };
+                assert!(held.is_finite() && held > 0.0, "{held}");
+                let mut o = SimOptions::default();
+                o.sampling = poppet::sim::Sampling::Every(held / 16.0);
+                let t0 = std::time::Instant::now();
+                eprintln!("case top {top} d {delta} f {factor} held {held}");
+                let (rec, _) = record(&v, o, y0, held);
+                eprintln!("  took {:?} samples {}", t0.elapsed(), rec.samples.len());
+                for (t, y) in rec.samples.iter().filter(|(t, _)| *t < held * (1.0 - 1e-9)) {
+                    assert_eq!([y[0], y[1]], [top, 0.0], "top {top}, δ {delta}: at {t}");
+                    let exact = held_time(beta, q, top, y0[2], y[2]);
+                    assert!(
+                        (exact - t).abs() <= 1e-9 * (1.0 + t),
+                        "top {top}, δ {delta}, ×{factor}: p = {} at {t}, closed form at {exact}",
+                        y[2]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 72 * 15, "{checked}");
+}
+
+/// Released from a stop away from the origin (a lift stop at x = h), the system opens a gap
+/// that stays below the resolution of the position there (an ulp of h) for a while. Runs that
+/// end from 1e-12 to 1e-3 (relative) after the release must reach their end time with one
+/// release and no contact after it (until 2026-12-17 the departure read the unresolved gap as
+/// a contact and grazed the stop again and again at the release time, until the event
+/// budget ran out). On the valve and on the piston, at two tolerances.
+#[test]
+fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
+    let mut models: Vec<(
+        String,
+        Box<dyn Fn(f64, u64) -> (Recorder<3>, poppet::sim::RunStats<3>)>,
+    )> = Vec::new();
+    for top in [0.5f64, 1.0, 2.0, 4.0] {
+        for delta in [5.0, 10.0] {
+            let border = top + delta;
+            let q = top * (0.5 * border).sqrt();
+            let v = valve(q, delta, Some(top));
+            for rtol in [1e-10, 1e-12] {
+                let v = v.clone();
+                models.push((
+                    format!("valve, lift {top}, δ {delta}, rtol {rtol:e}"),
+                    Box::new(move |t_end, budget| {
+                        let mut o = SimOptions::at_tolerance(rtol);
+                        o.max_events = budget;
+                        record(&v, o, [top, 0.0, 1.05 * border], t_end)
+                    }),
+                ));
+            }
+        }
+    }
+    for h in [0.5, 2.0] {
+        let (b, c, s) = (0.5, 1.0, 0.3);
+        // Below the border a = b (h + c)² + s (h + c) the held pressure falls to h + c.
+        let a = 0.5 * (b * (h + c) * (h + c) + s * (h + c));
+        let m = Piston { a, b, c, s, h };
+        for rtol in [1e-10, 1e-12] {
+            models.push((
+                format!("piston, stop {h}, rtol {rtol:e}"),
+                Box::new(move |t_end, budget| {
+                    let mut o = SimOptions::at_tolerance(rtol);
+                    o.max_events = budget;
+                    record(&m, o, [h, 0.0, 2.0 * (h + c)], t_end)
+                }),
+            ));
+        }
+    }
+    let mut checked = 0;
+    for (name, run) in &models {
+        let (rec, _) = run(50.0, 1000);
+        let release = rec
+            .events
+            .iter()
+            .find_map(|e| match e {
+                Event::Release { t, .. } => Some(*t),
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("{name}: no release"));
+        for k in 0..=40 {
+            // From 1e-12 after it (runs that end sooner may end before their own release:
+            // its time moves by some 1e-14 with the steps) to 1e-3.
+            let t_end = release * (1.0 + 10f64.powf(-12.0 + 9.0 * k as f64 / 40.0));
+            let (rec, stats) = run(t_end, 100);
+            assert_eq!(stats.stop, Stop::Completed, "{name}, t_end {t_end}");
+            assert_eq!(stats.t_end, t_end, "{name}");
+            let kinds: Vec<&str> = rec.events.iter().map(|e| e.kind()).collect();
+            assert_eq!(kinds, ["stick", "release"], "{name}, t_end {t_end}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 20 * 41);
+}

@@ -167,9 +167,24 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
     let a_theta = bound.map(|a| a * h * h);
     let narrowest = (-40f64).exp2();
     let mut prev_slope = g(0.0).1;
+    // A departure from a stop away from the origin (a lift stop at x = h) opens a gap that
+    // stays below the resolution of the position there (a few ulps of h, the interpolant's
+    // rounding) for a while and reads as zero or as a rounding either side of it. While it
+    // moves away from the stop at every sample since the start, that gap is open all the
+    // same (2026-12-17: read as a contact, the departure grazed the stop again and again at
+    // the same time).
+    let resolution = 4.0 * f64::EPSILON * frame.bound.abs();
+    let mut unresolved = departing;
     while let Some(th) = next.pop() {
         let (gap, slope) = g(th);
-        let cur = (th, gap, v(th).0);
+        let mut cur = (th, gap, v(th).0);
+        if unresolved {
+            if gap.abs() <= resolution && prev.2 >= 0.0 && cur.2 > 0.0 {
+                cur.1 = f64::MIN_POSITIVE;
+            } else {
+                unresolved = false;
+            }
+        }
         if let Some(a) = a_theta {
             let width = th - prev.0;
             // A sub-interval from the seat itself counts when the gap opens there (a
