@@ -1000,8 +1000,10 @@ fn samples_held_on_the_lift_stop_lie_on_it_with_the_closed_form_pressure() {
                     held_time(beta, q, top, y0[2], 0.5 * (y0[2] + pinned))
                 };
                 assert!(held.is_finite() && held > 0.0, "{held}");
-                let mut o = SimOptions::default();
-                o.sampling = poppet::sim::Sampling::Every(held / 16.0);
+                let o = SimOptions {
+                    sampling: poppet::sim::Sampling::Every(held / 16.0),
+                    ..SimOptions::default()
+                };
                 let t0 = std::time::Instant::now();
                 eprintln!("case top {top} d {delta} f {factor} held {held}");
                 let (rec, _) = record(&v, o, y0, held);
@@ -1022,6 +1024,9 @@ fn samples_held_on_the_lift_stop_lie_on_it_with_the_closed_form_pressure() {
     assert!(checked >= 72 * 15, "{checked}");
 }
 
+/// A run of a fixed model from a fixed start, to an end time with an event budget.
+type RunTo = Box<dyn Fn(f64, u64) -> (Recorder<3>, poppet::sim::RunStats<3>)>;
+
 /// Released from a stop away from the origin (a lift stop at x = h), the system opens a gap
 /// that stays below the resolution of the position there (an ulp of h) for a while. Runs that
 /// end from 1e-12 to 1e-3 (relative) after the release must reach their end time with one
@@ -1030,10 +1035,7 @@ fn samples_held_on_the_lift_stop_lie_on_it_with_the_closed_form_pressure() {
 /// budget ran out). On the valve and on the piston, at two tolerances.
 #[test]
 fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
-    let mut models: Vec<(
-        String,
-        Box<dyn Fn(f64, u64) -> (Recorder<3>, poppet::sim::RunStats<3>)>,
-    )> = Vec::new();
+    let mut models: Vec<(String, RunTo)> = Vec::new();
     for top in [0.5f64, 1.0, 2.0, 4.0] {
         for delta in [5.0, 10.0] {
             let border = top + delta;
