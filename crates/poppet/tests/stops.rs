@@ -1042,7 +1042,6 @@ fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
             let q = top * (0.5 * border).sqrt();
             let v = valve(q, delta, Some(top));
             for rtol in [1e-10, 1e-12] {
-                let v = v.clone();
                 models.push((
                     format!("valve, lift {top}, δ {delta}, rtol {rtol:e}"),
                     Box::new(move |t_end, budget| {
