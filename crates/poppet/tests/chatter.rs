@@ -2,6 +2,7 @@
 //! (both sides of where the map takes over, seat forces from nearly zero to large), and
 //! against the closed-form accumulation time of the bouncing ball.
 
+#[macro_use]
 mod common;
 
 use poppet::ball::BouncingBall;
@@ -305,17 +306,7 @@ struct FadingGravity {
     r: f64,
 }
 
-impl poppet::model::Parameters for FadingGravity {
-    fn param_names(&self) -> &'static [&'static str] {
-        &[]
-    }
-    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
-        Err(poppet::Error::InvalidState(name.into()))
-    }
-    fn with_param(&self, name: &str, _value: f64) -> Result<Self, poppet::Error> {
-        Err(poppet::Error::InvalidState(name.into()))
-    }
-}
+no_parameters!(FadingGravity);
 
 impl VectorField<3> for FadingGravity {
     fn name(&self) -> &'static str {

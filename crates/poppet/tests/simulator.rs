@@ -3,6 +3,7 @@
 //! convergence of event times, a contact hidden inside one step, chatter map against
 //! resolved chatter, and random runs that must stay physical.
 
+#[macro_use]
 mod common;
 
 use poppet::flow::{integrate, Dop853, StepperOptions};
@@ -1360,17 +1361,7 @@ fn a_run_that_settles_on_the_stable_equilibrium_stops_there() {
 #[derive(Debug, Clone, Copy)]
 struct HeldDecaying;
 
-impl poppet::model::Parameters for HeldDecaying {
-    fn param_names(&self) -> &'static [&'static str] {
-        &[]
-    }
-    fn param(&self, name: &str) -> Result<f64, poppet::Error> {
-        Err(poppet::Error::InvalidState(name.into()))
-    }
-    fn with_param(&self, name: &str, _value: f64) -> Result<Self, poppet::Error> {
-        Err(poppet::Error::InvalidState(name.into()))
-    }
-}
+no_parameters!(HeldDecaying);
 
 impl VectorField<3> for HeldDecaying {
     fn name(&self) -> &'static str {

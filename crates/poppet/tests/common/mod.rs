@@ -72,3 +72,21 @@ pub fn seat_impact(r: f64, y: &[f64; 3]) -> [f64; 3] {
 pub fn seat_impact_jacobian(r: f64) -> [[f64; 3]; 3] {
     [[1.0, 0.0, 0.0], [0.0, -r, 0.0], [0.0, 0.0, 1.0]]
 }
+
+/// `Parameters` for a test model that has none: every name is refused.
+#[allow(unused_macros)]
+macro_rules! no_parameters {
+    ($model:ty) => {
+        impl poppet::model::Parameters for $model {
+            fn param_names(&self) -> &'static [&'static str] {
+                &[]
+            }
+            fn param(&self, name: &str) -> Result<f64, poppet::Error> {
+                Err(poppet::Error::InvalidState(name.into()))
+            }
+            fn with_param(&self, name: &str, _value: f64) -> Result<Self, poppet::Error> {
+                Err(poppet::Error::InvalidState(name.into()))
+            }
+        }
+    };
+}
