@@ -387,7 +387,7 @@ fn fading_impacts(r: f64, v0: f64, mut w: f64, n: usize) -> (Vec<(f64, f64)>, Op
 fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
     let r = 0.95;
     let m = FadingGravity { r };
-    let (mut complete, mut incomplete) = (0, 0);
+    let (mut complete, mut incomplete, mut sharp) = (0, 0, 0);
     for u in [1e-4, 2e-4, 3e-4] {
         for k in 0..100 {
             // v = x u²: the sequence accumulates for x below about 0.03 and the cubic map
@@ -407,6 +407,19 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
                         (t - exact).abs() <= error,
                         "x {x}, u {u}: {t} vs exact {exact}, error {error:e}"
                     );
+                    // Where the force fades the most within the sequence, the error carried
+                    // along the flights is the true one to first order and the reported
+                    // error (twice it) is sharp: within 2.2 times the true error. Signs
+                    // wrong in the propagation (the field at the impact, say) give 4 times
+                    // or more.
+                    if x >= 0.015 {
+                        assert!(
+                            error <= 2.2 * (t - exact).abs(),
+                            "x {x}, u {u}: error {error:e} against a true {:e}",
+                            (t - exact).abs()
+                        );
+                        sharp += 1;
+                    }
                     complete += 1;
                 }
                 Outcome::Incomplete {
@@ -438,10 +451,10 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
             }
         }
     }
-    // 210 complete and 24 incomplete sequences of the 300.
+    // 210 complete (78 of them with x >= 0.015) and 24 incomplete sequences of the 300.
     assert!(
-        complete >= 150 && incomplete >= 20,
-        "{complete}, {incomplete}"
+        complete >= 150 && incomplete >= 20 && sharp >= 50,
+        "{complete}, {incomplete}, {sharp}"
     );
 }
 
