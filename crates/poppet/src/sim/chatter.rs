@@ -68,8 +68,8 @@ struct Flight<const N: usize> {
     /// State just before the next impact (on the seat).
     y_pre: [f64; N],
     correction: f64,
-    jerk: f64,
-    /// The field, its Jacobian and their product J·f at the start of the flight.
+    /// The field, its Jacobian and their product J·f (the jerk is its velocity component)
+    /// at the start of the flight.
     f: [f64; N],
     jac: [[f64; N]; N],
     jf: [f64; N],
@@ -107,7 +107,6 @@ fn flight<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> Option<
         tau,
         y_pre,
         correction,
-        jerk,
         f,
         jac,
         jf,
@@ -596,7 +595,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
         // first-order term, of size `correction`, shrinking with the speed) and the drift of
         // the acceleration over the tail (J·tail/A): once the time they can move is below
         // the budget, sum the tail instead of iterating to the end.
-        let drift = (fl.jerk * tail / -m.rhs(&state)[M::VEL]).abs();
+        let drift = (fl.jf[M::VEL] * tail / -m.rhs(&state)[M::VEL]).abs();
         let tail_error = tail * (fl.correction.abs() / (1.0 - r * r) + drift);
         if tail <= 1e-3 * tol
             || (tail_error.is_finite() && tail_error <= 1e-3 * tol)
