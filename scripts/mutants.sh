@@ -14,7 +14,8 @@
 # in parallel (default 1). Results go to OUT/mutants.out/ (OUT default .) and a per-module
 # summary is printed. ITERATE=1 skips the mutants caught in the previous run in OUT; RE
 # keeps only the mutants whose names (as `cargo mutants --list` shows them) match a regex,
-# e.g. RE='stepper.rs:(1[6-9]|2)' for the stepper from line 160 on.
+# e.g. RE='stepper.rs:(1[6-9]|2)' for the stepper from line 160 on. scripts/mutants-left.py
+# gives the RE of the mutants that runs on earlier commits have not tested yet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MODULES=${1:-"sim flow"}
