@@ -304,6 +304,8 @@ fn a_sequence_ended_by_series_flights_reports_their_error() {
 #[derive(Debug, Clone, Copy)]
 struct FadingGravity {
     r: f64,
+    /// Whether the model offers its (exact, quartic) Taylor series to the chatter map.
+    series: bool,
 }
 
 no_parameters!(FadingGravity);
@@ -334,6 +336,21 @@ impl ImpactingSystem<3> for FadingGravity {
     }
     fn stuck_rhs(&self, _y: &[f64; 3]) -> [f64; 3] {
         [0.0, 0.0, -1.0]
+    }
+    fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
+        // x = x0 + v τ - w(2 - w) τ²/2 + (1 - w) τ³/3 + τ⁴/12, v its derivative, w - τ.
+        if !self.series || K < 5 {
+            return false;
+        }
+        let [x, v, w] = *y;
+        let g = w * (2.0 - w);
+        *c = [[0.0; 3]; K];
+        c[0] = [x, v, w];
+        c[1] = [v, -g, -1.0];
+        c[2] = [-g / 2.0, 1.0 - w, 0.0];
+        c[3] = [(1.0 - w) / 3.0, 1.0 / 3.0, 0.0];
+        c[4] = [1.0 / 12.0, 0.0, 0.0];
+        true
     }
 }
 
@@ -386,7 +403,7 @@ fn fading_impacts(r: f64, v0: f64, mut w: f64, n: usize) -> (Vec<(f64, f64)>, Op
 #[test]
 fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
     let r = 0.95;
-    let m = FadingGravity { r };
+    let m = FadingGravity { r, series: false };
     let (mut complete, mut incomplete, mut sharp) = (0, 0, 0);
     for u in [1e-4, 2e-4, 3e-4] {
         for k in 0..100 {
@@ -458,13 +475,63 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
     );
 }
 
+/// Flights solved from an exact series are exact to rounding. The fading gravity's series is a
+/// quartic (nothing truncated), so the series flights take a sequence until the cubic map
+/// applies, and each impact they report must lie on the exact one within a few ulps per
+/// flight so far, in time and in speed. Halley's iteration stops after a correction below 1e-6
+/// of the root, which leaves an error below rounding only because it converges cubically:
+/// a wrong derivative in it (quadratic convergence) leaves about 1e-12.
+#[test]
+fn series_flights_of_an_exact_series_land_on_the_exact_impacts() {
+    let (mut flights, mut compared) = (0, 0);
+    for r in [0.8, 0.95] {
+        let m = FadingGravity { r, series: true };
+        for u in [0.3, 0.6, 0.9] {
+            for k in 0..40 {
+                let v = 1e-4 * 300f64.powf(k as f64 / 39.0);
+                let mut memory = SeriesMemory::default();
+                let mut impacts = Vec::new();
+                sum(
+                    &m,
+                    0.0,
+                    &[0.0, v, u],
+                    1e-10,
+                    &mut memory,
+                    &mut |t, _, after| impacts.push((t, after[1])),
+                );
+                let (exact, _) = fading_impacts(r, v, u, impacts.len());
+                assert_eq!(exact.len(), impacts.len(), "r {r}, u {u}, v {v}");
+                for (n, (&(t, s), &(te, se))) in impacts.iter().zip(&exact).enumerate() {
+                    if te > 0.5 * u {
+                        // Past the middle the gravity fades toward zero and the flights
+                        // grow ill-conditioned (their speed's condition number ~ 1/gravity).
+                        break;
+                    }
+                    compared += 1;
+                    let ulps = 8.0 * (n + 1) as f64 * f64::EPSILON;
+                    assert!(
+                        (t - te).abs() <= ulps * te && (s - se).abs() <= ulps * se,
+                        "r {r}, u {u}, v {v}, impact {n}: ({t}, {s}) against ({te}, {se})"
+                    );
+                }
+                flights += impacts.len();
+            }
+        }
+    }
+    // 7998 series flights, 6887 of them compared.
+    assert!(
+        flights >= 1000 && compared >= 500,
+        "{flights} series flights, {compared} compared"
+    );
+}
+
 /// The simulator under a fading seat force reports every impact: those it integrates, and
 /// those of the chatter sequences it sums, complete or not. The totals are the exact
 /// sequence's, and each sequence ends at the time of its exact impact or accumulation.
 #[test]
 fn a_run_under_a_fading_seat_force_reports_every_impact_of_its_chatter() {
     let r = 0.95;
-    let m = FadingGravity { r };
+    let m = FadingGravity { r, series: false };
     let mut incomplete = 0;
     for u in [1e-4, 3e-4] {
         for k in 0..40 {
