@@ -417,7 +417,25 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
             });
             match outcome {
                 Outcome::NotApplicable => {}
-                Outcome::Complete { t, error, .. } => {
+                Outcome::Complete {
+                    t,
+                    y,
+                    error,
+                    impacts,
+                    ..
+                } => {
+                    // At rest on the seat, the clock moved on by the whole sequence, the
+                    // tail included (summed, the tail is still a time, and the clock's rate
+                    // is exactly -1): to the rounding of one subtraction from u and one
+                    // addition to the elapsed time per flight.
+                    assert_eq!((y[0], y[1]), (0.0, 0.0));
+                    let rounding = 2.0 * (impacts + 1) as f64 * f64::EPSILON * u;
+                    assert!(
+                        (y[2] - (u - t)).abs() <= rounding,
+                        "x {x}, u {u}: the clock {} against {}",
+                        y[2],
+                        u - t
+                    );
                     let (_, exact) = fading_impacts(r, v, u, usize::MAX);
                     let exact = exact.unwrap_or_else(|| panic!("x {x}, u {u}: no accumulation"));
                     assert!(
@@ -462,7 +480,11 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
                         "x {x}, u {u}: {} vs {ve}",
                         y[1]
                     );
-                    assert!((y[2] - (u - t)).abs() <= 1e-15 * u, "the clock");
+                    assert!(
+                        (y[2] - (u - t)).abs() <= 1e-15 * u,
+                        "the clock: {:e} of u, x {x}, u {u}, {impacts} impacts",
+                        (y[2] - (u - t)).abs() / u
+                    );
                     incomplete += 1;
                 }
             }
