@@ -60,6 +60,55 @@ fn a_step_above_the_seat_that_cannot_reach_it_is_skipped_and_one_that_can_is_not
     assert!(may_touch(&step(1.0, 0.0, 1.5), 0, 1, Frame::SEAT));
 }
 
+/// A scan sees its step only: a fall that reaches the seat just after the step ends, or an
+/// apex just after it, is no contact and no maximum of this step (the interpolant, exact for
+/// the parabola, would find both if it were read beyond θ = 1), and the same fall over a step
+/// just longer than its flight is a contact at the flight's end. Over a grid of step lengths
+/// on both sides of the contact at √2 (falling from 1 at rest) and of the apex at 1 (thrown up
+/// at speed 1), with and without the acceleration bound.
+#[test]
+fn a_scan_finds_contacts_and_maxima_inside_its_step_only() {
+    let root = 2f64.sqrt();
+    let mut checked = 0;
+    for k in 0..100 {
+        // Steps from 0.3 to 0.999 of the event's time, and from 1.001 to 1.7 times it.
+        let f = if k < 50 {
+            0.3 + 0.699 * k as f64 / 49.0
+        } else {
+            1.001 + 0.699 * (k - 50) as f64 / 49.0
+        };
+        for bound in [None, Some(1.0)] {
+            let d = fall(1.0, 0.0, f * root);
+            let s = scan(&d, 0, 1, Frame::SEAT, false, true, SAMPLES, bound);
+            match s.contact {
+                None => assert!(f < 1.0, "step {f} of the flight: no contact"),
+                Some(th) => {
+                    assert!(
+                        f > 1.0 && th <= 1.0,
+                        "step {f} of the flight: contact at θ {th}"
+                    );
+                    assert!((d.time(th) - root).abs() < 1e-12, "at {}", d.time(th));
+                }
+            }
+            assert!(s.maxima.is_empty(), "step {f}: maxima {:?}", s.maxima);
+            // Thrown up from 0.5 at speed 1: the apex at t = 1, the seat at 1 + √2.
+            let d = fall(0.5, 1.0, f);
+            let s = scan(&d, 0, 1, Frame::SEAT, false, true, SAMPLES, bound);
+            assert_eq!(s.contact, None, "step {f}");
+            match s.maxima[..] {
+                [] => assert!(f < 1.0, "step {f}: no apex"),
+                [th] => {
+                    assert!(f > 1.0 && th <= 1.0, "step {f}: apex at θ {th}");
+                    assert!((d.time(th) - 1.0).abs() < 1e-12, "apex at {}", d.time(th));
+                }
+                _ => panic!("step {f}: maxima {:?}", s.maxima),
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 200);
+}
+
 /// One step of `x'' = +1` (a parabola opening upwards: falling, it can dip through the
 /// seat and come back), with its exact dense output.
 fn rise(x: f64, v: f64, h: f64) -> Dense<[f64; 2]> {
