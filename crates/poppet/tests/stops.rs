@@ -1032,7 +1032,9 @@ type RunTo = Box<dyn Fn(f64, u64) -> (Recorder<3>, poppet::sim::RunStats<3>)>;
 /// end from 1e-12 to 1e-3 (relative) after the release must reach their end time with one
 /// release and no contact after it (until 2026-12-17 the departure read the unresolved gap as
 /// a contact and grazed the stop again and again at the release time, until the event
-/// budget ran out). On the valve and on the piston, at two tolerances.
+/// budget ran out). On the valve (lifts 0.5 to 4) and on the piston (stops at 0.5 to 1000,
+/// so that the resolution must scale with the stop: one fixed in absolute terms fails there),
+/// at two tolerances.
 #[test]
 fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
     let mut models: Vec<(String, RunTo)> = Vec::new();
@@ -1053,7 +1055,7 @@ fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
             }
         }
     }
-    for h in [0.5, 2.0] {
+    for h in [0.5, 2.0, 100.0, 1000.0] {
         let (b, c, s) = (0.5, 1.0, 0.3);
         // Below the border a = b (h + c)² + s (h + c) the held pressure falls to h + c.
         let a = 0.5 * (b * (h + c) * (h + c) + s * (h + c));
@@ -1092,5 +1094,5 @@ fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 20 * 41);
+    assert_eq!(checked, 24 * 41);
 }
