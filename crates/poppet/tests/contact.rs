@@ -158,6 +158,62 @@ fn cubic_hop(j: f64, t1: f64, t2: f64, h: f64) -> (Step<[f64; 3]>, Dense<[f64; 3
     (step, d)
 }
 
+/// A hop from a stop that a sample catches beyond it while moving away again (between the
+/// hop's deepest point and its return through the stop) is a contact at the hop's landing,
+/// with or without the acceleration bound: the departure's gap is open only while it lies on
+/// the open side. Over a grid of hops, gap = (j/6) t (t - t1)(t - t2), whose return at t2
+/// comes after the first sample (1/8) and whose deepest point comes before it, from the seat
+/// and from upper stops at 2 and 100 (x = b - gap), each landing found to the position's
+/// rounding there.
+#[test]
+fn a_hop_caught_beyond_its_stop_while_leaving_again_is_a_contact_at_its_landing() {
+    let mut checked = 0;
+    for frame in [
+        Frame::SEAT,
+        Frame {
+            sign: -1.0,
+            bound: 2.0,
+        },
+        Frame {
+            sign: -1.0,
+            bound: 100.0,
+        },
+    ] {
+        for i in 0..20 {
+            for k in 0..20 {
+                let t1 = 0.002 + 0.04 * i as f64 / 19.0;
+                let t2 = 0.126 + 0.05 * k as f64 / 19.0;
+                // The deepest point, the larger root of 3t² - 2(t1 + t2)t + t1 t2.
+                let deepest = ((t1 + t2) + ((t1 + t2).powi(2) - 3.0 * t1 * t2).sqrt()) / 3.0;
+                if deepest >= 0.125 {
+                    continue;
+                }
+                let s = frame.sign;
+                let j = 1.0;
+                let f = move |y: &[f64; 3]| Some([y[1], y[2], s * j]);
+                let y = [frame.bound, s * j / 6.0 * t1 * t2, -s * j / 3.0 * (t1 + t2)];
+                let (step, mut st, _) = common::one_step(&f, y, 1.0);
+                let d = st.dense(&f, &step).unwrap();
+                assert!(frame.gap(d.eval(0.125)[0]) < 0.0 && s * d.eval(0.125)[1] > 0.0);
+                for bound in [None, Some(acceleration_estimate(&step, 1))] {
+                    let sc = scan(&d, 0, 1, frame, true, false, SAMPLES, bound);
+                    let t = d.time(sc.contact.expect("the hop"));
+                    // To the position's rounding (a few ulps of the stop and of the cubic's
+                    // terms) over the gap's slope at t1.
+                    let slope = j / 6.0 * t1 * (t2 - t1);
+                    let slack = 64.0 * f64::EPSILON * ((frame.bound + j / 6.0) / slope + t1);
+                    assert!(
+                        (t - t1).abs() <= slack,
+                        "{frame:?}, t1 {t1}, t2 {t2}, bound {bound:?}: contact at {t}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 600, "{checked} cases");
+}
+
 #[test]
 fn a_hop_under_large_accelerations_is_found_with_the_steps_acceleration_estimate() {
     // Leaving the seat at speed j t1 t2 / 6, the cubic falls back to it at t1 and rises
