@@ -1267,6 +1267,38 @@ fn the_evaluation_counter_counts_every_evaluation_of_the_fields() {
     assert_eq!(checked, 8);
 }
 
+/// A run records no samples without sampling, and with samples at its steps or on a grid it
+/// records its start first, exactly, from starts on and off the seat.
+#[test]
+fn samples_start_with_the_start_and_none_are_taken_without_sampling() {
+    let v = valve(0.1, 20.0);
+    for y0 in [[0.0, 0.0, 20.0], [0.3, -0.1, 21.0]] {
+        for sampling in [Sampling::None, Sampling::Steps, Sampling::Every(0.01)] {
+            let mut o = tol(1e-10);
+            o.sampling = sampling;
+            let mut rec = Recorder::default();
+            Simulator::new(&v, o)
+                .unwrap()
+                .run(2.5, y0, 3.5, &mut rec)
+                .unwrap();
+            if sampling == Sampling::None {
+                assert!(
+                    rec.samples.is_empty(),
+                    "{y0:?}: {} samples",
+                    rec.samples.len()
+                );
+            } else {
+                assert_eq!(
+                    rec.samples.first(),
+                    Some(&(2.5, y0)),
+                    "{sampling:?}, {y0:?}"
+                );
+                assert!(rec.samples.len() >= 2, "{sampling:?}, {y0:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn uniform_samples_lie_on_the_grid_from_the_runs_own_start() {
     // A run that starts at t0 > 0 samples at t0 + k dt (not at multiples of dt).
