@@ -151,20 +151,25 @@ fn a_dip_through_the_seat_between_two_samples_is_found_with_and_without_the_boun
 /// One DOP853 step over `h` of the cubic `x = (j/6) t (t - t1)(t - t2)` (state `(x, x', x'')`,
 /// constant jerk `j`), leaving the seat at `t = 0`, with its dense output (exact for a cubic).
 fn cubic_hop(j: f64, t1: f64, t2: f64, h: f64) -> (Step<[f64; 3]>, Dense<[f64; 3]>) {
-    let f = |y: &[f64; 3]| Some([y[1], y[2], j]);
-    let y = [0.0, j / 6.0 * t1 * t2, -j / 3.0 * (t1 + t2)];
+    cubic_hop_from(Frame::SEAT, j, t1, t2, h)
+}
+
+/// [`cubic_hop`] from the stop of `frame`: the cubic is the gap, `x = b + s gap`.
+fn cubic_hop_from(
+    frame: Frame,
+    j: f64,
+    t1: f64,
+    t2: f64,
+    h: f64,
+) -> (Step<[f64; 3]>, Dense<[f64; 3]>) {
+    let s = frame.sign;
+    let f = move |y: &[f64; 3]| Some([y[1], y[2], s * j]);
+    let y = [frame.bound, s * j / 6.0 * t1 * t2, -s * j / 3.0 * (t1 + t2)];
     let (step, mut st, _) = common::one_step(&f, y, h);
     let d = st.dense(&f, &step).unwrap();
     (step, d)
 }
 
-/// A hop from a stop that a sample catches beyond it while moving away again (between the
-/// hop's deepest point and its return through the stop) is a contact at the hop's landing,
-/// with or without the acceleration bound: the departure's gap is open only while it lies on
-/// the open side. Over a grid of hops, gap = (j/6) t (t - t1)(t - t2), whose return at t2
-/// comes after the first sample (1/8) and whose deepest point comes before it, from the seat
-/// and from upper stops at 2 and 100 (x = b - gap), each landing found to the position's
-/// rounding there.
 #[test]
 fn a_hop_caught_beyond_its_stop_while_leaving_again_is_a_contact_at_its_landing() {
     let mut checked = 0;
@@ -188,13 +193,9 @@ fn a_hop_caught_beyond_its_stop_while_leaving_again_is_a_contact_at_its_landing(
                 if deepest >= 0.125 {
                     continue;
                 }
-                let s = frame.sign;
                 let j = 1.0;
-                let f = move |y: &[f64; 3]| Some([y[1], y[2], s * j]);
-                let y = [frame.bound, s * j / 6.0 * t1 * t2, -s * j / 3.0 * (t1 + t2)];
-                let (step, mut st, _) = common::one_step(&f, y, 1.0);
-                let d = st.dense(&f, &step).unwrap();
-                assert!(frame.gap(d.eval(0.125)[0]) < 0.0 && s * d.eval(0.125)[1] > 0.0);
+                let (step, d) = cubic_hop_from(frame, j, t1, t2, 1.0);
+                assert!(frame.gap(d.eval(0.125)[0]) < 0.0 && frame.sign * d.eval(0.125)[1] > 0.0);
                 for bound in [None, Some(acceleration_estimate(&step, 1))] {
                     let sc = scan(&d, 0, 1, frame, true, false, SAMPLES, bound);
                     let t = d.time(sc.contact.expect("the hop"));
