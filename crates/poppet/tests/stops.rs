@@ -1096,3 +1096,157 @@ fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
     }
     assert_eq!(checked, 24 * 41);
 }
+
+/// A ball on a floor (restitution `r`) under a ceiling at `h` (restitution `e`), pulled down
+/// by `g` and pushed up by a spring `k x`: over a flight from the floor at speed `v` the
+/// acceleration `-g + k x` weakens (a positive jerk `k v`), so the flight rises above
+/// `v²/(2g)`, to `(g - √(g² - k v²)) / k`. Its series is exact (a linear equation).
+#[derive(Debug, Clone, Copy)]
+struct SprungUnderCeiling {
+    g: f64,
+    k: f64,
+    r: f64,
+    e: f64,
+    h: f64,
+}
+
+impl Parameters for SprungUnderCeiling {
+    fn param_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        Err(Error::InvalidState(name.into()))
+    }
+    fn with_param(&self, name: &str, _value: f64) -> Result<Self, Error> {
+        Err(Error::InvalidState(name.into()))
+    }
+}
+
+impl VectorField<2> for SprungUnderCeiling {
+    fn name(&self) -> &'static str {
+        "sprung-ball-under-ceiling"
+    }
+    fn state_names(&self) -> [&'static str; 2] {
+        ["x", "v"]
+    }
+    fn rhs(&self, y: &[f64; 2]) -> [f64; 2] {
+        [y[1], -self.g + self.k * y[0]]
+    }
+    fn jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[0.0, 1.0], [self.k, 0.0]]
+    }
+}
+
+impl ImpactingSystem<2> for SprungUnderCeiling {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 2]) -> [f64; 2] {
+        [0.0, -self.r * y[1]]
+    }
+    fn impact_jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[1.0, 0.0], [0.0, -self.r]]
+    }
+    fn stuck_rhs(&self, _y: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+    fn stops(&self) -> usize {
+        2
+    }
+    fn stop_bound(&self, k: usize) -> Bound {
+        if k == 1 {
+            Bound::Upper(self.h)
+        } else {
+            Bound::Lower(0.0)
+        }
+    }
+    fn stop_impact(&self, k: usize, y: &[f64; 2]) -> [f64; 2] {
+        if k == 1 {
+            [self.h, -self.e * y[1]]
+        } else {
+            self.impact(y)
+        }
+    }
+    fn stop_impact_jacobian(&self, k: usize, y: &[f64; 2]) -> [[f64; 2]; 2] {
+        if k == 1 {
+            [[1.0, 0.0], [0.0, -self.e]]
+        } else {
+            self.impact_jacobian(y)
+        }
+    }
+    fn stop_rhs(&self, _k: usize, _y: &[f64; 2]) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+    fn taylor<const K: usize>(&self, y: &[f64; 2], c: &mut [[f64; 2]; K]) -> bool {
+        // x' = v, v' = -g + k x, term by term.
+        for j in 0..K {
+            c[j] = if j == 0 {
+                *y
+            } else {
+                let n = j as f64;
+                let force = if j == 1 { -self.g } else { 0.0 };
+                [c[j - 1][1] / n, (force + self.k * c[j - 1][0]) / n]
+            };
+        }
+        true
+    }
+}
+
+#[test]
+fn flights_lifted_by_their_jerk_into_the_ceiling_are_not_summed_as_chatter() {
+    // Rebounding from the floor at v1 with k v1² = ρ g², the flight rises to
+    // 2 (1 − √(1 − ρ)) / ρ times v1²/(2g), above the ceiling placed at 0.9 or 0.97 of that
+    // rise. The chatter map sees the floor alone, so it may only be tried where the rise
+    // bound, jerk term included, clears the ceiling; without the jerk term (or with it
+    // subtracted) these flights would be summed through the ceiling. Summed chatter must
+    // give the events of resolved chatter, stop by stop, up to the last ceiling impact.
+    let g = 1.0f64;
+    let mut checked = 0;
+    for v1 in [1e-3, 1e-2, 0.1] {
+        for rho in [0.15, 0.3, 0.45, 0.6] {
+            for (r, e) in [(0.8, 0.5), (0.9, 0.9)] {
+                for share in [0.9, 0.97] {
+                    let k = rho * g * g / (v1 * v1);
+                    let rise = (g - (g * g - k * v1 * v1).sqrt()) / k;
+                    let model = SprungUnderCeiling {
+                        g,
+                        k,
+                        r,
+                        e,
+                        h: share * rise,
+                    };
+                    // Thrown down from just above the floor to land at w = v1 / r:
+                    // w² = w0² + 2 g x0 − k x0².
+                    let w = v1 / r;
+                    let x0 = 1e-3 * model.h;
+                    let w0 = (w * w - 2.0 * g * x0 + k * x0 * x0).sqrt();
+                    let t_end = 200.0 * v1 / g;
+                    let case = format!("v1 {v1}, ρ {rho}, r {r}, e {e}, h {share} of the rise");
+                    let (want, _) = record(&model, resolved(1e-12), [x0, -w0], t_end);
+                    let (got, _) = record(&model, summed(1e-12, 1e-12), [x0, -w0], t_end);
+                    let (want, got) = (impacts(&want), impacts(&got));
+                    let last = want
+                        .iter()
+                        .rposition(|(_, before, _)| before[0] == model.h)
+                        .unwrap_or_else(|| panic!("{case}: the ceiling is reached"));
+                    assert!(
+                        got.len() > last,
+                        "{case}: {} impacts of {}",
+                        got.len(),
+                        last + 1
+                    );
+                    for (i, (a, b)) in got.iter().zip(&want).take(last + 2).enumerate() {
+                        assert_eq!(a.1[0], b.1[0], "{case}: impact {i} on another stop");
+                        assert!(
+                            (a.0 - b.0).abs() <= 1e-9 * b.0,
+                            "{case}: impact {i} at {}, resolved {}",
+                            a.0,
+                            b.0
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 48);
+}
