@@ -8,7 +8,7 @@ mod common;
 use poppet::ball::BouncingBall;
 use poppet::model::{ImpactingSystem, VectorField};
 use poppet::sim::chatter::{cubic_sum, sum, Outcome, SeriesMemory};
-use poppet::sim::{ChatterMode, Event, Recorder, SimOptions, Simulator};
+use poppet::sim::{ChatterMode, Event, Recorder, Sampling, SimOptions, Simulator};
 use poppet::valve::{Valve, ValveParams};
 
 fn valve(q: f64, delta: f64) -> Valve {
@@ -618,4 +618,110 @@ fn a_run_under_a_fading_seat_force_reports_every_impact_of_its_chatter() {
         }
     }
     assert!(incomplete >= 10, "incomplete sequences: {incomplete}");
+}
+
+#[test]
+fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulation() {
+    // Sampled on a grid, a valve leaving the seat slowly lands once (at t0, state ya after
+    // the impact) and the map sums the rest of the sequence to its accumulation (tb, yb).
+    // The samples in between lie on the seat at rest with the pressure interpolated on the
+    // straight line from ya to yb, whose slope is the mean of y3' = β (q − y1 √y3) over the
+    // sequence: positive and at most β q. A run that ends inside the sequence ends its
+    // samples with one at its end time, on that line. Cases where the map takes over only at a later
+    // impact (a sample in the window off the seat), and those with no impact or a sequence
+    // that does not accumulate, are counted apart.
+    let speeds = [0.05, 3e-2, 1e-2, 5e-3, 3e-3, 1e-3];
+    let (mut checked, mut later, mut other, mut samples) = (0, 0, 0, 0);
+    for (q, delta) in [
+        (0.01, 10.0),
+        (0.01, 40.0),
+        (0.1, 20.0),
+        (0.1, 40.0),
+        (1.0, 20.0),
+    ] {
+        let m = valve(q, delta);
+        let beta = m.p.beta;
+        for y in states(delta, &speeds) {
+            let first = 2.0 * y[1] / -m.rhs(&y)[1];
+            let mut o = SimOptions::at_tolerance(1e-12);
+            o.sampling = Sampling::Every(first / 40.0);
+            let mut rec = Recorder::default();
+            Simulator::new(&m, o)
+                .unwrap()
+                .run(0.0, y, 30.0 * first, &mut rec)
+                .unwrap();
+            let Some((t0, ya)) = rec.events.iter().find_map(|e| match e {
+                Event::Impact { t, after, .. } => Some((*t, *after)),
+                _ => None,
+            }) else {
+                other += 1;
+                continue;
+            };
+            let Some((tb, yb)) = rec.events.iter().find_map(|e| match e {
+                Event::Chatter {
+                    t_end,
+                    y,
+                    complete: true,
+                    ..
+                } => Some((*t_end, *y)),
+                _ => None,
+            }) else {
+                other += 1;
+                continue;
+            };
+            let window: Vec<_> = rec
+                .samples
+                .iter()
+                .filter(|(t, _)| *t > t0 && *t <= tb)
+                .collect();
+            if window.iter().any(|(_, z)| z[0] != 0.0 || z[1] != 0.0) {
+                later += 1;
+                continue;
+            }
+            assert!(window.len() >= 2, "{y:?}: {} samples", window.len());
+            samples += window.len();
+            for (t, z) in &window {
+                let s = (t - t0) / (tb - t0);
+                let line = ya[2] + s * (yb[2] - ya[2]);
+                assert!(
+                    (z[2] - line).abs() <= 4.0 * f64::EPSILON * line,
+                    "{y:?}: y3 {} at {t}, on the line {line}",
+                    z[2]
+                );
+            }
+            // Run to an end time inside the sequence: sampled up to it, the last sample at
+            // the end time itself, once, on the line.
+            let te = t0 + 0.37 * (tb - t0);
+            let mut cut = Recorder::default();
+            Simulator::new(&m, o)
+                .unwrap()
+                .run(0.0, y, te, &mut cut)
+                .unwrap();
+            let (last, rest) = cut.samples.split_last().unwrap();
+            assert!(
+                rest.iter().all(|(t, _)| *t < te),
+                "{y:?}: more than one sample at or after {te}"
+            );
+            let line = ya[2] + (te - t0) / (tb - t0) * (yb[2] - ya[2]);
+            assert_eq!(last.0, te, "{y:?}");
+            assert_eq!([last.1[0], last.1[1]], [0.0, 0.0], "{y:?}");
+            assert!(
+                (last.1[2] - line).abs() <= 4.0 * f64::EPSILON * line,
+                "{y:?}: y3 {} at the end {te}, on the line {line}",
+                last.1[2]
+            );
+            let slope = (yb[2] - ya[2]) / (tb - t0);
+            assert!(
+                slope > 0.0 && slope <= beta * q * (1.0 + 1e-9),
+                "{y:?}: slope {slope}, β q {}",
+                beta * q
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 100 && samples >= 50 * checked,
+        "checked {checked} ({samples} samples), later {later}, other {other}"
+    );
+    eprintln!("checked {checked} ({samples} samples), later {later}, other {other}");
 }
