@@ -1424,6 +1424,89 @@ impl ImpactingSystem<3> for HeldDecaying {
     }
 }
 
+/// A mass held on its seat by gravity against a force `a p`, where `p` relaxes to 1 at rate
+/// `rate`: from `p = 0` the held force `a p − 1` rises, concave, to zero at the closed-form
+/// time `ln(a / (a − 1)) / rate`.
+#[derive(Debug, Clone, Copy)]
+struct HeldRising {
+    a: f64,
+    rate: f64,
+}
+
+no_parameters!(HeldRising);
+
+impl VectorField<3> for HeldRising {
+    fn name(&self) -> &'static str {
+        "held-rising"
+    }
+    fn state_names(&self) -> [&'static str; 3] {
+        ["x", "v", "p"]
+    }
+    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [y[1], self.a * y[2] - 1.0, self.rate * (1.0 - y[2])]
+    }
+    fn jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        [[0.0, 1.0, 0.0], [0.0, 0.0, self.a], [0.0, 0.0, -self.rate]]
+    }
+}
+
+impl ImpactingSystem<3> for HeldRising {
+    const POS: usize = 0;
+    const VEL: usize = 1;
+    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
+        common::seat_impact(0.5, y)
+    }
+    fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
+        common::seat_impact_jacobian(0.5)
+    }
+    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
+        [0.0, 0.0, self.rate * (1.0 - y[2])]
+    }
+}
+
+#[test]
+fn a_release_under_a_curved_held_force_is_at_its_closed_form_time() {
+    // Released late (a near 1: the force flattens before it reaches zero) or early, and
+    // with steps long against the relaxation (rate 1 to 1000 over the same tolerance), the
+    // release must be where the held force is zero, at the closed-form time.
+    let mut checked = 0;
+    for rate in [1.0, 50.0, 1000.0] {
+        for i in 0..100 {
+            let a = 1.0 + 10f64.powf(-3.0 + 4.0 * i as f64 / 99.0);
+            let m = HeldRising { a, rate };
+            let exact = (a / (a - 1.0)).ln() / rate;
+            for rtol in [1e-8, 1e-12] {
+                let mut rec = Recorder::default();
+                Simulator::new(&m, tol(rtol))
+                    .unwrap()
+                    .run(0.0, [0.0, 0.0, 0.0], 2.0 * exact, &mut rec)
+                    .unwrap();
+                let Some((t, y)) = rec.events.iter().find_map(|e| match e {
+                    Event::Release { t, y } => Some((*t, *y)),
+                    _ => None,
+                }) else {
+                    panic!("a {a}, rate {rate}: no release");
+                };
+                // p at the release from the dense output: within the tolerance of 1/a.
+                assert!(
+                    (y[2] - 1.0 / a).abs() <= 10.0 * rtol,
+                    "a {a}, rate {rate}, rtol {rtol:e}: p {} at the release, 1/a {}",
+                    y[2],
+                    1.0 / a
+                );
+                // dt = dp / p'(t) at the release, p' = rate (1 − 1/a).
+                let slack = 10.0 * rtol / (rate * (1.0 - 1.0 / a));
+                assert!(
+                    (t - exact).abs() <= slack + 1e-15 * exact,
+                    "a {a}, rate {rate}, rtol {rtol:e}: release at {t}, closed form {exact}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 600);
+}
+
 /// The held phase counts its steps, accepted and rejected, as the stepper takes them: the
 /// same as integrating the held field alone over the same time.
 #[test]
