@@ -855,19 +855,35 @@ fn a_valve_held_on_its_lift_stop_settles_on_the_pseudo_equilibrium() {
                 let v = valve(q, delta, Some(top));
                 let mut o = SimOptions::at_tolerance(1e-10);
                 o.settle_tol = Some(1e-9);
-                let (_, stats) = record(&v, o, [0.5 * top, 0.0, delta], 1e4);
+                o.sampling = poppet::sim::Sampling::Steps;
+                let (rec, stats) = record(&v, o, [0.5 * top, 0.0, delta], 1e4);
                 assert_eq!(stats.stop, Stop::Settled, "top {top}, δ {delta}, q {q}");
                 let y = stats.y_end;
                 let p = (q / top).powi(2);
                 assert_eq!([y[0], y[1]], [top, 0.0]);
-                // Held, y3' = β (q − y_max √y3): settled within the tolerance's share of it.
+                // Held, y3' = β (q − y_max √y3): settled within the tolerance's share of it,
+                // at the first step end held where it is (the one before is not).
                 let beta = ValveParams::default().beta;
-                let rate = (beta * (q - top * y[2].sqrt())).abs();
-                assert!(rate <= 1e-9 * (1.0 + y[2]), "{rate:e}");
+                let rate = |y: &[f64; 3]| (beta * (q - top * y[2].sqrt())).abs();
+                assert!(rate(&y) <= 1e-9 * (1.0 + y[2]), "{:e}", rate(&y));
+                let (_, before) = rec
+                    .samples
+                    .iter()
+                    .rev()
+                    .find(|(t, _)| *t < stats.t_end)
+                    .unwrap();
+                assert_eq!([before[0], before[1]], [top, 0.0]);
+                assert!(
+                    rate(before) > 1e-9 * (1.0 + before[2]),
+                    "{:e}",
+                    rate(before)
+                );
+                let rate = rate(&y);
                 // and y3 - p = (√y3 − √p)(√y3 + √p) with |√y3 − √p| = rate / (β y_max).
                 let gap = rate / (beta * top) * (y[2].sqrt() + p.sqrt());
                 assert!((y[2] - p).abs() <= gap * (1.0 + 1e-6) + 1e-13 * p);
                 o.settle_tol = None;
+                o.sampling = poppet::sim::Sampling::None;
                 let (_, stats) = record(&v, o, [0.5 * top, 0.0, delta], 200.0);
                 assert_eq!((stats.stop, stats.t_end), (Stop::Completed, 200.0));
                 assert_eq!([stats.y_end[0], stats.y_end[1]], [top, 0.0]);
@@ -1004,10 +1020,7 @@ fn samples_held_on_the_lift_stop_lie_on_it_with_the_closed_form_pressure() {
                     sampling: poppet::sim::Sampling::Every(held / 16.0),
                     ..SimOptions::default()
                 };
-                let t0 = std::time::Instant::now();
-                eprintln!("case top {top} d {delta} f {factor} held {held}");
                 let (rec, _) = record(&v, o, y0, held);
-                eprintln!("  took {:?} samples {}", t0.elapsed(), rec.samples.len());
                 for (t, y) in rec.samples.iter().filter(|(t, _)| *t < held * (1.0 - 1e-9)) {
                     assert_eq!([y[0], y[1]], [top, 0.0], "top {top}, δ {delta}: at {t}");
                     let exact = held_time(beta, q, top, y0[2], y[2]);
@@ -1249,4 +1262,39 @@ fn flights_lifted_by_their_jerk_into_the_ceiling_are_not_summed_as_chatter() {
         }
     }
     assert_eq!(checked, 48);
+}
+
+#[test]
+fn settling_ends_a_run_at_rest_on_an_upper_stop_but_not_on_the_seat() {
+    // The same bouncing ball, its gravity pointing into the floor or into the ceiling:
+    // coming to rest on the ceiling (a pseudo-equilibrium) settles the run with settle_tol,
+    // at the first step end held after its impacts accumulate; at rest on the seat it is held
+    // to the end time.
+    let mut o = SimOptions::default();
+    o.settle_tol = Some(1e-9);
+    o.sampling = poppet::sim::Sampling::Steps;
+    for drop in [0.05, 0.3, 1.0, 2.5] {
+        for e in [0.2, 0.5, 0.8] {
+            let inner = Ceiling {
+                g: 9.81,
+                e,
+                h: 10.0,
+            };
+            let ball = BouncingBall::new(9.81, e).unwrap();
+            let rest = ball.accumulation_time(drop);
+            let (rec, up) = record(&inner, o, [10.0 - drop, 0.0], 50.0);
+            assert_eq!(up.stop, Stop::Settled, "drop {drop}, e {e}");
+            assert_eq!(up.y_end, [10.0, 0.0]);
+            // At the end of the first step held (the held field is zero there).
+            let (stuck, _, err) = first_stick(&rec).unwrap();
+            assert!((stuck - rest).abs() <= err + 1e-12 * rest);
+            let after: Vec<_> = rec.samples.iter().filter(|(t, _)| *t > stuck).collect();
+            assert_eq!(after.len(), 1, "drop {drop}, e {e}: {after:?}");
+            assert_eq!(*after[0], (up.t_end, [10.0, 0.0]));
+            let floor = FloorAndCeiling { inner, r: e };
+            let (_, down) = record(&floor, o, [drop, 0.0], 50.0);
+            assert_eq!((down.stop, down.t_end), (Stop::Completed, 50.0));
+            assert_eq!(down.y_end, [0.0, 0.0]);
+        }
+    }
 }
