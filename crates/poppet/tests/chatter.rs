@@ -626,10 +626,11 @@ fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulatio
     // the impact) and the map sums the rest of the sequence to its accumulation (tb, yb).
     // The samples in between lie on the seat at rest with the pressure interpolated on the
     // straight line from ya to yb, whose slope is the mean of y3' = β (q − y1 √y3) over the
-    // sequence: positive and at most β q. A run that ends inside the sequence ends its
-    // samples with one at its end time, on that line. Cases where the map takes over only at a later
-    // impact (a sample in the window off the seat), and those with no impact or a sequence
-    // that does not accumulate, are counted apart.
+    // sequence: positive and at most β q. Every sequence reported has impacts in it. A run
+    // that ends inside the sequence ends its samples with one at its end time, on that line.
+    // Cases where the map takes over only at a later impact (a sample in the window off the
+    // seat), and those with no impact or a sequence that does not accumulate, are counted
+    // apart.
     let speeds = [0.05, 3e-2, 1e-2, 5e-3, 3e-3, 1e-3];
     let (mut checked, mut later, mut other, mut samples) = (0, 0, 0, 0);
     for (q, delta) in [
@@ -650,6 +651,18 @@ fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulatio
                 .unwrap()
                 .run(0.0, y, 30.0 * first, &mut rec)
                 .unwrap();
+            // A sequence is reported only with impacts in it.
+            for e in &rec.events {
+                if let Event::Chatter {
+                    t_start,
+                    t_end,
+                    impacts,
+                    ..
+                } = e
+                {
+                    assert!(*impacts > 0 && t_end > t_start, "{y:?}: {e:?}");
+                }
+            }
             let Some((t0, ya)) = rec.events.iter().find_map(|e| match e {
                 Event::Impact { t, after, .. } => Some((*t, *after)),
                 _ => None,
