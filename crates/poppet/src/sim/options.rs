@@ -53,9 +53,11 @@ pub struct SimOptions {
     /// Stop with an error after this many events.
     pub max_events: u64,
     /// Stop early ([`Stop::Settled`](super::Stop::Settled)) once the flight has settled on an
-    /// equilibrium: `|f(y)| <= settle_tol (1 + |y|)` (max norms) at a step end. `None` never
-    /// stops early. Near a stable equilibrium explicit steps are stability-limited, so this
-    /// saves sweeps most of their time there.
+    /// equilibrium: `|f(y)| <= settle_tol (1 + |y|)` (max norms) at a step end. Held on a stop
+    /// other than the seat, the same test on the held field settles a run on a
+    /// pseudo-equilibrium; held on the seat, a run is never settled (it goes on to its end or
+    /// a release). `None` never stops early. Near a stable equilibrium explicit steps are
+    /// stability-limited, so this saves sweeps most of their time there.
     pub settle_tol: Option<f64>,
     /// Take a chatter sequence that starts close to one already summed in this run from that
     /// one's result and derivatives (see [`recurrence`](super::recurrence)), with the
