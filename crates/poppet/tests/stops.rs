@@ -1270,9 +1270,11 @@ fn settling_ends_a_run_at_rest_on_an_upper_stop_but_not_on_the_seat() {
     // coming to rest on the ceiling (a pseudo-equilibrium) settles the run with settle_tol,
     // at the first step end held after its impacts accumulate; at rest on the seat it is held
     // to the end time.
-    let mut o = SimOptions::default();
-    o.settle_tol = Some(1e-9);
-    o.sampling = poppet::sim::Sampling::Steps;
+    let o = SimOptions {
+        settle_tol: Some(1e-9),
+        sampling: poppet::sim::Sampling::Steps,
+        ..SimOptions::default()
+    };
     for drop in [0.05, 0.3, 1.0, 2.5] {
         for e in [0.2, 0.5, 0.8] {
             let inner = Ceiling {
