@@ -332,3 +332,39 @@ fn crossings_of_two_polylines_are_where_their_segments_meet() {
         );
     }
 }
+
+#[test]
+fn crossings_of_random_segments_agree_with_the_orientation_test() {
+    use poppet::orbits::curves::crossings;
+    // 4 000 pairs of segments from a fixed pseudo-random sequence, many whose lines cross
+    // outside one segment or the other: a crossing is reported exactly when each segment's
+    // ends lie on opposite sides of the other's line (orientation signs), and on both.
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+    };
+    let orient = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| {
+        (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0)
+    };
+    let mut met = 0;
+    for _ in 0..4000 {
+        let s = [(next(), next()), (next(), next())];
+        let t = [(next(), next()), (next(), next())];
+        let x = crossings(&s, &t);
+        let meets = orient(s[0], s[1], t[0]) * orient(s[0], s[1], t[1]) < 0.0
+            && orient(t[0], t[1], s[0]) * orient(t[0], t[1], s[1]) < 0.0;
+        assert_eq!(x.len(), usize::from(meets), "{s:?} {t:?}: {x:?}");
+        if let Some(p) = x.first() {
+            met += 1;
+            // On both segments: collinear with each (relative to the segment's length).
+            for seg in [s, t] {
+                let len = (seg[1].0 - seg[0].0).hypot(seg[1].1 - seg[0].1);
+                assert!(orient(seg[0], seg[1], *p).abs() <= 1e-12 * len, "{p:?} off {seg:?}");
+            }
+        }
+    }
+    assert!(met > 500 && met < 3500, "{met}");
+}
