@@ -362,7 +362,10 @@ fn crossings_of_random_segments_agree_with_the_orientation_test() {
             // On both segments: collinear with each (relative to the segment's length).
             for seg in [s, t] {
                 let len = (seg[1].0 - seg[0].0).hypot(seg[1].1 - seg[0].1);
-                assert!(orient(seg[0], seg[1], *p).abs() <= 1e-12 * len, "{p:?} off {seg:?}");
+                assert!(
+                    orient(seg[0], seg[1], *p).abs() <= 1e-12 * len,
+                    "{p:?} off {seg:?}"
+                );
             }
         }
     }

@@ -233,6 +233,25 @@ fn hopf_cycle_is_continued_to_its_grazing_point() {
     let qh = h.param("q");
     let seed = hopf_seed(&v, h, "q", &opts()).unwrap();
     let (m1, y) = (seed.model, seed.state);
+    // A cycle to the corrector's tolerance: Newton stops once its step is below 100 rtol
+    // (relative to 1 + |x|), and the residual, the seed's return gap on the section of
+    // maxima, is then at most ‖DP − I‖ times that step, plus the map's own error.
+    let step = map(&m1, Section::Maximum, &y, &opts()).unwrap();
+    let gap = (0..3)
+        .map(|i| (step.next[i] - y[i]).abs())
+        .fold(0.0, f64::max);
+    let norm = (0..3)
+        .map(|r| {
+            (0..3)
+                .map(|c| (step.jacobian[(r, c)] - f64::from(u8::from(r == c))).abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
+    let size = 1.0 + y.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    assert!(
+        gap <= (norm + 1.0) * 100.0 * 1e-12 * size,
+        "the seed returns {gap:e} away (‖DP − I‖ {norm})"
+    );
     assert!(
         m1.p.q < qh,
         "supercritical at δ = 10: the cycle is below the Hopf point"

@@ -8,7 +8,7 @@
 
 use poppet::cont::{self, BranchStop, Settings, ZeroProblem};
 use poppet::orbits::curves::{curve, Condition, CurvePoint, CurveProblem};
-use poppet::orbits::OrbitKind;
+use poppet::orbits::{map, OrbitKind, Section};
 use poppet::sim::SimOptions;
 use poppet::study::{Deadline, HopfCycle, HopfCycleStudy, Observer, Quiet};
 use poppet::valve::studies::chart::ChartCurveKind;
@@ -363,6 +363,24 @@ fn the_hopf_start_finds_the_side_of_the_cycle_on_a_second_model_family() {
             let s = hopf_seed(&m, &h, "mu", &o).unwrap();
             let expect = sigma * s.amplitude * s.amplitude / 4.0;
             assert!((s.state[0] - c - s.amplitude).abs() < 1e-12);
+            // A cycle to the corrector's tolerance (as for the valve in tests/orbits.rs): its
+            // return gap on the section of maxima within ‖DP − I‖ times Newton's last step.
+            let step = map(&s.model, Section::Maximum, &s.state, &o).unwrap();
+            let gap = (0..2)
+                .map(|i| (step.next[i] - s.state[i]).abs())
+                .fold(0.0, f64::max);
+            let norm = (0..2)
+                .map(|r| {
+                    (0..2)
+                        .map(|k| (step.jacobian[(r, k)] - f64::from(u8::from(r == k))).abs())
+                        .sum::<f64>()
+                })
+                .fold(0.0, f64::max);
+            let size = 1.0 + s.state[0].abs().max(s.state[1].abs());
+            assert!(
+                gap <= (norm + 1.0) * 100.0 * 1e-12 * size,
+                "σ = {sigma}, c = {c}: the seed returns {gap:e} away (‖DP − I‖ {norm})"
+            );
             let rel = (s.model.mu - expect).abs() / expect.abs();
             worst_seed = worst_seed.max(rel);
             assert!(
