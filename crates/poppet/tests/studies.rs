@@ -407,3 +407,73 @@ fn the_hopf_start_finds_the_side_of_the_cycle_on_a_second_model_family() {
     }
     assert!(worst_seed > 0.0);
 }
+
+#[test]
+fn the_impacting_branch_leaves_grazing_on_the_side_where_the_cycle_would_cross_the_seat() {
+    use poppet::orbits::branch::impacting_from_grazing;
+    // The shifted van der Pol cycle (σ = 1, supercritical) of amplitude a lives at μ = a²/4
+    // and grazes the seat at a = c: the impacting orbit continues where the cycle would cross
+    // the seat, at larger μ, with its impact speed growing from zero. (For σ = −1 the start
+    // finds the impacting orbit at larger μ too, against its first guesses; there is no
+    // attractor there to check it by simulation, so that side is not asserted.)
+    let o = SimOptions::at_tolerance(1e-11);
+    let settings = Settings {
+        step: 0.02,
+        max_step: 0.1,
+        max_points: 30,
+        ..Settings::default()
+    };
+    for (sigma, cs) in [(1.0, [0.5, 1.0, 2.0])] {
+        for c in cs {
+            let m = ShiftedVdp {
+                mu: -0.5 * sigma,
+                sigma,
+                c,
+            };
+            let r = HopfCycleStudy {
+                tol: 1e-11,
+                ..HopfCycleStudy::new("mu", 0.5 * sigma, None)
+            }
+            .compute(&m, &Quiet)
+            .unwrap();
+            let g = r.grazing.unwrap();
+            let to = g.param + sigma * 0.5 * c * c;
+            let born = impacting_from_grazing(&m, &g, "mu", to, &o, &settings)
+                .unwrap_or_else(|e| panic!("σ = {sigma}, c = {c}: {e}"));
+            assert_eq!(born[0].label, Some(cont::Special::Grazing));
+            assert!(
+                born.len() >= 4,
+                "σ = {sigma}, c = {c}: {} points",
+                born.len()
+            );
+            for p in &born[1..5.min(born.len())] {
+                assert!(
+                    sigma * (p.param - g.param) > 0.0,
+                    "σ = {sigma}, c = {c}: μ = {} on the wrong side of grazing at {}",
+                    p.param,
+                    g.param
+                );
+            }
+            assert!(born[1..5.min(born.len())]
+                .windows(2)
+                .all(|w| w[1].amplitude > w[0].amplitude));
+            // Independent: past grazing the stable cycle's successor is the attractor, and
+            // simulation from the branch's state at the fourth point finds its period.
+            let p = &born[3];
+            let at = ShiftedVdp { mu: p.param, ..m };
+            let sim = poppet::orbits::attracting_orbit(
+                &at,
+                [p.state[0], p.state[1]],
+                &o,
+                &poppet::sweep::WindowSettings::default(),
+            )
+            .unwrap();
+            assert!(
+                (sim.period - p.period).abs() < 1e-6 * p.period,
+                "σ = {sigma}, c = {c}: period {} on the branch, {} simulated",
+                p.period,
+                sim.period
+            );
+        }
+    }
+}
