@@ -396,6 +396,28 @@ fn the_chattering_orbit_from_simulation_is_the_one_continuation_returns() {
     );
     // The stay on the seat per cycle: from the accumulation at y3 below δ up to release.
     assert!(branch.iter().all(|o| o.stuck_time > 0.0));
+    // On a finer grid (0.1 to 0.12 in 20 steps) the branch walks every grid point below
+    // the onset, then bisects to the same onset as on the coarse grid.
+    let fine = continue_sticking(&v, "q", 0.12, 20, &release, &opts(), 500.0).unwrap();
+    let (coarse_end, fine_end) = (branch.last().unwrap().param, fine.last().unwrap().param);
+    assert!(
+        (coarse_end - fine_end).abs() <= 1e-8 * coarse_end,
+        "onset at {coarse_end} and {fine_end}"
+    );
+    let grid: Vec<f64> = (1..=20)
+        .map(|i| 0.1 + 0.02 * i as f64 / 20.0)
+        .filter(|g| *g < fine_end)
+        .collect();
+    let walked: Vec<f64> = fine[1..fine.len() - 1].iter().map(|o| o.param).collect();
+    assert!(grid.len() >= 5, "{grid:?}");
+    assert_eq!(
+        walked.len(),
+        grid.len(),
+        "{walked:?} below the onset at {fine_end}"
+    );
+    for (w, g) in walked.iter().zip(&grid) {
+        assert!((w - g).abs() <= 1e-12, "{w} off the grid point {g}");
+    }
     // Sticking ends somewhere in (0.1, 3]: located; just past it the cycle from release has
     // no sticking (independent run of the simulator).
     let end = branch.last().unwrap();
@@ -580,5 +602,49 @@ fn an_impacting_branch_ends_at_its_range_or_at_a_grazing_inside_it() {
         } else {
             assert_eq!(end.label, Some(Special::Boundary), "up to {hi}");
         }
+    }
+}
+
+#[test]
+fn the_unknowns_of_orbit_and_curve_problems_are_named() {
+    use poppet::cont::ZeroProblem;
+    use poppet::orbits::curves::{Condition, CurveProblem};
+    use poppet::orbits::{OrbitKind, OrbitProblem};
+    // On the impact section the lift is fixed (y1 = 0), on the section of maxima the
+    // velocity (y2 = 0): the others are unknowns, then the parameter(s).
+    let v = valve(2.0, 10.0);
+    let impacting = OrbitProblem::new(&v, OrbitKind::Impacting(1), "q", opts()).unwrap();
+    assert_eq!(impacting.unknown_names(), ["y2", "y3", "q"]);
+    let smooth = OrbitProblem::new(&v, OrbitKind::Smooth, "delta", opts()).unwrap();
+    assert_eq!(smooth.unknown_names(), ["y1", "y3", "delta"]);
+    let curve = CurveProblem::new(
+        &v,
+        OrbitKind::Smooth,
+        Condition::Grazing,
+        "q",
+        "delta",
+        opts(),
+    )
+    .unwrap();
+    assert_eq!(curve.unknown_names(), ["x0", "x1", "q", "delta"]);
+}
+
+#[test]
+fn the_impact_map_refuses_a_state_off_its_section() {
+    // Just before an impact means on the seat (y1 = 0) moving into it (y2 < 0).
+    let v = valve(2.0, 10.0);
+    assert!(map(&v, Section::Impact, &[0.0, -0.5, 9.0], &opts()).is_ok());
+    for y in [
+        [1e-3, -0.5, 9.0],
+        [0.0, 0.5, 9.0],
+        [0.0, 0.0, 9.0],
+        [0.2, 0.5, 9.0],
+    ] {
+        let err = map(&v, Section::Impact, &y, &opts()).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("not a state just before an impact"),
+            "{y:?}: {err}"
+        );
     }
 }
