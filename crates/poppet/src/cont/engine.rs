@@ -598,6 +598,82 @@ mod tests {
     }
 
     #[test]
+    fn arclength_grows_along_the_circle_with_its_folds_in_place() {
+        // Around the unit circle the arclength is the angle turned (each secant step of
+        // length h ≤ 0.1 reaches an angle atan h, short of h by h³/3: under 0.4% here). The
+        // folds in x1, at x1 = ±1, are listed in order with the points around them.
+        let s = Settings {
+            max_step: 0.1,
+            step: 0.05,
+            max_points: 120,
+            fold: Some(1),
+            ..Settings::default()
+        };
+        let x0 = DVector::from_vec(vec![1.0, 0.0]);
+        let dir = DVector::from_vec(vec![0.0, 1.0]);
+        let b = continuation(&Circle, &x0, &dir, &s).unwrap();
+        let folds: Vec<&Point> = b
+            .points
+            .iter()
+            .filter(|p| p.label == Some(Special::Fold))
+            .collect();
+        assert!(folds.len() >= 2, "{} folds", folds.len());
+        for f in &folds {
+            assert!((f.x[1].abs() - 1.0).abs() < 1e-6, "fold at {:?}", f.x);
+        }
+        assert!(b.points.windows(2).all(|w| w[1].s >= w[0].s));
+        let (mut last, mut turned) = (0.0, 0.0);
+        for p in &b.points {
+            let angle = p.x[1].atan2(p.x[0]);
+            let mut d = angle - last;
+            if d < -std::f64::consts::PI {
+                d += 2.0 * std::f64::consts::PI;
+            }
+            turned += d;
+            last = angle;
+            assert!(
+                (p.s - turned).abs() <= 4e-3 * turned + 1e-12,
+                "arclength {} at angle {turned}",
+                p.s
+            );
+        }
+    }
+
+    #[test]
+    fn spanning_settings_take_a_fiftieth_of_the_range() {
+        for (from, to, floor, want) in [
+            (0.0, 10.0, 1e-3, 0.2),
+            (2.0, 12.0, 1e-3, 0.2),
+            (12.0, 2.0, 1e-3, 0.2),
+            (1.0, 1.5, 0.05, 0.05),
+        ] {
+            let got = Settings::spanning(from, to, floor).max_step;
+            assert!((got - want).abs() < 1e-15, "{from}..{to}: {got}");
+        }
+    }
+
+    #[test]
+    fn a_watch_stops_at_its_deadline_or_when_cancelled() {
+        use std::sync::atomic::AtomicBool;
+        use std::sync::Arc;
+        let past = std::time::Instant::now();
+        let later = past + std::time::Duration::from_secs(3600);
+        let flag = |v: bool| Some(Arc::new(AtomicBool::new(v)));
+        for (deadline, cancel, stopped) in [
+            (None, None, false),
+            (Some(past), None, true),
+            (Some(later), None, false),
+            (None, flag(true), true),
+            (None, flag(false), false),
+            (Some(later), flag(true), true),
+            (Some(past), flag(false), true),
+        ] {
+            let w = Watch { deadline, cancel };
+            assert_eq!(w.stopped(), stopped, "{w:?}");
+        }
+    }
+
+    #[test]
     fn a_start_or_direction_of_the_wrong_shape_is_refused() {
         let s = Settings::default();
         let ok = DVector::from_vec(vec![1.0, 0.0]);
