@@ -406,3 +406,84 @@ fn the_hopf_scan_finds_the_routh_hurwitz_point_over_a_dense_grid_of_delta() {
         assert!(bad.validate(&valve(1.0, 10.0)).unwrap_err().is_bad_input());
     }
 }
+
+#[test]
+fn stability_follows_routh_hurwitz_on_both_sides_of_the_hopf_point() {
+    // 200 flows from a tenth of the Hopf point to three times it, for three preloads: stable
+    // exactly where a1 a2 > a3 (a1, a3 > 0 here), on both sides of the point.
+    let mut sides = [0, 0];
+    for delta in [5.0, 10.0, 20.0] {
+        let (_, q_h) = routh_hurwitz_hopf(delta);
+        for i in 0..200 {
+            let q = q_h * 0.1 * 30f64.powf(i as f64 / 199.0);
+            let v = valve(q, delta);
+            let y1 = v.equilibrium_lift();
+            let e = equilibria::analyse(&v, &[y1, 0.0, y1 + delta]);
+            let (a1, a2, a3) = char_poly(&v, y1);
+            if ((a1 * a2 - a3) / a3).abs() < 1e-9 {
+                continue;
+            }
+            assert_eq!(
+                e.stable,
+                a1 * a2 > a3,
+                "δ = {delta}, q = {q} (Hopf at {q_h})"
+            );
+            sides[usize::from(e.stable)] += 1;
+        }
+    }
+    assert!(sides[0] > 100 && sides[1] > 100, "{sides:?}");
+}
+
+#[test]
+fn a_lyapunov_coefficient_is_refused_away_from_a_hopf_point() {
+    // At the equilibrium of a flow 20% off the Hopf point the critical pair has left the
+    // imaginary axis: not a Hopf point, on either side.
+    for delta in [5.0, 10.0, 20.0] {
+        let (_, q_h) = routh_hurwitz_hopf(delta);
+        for q in [0.8 * q_h, 1.2 * q_h] {
+            let v = valve(q, delta);
+            let y1 = v.equilibrium_lift();
+            let err = hopf::first_lyapunov(&v, &[y1, 0.0, y1 + delta]).unwrap_err();
+            assert!(err.to_string().contains("off the imaginary axis"), "{err}");
+            assert!(hopf::HopfPoint::at(&v, &[y1, 0.0, y1 + delta]).is_err());
+        }
+    }
+}
+
+#[test]
+fn refinement_converges_to_the_routh_hurwitz_point_from_a_nearby_start() {
+    // From the equilibrium at q off the Hopf point by up to 1e-3 (relative), either side,
+    // Newton's method on the equilibrium and the Hopf test function lands on the closed-form
+    // point a1 a2 = a3 to 1e-10 in q and y1.
+    for delta in [2.0, 5.0, 10.0, 20.0, 40.0] {
+        let (y1_h, q_h) = routh_hurwitz_hopf(delta);
+        for off in [-1e-3, -1e-5, 1e-5, 1e-3] {
+            let v = valve(q_h * (1.0 + off), delta);
+            let y1 = v.equilibrium_lift();
+            let (m, y) = hopf::refine(&v, "q", &[y1, 0.0, y1 + delta]).unwrap();
+            assert!(
+                (m.p.q - q_h).abs() <= 1e-10 * q_h,
+                "δ = {delta}, off {off:e}: q {} vs {q_h}",
+                m.p.q
+            );
+            assert!(
+                (y[0] - y1_h).abs() <= 1e-10 * (1.0 + y1_h),
+                "δ = {delta}: y1 {}",
+                y[0]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_hopf_curve_refuses_a_start_outside_its_second_range() {
+    use poppet::equilibria::hopf_curve::{hopf_curve, HopfCurveProblem};
+    let v = valve(0.01, 10.0);
+    for range in [(11.0, 20.0), (1.0, 9.0)] {
+        let err =
+            hopf_curve(&v, "q", "delta", (0.0, 1e4), range, &Settings::default()).unwrap_err();
+        assert!(err.is_bad_input(), "{range:?}: {err}");
+    }
+    let p = HopfCurveProblem::<Valve, 3>::new(&v, "q", "delta").unwrap();
+    assert_eq!(p.unknown_names(), ["y1", "y2", "y3", "q", "delta"]);
+}
