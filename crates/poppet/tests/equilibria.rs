@@ -487,3 +487,68 @@ fn the_hopf_curve_refuses_a_start_outside_its_second_range() {
     let p = HopfCurveProblem::<Valve, 3>::new(&v, "q", "delta").unwrap();
     assert_eq!(p.unknown_names(), ["y1", "y2", "y3", "q", "delta"]);
 }
+
+/// A saddle-node of equilibria: x' = μ − x², y' = −y, whose branch x = ±√μ folds at μ = 0.
+#[derive(Clone, Copy)]
+struct SaddleNode {
+    mu: f64,
+}
+
+impl Parameters for SaddleNode {
+    fn param_names(&self) -> &'static [&'static str] {
+        &["mu"]
+    }
+    fn param(&self, name: &str) -> Result<f64, Error> {
+        match name {
+            "mu" => Ok(self.mu),
+            n => Err(poppet::model::params::unknown(n, &["mu"])),
+        }
+    }
+    fn with_param(&self, name: &str, value: f64) -> Result<Self, Error> {
+        self.param(name)?;
+        Ok(SaddleNode { mu: value })
+    }
+}
+
+impl VectorField<2> for SaddleNode {
+    fn name(&self) -> &'static str {
+        "saddle-node"
+    }
+    fn state_names(&self) -> [&'static str; 2] {
+        ["x", "y"]
+    }
+    fn rhs(&self, y: &[f64; 2]) -> [f64; 2] {
+        [self.mu - y[0] * y[0], -y[1]]
+    }
+    fn jacobian(&self, y: &[f64; 2]) -> [[f64; 2]; 2] {
+        [[-2.0 * y[0], 0.0], [0.0, -1.0]]
+    }
+}
+
+#[test]
+fn the_equilibrium_branch_turns_at_a_saddle_node_and_locates_it() {
+    // From x = √μ at μ = 1 towards μ = −1: the branch reaches the fold at μ = 0 (x = 0),
+    // turns back onto x = −√μ and ends at its bound μ = 1 again; every point on x² = μ.
+    for step in [0.01, 0.05, 0.1] {
+        let s = Settings {
+            step,
+            max_step: step,
+            max_points: 2000,
+            ..Settings::default()
+        };
+        let b =
+            equilibria::branch(&SaddleNode { mu: 1.0 }, "mu", -1.0, Some([1.0, 0.0]), &s).unwrap();
+        let folds = b.special_of(cont::Special::Fold);
+        assert_eq!(folds.len(), 1, "step {step}: {} folds", folds.len());
+        assert!(
+            folds[0].x[2].abs() < 1e-9 && folds[0].x[0].abs() < 1e-4,
+            "{:?}",
+            folds[0].x
+        );
+        for p in &b.points {
+            assert!((p.x[0] * p.x[0] - p.x[2]).abs() < 1e-10, "{:?}", p.x);
+        }
+        let last = b.points.last().unwrap();
+        assert!(last.x[0] < -0.9, "step {step}: ends at {:?}", last.x);
+    }
+}
