@@ -103,11 +103,22 @@ fn part_path(path: &Path) -> PathBuf {
 pub struct Table {
     w: BufWriter<File>,
     path: PathBuf,
+    /// A row of numbers gathered before it goes to the buffer (kept, so that it is not
+    /// zeroed again for every row).
+    line: Box<[u8; LINE]>,
+}
+
+/// Bytes of a row gathered at once: the longest number is 24 bytes, with its comma 25.
+const LINE: usize = 512;
+
+/// Whether a field must be quoted: it holds a comma, a quote or a line break.
+fn needs_quotes(f: &[u8]) -> bool {
+    f.iter().any(|c| matches!(c, b',' | b'"' | b'\n' | b'\r'))
 }
 
 /// Writes one field, quoted (quotes doubled) only if it holds a comma, a quote or a line break.
 fn field(w: &mut impl Write, f: &[u8]) -> std::io::Result<()> {
-    if f.iter().any(|c| matches!(c, b',' | b'"' | b'\n' | b'\r')) {
+    if needs_quotes(f) {
         w.write_all(b"\"")?;
         for part in f.split_inclusive(|c| *c == b'"') {
             w.write_all(part)?;
@@ -128,6 +139,7 @@ impl Table {
         let mut t = Table {
             w: BufWriter::with_capacity(1 << 16, f),
             path: path.to_path_buf(),
+            line: Box::new([0; LINE]),
         };
         t.row(header)?;
         Ok(t)
@@ -152,18 +164,25 @@ impl Table {
     /// Writes one row of an optional text field followed by numbers, each formatted by the
     /// shortest-round-trip algorithm straight into the buffer (no allocation per value).
     pub fn row_nums(&mut self, first: Option<&str>, t: f64, values: &[f64]) -> CliResult<()> {
-        if let Some(f) = first {
-            field(&mut self.w, f.as_bytes())?;
-            self.w.write_all(b",")?;
-        }
-        // The numbers of a row gathered on the stack (at most 24 bytes and a comma each), so
-        // the buffer takes one copy per row; longer rows go out in pieces.
-        let mut line = [0u8; 512];
+        // The row gathered in `line` (a short text field and at most 24 bytes and a comma
+        // per number), so the buffer takes one copy per row; longer rows go out in pieces.
+        let Table { w, line, .. } = self;
         let mut n = 0;
+        if let Some(f) = first.map(str::as_bytes) {
+            if f.len() < LINE / 2 && !needs_quotes(f) {
+                line[..f.len()].copy_from_slice(f);
+                n = f.len();
+                line[n] = b',';
+                n += 1;
+            } else {
+                field(w, f)?;
+                w.write_all(b",")?;
+            }
+        }
         let mut b = zmij::Buffer::new();
         for (i, &v) in std::iter::once(&t).chain(values).enumerate() {
-            if n + 26 > line.len() {
-                self.w.write_all(&line[..n])?;
+            if n + 26 > LINE {
+                w.write_all(&line[..n])?;
                 n = 0;
             }
             if i > 0 {
@@ -175,7 +194,7 @@ impl Table {
             n += s.len();
         }
         line[n] = b'\n';
-        self.w.write_all(&line[..n + 1])?;
+        w.write_all(&line[..n + 1])?;
         Ok(())
     }
 
