@@ -453,9 +453,11 @@ fn a_lyapunov_coefficient_is_refused_away_from_a_hopf_point() {
 #[test]
 fn refinement_converges_to_the_routh_hurwitz_point_from_a_nearby_start() {
     // From the equilibrium at q off the Hopf point by up to 1e-3 (relative), either side,
-    // Newton's method on the equilibrium and the Hopf test function lands on the closed-form
-    // point a1 a2 = a3 to 1e-10 in q and y1.
-    for delta in [2.0, 5.0, 10.0, 20.0, 40.0] {
+    // for 40 preloads from 1 to 60 (both sides of the Bautin point near 30), Newton's method
+    // on the equilibrium and the Hopf test function lands on the closed-form point
+    // a1 a2 = a3 to 1e-10 in q and y1.
+    for k in 0..40 {
+        let delta = 60f64.powf(k as f64 / 39.0);
         let (y1_h, q_h) = routh_hurwitz_hopf(delta);
         for off in [-1e-3, -1e-5, 1e-5, 1e-3] {
             let v = valve(q_h * (1.0 + off), delta);

@@ -2,6 +2,8 @@
 //! multipliers against the monodromy of the full flow, the trivial multiplier, and periods
 //! against separate simulations.
 
+mod common;
+
 use nalgebra::DMatrix;
 use poppet::cont::Special;
 use poppet::flow::{integrate, StepperOptions};
@@ -233,20 +235,10 @@ fn hopf_cycle_is_continued_to_its_grazing_point() {
     let qh = h.param("q");
     let seed = hopf_seed(&v, h, "q", &opts()).unwrap();
     let (m1, y) = (seed.model, seed.state);
-    // A cycle to the corrector's tolerance: Newton stops once its step is below 100 rtol
-    // (relative to 1 + |x|), and the residual, the seed's return gap on the section of
-    // maxima, is then at most ‖DP − I‖ times that step, plus the map's own error.
+    // A cycle to the corrector's tolerance: Newton stops once its step is below 100 rtol, and
+    // the seed's return gap on the section of maxima is then within ‖DP − I‖ + 1 times that.
     let step = map(&m1, Section::Maximum, &y, &opts()).unwrap();
-    let gap = (0..3)
-        .map(|i| (step.next[i] - y[i]).abs())
-        .fold(0.0, f64::max);
-    let norm = (0..3)
-        .map(|r| {
-            (0..3)
-                .map(|c| (step.jacobian[(r, c)] - f64::from(u8::from(r == c))).abs())
-                .sum::<f64>()
-        })
-        .fold(0.0, f64::max);
+    let (gap, norm) = common::return_gap(&step, &y);
     let size = 1.0 + y.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     assert!(
         gap <= (norm + 1.0) * 100.0 * 1e-12 * size,
@@ -646,5 +638,30 @@ fn the_impact_map_refuses_a_state_off_its_section() {
                 .contains("not a state just before an impact"),
             "{y:?}: {err}"
         );
+    }
+}
+
+#[test]
+fn the_hopf_seed_is_a_cycle_over_a_grid_of_preloads() {
+    use poppet::cont::Settings;
+    use poppet::equilibria::hopf::hopf_points;
+    use poppet::orbits::from_hopf::hopf_seed;
+    // 40 preloads from 0.5 to 80, on both sides of the Bautin point (δ ≈ 30.3): the seed
+    // returns to itself on the section of maxima within what Newton's tolerance allows, with
+    // the period of the Hopf point's frequency within 25%.
+    for k in 0..40 {
+        let delta = 0.5 * 160f64.powf(k as f64 / 39.0);
+        let v = valve(0.05, delta);
+        let (hs, _) = hopf_points(&v, "q", 1e3, None, &Settings::default()).unwrap();
+        let seed = hopf_seed(&v, &hs[0], "q", &opts()).unwrap();
+        let step = map(&seed.model, Section::Maximum, &seed.state, &opts()).unwrap();
+        let (gap, norm) = common::return_gap(&step, &seed.state);
+        let size = 1.0 + seed.state.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        assert!(
+            gap <= (norm + 1.0) * 100.0 * 1e-12 * size,
+            "δ = {delta}: the seed returns {gap:e} away (‖DP − I‖ {norm})"
+        );
+        let period = 2.0 * std::f64::consts::PI / hs[0].omega;
+        assert!((step.time - period).abs() <= 0.25 * period, "δ = {delta}");
     }
 }

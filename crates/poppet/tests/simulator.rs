@@ -1388,69 +1388,36 @@ fn a_run_that_settles_on_the_stable_equilibrium_stops_there() {
     }
 }
 
-/// A mass held on its seat by gravity while a third quantity decays at rate 50: the held
-/// phase's steps grow to the explicit stepper's stability limit, where some are rejected.
+/// A mass held on its seat by gravity against a force `a p`, where `p` relaxes to `target`
+/// at rate `rate`. With `a = 0` and `target = 0` it is held for good while `p` decays: the
+/// held phase's steps grow to the explicit stepper's stability limit, where some are
+/// rejected. With `a > 1`, `target = 1` and `p = 0` at the start the held force `a p − 1`
+/// rises, concave, to zero at the closed-form time `ln(a / (a − 1)) / rate`.
 #[derive(Debug, Clone, Copy)]
-struct HeldDecaying;
-
-no_parameters!(HeldDecaying);
-
-impl VectorField<3> for HeldDecaying {
-    fn name(&self) -> &'static str {
-        "held-decaying"
-    }
-    fn state_names(&self) -> [&'static str; 3] {
-        ["x", "v", "p"]
-    }
-    fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        [y[1], -1.0, -50.0 * y[2]]
-    }
-    fn jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
-        [[0.0, 1.0, 0.0], [0.0; 3], [0.0, 0.0, -50.0]]
-    }
-}
-
-impl ImpactingSystem<3> for HeldDecaying {
-    const POS: usize = 0;
-    const VEL: usize = 1;
-    fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
-        common::seat_impact(0.5, y)
-    }
-    fn impact_jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
-        common::seat_impact_jacobian(0.5)
-    }
-    fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        [0.0, 0.0, -50.0 * y[2]]
-    }
-}
-
-/// A mass held on its seat by gravity against a force `a p`, where `p` relaxes to 1 at rate
-/// `rate`: from `p = 0` the held force `a p − 1` rises, concave, to zero at the closed-form
-/// time `ln(a / (a − 1)) / rate`.
-#[derive(Debug, Clone, Copy)]
-struct HeldRising {
+struct Held {
     a: f64,
     rate: f64,
+    target: f64,
 }
 
-no_parameters!(HeldRising);
+no_parameters!(Held);
 
-impl VectorField<3> for HeldRising {
+impl VectorField<3> for Held {
     fn name(&self) -> &'static str {
-        "held-rising"
+        "held"
     }
     fn state_names(&self) -> [&'static str; 3] {
         ["x", "v", "p"]
     }
     fn rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        [y[1], self.a * y[2] - 1.0, self.rate * (1.0 - y[2])]
+        [y[1], self.a * y[2] - 1.0, self.rate * (self.target - y[2])]
     }
     fn jacobian(&self, _y: &[f64; 3]) -> [[f64; 3]; 3] {
         [[0.0, 1.0, 0.0], [0.0, 0.0, self.a], [0.0, 0.0, -self.rate]]
     }
 }
 
-impl ImpactingSystem<3> for HeldRising {
+impl ImpactingSystem<3> for Held {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 3]) -> [f64; 3] {
@@ -1460,7 +1427,7 @@ impl ImpactingSystem<3> for HeldRising {
         common::seat_impact_jacobian(0.5)
     }
     fn stuck_rhs(&self, y: &[f64; 3]) -> [f64; 3] {
-        [0.0, 0.0, self.rate * (1.0 - y[2])]
+        [0.0, 0.0, self.rate * (self.target - y[2])]
     }
 }
 
@@ -1473,7 +1440,11 @@ fn a_release_under_a_curved_held_force_is_at_its_closed_form_time() {
     for rate in [1.0, 50.0, 1000.0] {
         for i in 0..100 {
             let a = 1.0 + 10f64.powf(-3.0 + 4.0 * i as f64 / 99.0);
-            let m = HeldRising { a, rate };
+            let m = Held {
+                a,
+                rate,
+                target: 1.0,
+            };
             let exact = (a / (a - 1.0)).ln() / rate;
             for rtol in [1e-8, 1e-12] {
                 let mut rec = Recorder::default();
@@ -1511,7 +1482,11 @@ fn a_release_under_a_curved_held_force_is_at_its_closed_form_time() {
 /// same as integrating the held field alone over the same time.
 #[test]
 fn a_held_phase_counts_the_steps_of_the_stepper_alone() {
-    let m = HeldDecaying;
+    let m = Held {
+        a: 0.0,
+        rate: 50.0,
+        target: 0.0,
+    };
     let held = |y: &[f64; 3]| Some(m.stuck_rhs(y));
     for t_end in [2.0, 5.0, 20.0] {
         let mut o = tol(1e-10);

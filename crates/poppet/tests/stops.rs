@@ -1110,17 +1110,14 @@ fn a_release_from_an_upper_stop_just_before_the_end_leaves_it_once() {
     assert_eq!(checked, 24 * 41);
 }
 
-/// A ball on a floor (restitution `r`) under a ceiling at `h` (restitution `e`), pulled down
-/// by `g` and pushed up by a spring `k x`: over a flight from the floor at speed `v` the
-/// acceleration `-g + k x` weakens (a positive jerk `k v`), so the flight rises above
-/// `v²/(2g)`, to `(g - √(g² - k v²)) / k`. Its series is exact (a linear equation).
+/// The ball of [`FloorAndCeiling`] (its stops and impact laws) pushed up by a spring `k x`
+/// as well: over a flight from the floor at speed `v` the acceleration `-g + k x` weakens (a
+/// positive jerk `k v`), so the flight rises above `v²/(2g)`, to `(g - √(g² - k v²)) / k`.
+/// Its series is exact (a linear equation).
 #[derive(Debug, Clone, Copy)]
 struct SprungUnderCeiling {
-    g: f64,
+    stops: FloorAndCeiling,
     k: f64,
-    r: f64,
-    e: f64,
-    h: f64,
 }
 
 impl Parameters for SprungUnderCeiling {
@@ -1143,7 +1140,7 @@ impl VectorField<2> for SprungUnderCeiling {
         ["x", "v"]
     }
     fn rhs(&self, y: &[f64; 2]) -> [f64; 2] {
-        [y[1], -self.g + self.k * y[0]]
+        [y[1], -self.stops.inner.g + self.k * y[0]]
     }
     fn jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
         [[0.0, 1.0], [self.k, 0.0]]
@@ -1154,40 +1151,28 @@ impl ImpactingSystem<2> for SprungUnderCeiling {
     const POS: usize = 0;
     const VEL: usize = 1;
     fn impact(&self, y: &[f64; 2]) -> [f64; 2] {
-        [0.0, -self.r * y[1]]
+        self.stops.impact(y)
     }
-    fn impact_jacobian(&self, _y: &[f64; 2]) -> [[f64; 2]; 2] {
-        [[1.0, 0.0], [0.0, -self.r]]
+    fn impact_jacobian(&self, y: &[f64; 2]) -> [[f64; 2]; 2] {
+        self.stops.impact_jacobian(y)
     }
-    fn stuck_rhs(&self, _y: &[f64; 2]) -> [f64; 2] {
-        [0.0, 0.0]
+    fn stuck_rhs(&self, y: &[f64; 2]) -> [f64; 2] {
+        self.stops.stuck_rhs(y)
     }
     fn stops(&self) -> usize {
-        2
+        self.stops.stops()
     }
     fn stop_bound(&self, k: usize) -> Bound {
-        if k == 1 {
-            Bound::Upper(self.h)
-        } else {
-            Bound::Lower(0.0)
-        }
+        self.stops.stop_bound(k)
     }
     fn stop_impact(&self, k: usize, y: &[f64; 2]) -> [f64; 2] {
-        if k == 1 {
-            [self.h, -self.e * y[1]]
-        } else {
-            self.impact(y)
-        }
+        self.stops.stop_impact(k, y)
     }
     fn stop_impact_jacobian(&self, k: usize, y: &[f64; 2]) -> [[f64; 2]; 2] {
-        if k == 1 {
-            [[1.0, 0.0], [0.0, -self.e]]
-        } else {
-            self.impact_jacobian(y)
-        }
+        self.stops.stop_impact_jacobian(k, y)
     }
-    fn stop_rhs(&self, _k: usize, _y: &[f64; 2]) -> [f64; 2] {
-        [0.0, 0.0]
+    fn stop_rhs(&self, k: usize, y: &[f64; 2]) -> [f64; 2] {
+        self.stops.stop_rhs(k, y)
     }
     fn taylor<const K: usize>(&self, y: &[f64; 2], c: &mut [[f64; 2]; K]) -> bool {
         // x' = v, v' = -g + k x, term by term.
@@ -1196,7 +1181,7 @@ impl ImpactingSystem<2> for SprungUnderCeiling {
                 *y
             } else {
                 let n = j as f64;
-                let force = if j == 1 { -self.g } else { 0.0 };
+                let force = if j == 1 { -self.stops.inner.g } else { 0.0 };
                 [c[j - 1][1] / n, (force + self.k * c[j - 1][0]) / n]
             };
         }
@@ -1220,17 +1205,18 @@ fn flights_lifted_by_their_jerk_into_the_ceiling_are_not_summed_as_chatter() {
                 for share in [0.9, 0.97] {
                     let k = rho * g * g / (v1 * v1);
                     let rise = (g - (g * g - k * v1 * v1).sqrt()) / k;
+                    let h = share * rise;
                     let model = SprungUnderCeiling {
-                        g,
+                        stops: FloorAndCeiling {
+                            inner: Ceiling { g, e, h },
+                            r,
+                        },
                         k,
-                        r,
-                        e,
-                        h: share * rise,
                     };
                     // Thrown down from just above the floor to land at w = v1 / r:
                     // w² = w0² + 2 g x0 − k x0².
                     let w = v1 / r;
-                    let x0 = 1e-3 * model.h;
+                    let x0 = 1e-3 * h;
                     let w0 = (w * w - 2.0 * g * x0 + k * x0 * x0).sqrt();
                     let t_end = 200.0 * v1 / g;
                     let case = format!("v1 {v1}, ρ {rho}, r {r}, e {e}, h {share} of the rise");
@@ -1239,7 +1225,7 @@ fn flights_lifted_by_their_jerk_into_the_ceiling_are_not_summed_as_chatter() {
                     let (want, got) = (impacts(&want), impacts(&got));
                     let last = want
                         .iter()
-                        .rposition(|(_, before, _)| before[0] == model.h)
+                        .rposition(|(_, before, _)| before[0] == h)
                         .unwrap_or_else(|| panic!("{case}: the ceiling is reached"));
                     assert!(
                         got.len() > last,

@@ -6,6 +6,8 @@
 //! on a second model family (a shifted van der Pol oscillator, both criticalities) against its
 //! closed forms.
 
+mod common;
+
 use poppet::cont::{self, BranchStop, Settings, ZeroProblem};
 use poppet::orbits::curves::{curve, Condition, CurvePoint, CurveProblem};
 use poppet::orbits::{map, OrbitKind, Section};
@@ -363,19 +365,9 @@ fn the_hopf_start_finds_the_side_of_the_cycle_on_a_second_model_family() {
             let s = hopf_seed(&m, &h, "mu", &o).unwrap();
             let expect = sigma * s.amplitude * s.amplitude / 4.0;
             assert!((s.state[0] - c - s.amplitude).abs() < 1e-12);
-            // A cycle to the corrector's tolerance (as for the valve in tests/orbits.rs): its
-            // return gap on the section of maxima within ‖DP − I‖ times Newton's last step.
+            // A cycle to the corrector's tolerance (as for the valve in tests/orbits.rs).
             let step = map(&s.model, Section::Maximum, &s.state, &o).unwrap();
-            let gap = (0..2)
-                .map(|i| (step.next[i] - s.state[i]).abs())
-                .fold(0.0, f64::max);
-            let norm = (0..2)
-                .map(|r| {
-                    (0..2)
-                        .map(|k| (step.jacobian[(r, k)] - f64::from(u8::from(r == k))).abs())
-                        .sum::<f64>()
-                })
-                .fold(0.0, f64::max);
+            let (gap, norm) = common::return_gap(&step, &s.state);
             let size = 1.0 + s.state[0].abs().max(s.state[1].abs());
             assert!(
                 gap <= (norm + 1.0) * 100.0 * 1e-12 * size,
@@ -412,10 +404,11 @@ fn the_hopf_start_finds_the_side_of_the_cycle_on_a_second_model_family() {
 fn the_impacting_branch_leaves_grazing_on_the_side_where_the_cycle_would_cross_the_seat() {
     use poppet::orbits::branch::impacting_from_grazing;
     // The shifted van der Pol cycle (σ = 1, supercritical) of amplitude a lives at μ = a²/4
-    // and grazes the seat at a = c: the impacting orbit continues where the cycle would cross
-    // the seat, at larger μ, with its impact speed growing from zero. (For σ = −1 the start
-    // finds the impacting orbit at larger μ too, against its first guesses; there is no
-    // attractor there to check it by simulation, so that side is not asserted.)
+    // and grazes the seat at a = c (16 shifts from 0.5 to 5): the impacting orbit continues
+    // where the cycle would cross the seat, at larger μ, with its impact speed growing from
+    // zero. (For σ = −1 the start finds the impacting orbit at larger μ too, against its
+    // first guesses; there is no attractor there to check it by simulation, so that side is
+    // not asserted.)
     let o = SimOptions::at_tolerance(1e-11);
     let settings = Settings {
         step: 0.02,
@@ -423,57 +416,50 @@ fn the_impacting_branch_leaves_grazing_on_the_side_where_the_cycle_would_cross_t
         max_points: 30,
         ..Settings::default()
     };
-    for (sigma, cs) in [(1.0, [0.5, 1.0, 2.0])] {
-        for c in cs {
-            let m = ShiftedVdp {
-                mu: -0.5 * sigma,
-                sigma,
-                c,
-            };
-            let r = HopfCycleStudy {
-                tol: 1e-11,
-                ..HopfCycleStudy::new("mu", 0.5 * sigma, None)
-            }
-            .compute(&m, &Quiet)
-            .unwrap();
-            let g = r.grazing.unwrap();
-            let to = g.param + sigma * 0.5 * c * c;
-            let born = impacting_from_grazing(&m, &g, "mu", to, &o, &settings)
-                .unwrap_or_else(|e| panic!("σ = {sigma}, c = {c}: {e}"));
-            assert_eq!(born[0].label, Some(cont::Special::Grazing));
+    for k in 0..16 {
+        let c = 0.5 * 10f64.powf(k as f64 / 15.0);
+        let m = ShiftedVdp {
+            mu: -0.5,
+            sigma: 1.0,
+            c,
+        };
+        let r = HopfCycleStudy {
+            tol: 1e-11,
+            ..HopfCycleStudy::new("mu", 0.5, None)
+        }
+        .compute(&m, &Quiet)
+        .unwrap();
+        let g = r.grazing.unwrap();
+        let born = impacting_from_grazing(&m, &g, "mu", g.param + 0.5 * c * c, &o, &settings)
+            .unwrap_or_else(|e| panic!("c = {c}: {e}"));
+        assert_eq!(born[0].label, Some(cont::Special::Grazing));
+        assert!(born.len() >= 4, "c = {c}: {} points", born.len());
+        let early = &born[1..4];
+        for p in early {
             assert!(
-                born.len() >= 4,
-                "σ = {sigma}, c = {c}: {} points",
-                born.len()
-            );
-            for p in &born[1..5.min(born.len())] {
-                assert!(
-                    sigma * (p.param - g.param) > 0.0,
-                    "σ = {sigma}, c = {c}: μ = {} on the wrong side of grazing at {}",
-                    p.param,
-                    g.param
-                );
-            }
-            assert!(born[1..5.min(born.len())]
-                .windows(2)
-                .all(|w| w[1].amplitude > w[0].amplitude));
-            // Independent: past grazing the stable cycle's successor is the attractor, and
-            // simulation from the branch's state at the fourth point finds its period.
-            let p = &born[3];
-            let at = ShiftedVdp { mu: p.param, ..m };
-            let sim = poppet::orbits::attracting_orbit(
-                &at,
-                [p.state[0], p.state[1]],
-                &o,
-                &poppet::sweep::WindowSettings::default(),
-            )
-            .unwrap();
-            assert!(
-                (sim.period - p.period).abs() < 1e-6 * p.period,
-                "σ = {sigma}, c = {c}: period {} on the branch, {} simulated",
-                p.period,
-                sim.period
+                p.param > g.param,
+                "c = {c}: μ = {} on the wrong side of grazing at {}",
+                p.param,
+                g.param
             );
         }
+        assert!(early.windows(2).all(|w| w[1].amplitude > w[0].amplitude));
+        // Independent: past grazing the stable cycle's successor is the attractor, and
+        // simulation from the branch's state at the fourth point finds its period.
+        let p = &born[3];
+        let at = ShiftedVdp { mu: p.param, ..m };
+        let sim = poppet::orbits::attracting_orbit(
+            &at,
+            [p.state[0], p.state[1]],
+            &o,
+            &poppet::sweep::WindowSettings::default(),
+        )
+        .unwrap();
+        assert!(
+            (sim.period - p.period).abs() < 1e-6 * p.period,
+            "c = {c}: period {} on the branch, {} simulated",
+            p.period,
+            sim.period
+        );
     }
 }

@@ -571,37 +571,10 @@ mod tests {
 
     #[test]
     fn the_branch_goes_on_through_a_fold_in_its_direction() {
-        // From (1, 0) upwards: the angle grows through both folds (x1 = ±1) and on, never
-        // turning back where the tangent's sign is ambiguous.
-        let s = Settings {
-            max_step: 0.1,
-            step: 0.05,
-            max_points: 120,
-            ..Settings::default()
-        };
-        let x0 = DVector::from_vec(vec![1.0, 0.0]);
-        let dir = DVector::from_vec(vec![0.0, 1.0]);
-        let b = continuation(&Circle, &x0, &dir, &s).unwrap();
-        let mut last = 0.0;
-        let mut turned = 0.0;
-        for p in &b.points {
-            let angle = p.x[1].atan2(p.x[0]);
-            let mut d = angle - last;
-            if d < -std::f64::consts::PI {
-                d += 2.0 * std::f64::consts::PI;
-            }
-            assert!(d >= 0.0, "turned back at {:?} ({d})", p.x);
-            turned += d;
-            last = angle;
-        }
-        assert!(turned > 1.5 * std::f64::consts::PI, "went {turned} round");
-    }
-
-    #[test]
-    fn arclength_grows_along_the_circle_with_its_folds_in_place() {
-        // Around the unit circle the arclength is the angle turned (each secant step of
-        // length h ≤ 0.1 reaches an angle atan h, short of h by h³/3: under 0.4% here). The
-        // folds in x1, at x1 = ±1, are listed in order with the points around them.
+        // From (1, 0) upwards: the angle grows through both folds (x1 = ±1), located there,
+        // and on, never turning back where the tangent's sign is ambiguous. The arclength is
+        // the angle turned (each secant step of length h ≤ 0.1 reaches an angle atan h, short
+        // of h by h³/3: under 0.4% here), folds included in order.
         let s = Settings {
             max_step: 0.1,
             step: 0.05,
@@ -621,14 +594,15 @@ mod tests {
         for f in &folds {
             assert!((f.x[1].abs() - 1.0).abs() < 1e-6, "fold at {:?}", f.x);
         }
-        assert!(b.points.windows(2).all(|w| w[1].s >= w[0].s));
-        let (mut last, mut turned) = (0.0, 0.0);
+        let mut last = 0.0;
+        let mut turned = 0.0;
         for p in &b.points {
             let angle = p.x[1].atan2(p.x[0]);
             let mut d = angle - last;
             if d < -std::f64::consts::PI {
                 d += 2.0 * std::f64::consts::PI;
             }
+            assert!(d >= 0.0, "turned back at {:?} ({d})", p.x);
             turned += d;
             last = angle;
             assert!(
@@ -637,6 +611,7 @@ mod tests {
                 p.s
             );
         }
+        assert!(turned > 1.5 * std::f64::consts::PI, "went {turned} round");
     }
 
     #[test]

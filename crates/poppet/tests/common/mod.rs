@@ -90,3 +90,21 @@ macro_rules! no_parameters {
         }
     };
 }
+
+/// How far one step of a section map returns `y` from itself (max norm), and ‖DP − I‖
+/// (max row sum) of its Jacobian: a point that Newton's method accepted once its step was
+/// below `tol` (relative to 1 + |x|) returns within (‖DP − I‖ + 1) · tol · (1 + |y|).
+#[allow(dead_code)]
+pub fn return_gap<const N: usize>(step: &poppet::orbits::MapStep<N>, y: &[f64; N]) -> (f64, f64) {
+    let gap = (0..N)
+        .map(|i| (step.next[i] - y[i]).abs())
+        .fold(0.0, f64::max);
+    let norm = (0..N)
+        .map(|r| {
+            (0..N)
+                .map(|c| (step.jacobian[(r, c)] - f64::from(u8::from(r == c))).abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
+    (gap, norm)
+}
