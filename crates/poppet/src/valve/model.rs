@@ -492,21 +492,28 @@ impl ImpactingSystem<3> for Valve {
             return shaped_taylor(&self.p, sh, y, c);
         }
         let pr = &self.p;
+        // s and its mirror image sr[K - 1 - i] = s[i]: every convolution term s[k - j] is then
+        // sr[K - 1 - k + j], so each sum is a dot product of two forward runs (several
+        // accumulators, no bounds checks inside), not a dependent chain of adds.
         let mut s = [0.0; K];
+        let mut sr = [0.0; K];
         // The lift's coefficients, contiguous for the product.
         let mut x = [0.0; K];
         c[0] = *y;
         x[0] = y[0];
         s[0] = y[2].sqrt();
+        sr[K - 1] = s[0];
         let half_inv_s0 = 0.5 / s[0];
         for k in 0..K - 1 {
             if k > 0 {
                 // sum_{j=1}^{k-1} s_j s_{k-j}, folded in half; s_{k-1} is the newest.
-                let mut old = 0.0;
-                for j in 2..=(k - 1) / 2 {
-                    old += s[j] * s[k - j];
-                }
                 let mut cross = if k >= 3 {
+                    let m = (k - 1) / 2;
+                    let old = if m >= 2 {
+                        dot(&s[2..=m], &sr[K + 1 - k..=K - 1 - k + m])
+                    } else {
+                        0.0
+                    };
                     2.0 * (old + s[1] * s[k - 1])
                 } else {
                     0.0
@@ -515,18 +522,20 @@ impl ImpactingSystem<3> for Valve {
                     cross += s[k / 2] * s[k / 2];
                 }
                 s[k] = (c[k][2] - cross) * half_inv_s0;
+                sr[K - 1 - k] = s[k];
             }
             // sum_{j=0}^{k} x_j s_{k-j}; s_k and then s_{k-1} are the newest.
-            let mut old = 0.0;
-            for j in (2..=k).rev() {
-                old += x[j] * s[k - j];
-            }
             let prod = if k >= 1 {
+                let old = if k >= 2 {
+                    dot(&x[2..=k], &sr[K + 1 - k..K])
+                } else {
+                    0.0
+                };
                 old + x[1] * s[k - 1] + x[0] * s[k]
             } else {
                 x[0] * s[0]
             };
-            let inv = 1.0 / (k + 1) as f64;
+            let inv = INVERSE.get(k).copied().unwrap_or(1.0 / (k + 1) as f64);
             let (forcing, inflow) = if k == 0 { (pr.delta, pr.q) } else { (0.0, 0.0) };
             let ck = c[k];
             c[k + 1] = [
@@ -538,6 +547,37 @@ impl ImpactingSystem<3> for Valve {
         }
         true
     }
+}
+
+/// `1 / (k + 1)` for the series recursions (a table: no division per coefficient).
+const INVERSE: [f64; 64] = {
+    let mut t = [0.0; 64];
+    let mut k = 0;
+    while k < 64 {
+        t[k] = 1.0 / (k + 1) as f64;
+        k += 1;
+    }
+    t
+};
+
+/// `sum a[i] b[i]` over two runs of equal length, in four interleaved partial sums.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (p, q) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] += p[l] * q[l];
+        }
+    }
+    let mut rest = 0.0;
+    for (p, q) in ra.iter().zip(rb) {
+        rest += p * q;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + rest
 }
 
 /// The first root of `D(y) sqrt((y + δ) / A(y)) = q` on `(0, 1e6]`: bracketed by doubling
