@@ -176,10 +176,14 @@ impl<const N: usize> Carried<N> {
 }
 
 /// Share of the chatter tolerance for all the flights solved from the series in one sequence
-/// (the cubic map and its tail have the rest). Flight `n` (from 0) may use
-/// `SERIES_SHARE tol / ((n + 1)(n + 2))`, a telescoping series that sums to the share: the
-/// first, longest flights, which need the highest orders, get the largest allowances.
+/// (the cubic map and its tail have the rest). Each flight may use [`SERIES_SPEND`] of the
+/// share its predecessors left unused, so the estimates never sum past the share. (A fixed
+/// allowance per flight, `share / ((n + 1)(n + 2))` for flight `n`, held the short last flights
+/// of a sequence to ~1e-15 although their errors fall fastest, and they took two orders more:
+/// case b summed afresh 95.9 -> 89.3 million instructions with the unused share.)
 const SERIES_SHARE: f64 = 0.25;
+/// Fraction of the unused series share one flight may take (0.3-0.7 cost the same).
+const SERIES_SPEND: f64 = 0.5;
 
 /// Receives an impact solved individually: (time, state before the law, state after).
 pub type ImpactSink<'a, const N: usize> = dyn FnMut(f64, &[f64; N], &[f64; N]) + 'a;
@@ -404,11 +408,27 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     loop {
         let v = state[vel];
         let outcome = if v <= next_cubic_check {
-            let (outcome, estimate) = cubic_sum(m, t_now, &state, (1.0 - SERIES_SHARE) * tol);
+            let map_tol = (1.0 - SERIES_SHARE) * tol;
+            let (outcome, estimate) = cubic_sum(m, t_now, &state, map_tol);
             if estimate.is_finite() && estimate > tol {
                 next_cubic_check = v * (tol / estimate).cbrt();
             }
-            outcome
+            // The map is admitted on a prediction from its first flight; the estimate of an
+            // accumulation time from the flights it took can come out above its share. Then
+            // the series takes the next flight, and the map is tried again where its v³
+            // scaling predicts success. (A sequence the map hands back incomplete is not held
+            // to the tolerance: the integrator goes on from it.)
+            match outcome {
+                Outcome::Complete { error: e, .. } if !(e <= map_tol) => {
+                    next_cubic_check = if e.is_finite() {
+                        v * (map_tol / e).cbrt()
+                    } else {
+                        0.5 * v
+                    };
+                    Outcome::NotApplicable
+                }
+                _ => outcome,
+            }
         } else {
             Outcome::NotApplicable
         };
@@ -457,8 +477,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             }
         };
         let tail_factor = r_guess / (1.0 - r_guess);
-        let n = resolved as f64;
-        let allowance = SERIES_SHARE * tol / ((n + 1.0) * (n + 2.0));
+        let allowance = (SERIES_SHARE * tol - error).max(0.0) * SERIES_SPEND;
         match series_flight(m, &state, tail_factor, allowance, memory) {
             Some((tau, y_pre, e)) if resolved < MAX_IMPACTS => {
                 t_now += tau;
