@@ -419,7 +419,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             // scaling predicts success. (A sequence the map hands back incomplete is not held
             // to the tolerance: the integrator goes on from it.)
             match outcome {
-                Outcome::Complete { error: e, .. } if !(e <= map_tol) => {
+                Outcome::Complete { error: e, .. } if e > map_tol || e.is_nan() => {
                     next_cubic_check = if e.is_finite() {
                         v * (map_tol / e).cbrt()
                     } else {
