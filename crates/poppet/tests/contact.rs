@@ -6,7 +6,7 @@ mod common;
 
 use poppet::flow::{Dense, Dop853, Step};
 use poppet::model::Frame;
-use poppet::sim::contact::{acceleration_estimate, may_touch, scan, SAMPLES};
+use poppet::sim::contact::{acceleration_estimate, maxima, may_touch, scan, SAMPLES};
 
 /// One step of `x'' = accel` from `(x, v)` over `h`, with its stepper.
 fn parabola_step(accel: f64, x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
@@ -259,4 +259,40 @@ fn a_hop_under_large_accelerations_is_found_with_the_steps_acceleration_estimate
         }
     }
     assert!(checked >= 30, "{checked} cases");
+}
+
+/// The velocity-only search for maxima, used on steps that cannot touch the seat, finds what
+/// the full scan finds: the apex of a throw over a grid of step lengths on both sides of it
+/// (the apex at t = 1 exactly), and the two maxima of one step along the quartic
+/// x = 4 - (u² - 1/2)², u = t - 3/2 (at u = ±√(1/2); the interpolant of a quartic is exact),
+/// for sample counts from 8 to 200.
+#[test]
+fn maxima_of_a_step_above_the_seat_are_those_the_scan_finds() {
+    for k in 0..100 {
+        let f = 0.3 + 1.4 * k as f64 / 99.0;
+        let d = fall(0.5, 1.0, f);
+        let s = scan(&d, 0, 1, Frame::SEAT, false, true, SAMPLES, Some(1.0));
+        let m = maxima(&d, 1, Frame::SEAT, SAMPLES);
+        assert_eq!(m, s.maxima, "step {f}");
+        assert_eq!(m.len(), usize::from(f > 1.0), "step {f}");
+        for th in m {
+            assert!((d.time(th) - 1.0).abs() < 1e-12, "apex at {}", d.time(th));
+        }
+    }
+    // (x, v, t) with x'' = 2 - 12 u²: over 0 <= t <= 3, x >= 15/16.
+    let quartic = |y: &[f64; 3]| Some([y[1], 2.0 - 12.0 * (y[2] - 1.5).powi(2), 1.0]);
+    let (step, mut st, _) = common::one_step(&quartic, [0.9375, 10.5, 0.0], 3.0);
+    let d = st.dense(&quartic, &step).unwrap();
+    for samples in [8, 20, 65, 200] {
+        let s = scan(&d, 0, 1, Frame::SEAT, false, true, samples, None);
+        let m = maxima(&d, 1, Frame::SEAT, samples);
+        assert_eq!(s.contact, None);
+        assert_eq!(m, s.maxima, "{samples} samples");
+        assert_eq!(m.len(), 2, "{samples} samples: {m:?}");
+        for (th, sign) in m.iter().zip([-1.0, 1.0]) {
+            let t = d.time(*th);
+            let want = 1.5 + sign * 0.5f64.sqrt();
+            assert!((t - want).abs() < 1e-9, "{samples} samples: maximum at {t}");
+        }
+    }
 }

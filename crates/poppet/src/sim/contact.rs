@@ -117,6 +117,35 @@ pub fn bracketed_root(mut a: f64, mut b: f64, phi: impl Fn(f64) -> (f64, f64)) -
     x
 }
 
+/// The position maxima (above the seat) inside a step that cannot touch the seat, as
+/// normalised times: where the velocity, sampled at `samples` sub-intervals, turns from
+/// rising to falling, located by [`bracketed_root`]. The same maxima [`scan`] finds, at the
+/// cost of the velocity alone (with no contact possible, the gap need not be sampled).
+pub fn maxima<const N: usize, D: Interpolant<[f64; N]>>(
+    dense: &D,
+    vel: usize,
+    frame: Frame,
+    samples: usize,
+) -> Vec<f64> {
+    let s = frame.sign;
+    let h = dense.h();
+    let v = |th: f64| {
+        let (val, der) = dense.component(vel, th);
+        (s * val, s * der * h)
+    };
+    let mut out = Vec::new();
+    let mut prev = (0.0, v(0.0).0);
+    for j in 1..=samples {
+        let th = j as f64 / samples as f64;
+        let cur = (th, v(th).0);
+        if prev.1 > 0.0 && cur.1 < 0.0 {
+            out.push(bracketed_root(prev.0, cur.0, v));
+        }
+        prev = cur;
+    }
+    out
+}
+
 /// Scans one step for the first contact with a stop (the seat in [`Frame::SEAT`]) and the
 /// maxima of the gap to it before the contact (for the seat: of the position).
 ///

@@ -406,7 +406,9 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             if risk || other_risk || want_max || want_samples {
                 match st.dense(&f, &step) {
                     Some(d) => {
-                        if risk || want_max {
+                        if !risk && want_max {
+                            scan.maxima = contact::maxima(&d, vel, Frame::SEAT, contact::SAMPLES);
+                        } else if risk {
                             scan = contact::scan(
                                 &d,
                                 pos,
