@@ -159,14 +159,18 @@ impl<const N: usize> Taylor<N> {
             r1 = r1.max(self.c[k - 1][i].abs() / sc);
             r2 = r2.max(self.c[k - 2][i].abs() / sc);
         }
-        let reach = |r: f64, order: usize| {
+        // min(r1^(-1/(k-1)), r2^(-1/(k-2))) as the exponential of the smaller logarithm: two
+        // logarithms and one exponential instead of two powers (case a: a tenth of the run
+        // went to `pow`).
+        let log_reach = |r: f64, order: usize| {
             if r > 0.0 {
-                r.powf(-1.0 / order as f64)
+                -r.ln() / order as f64
             } else {
                 f64::INFINITY
             }
         };
-        let mut h = (SAFETY * reach(r1, k - 1).min(reach(r2, k - 2))).min(self.opts.max_step);
+        let reach = log_reach(r1, k - 1).min(log_reach(r2, k - 2)).exp();
+        let mut h = (SAFETY * reach).min(self.opts.max_step);
         if h.is_nan() || h <= 0.0 {
             return Err(Error::StepSizeUnderflow { t, h });
         }
