@@ -160,8 +160,8 @@ impl<const N: usize> Taylor<N> {
             r2 = r2.max(self.c[k - 2][i].abs() / sc);
         }
         // min(r1^(-1/(k-1)), r2^(-1/(k-2))) as the exponential of the smaller logarithm: two
-        // logarithms and one exponential instead of two powers (case a: a tenth of the run
-        // went to `pow`).
+        // logarithms and one exponential instead of two powers (case a: `pow` took 7% of the
+        // run's instructions, `ln` and `exp` take 4%).
         let log_reach = |r: f64, order: usize| {
             if r > 0.0 {
                 -r.ln() / order as f64

@@ -409,9 +409,17 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
         let v = state[vel];
         let outcome = if v <= next_cubic_check {
             let map_tol = (1.0 - SERIES_SHARE) * tol;
+            // The speed at which an estimate `e`, scaling as v³, would come down to `share`.
+            let retry_at = |share: f64, e: f64| {
+                if e.is_finite() {
+                    v * (share / e).cbrt()
+                } else {
+                    0.5 * v
+                }
+            };
             let (outcome, estimate) = cubic_sum(m, t_now, &state, map_tol);
             if estimate.is_finite() && estimate > tol {
-                next_cubic_check = v * (tol / estimate).cbrt();
+                next_cubic_check = retry_at(tol, estimate);
             }
             // The map is admitted on a prediction from its first flight; the estimate of an
             // accumulation time from the flights it took can come out above its share. Then
@@ -420,11 +428,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
             // to the tolerance: the integrator goes on from it.)
             match outcome {
                 Outcome::Complete { error: e, .. } if e > map_tol || e.is_nan() => {
-                    next_cubic_check = if e.is_finite() {
-                        v * (map_tol / e).cbrt()
-                    } else {
-                        0.5 * v
-                    };
+                    next_cubic_check = retry_at(map_tol, e);
                     Outcome::NotApplicable
                 }
                 _ => outcome,
@@ -514,8 +518,10 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
 }
 
 /// The cubic map alone: sums the sequence from the post-impact state `y` at time `t` if its
-/// estimated error is below `tol`. Returns the outcome and the estimate (infinite when the
-/// map does not apply at all).
+/// estimated error, predicted from the first flight, is below `tol`. Returns the outcome and
+/// that prediction (infinite when the map does not apply at all). The outcome's own error,
+/// from the flights actually taken, can come out a little above `tol`; [`sum`] holds it to
+/// its share.
 pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
     m: &M,
     t: f64,

@@ -535,7 +535,7 @@ impl ImpactingSystem<3> for Valve {
             } else {
                 x[0] * s[0]
             };
-            let inv = INVERSE.get(k).copied().unwrap_or(1.0 / (k + 1) as f64);
+            let inv = inverse(k);
             let (forcing, inflow) = if k == 0 { (pr.delta, pr.q) } else { (0.0, 0.0) };
             let ck = c[k];
             c[k + 1] = [
@@ -549,7 +549,13 @@ impl ImpactingSystem<3> for Valve {
     }
 }
 
-/// `1 / (k + 1)` for the series recursions (a table: no division per coefficient).
+/// `1 / (k + 1)` for the series recursions: from [`INVERSE`] (no division per coefficient)
+/// up to its length, computed beyond.
+fn inverse(k: usize) -> f64 {
+    INVERSE.get(k).copied().unwrap_or(1.0 / (k + 1) as f64)
+}
+
+/// The table of [`inverse`].
 const INVERSE: [f64; 64] = {
     let mut t = [0.0; 64];
     let mut k = 0;
@@ -663,7 +669,7 @@ fn shaped_taylor<const K: usize>(
         out[k] = x(k) + c1 * x2[k] + c2 * x3[k];
         let force: f64 = (0..=k).map(|j| area[j] * c[k - j][2]).sum();
         let flow: f64 = (0..=k).map(|j| out[j] * s[k - j]).sum();
-        let inv = 1.0 / (k + 1) as f64;
+        let inv = inverse(k);
         let (forcing, inflow) = if k == 0 { (p.delta, p.q) } else { (0.0, 0.0) };
         let ck = c[k];
         c[k + 1] = [
