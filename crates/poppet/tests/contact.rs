@@ -6,7 +6,9 @@ mod common;
 
 use poppet::flow::{Dense, Dop853, Step};
 use poppet::model::Frame;
-use poppet::sim::contact::{acceleration_estimate, maxima, may_touch, scan, SAMPLES};
+use poppet::sim::contact::{
+    acceleration_estimate, maxima, may_touch, may_touch_departing, scan, SAMPLES,
+};
 
 /// One step of `x'' = accel` from `(x, v)` over `h`, with its stepper.
 fn parabola_step(accel: f64, x: f64, v: f64, h: f64) -> (Step<[f64; 2]>, Dop853<[f64; 2]>) {
@@ -295,4 +297,72 @@ fn maxima_of_a_step_above_the_seat_are_those_the_scan_finds() {
             assert!((t - want).abs() < 1e-9, "{samples} samples: maximum at {t}");
         }
     }
+}
+
+/// A step departing from a stop is cleared without a scan only where it cannot come back to
+/// the stop inside the step: throws from the seat and from a lift stop (constant
+/// acceleration back to the stop, returning at 2v/g) and cubic hops (returning at t1), over
+/// grids of speeds and of step lengths from a twentieth of the flight to three flights, with
+/// the acceleration bound the simulator takes from the step's ends. A departure at rest is
+/// never cleared.
+#[test]
+fn a_departing_step_is_cleared_only_where_it_cannot_come_back() {
+    let lift = Frame {
+        sign: -1.0,
+        bound: 2.0,
+    };
+    let (mut cleared, mut short, mut checked) = (0, 0, 0);
+    let mut check = |step: &Step<[f64; 3]>, frame: Frame, back: f64, h: f64| {
+        let clear = !may_touch_departing(step, 0, 1, frame, acceleration_estimate(step, 1));
+        assert!(
+            !clear || back > h,
+            "{frame:?}: cleared a step of {h} that comes back at {back}"
+        );
+        if h < back {
+            short += 1;
+            cleared += usize::from(clear);
+        }
+        checked += 1;
+    };
+    for frame in [Frame::SEAT, lift] {
+        let s = frame.sign;
+        for i in 0..20 {
+            let v = 0.01 * 100f64.powf(i as f64 / 19.0);
+            let g = 0.5 + i as f64 / 7.0;
+            for k in 0..30 {
+                let back = 2.0 * v / g;
+                let h = back * (0.05 + 2.95 * k as f64 / 29.0);
+                // x'' = -s g from the stop at speed s v (and a constant third component).
+                let f = move |y: &[f64; 3]| Some([y[1], -s * g, 0.0]);
+                let (step, _, _) = common::one_step(&f, [frame.bound, s * v, 0.0], h);
+                check(&step, frame, back, h);
+            }
+        }
+        for i in 0..15 {
+            for k in 0..30 {
+                let t1 = 0.01 + 0.2 * i as f64 / 14.0;
+                let h = t1 * (0.05 + 2.95 * k as f64 / 29.0);
+                let (step, _) = cubic_hop_from(frame, 1.0, t1, 2.0 * t1 + 0.1, h);
+                check(&step, frame, t1, h);
+            }
+        }
+        // Leaving at rest, pushed away: never cleared (the scan looks at the step).
+        for h in [1e-3, 0.1, 10.0] {
+            let f = move |y: &[f64; 3]| Some([y[1], s, 0.0]);
+            let (step, _, _) = common::one_step(&f, [frame.bound, 0.0, 0.0], h);
+            assert!(may_touch_departing(
+                &step,
+                0,
+                1,
+                frame,
+                acceleration_estimate(&step, 1)
+            ));
+        }
+    }
+    assert!(checked >= 2000, "{checked} cases");
+    // Not vacuous: most steps shorter than their flight are cleared.
+    assert!(
+        2 * cleared >= short,
+        "{cleared} of {short} short steps cleared"
+    );
 }

@@ -417,9 +417,15 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
                     0.5 * v
                 }
             };
-            let (outcome, estimate) = cubic_sum(m, t_now, &state, map_tol);
-            if estimate.is_finite() && estimate > tol {
-                next_cubic_check = retry_at(tol, estimate);
+            let (outcome, admission) = cubic(m, t_now, &state, map_tol);
+            match admission {
+                Admission::Estimate(e) if e.is_finite() && e > tol => {
+                    next_cubic_check = retry_at(tol, e);
+                }
+                // The correction scales as v: the map is first admitted where it comes down
+                // to the bound (case b summed afresh: ~12 refused tries per sequence before).
+                Admission::Correction(c) => next_cubic_check = v * (MAX_CORRECTION / c),
+                _ => {}
             }
             // The map is admitted on a prediction from its first flight; the estimate of an
             // accumulation time from the flights it took can come out above its share. Then
@@ -528,12 +534,43 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
     y: &[f64; N],
     tol: f64,
 ) -> (Outcome<N>, f64) {
-    let na = (Outcome::NotApplicable, f64::INFINITY);
+    let (outcome, admission) = cubic(m, t, y, tol);
+    let estimate = match admission {
+        Admission::Estimate(e) => e,
+        Admission::Refused | Admission::Correction(_) => f64::INFINITY,
+    };
+    (outcome, estimate)
+}
+
+/// What the cubic map's first flight predicted.
+enum Admission {
+    /// The error estimate of the whole sequence (scaling as v³).
+    Estimate(f64),
+    /// The first flight's relative correction was above [`MAX_CORRECTION`] (it scales as v).
+    Correction(f64),
+    /// The map does not apply here for another reason.
+    Refused,
+}
+
+/// [`cubic_sum`] with what its first flight predicted.
+fn cubic<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    t: f64,
+    y: &[f64; N],
+    tol: f64,
+) -> (Outcome<N>, Admission) {
+    let na = (Outcome::NotApplicable, Admission::Refused);
     let Some(first) = flight(m, y) else {
         return na;
     };
-    if first.correction.abs() > MAX_CORRECTION || !first.tau.is_finite() {
+    if !first.tau.is_finite() {
         return na;
+    }
+    if first.correction.abs() > MAX_CORRECTION {
+        return (
+            Outcome::NotApplicable,
+            Admission::Correction(first.correction.abs()),
+        );
     }
     let v0 = y[M::VEL];
     let after = m.impact(&first.y_pre);
@@ -564,7 +601,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
         return na;
     }
     if estimate.is_nan() || estimate > tol {
-        return (Outcome::NotApplicable, estimate);
+        return (Outcome::NotApplicable, Admission::Estimate(estimate));
     }
 
     let mut state = *y;
@@ -586,7 +623,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
             Some(fl) if fl.correction.abs() <= MAX_CORRECTION => fl,
             _ => {
                 if impacts == 0 {
-                    return (Outcome::NotApplicable, estimate);
+                    return (Outcome::NotApplicable, Admission::Estimate(estimate));
                 }
                 return (
                     Outcome::Incomplete {
@@ -596,7 +633,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
                         impacts,
                         error: error.max(carried.bound(0.0)),
                     },
-                    estimate,
+                    Admission::Estimate(estimate),
                 );
             }
         };
@@ -656,7 +693,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
                     impacts,
                     error: error.max(carried.bound(tail_shift)) + tail_bound,
                 },
-                estimate,
+                Admission::Estimate(estimate),
             );
         }
     }

@@ -61,6 +61,27 @@ pub fn may_touch_within<const N: usize>(
     reach(g0, v0, a) + reach(g1, -v1, a) < step.h
 }
 
+/// [`may_touch_within`] for a step that departs from the stop itself (after an impact or a
+/// release): its start is on the stop, not a contact. Moving away with speed `v0 > 0`, the
+/// gap stays above `v0 t - a t²/2`, open up to `2 v0 / a`; when that and the stretch from the
+/// end cover the step, the step cannot come back to the stop (a departure at rest, `v0 = 0`,
+/// is never cleared: it is scanned).
+pub fn may_touch_departing<const N: usize>(
+    step: &Step<[f64; N]>,
+    pos: usize,
+    vel: usize,
+    frame: Frame,
+    a: f64,
+) -> bool {
+    let g1 = frame.gap(step.y1[pos]);
+    let s = frame.sign;
+    let (v0, v1) = (s * step.y0[vel], s * step.y1[vel]);
+    if g1 <= 0.0 || v0.is_nan() || v0 <= 0.0 {
+        return true;
+    }
+    reach(0.0, v0, a) + reach(g1, -v1, a) < step.h
+}
+
 /// First positive root of `g + v t - a t² / 2` for a gap `g > 0` (infinite if it never
 /// vanishes): how long the gap surely stays open under acceleration at most `a`.
 fn reach(g: f64, v: f64, a: f64) -> f64 {

@@ -389,13 +389,20 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             let bound = st
                 .series_bound(&step, pos)
                 .unwrap_or_else(|| contact::acceleration_estimate(&step, vel));
-            let touch = |frame: Frame| contact::may_touch_within(&step, pos, vel, frame, bound);
-            let risk = seat_departing || touch(Frame::SEAT);
+            // A step departing from a stop is tested from the stop (leaving it is no contact).
+            let touch = |frame: Frame, from_it: bool| {
+                if from_it {
+                    contact::may_touch_departing(&step, pos, vel, frame, bound)
+                } else {
+                    contact::may_touch_within(&step, pos, vel, frame, bound)
+                }
+            };
+            let risk = touch(Frame::SEAT, seat_departing);
             // Further stops: each its own test, in its own frame.
             let mut other_risk = false;
             for k in 1..stops {
                 let frame = model.stop_bound(k).frame();
-                other_risk |= departing == Some(k) || touch(frame);
+                other_risk |= touch(frame, departing == Some(k));
             }
             let want_max = opts.maxima && v0 > 0.0 && v1 <= 0.0;
             let want_samples =
