@@ -427,9 +427,12 @@ fn chatter_under_a_fading_seat_force_matches_its_exact_impacts() {
                     // At rest on the seat, the clock moved on by the whole sequence, the
                     // tail included (summed, the tail is still a time, and the clock's rate
                     // is exactly -1): to the rounding of one subtraction from u and one
-                    // addition to the elapsed time per flight.
+                    // addition to the elapsed time per flight, and of the tail's
+                    // extrapolation, a weighted sum of the last three flights whose weights
+                    // add up to about 5e3 in size at r = 0.95 (each flight shorter than u).
                     assert_eq!((y[0], y[1]), (0.0, 0.0));
-                    let rounding = 2.0 * (impacts + 1) as f64 * f64::EPSILON * u;
+                    let rounding = 2.0 * (impacts + 1) as f64 * f64::EPSILON * u
+                        + 2.0 * 5e3 * f64::EPSILON * u;
                     assert!(
                         (y[2] - (u - t)).abs() <= rounding,
                         "x {x}, u {u}: the clock {} against {}",

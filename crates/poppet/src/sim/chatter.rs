@@ -6,10 +6,11 @@
 //! small root of the cubic Taylor polynomial of the position, `v + A τ/2 + J τ²/6 = 0` (to
 //! first order `τ = τ0 (1 + 2 J v / (3 A²))`, `τ0 = -2 v / A`); the return velocity is
 //! `w = v + A τ + J τ²/2` and the other components follow `y + τ f + τ²/2 Df f`. The impact
-//! law turns `w` into the next `v`. Iterating this map until the rest of the sequence is
-//! geometric to within the budget (its flights' corrections and the drift of the acceleration
-//! over it bounded and added to the estimate) and adding that geometric tail gives the
-//! accumulation time.
+//! law turns `w` into the next `v`. Iterating this map until the rest of the sequence can be
+//! extrapolated from its last four flights (a power series in `r^k` along the sequence, its
+//! error bounded from two successive extrapolations; or, where the restitution varies, until
+//! the plain geometric tail is within the budget, its flights' corrections and the drift of
+//! the acceleration over it bounded) and adding that tail gives the accumulation time.
 //!
 //! Before that, while the flights are still too long for the cubic map, models that supply
 //! Taylor series of their flow ([`ImpactingSystem::taylor`]) have each flight solved from the
@@ -523,6 +524,81 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     }
 }
 
+/// The rest of a sequence after its last four flights, extrapolated from them, with a bound on
+/// the extrapolation's error, and the change of the state over the rest; `None` where the
+/// flights are not yet close to geometric or the restitution varies.
+///
+/// Near the accumulation the chatter map contracts the speed by the restitution `r` along a
+/// one-dimensional fibre (the seat at rest is a line of fixed points, neutral along itself),
+/// so with a constant restitution the flights' times and every component's change are power
+/// series in `r^k` along the sequence: `x_k = a r^k + b r^{2k} + c r^{3k} + ...` (the first
+/// term the geometric tail, the second the flights' first-order corrections and the drift of
+/// the state, the third second order). The three are fitted to the last three flights (k = 0,
+/// -1, -2) and summed over k = 1, 2, ... in closed form. The same sum from the three flights
+/// before (k = -1, -2, -3) differs from it by what the fit leaves out, `d r^{4k}` and higher;
+/// for `r^{4k}` the error is `r⁴/(1 - r⁴)` times that difference (less for the higher
+/// powers), and the bound is twice that. (The map iterated every flight until its plain
+/// geometric tail, `τ r/(1 - r)`, was within a thousandth of the tolerance: 43 flights per
+/// sequence in case b.) A restitution that depends on the state changes the limit ratio
+/// along the sequence, outside this model: then `None`, and the map iterates on.
+fn extrapolated_tail<const N: usize>(
+    flights: [(f64, [f64; N], f64); 4],
+) -> Option<(f64, f64, [f64; N])> {
+    let r = flights[0].2;
+    if !(r > 0.0 && r < 0.99) || flights.iter().any(|f| (f.2 - r).abs() > 1e-13 * r) {
+        return None;
+    }
+    // The weights w with sum_{k>=1} x_k = w · (x_0, x_-1, x_-2) for x in the span of r^k,
+    // r^2k, r^3k: the solution of M^T w = s, M's rows the three at k = 0, -1, -2 and s their
+    // sums.
+    let q = 1.0 / r;
+    let m = [
+        [1.0, 1.0, 1.0],
+        [q, q * q, q * q * q],
+        [q * q, q.powi(4), q.powi(6)],
+    ];
+    let sums = [1, 2, 3].map(|j| r.powi(j) / (1.0 - r.powi(j)));
+    let w = solve3_transposed(&m, &sums)?;
+    let extrapolate = |x: [f64; 3]| w[0] * x[0] + w[1] * x[1] + w[2] * x[2];
+    let times = flights.map(|f| f.0);
+    let tail = extrapolate([times[0], times[1], times[2]]);
+    // From one flight earlier: the sum from k = 0 on, less the newest flight.
+    let earlier = extrapolate([times[1], times[2], times[3]]) - times[0];
+    let geometric = times[0] * r / (1.0 - r);
+    // Only near the geometric limit (the corrections a small part of the tail).
+    if !(tail > 0.0 && (tail - geometric).abs() <= 0.01 * geometric) {
+        return None;
+    }
+    let r4 = r.powi(4);
+    // With the rounding of the weighted sum (the weights grow as r approaches 1).
+    let rounding = 16.0 * f64::EPSILON * (0..3).map(|i| (w[i] * times[i]).abs()).sum::<f64>();
+    let bound = 2.0 * (tail - earlier).abs() * r4 / (1.0 - r4) + rounding;
+    let dy =
+        std::array::from_fn(|i| extrapolate([flights[0].1[i], flights[1].1[i], flights[2].1[i]]));
+    Some((tail, bound, dy))
+}
+
+/// `w` with `M^T w = s` for a 3×3 `M`, by Cramer's rule; `None` if `M` is singular.
+fn solve3_transposed(m: &[[f64; 3]; 3], s: &[f64; 3]) -> Option<[f64; 3]> {
+    let a: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| m[j][i]));
+    let det = |a: &[[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(&a);
+    if !(d.abs() > 0.0 && d.is_finite()) {
+        return None;
+    }
+    Some(std::array::from_fn(|c| {
+        let mut ac = a;
+        for (row, &v) in ac.iter_mut().zip(s) {
+            row[c] = v;
+        }
+        det(&ac) / d
+    }))
+}
+
 /// The cubic map alone: sums the sequence from the post-impact state `y` at time `t` if its
 /// estimated error, predicted from the first flight, is below `tol`. Returns the outcome and
 /// that prediction (infinite when the map does not apply at all). The outcome's own error,
@@ -617,6 +693,9 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
         dt: 0.0,
     };
     let mut impacts = 0u64;
+    // The last four flights (time and change of the state after the impact law), newest at
+    // `impacts % 4`, for the extrapolated tail.
+    let mut recent = [(0.0, [0.0; N], 0.0); 4];
     loop {
         let v = state[M::VEL];
         let fl = match flight(m, &state) {
@@ -640,7 +719,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
         elapsed += fl.tau;
         error += term(fl.tau, v);
         carried.flight(m, &fl);
-        impacts += 1;
+        let before = state;
         state = m.impact(&fl.y_pre);
         let v_new = state[M::VEL];
         let r = if fl.y_pre[M::VEL] < 0.0 {
@@ -648,6 +727,42 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
         } else {
             0.0
         };
+        let change = std::array::from_fn(|i| state[i] - before[i]);
+        recent[(impacts % 4) as usize] = (fl.tau, change, r);
+        impacts += 1;
+        if impacts >= 4 && v_new > 0.0 {
+            let last = |j: u64| recent[((impacts - 1 - j) % 4) as usize];
+            let rest = term(fl.tau, v) * r.powi(3) / (1.0 - r.powi(3));
+            if let Some((tail, bound, dy)) = extrapolated_tail([last(0), last(1), last(2), last(3)])
+            {
+                let tail_shift = tail * carried.dy[M::VEL] / v_new;
+                let so_far = (error + rest).max(carried.bound(tail_shift));
+                // Within what is left of the tolerance, and a small part of the estimate
+                // (which stays sharp) or of the tolerance.
+                let allowed = (0.05 * so_far).max(1e-3 * tol).min(0.5 * (tol - so_far));
+                let mut at_rest = state;
+                for i in 0..N {
+                    at_rest[i] += dy[i];
+                }
+                at_rest[M::POS] = 0.0;
+                at_rest[M::VEL] = 0.0;
+                // The seat must still hold where the sequence ends (else iterate on: the
+                // flights find where it lets go).
+                if bound <= allowed && m.seat_force(&at_rest) < 0.0 {
+                    state = at_rest;
+                    return (
+                        Outcome::Complete {
+                            t_start: t,
+                            t: t + elapsed + tail,
+                            y: state,
+                            impacts,
+                            error: so_far + bound,
+                        },
+                        Admission::Estimate(estimate),
+                    );
+                }
+            }
+        }
         let tail = if r < 1.0 {
             fl.tau * r / (1.0 - r)
         } else {
@@ -696,5 +811,92 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
                 Admission::Estimate(estimate),
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::extrapolated_tail;
+
+    /// Sequences `x_k = a Σ_j s_j λ^{j-1} r^{jk}` (six powers of `r^k`, signs `s_j`, `λ` the
+    /// relative size of each order), seen at k = 0, -1, -2, -3, over a grid of restitutions
+    /// from 0.05 to 0.98 and of λ from 1e-7 to 3e-3: the extrapolated tail is within its bound
+    /// of the exact sum `a Σ_j s_j λ^{j-1} r^j / (1 - r^j)`, its bound is not far above the
+    /// error where the fourth power leads, and a component whose change is minus the flight
+    /// time (a clock) extrapolates to minus the tail.
+    #[test]
+    fn the_extrapolated_tail_is_within_its_bound_of_the_exact_sum() {
+        let signs = [
+            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+            [1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
+            [1.0, 0.5, -2.0, 3.0, -1.0, 0.7],
+        ];
+        let (mut checked, mut refused, mut sharp) = (0, 0, 0);
+        for i in 0..60 {
+            let r = 0.05 + 0.93 * i as f64 / 59.0;
+            for l in 0..20 {
+                let lambda = 1e-7 * (1e6f64).powf(l as f64 / 19.0);
+                for s in &signs {
+                    let a = 1e-4;
+                    let x = |k: f64| {
+                        (0..6)
+                            .map(|j| a * s[j] * lambda.powi(j as i32) * r.powf((j + 1) as f64 * k))
+                            .sum::<f64>()
+                    };
+                    let exact: f64 = (0..6)
+                        .map(|j| {
+                            let rj = r.powi(j as i32 + 1);
+                            a * s[j] * lambda.powi(j as i32) * rj / (1.0 - rj)
+                        })
+                        .sum();
+                    let flights = [0.0, -1.0, -2.0, -3.0].map(|k| (x(k), [-x(k), 0.0], r));
+                    let Some((tail, bound, dy)) = extrapolated_tail(flights) else {
+                        refused += 1;
+                        continue;
+                    };
+                    let error = (tail - exact).abs();
+                    assert!(
+                        error <= bound,
+                        "r {r}, λ {lambda:e}, signs {s:?}: error {error:e} > bound {bound:e}"
+                    );
+                    assert!(
+                        (dy[0] + tail).abs() <= 1e-15 * tail + bound,
+                        "r {r}: clock {} vs {tail}",
+                        dy[0]
+                    );
+                    assert_eq!(dy[1], 0.0);
+                    // Where the fourth power leads (well above the rounding, and the
+                    // flights three back still in the expansion's range, λ r⁻³ small), the
+                    // bound is twice the error (2 r⁴/(1 - r⁴) times the difference against
+                    // r⁴/(1 - r⁴)), but for the higher powers' share.
+                    let fourth = a * lambda.powi(3) * r.powi(4) / (1.0 - r.powi(4));
+                    let rounding = 1e3 * f64::EPSILON * a / (1.0 - r).powi(3);
+                    if fourth > rounding && lambda <= 1e-2 * r.powi(3) {
+                        assert!(
+                            bound <= 2.5 * error,
+                            "r {r}, λ {lambda:e}: bound {bound:e}, error {error:e}"
+                        );
+                        sharp += 1;
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(
+            checked >= 3000 && refused >= 300 && sharp >= 300,
+            "{checked} checked, {refused} refused, {sharp} sharp"
+        );
+    }
+
+    /// A restitution that changes along the sequence is outside the model: no tail.
+    #[test]
+    fn a_varying_restitution_gives_no_extrapolated_tail() {
+        for dr in [1e-11, 1e-8, 1e-4] {
+            let flights =
+                [0.0, 1.0, 2.0, 3.0].map(|j| (1e-4 * 0.8f64.powf(-j), [0.0; 2], 0.8 + dr * j));
+            assert!(extrapolated_tail(flights).is_none(), "{dr}");
+        }
+        let flights = [0.0, 1.0, 2.0, 3.0].map(|j| (1e-4 * 0.8f64.powf(-j), [0.0; 2], 0.8));
+        assert!(extrapolated_tail(flights).is_some());
     }
 }
