@@ -537,10 +537,12 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
 /// -1, -2) and summed over k = 1, 2, ... in closed form. The same sum from the three flights
 /// before (k = -1, -2, -3) differs from it by what the fit leaves out, `d r^{4k}` and higher;
 /// for `r^{4k}` the error is `r⁴/(1 - r⁴)` times that difference (less for the higher
-/// powers), and the bound is twice that. (The map iterated every flight until its plain
-/// geometric tail, `τ r/(1 - r)`, was within a thousandth of the tolerance: 43 flights per
-/// sequence in case b.) A restitution that depends on the state changes the limit ratio
-/// along the sequence, outside this model: then `None`, and the map iterates on.
+/// powers), and the bound is twice that, plus the rounding of the weighted sums (their weights
+/// grow as `r` approaches 1). The tail is taken only within 1% of the plain geometric one
+/// (the corrections small, the expansion converging). (The map iterated every flight until
+/// its plain geometric tail, `τ r/(1 - r)`, was within a thousandth of the tolerance: 43
+/// flights per sequence in case b.) A restitution that depends on the state changes the limit
+/// ratio along the sequence, outside this model: then `None`, and the map iterates on.
 fn extrapolated_tail<const N: usize>(
     flights: [(f64, [f64; N], f64); 4],
 ) -> Option<(f64, f64, [f64; N])> {
@@ -570,7 +572,6 @@ fn extrapolated_tail<const N: usize>(
         return None;
     }
     let r4 = r.powi(4);
-    // With the rounding of the weighted sum (the weights grow as r approaches 1).
     let rounding = 16.0 * f64::EPSILON * (0..3).map(|i| (w[i] * times[i]).abs()).sum::<f64>();
     let bound = 2.0 * (tail - earlier).abs() * r4 / (1.0 - r4) + rounding;
     let dy =
