@@ -83,6 +83,68 @@ fn agrees(m: &Valve, y: [f64; 3], t: f64, error: f64, what: &str) -> bool {
     true
 }
 
+/// The pressure where resolved chatter accumulates: at its stick (impacts resolved down to
+/// velocity 1e-13 at `rtol`) plus the rise over the tail it adds in closed form, at the rate
+/// β q it has on the seat (y3' = β (q - y1 √y3) with y1 = 0). With the accumulation time.
+fn resolved_pressure(m: &Valve, y: [f64; 3], rtol: f64) -> Option<(f64, f64)> {
+    let mut o = SimOptions::at_tolerance(rtol);
+    o.chatter = ChatterMode::Resolve;
+    o.velocity_floor = 1e-13;
+    o.maxima = false;
+    let mut rec = Recorder::default();
+    Simulator::new(m, o)
+        .unwrap()
+        .run(0.0, y, 5.0, &mut rec)
+        .unwrap();
+    rec.events.iter().find_map(|e| match e {
+        Event::Stick { t, y, error } => Some((t + error, y[2] + m.p.beta * m.p.q * error)),
+        _ => None,
+    })
+}
+
+/// The state the cubic map hands back at the accumulation (its tail extrapolated from its last
+/// flights) against resolved chatter over the grid of the test below: on the seat at rest,
+/// with the pressure of resolved chatter there to within what the map's time error moves it
+/// (β q times the estimate), what the map's expansion of the pressure leaves out (its third
+/// derivative over a flight, -β A √y3 to leading order, times τ³/6, summed over the geometric
+/// sequence of flights, allowed twice), the reference's own change from rtol 1e-13, and the
+/// rounding of the pressure's increments added flight by flight (some 60 flights resolved,
+/// half an ulp each).
+#[test]
+fn the_cubic_maps_state_at_accumulation_agrees_with_resolved_chatter() {
+    let speeds = [1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7];
+    let mut checked = 0;
+    for delta in [10.0, 20.0, 40.0] {
+        let m = valve(0.1, delta);
+        let rate = m.p.beta * m.p.q;
+        for y in states(delta, &speeds) {
+            let (outcome, _) = cubic_sum(&m, 0.0, &y, 1e-11);
+            let Outcome::Complete { y: at, error, .. } = outcome else {
+                continue;
+            };
+            let (Some((_, p14)), Some((_, p13))) = (
+                resolved_pressure(&m, y, 1e-14),
+                resolved_pressure(&m, y, 1e-13),
+            ) else {
+                panic!("{y:?}: the map summed to sticking, resolved chatter did not stick");
+            };
+            let (a, r) = (m.rhs(&y)[1], m.p.r);
+            let tau = 2.0 * y[1] / -a;
+            let third = m.p.beta * a.abs() * y[2].sqrt() * tau.powi(3) / 6.0 / (1.0 - r.powi(3));
+            let allowed =
+                rate * error + 2.0 * third + (p14 - p13).abs() + 64.0 * f64::EPSILON * p14;
+            assert!(
+                (at[2] - p14).abs() <= allowed,
+                "{y:?}: pressure {} vs resolved {p14}: {:e} > {allowed:e}",
+                at[2],
+                (at[2] - p14).abs()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 80, "checked {checked}");
+}
+
 #[test]
 fn the_cubic_map_agrees_with_resolved_chatter_within_its_estimate_over_a_grid() {
     // Speeds from where the map never applies (1e-3) to well inside it (1e-7).
