@@ -205,11 +205,10 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
     if departing {
         prev.1 = 0.0;
     }
-    // The samples still to visit, the next on top; halving inserts midpoints.
-    let mut next: Vec<f64> = (1..=samples)
-        .rev()
-        .map(|j| j as f64 / samples as f64)
-        .collect();
+    // The samples still to visit: the next of the `samples` evenly spaced ones, and above
+    // them the points that halving inserts between the last visited one and the next (at
+    // most one per halving level, so an inline stack holds them).
+    let mut next = Pending::new(samples);
     // The bound in normalised time, and the narrowest sub-interval it is halved to: 2^-40
     // of the step (below a step's time resolution), so that a hop from the seat as short as
     // 2v/a (v the speed it leaves with) is still resolved. Only sub-intervals the bound
@@ -244,9 +243,8 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
                 && cur.1 > 0.0
                 && width > narrowest
                 && reach(prev.1, prev_slope, a) + reach(cur.1, -slope, a) < width
+                && next.halve(th, prev.0 + 0.5 * width)
             {
-                next.push(th);
-                next.push(prev.0 + 0.5 * width);
                 continue;
             }
         }
@@ -255,9 +253,7 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
         // than the narrowest sub-interval is a contact at the start.
         if prev.1 == 0.0 && prev.2 > 0.0 && cur.1 <= 0.0 && cur.2 > 0.0 {
             let width = th - prev.0;
-            if width > narrowest {
-                next.push(th);
-                next.push(prev.0 + 0.5 * width);
+            if width > narrowest && next.halve(th, prev.0 + 0.5 * width) {
                 continue;
             }
             out.contact = Some(prev.0);
@@ -303,4 +299,53 @@ pub fn scan<const N: usize, D: Interpolant<[f64; N]>>(
         prev = cur;
     }
     out
+}
+
+/// The points [`scan`] has still to visit, nearest first: the evenly spaced samples, and the
+/// midpoints halving puts in front of them. Halving stops at 2^-40 of the step, so the inline
+/// stack (depth [`Pending::DEPTH`]) always has room; were it full, the sub-interval is taken
+/// as it is (as at the narrowest width).
+struct Pending {
+    samples: usize,
+    /// The next evenly spaced sample (1-based).
+    j: usize,
+    inserted: [f64; Pending::DEPTH],
+    len: usize,
+}
+
+impl Pending {
+    const DEPTH: usize = 96;
+
+    fn new(samples: usize) -> Self {
+        Pending {
+            samples,
+            j: 1,
+            inserted: [0.0; Pending::DEPTH],
+            len: 0,
+        }
+    }
+
+    fn pop(&mut self) -> Option<f64> {
+        if self.len > 0 {
+            self.len -= 1;
+            return Some(self.inserted[self.len]);
+        }
+        if self.j > self.samples {
+            return None;
+        }
+        let th = self.j as f64 / self.samples as f64;
+        self.j += 1;
+        Some(th)
+    }
+
+    /// Puts `th` back and `mid` in front of it; false (nothing changed) when full.
+    fn halve(&mut self, th: f64, mid: f64) -> bool {
+        if self.len + 2 > Self::DEPTH {
+            return false;
+        }
+        self.inserted[self.len] = th;
+        self.inserted[self.len + 1] = mid;
+        self.len += 2;
+        true
+    }
 }
