@@ -28,8 +28,8 @@ fn resolved_stick(m: &Valve, y: [f64; 3], rtol: f64) -> Option<(f64, f64)> {
     resolved(m, y, rtol).0
 }
 
-/// [`resolved_stick`] with the times of the impacts before it.
-fn resolved(m: &Valve, y: [f64; 3], rtol: f64) -> (Option<(f64, f64)>, Vec<f64>) {
+/// The events of chatter resolved from `y`: every impact down to velocity 1e-13 at `rtol`.
+fn resolved_run(m: &Valve, y: [f64; 3], rtol: f64) -> Recorder<3> {
     let mut o = SimOptions::at_tolerance(rtol);
     o.chatter = ChatterMode::Resolve;
     o.velocity_floor = 1e-13;
@@ -39,6 +39,12 @@ fn resolved(m: &Valve, y: [f64; 3], rtol: f64) -> (Option<(f64, f64)>, Vec<f64>)
         .unwrap()
         .run(0.0, y, 5.0, &mut rec)
         .unwrap();
+    rec
+}
+
+/// [`resolved_stick`] with the times of the impacts before it.
+fn resolved(m: &Valve, y: [f64; 3], rtol: f64) -> (Option<(f64, f64)>, Vec<f64>) {
+    let rec = resolved_run(m, y, rtol);
     let stick = rec.events.iter().find_map(|e| match e {
         Event::Stick { t, error, .. } => Some((*t + error, *error)),
         _ => None,
@@ -87,19 +93,13 @@ fn agrees(m: &Valve, y: [f64; 3], t: f64, error: f64, what: &str) -> bool {
 /// velocity 1e-13 at `rtol`) plus the rise over the tail it adds in closed form, at the rate
 /// β q it has on the seat (y3' = β (q - y1 √y3) with y1 = 0). With the accumulation time.
 fn resolved_pressure(m: &Valve, y: [f64; 3], rtol: f64) -> Option<(f64, f64)> {
-    let mut o = SimOptions::at_tolerance(rtol);
-    o.chatter = ChatterMode::Resolve;
-    o.velocity_floor = 1e-13;
-    o.maxima = false;
-    let mut rec = Recorder::default();
-    Simulator::new(m, o)
-        .unwrap()
-        .run(0.0, y, 5.0, &mut rec)
-        .unwrap();
-    rec.events.iter().find_map(|e| match e {
-        Event::Stick { t, y, error } => Some((t + error, y[2] + m.p.beta * m.p.q * error)),
-        _ => None,
-    })
+    resolved_run(m, y, rtol)
+        .events
+        .iter()
+        .find_map(|e| match e {
+            Event::Stick { t, y, error } => Some((t + error, y[2] + m.p.beta * m.p.q * error)),
+            _ => None,
+        })
 }
 
 /// The state the cubic map hands back at the accumulation (its tail extrapolated from its last

@@ -545,22 +545,21 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
 /// ratio along the sequence, outside this model: then `None`, and the map iterates on.
 fn extrapolated_tail<const N: usize>(
     flights: [(f64, [f64; N], f64); 4],
+    weights: &mut Option<TailWeights>,
 ) -> Option<(f64, f64, [f64; N])> {
     let r = flights[0].2;
     if !(r > 0.0 && r < 0.99) || flights.iter().any(|f| (f.2 - r).abs() > 1e-13 * r) {
         return None;
     }
-    // The weights w with sum_{k>=1} x_k = w · (x_0, x_-1, x_-2) for x in the span of r^k,
-    // r^2k, r^3k: the solution of M^T w = s, M's rows the three at k = 0, -1, -2 and s their
-    // sums.
-    let q = 1.0 / r;
-    let m = [
-        [1.0, 1.0, 1.0],
-        [q, q * q, q * q * q],
-        [q * q, q.powi(4), q.powi(6)],
-    ];
-    let sums = [1, 2, 3].map(|j| r.powi(j) / (1.0 - r.powi(j)));
-    let w = solve3_transposed(&m, &sums)?;
+    // The restitution is constant along a sequence: its weights are computed once.
+    let w = match weights {
+        Some(tw) if tw.r == r => tw.w,
+        _ => {
+            let tw = TailWeights::new(r)?;
+            *weights = Some(tw);
+            tw.w
+        }
+    };
     let extrapolate = |x: [f64; 3]| w[0] * x[0] + w[1] * x[1] + w[2] * x[2];
     let times = flights.map(|f| f.0);
     let tail = extrapolate([times[0], times[1], times[2]]);
@@ -577,6 +576,43 @@ fn extrapolated_tail<const N: usize>(
     let dy =
         std::array::from_fn(|i| extrapolate([flights[0].1[i], flights[1].1[i], flights[2].1[i]]));
     Some((tail, bound, dy))
+}
+
+/// The weights of [`extrapolated_tail`] for one restitution `r`: `w` with
+/// `sum_{k>=1} x_k = w · (x_0, x_-1, x_-2)` for `x` in the span of `r^k`, `r^2k`, `r^3k`.
+#[derive(Debug, Clone, Copy)]
+struct TailWeights {
+    r: f64,
+    w: [f64; 3],
+}
+
+impl TailWeights {
+    /// The solution of `M^T w = s`, `M`'s rows the three powers at k = 0, -1, -2 and `s`
+    /// their sums; `None` if singular.
+    fn new(r: f64) -> Option<Self> {
+        let q = 1.0 / r;
+        let m = [
+            [1.0, 1.0, 1.0],
+            [q, q * q, q * q * q],
+            [q * q, q.powi(4), q.powi(6)],
+        ];
+        let sums = [1, 2, 3].map(|j| r.powi(j) / (1.0 - r.powi(j)));
+        Some(TailWeights {
+            r,
+            w: solve3_transposed(&m, &sums)?,
+        })
+    }
+}
+
+/// `state` moved on by `change`, put on the seat at rest: where a summed sequence ends.
+fn at_rest_after<M: ImpactingSystem<N>, const N: usize>(
+    state: &[f64; N],
+    change: impl Fn(usize) -> f64,
+) -> [f64; N] {
+    let mut y: [f64; N] = std::array::from_fn(|i| state[i] + change(i));
+    y[M::POS] = 0.0;
+    y[M::VEL] = 0.0;
+    y
 }
 
 /// `w` with `M^T w = s` for a 3×3 `M`, by Cramer's rule; `None` if `M` is singular.
@@ -697,6 +733,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
     // The last four flights (time and change of the state after the impact law), newest at
     // `impacts % 4`, for the extrapolated tail.
     let mut recent = [(0.0, [0.0; N], 0.0); 4];
+    let mut weights = None;
     loop {
         let v = state[M::VEL];
         let fl = match flight(m, &state) {
@@ -733,20 +770,16 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
         impacts += 1;
         if impacts >= 4 && v_new > 0.0 {
             let last = |j: u64| recent[((impacts - 1 - j) % 4) as usize];
-            let rest = term(fl.tau, v) * r.powi(3) / (1.0 - r.powi(3));
-            if let Some((tail, bound, dy)) = extrapolated_tail([last(0), last(1), last(2), last(3)])
-            {
+            let flights = [last(0), last(1), last(2), last(3)];
+            if let Some((tail, bound, dy)) = extrapolated_tail(flights, &mut weights) {
+                // The truncation of the flights the tail stands for (scaling as v³).
+                let rest = term(fl.tau, v) * r.powi(3) / (1.0 - r.powi(3));
                 let tail_shift = tail * carried.dy[M::VEL] / v_new;
                 let so_far = (error + rest).max(carried.bound(tail_shift));
                 // Within what is left of the tolerance, and a small part of the estimate
                 // (which stays sharp) or of the tolerance.
                 let allowed = (0.05 * so_far).max(1e-3 * tol).min(0.5 * (tol - so_far));
-                let mut at_rest = state;
-                for i in 0..N {
-                    at_rest[i] += dy[i];
-                }
-                at_rest[M::POS] = 0.0;
-                at_rest[M::VEL] = 0.0;
+                let at_rest = at_rest_after::<M, N>(&state, |i| dy[i]);
                 // The seat must still hold where the sequence ends (else iterate on: the
                 // flights find where it lets go).
                 if bound <= allowed && m.seat_force(&at_rest) < 0.0 {
@@ -796,11 +829,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
                 0.0
             };
             let f = m.rhs(&state);
-            for i in 0..N {
-                state[i] += tail * f[i];
-            }
-            state[M::POS] = 0.0;
-            state[M::VEL] = 0.0;
+            state = at_rest_after::<M, N>(&state, |i| tail * f[i]);
             return (
                 Outcome::Complete {
                     t_start: t,
@@ -851,7 +880,7 @@ mod tests {
                         })
                         .sum();
                     let flights = [0.0, -1.0, -2.0, -3.0].map(|k| (x(k), [-x(k), 0.0], r));
-                    let Some((tail, bound, dy)) = extrapolated_tail(flights) else {
+                    let Some((tail, bound, dy)) = extrapolated_tail(flights, &mut None) else {
                         refused += 1;
                         continue;
                     };
@@ -895,9 +924,9 @@ mod tests {
         for dr in [1e-11, 1e-8, 1e-4] {
             let flights =
                 [0.0, 1.0, 2.0, 3.0].map(|j| (1e-4 * 0.8f64.powf(-j), [0.0; 2], 0.8 + dr * j));
-            assert!(extrapolated_tail(flights).is_none(), "{dr}");
+            assert!(extrapolated_tail(flights, &mut None).is_none(), "{dr}");
         }
         let flights = [0.0, 1.0, 2.0, 3.0].map(|j| (1e-4 * 0.8f64.powf(-j), [0.0; 2], 0.8));
-        assert!(extrapolated_tail(flights).is_some());
+        assert!(extrapolated_tail(flights, &mut None).is_some());
     }
 }
