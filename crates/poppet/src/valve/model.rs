@@ -481,10 +481,13 @@ impl ImpactingSystem<3> for Valve {
 
     fn taylor<const K: usize>(&self, y: &[f64; 3], c: &mut [[f64; 3]; K]) -> bool {
         // Series arithmetic: s = sqrt(y3) from s² = y3, then the outflow from the product
-        // y1·s. K is a constant, so the loops unroll. Each new coefficient waits on the one
-        // before, so the sums are ordered to add the terms with the newest coefficients last:
-        // the older terms are ready early, and only a multiply-add or two per coefficient is
-        // left on the chain (this halved the cost; the chatter map calls it on every flight).
+        // y1·s. K is a constant, so the loops unroll. Each new coefficient of s waits on the
+        // one before; the recursion is rearranged so that only one multiply-add is on that
+        // chain: with c3_k = -β prod_{k-1} / k and prod_{k-1} = P_{k-1} + x_0 s_{k-1} (P the
+        // older terms), s_k = (c3_k - cross_k) / (2 s_0) = α_k s_{k-1} + γ_k, where γ_k holds
+        // everything computed before s_{k-1} (the chatter map calls this on every flight;
+        // evaluating c3_k first and s_k from it put four operations on the chain, 1.1-1.6
+        // times slower for 7-21 coefficients).
         if K == 0 || y[2].is_nan() || y[2] <= 0.0 {
             return false;
         }
@@ -492,56 +495,71 @@ impl ImpactingSystem<3> for Valve {
             return shaped_taylor(&self.p, sh, y, c);
         }
         let pr = &self.p;
+        let (kappa, beta) = (pr.kappa, pr.beta);
         // s and its mirror image sr[K - 1 - i] = s[i]: every convolution term s[k - j] is then
         // sr[K - 1 - k + j], so each sum is a dot product of two forward runs (several
         // accumulators, no bounds checks inside), not a dependent chain of adds.
+        c[0] = *y;
+        if K == 1 {
+            return true;
+        }
+        c[1] = [
+            y[1],
+            -kappa * y[1] - y[0] - pr.delta + y[2],
+            beta * (pr.q - y[0] * y[2].sqrt()),
+        ];
+        if K == 2 {
+            return true;
+        }
         let mut s = [0.0; K];
         let mut sr = [0.0; K];
         // The lift's coefficients, contiguous for the product.
         let mut x = [0.0; K];
-        c[0] = *y;
         x[0] = y[0];
         s[0] = y[2].sqrt();
         sr[K - 1] = s[0];
-        let half_inv_s0 = 0.5 / s[0];
-        for k in 0..K - 1 {
-            if k > 0 {
-                // sum_{j=1}^{k-1} s_j s_{k-j}, folded in half; s_{k-1} is the newest.
-                let mut cross = if k >= 3 {
-                    let m = (k - 1) / 2;
-                    let old = if m >= 2 {
-                        dot(&s[2..=m], &sr[K + 1 - k..=K - 1 - k + m])
-                    } else {
-                        0.0
-                    };
-                    2.0 * (old + s[1] * s[k - 1])
-                } else {
-                    0.0
-                };
-                if k % 2 == 0 {
-                    cross += s[k / 2] * s[k / 2];
+        let h = 0.5 / s[0];
+        x[1] = c[1][0];
+        s[1] = c[1][2] * h;
+        sr[K - 2] = s[1];
+        // P_k = prod_k - x_0 s_k, the part of the product known before s_k.
+        let mut p_prev = x[1] * s[0];
+        let c1 = c[1];
+        let half = inverse(1);
+        c[2] = [
+            c1[1] * half,
+            (-kappa * c1[1] - c1[0] + c1[2]) * half,
+            -beta * (p_prev + x[0] * s[1]) * half,
+        ];
+        x[2] = c[2][0];
+        let two_h_s1 = 2.0 * h * s[1];
+        for k in 2..K - 1 {
+            let b = beta * inverse(k - 1);
+            // cross_k = sum_{j=1}^{k-1} s_j s_{k-j}, folded in half, without its terms in
+            // s_{k-1} (2 s_1 s_{k-1} for k >= 3, which goes into α).
+            let mut cross = if k % 2 == 0 { s[k / 2] * s[k / 2] } else { 0.0 };
+            let alpha = if k >= 3 {
+                let m = (k - 1) / 2;
+                if m >= 2 {
+                    cross += 2.0 * dot(&s[2..=m], &sr[K + 1 - k..=K - 1 - k + m]);
                 }
-                s[k] = (c[k][2] - cross) * half_inv_s0;
-                sr[K - 1 - k] = s[k];
-            }
-            // sum_{j=0}^{k} x_j s_{k-j}; s_k and then s_{k-1} are the newest.
-            let prod = if k >= 1 {
-                let old = if k >= 2 {
-                    dot(&x[2..=k], &sr[K + 1 - k..K])
-                } else {
-                    0.0
-                };
-                old + x[1] * s[k - 1] + x[0] * s[k]
+                -(h * b * x[0] + two_h_s1)
             } else {
-                x[0] * s[0]
+                -h * b * x[0]
             };
+            let gamma = -h * (b * p_prev + cross);
+            let sk = alpha * s[k - 1] + gamma;
+            s[k] = sk;
+            sr[K - 1 - k] = sk;
+            // prod_k = sum_{j=0}^{k} x_j s_{k-j}.
+            let p = dot(&x[2..=k], &sr[K + 1 - k..K]) + x[1] * s[k - 1];
+            p_prev = p;
             let inv = inverse(k);
-            let (forcing, inflow) = if k == 0 { (pr.delta, pr.q) } else { (0.0, 0.0) };
             let ck = c[k];
             c[k + 1] = [
                 ck[1] * inv,
-                (-pr.kappa * ck[1] - ck[0] - forcing + ck[2]) * inv,
-                pr.beta * (inflow - prod) * inv,
+                (-kappa * ck[1] - ck[0] + ck[2]) * inv,
+                -beta * (p + x[0] * sk) * inv,
             ];
             x[k + 1] = c[k + 1][0];
         }
