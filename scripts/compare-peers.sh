@@ -13,12 +13,18 @@ if ! "$py" -c "import numba, scipy" 2>/dev/null; then
   python3 -m venv /tmp/peers && /tmp/peers/bin/pip install -q numpy scipy numba
 fi
 cargo build --release -q -p poppet-cli
+# The wall time in a command's JSON output. The command's output is read whole first: a
+# python3 started in a pipe beside it takes the second core while `simulate`'s writer thread
+# and the threaded peer need it (simulate case b, 20 runs each, alternated: best 7.5 ms with
+# the pipe, 6.3 ms without; medians 9.6 and 9.2 ms).
+wall_of() {
+  python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])' <<<"$1"
+}
 best_peer() { # q delta
   local best=1e9
   for _ in $(seq "$repeat"); do
     local w
-    w=$("$py" "$peers/prv_numba.py" w1 --q "$1" --delta "$2" --tend 2000 --rtol 1e-10 --atol 1e-10 |
-      python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    w=$(wall_of "$("$py" "$peers/prv_numba.py" w1 --q "$1" --delta "$2" --tend 2000 --rtol 1e-10 --atol 1e-10)")
     best=$(python3 -c "print(min($best, $w))")
   done
   echo "$best"
@@ -32,8 +38,7 @@ pb=$(best_peer 0.1 20)
 threads=$(nproc)
 pd=1e9
 for _ in $(seq "$repeat"); do
-  w=$("$py" "$peers/prv_numba.py" w2 --nq 200 --delta 10 --tend 500 --ttrans 300 --rtol 1e-8 --atol 1e-8 --threads "$threads" |
-    python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+  w=$(wall_of "$("$py" "$peers/prv_numba.py" w2 --nq 200 --delta 10 --tend 500 --ttrans 300 --rtol 1e-8 --atol 1e-8 --threads "$threads")")
   pd=$(python3 -c "print(min($pd, $w))")
 done
 # The whole `poppet simulate` of cases (a) and (b), files written (no trajectory, no figures),
@@ -46,8 +51,8 @@ best_simulate() { # q delta [flags]
   for _ in $(seq "$repeat"); do
     local w
     dir=$(mktemp -d)
-    w=$(./target/release/poppet simulate --q "$q" --delta "$delta" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
-      --no-trajectory --no-figures --out "$dir" --json "$@" | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    w=$(wall_of "$(./target/release/poppet simulate --q "$q" --delta "$delta" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
+      --no-trajectory --no-figures --out "$dir" --json "$@")")
     rm -rf "$dir"
     best=$(python3 -c "print(min($best, $w))")
   done
@@ -58,7 +63,7 @@ best_single() { # case
   local best=1e9
   for _ in $(seq "$repeat"); do
     local w
-    w=$(./target/release/poppet bench --json --repeat 1 --case "$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])')
+    w=$(wall_of "$(./target/release/poppet bench --json --repeat 1 --case "$1")")
     best=$(python3 -c "print(min($best, $w))")
   done
   echo "$best"
