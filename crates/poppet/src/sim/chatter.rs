@@ -406,6 +406,8 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     let mut resolved = 0u64;
     // The cubic map's estimate scales as v^3: retry it only when that predicts success.
     let mut next_cubic_check = f64::INFINITY;
+    // The speed and relative correction of the last try refused for its correction.
+    let mut last_refusal: Option<(f64, f64)> = None;
     loop {
         let v = state[vel];
         let outcome = if v <= next_cubic_check {
@@ -423,9 +425,25 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
                 Admission::Estimate(e) if e.is_finite() && e > tol => {
                     next_cubic_check = retry_at(tol, e);
                 }
-                // The correction scales as v: the map is first admitted where it comes down
-                // to the bound (case b summed afresh: ~12 refused tries per sequence before).
-                Admission::Correction(c) => next_cubic_check = v * (MAX_CORRECTION / c),
+                // The correction tends to a multiple of v, but where the seat force is weak
+                // it keeps a large part that does not shrink with v (case b: 0.18 at v = 0.49,
+                // 0.05 at v = 0.011): the map is retried where the line through the last two
+                // refusals reaches the bound (but not below a quarter of the next rule, so
+                // that a line that never reaches it cannot put the map off for good), or,
+                // after the first, where a correction proportional to v would (8 refused
+                // tries per sequence with that alone).
+                Admission::Correction(c) => {
+                    let proportional = v * (MAX_CORRECTION / c);
+                    next_cubic_check = match last_refusal {
+                        Some((v0, c0)) if c0 > c && v0 > v => {
+                            let slope = (c0 - c) / (v0 - v);
+                            (v - (c - MAX_CORRECTION) / slope)
+                                .clamp(0.25 * proportional, proportional)
+                        }
+                        _ => proportional,
+                    };
+                    last_refusal = Some((v, c));
+                }
                 _ => {}
             }
             // The map is admitted on a prediction from its first flight; the estimate of an
