@@ -9,16 +9,18 @@ cd "$(dirname "$0")/.."
 rounds="${1:-15}"
 cargo build --release -q -p poppet-cli
 bin=./target/release/poppet
-wall() { python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])'; }
+# The wall time in a command's JSON output, parsed after the command has ended (a python3 in a
+# pipe beside it would take the second core from `simulate`'s writer thread).
+wall() { python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s"])' <<<"$1"; }
 for case in a b; do
   if [ "$case" = a ]; then q=2 delta=10; else q=0.1 delta=20; fi
   sims=() engines=()
   for _ in $(seq "$rounds"); do
     dir=$(mktemp -d)
-    sims+=("$("$bin" simulate --q "$q" --delta "$delta" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
-      --no-trajectory --no-figures --out "$dir" --json | wall)")
+    sims+=("$(wall "$("$bin" simulate --q "$q" --delta "$delta" --t-end 2000 --rtol 1e-10 --atol 1e-10 \
+      --no-trajectory --no-figures --out "$dir" --json)")")
     rm -rf "$dir"
-    engines+=("$("$bin" bench --json --repeat 1 --case "$case" | wall)")
+    engines+=("$(wall "$("$bin" bench --json --repeat 1 --case "$case")")")
   done
   python3 - "$case" "${sims[*]}" "${engines[*]}" <<'PY'
 import statistics, sys
