@@ -303,23 +303,28 @@ fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
     if K < 4 || !m.taylor(y, &mut c) {
         return Attempt::Invalid;
     }
-    // Q(tau) = P(tau) / tau for the position series P; its root is the flight time.
-    let q = |tau: f64| {
-        let mut val = 0.0;
-        for k in (1..K).rev() {
-            val = val * tau + c[k][pos];
-        }
-        val
-    };
-    // Q with its first two derivatives, for Halley's iteration.
-    let q2 = |tau: f64| {
-        let (mut val, mut der, mut sec) = (0.0, 0.0, 0.0);
-        for k in (1..K).rev() {
-            sec = sec * tau + der;
-            der = der * tau + val;
-            val = val * tau + c[k][pos];
-        }
-        (val, der, 2.0 * sec)
+    // Q(tau) = P(tau) / tau for the position series P; its root is the flight time. Q, Q' and
+    // Q'' each from their own coefficients, evaluated in even and odd halves (two chains of
+    // half the length: the iteration waits on every evaluation).
+    let mut q0 = [0.0; K];
+    let mut q1 = [0.0; K];
+    let mut q2 = [0.0; K];
+    for j in 0..K - 1 {
+        q0[j] = c[j + 1][pos];
+    }
+    for j in 0..K - 2 {
+        q1[j] = (j + 1) as f64 * q0[j + 1];
+    }
+    for j in 0..K - 3 {
+        q2[j] = (j + 1) as f64 * q1[j + 1];
+    }
+    let q = |tau: f64| halves(&q0[..K - 1], tau);
+    let q_and_derivatives = |tau: f64| {
+        (
+            halves(&q0[..K - 1], tau),
+            halves(&q1[..K - 2], tau),
+            halves(&q2[..K - 3], tau),
+        )
     };
     // Start from the root of the cubic Taylor polynomial.
     let (c2, c3) = (c[2][pos], c[3][pos]);
@@ -337,7 +342,7 @@ fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
     // iteration is needed to confirm it.
     let mut converged = false;
     for _ in 0..40 {
-        let (val, der, sec) = q2(tau);
+        let (val, der, sec) = q_and_derivatives(tau);
         // tau - 2 Q Q' / (2 Q'² - Q Q''): one division on the chain.
         let next = tau - 2.0 * val * der / (2.0 * der * der - val * sec);
         if !(next.is_finite() && next > 0.0) {
@@ -385,6 +390,26 @@ fn flight_of_order<M: ImpactingSystem<N>, const N: usize, const K: usize>(
         return Attempt::Invalid;
     }
     Attempt::Done(tau, y_pre, error)
+}
+
+/// The polynomial with coefficients `a` (constant first) at `x`, as its even part plus `x`
+/// times its odd part, each by Horner's rule in `x²`.
+#[inline(always)]
+fn halves(a: &[f64], x: f64) -> f64 {
+    let x2 = x * x;
+    let (mut even, mut odd) = (0.0, 0.0);
+    let n = a.len();
+    let mut k = n;
+    if n % 2 == 1 {
+        k -= 1;
+        even = a[k];
+    }
+    while k >= 2 {
+        k -= 2;
+        odd = odd * x2 + a[k + 1];
+        even = even * x2 + a[k];
+    }
+    even + x * odd
 }
 
 /// Tries to sum the chatter sequence that starts with the post-impact state `y` at time `t`
