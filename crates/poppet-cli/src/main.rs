@@ -15,6 +15,7 @@ mod map;
 mod orbit;
 mod output;
 mod physical;
+mod placement;
 mod progress;
 mod render;
 mod report;

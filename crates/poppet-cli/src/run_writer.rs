@@ -5,8 +5,9 @@
 
 use crate::error::{CliError, CliResult};
 use crate::output::{num, Decimated, Table};
+use crate::placement;
 use poppet::sim::{Event, Observer};
-use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
 use std::thread::JoinHandle;
 
 /// Records per batch handed to the writer (about 56 kB for a three-dimensional model, below
@@ -95,15 +96,52 @@ impl RunTables {
     }
 }
 
+/// Sends `m`, yielding the core while the queue is full rather than sleeping until the writer
+/// wakes the run: a thread woken by another is often moved to the waker's core, and the run
+/// and the writer then share one core for a scheduler tick or more (see `placement`).
+/// `false` if the writer has hung up.
+fn send_awake<T>(tx: &SyncSender<T>, mut m: T) -> bool {
+    loop {
+        match tx.try_send(m) {
+            Ok(()) => return true,
+            Err(TrySendError::Full(back)) => {
+                m = back;
+                std::thread::yield_now();
+            }
+            Err(TrySendError::Disconnected(_)) => return false,
+        }
+    }
+}
+
+/// The next message, or `None` once the run has hung up. While none waits, the writer sleeps
+/// in steps of 20 µs doubling to 1 ms (woken by its own timer, not by the run, for the
+/// reason given at [`send_awake`]).
+fn receive_awake<T>(rx: &Receiver<T>) -> Option<T> {
+    let mut nap = std::time::Duration::from_micros(20);
+    loop {
+        match rx.try_recv() {
+            Ok(m) => return Some(m),
+            Err(TryRecvError::Empty) => {
+                std::thread::sleep(nap);
+                nap = (2 * nap).min(std::time::Duration::from_millis(1));
+            }
+            Err(TryRecvError::Disconnected) => return None,
+        }
+    }
+}
+
 /// Writes the batches it receives until the run hangs up, handing each emptied batch back;
 /// after the first i/o error the rest is drained unwritten and that error is the result.
 fn write_batches<const N: usize>(
     mut tables: RunTables,
     batches: Receiver<Message<N>>,
     spare: SyncSender<Vec<Record<N>>>,
+    mut away: Option<placement::Away>,
 ) -> CliResult<()> {
     let mut failed = None;
-    for m in batches {
+    while let Some(m) = receive_awake(&batches) {
+        // Running beside the run by now: the scheduler may place the thread freely again.
+        drop(away.take());
         let Message::Rows(mut batch) = m else {
             return Ok(());
         };
@@ -150,9 +188,14 @@ impl<const N: usize> RunWriter<N> {
         let trajectory = tables.trajectory.is_some();
         let (to_writer, batches) = mpsc::sync_channel(IN_FLIGHT);
         let (give_back, spare) = mpsc::sync_channel(IN_FLIGHT + 1);
+        let run_core = placement::current_core();
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
-            .spawn(move || write_batches(tables, batches, give_back))
+            .spawn(move || {
+                // Off the run's core from the start (see `placement`), until the first batch.
+                let away = run_core.and_then(placement::away_from);
+                write_batches(tables, batches, give_back, away)
+            })
             .map_err(|e| CliError(format!("cannot start the file writer: {e}")))?;
         Ok(RunWriter {
             batch: Vec::with_capacity(BATCH),
@@ -184,7 +227,7 @@ impl<const N: usize> RunWriter<N> {
         if let Some(tx) = &self.to_writer {
             // A closed channel means the writer thread ended early (it panicked); `finish`
             // reports it.
-            if tx.send(Message::Rows(full)).is_err() {
+            if !send_awake(tx, Message::Rows(full)) {
                 self.to_writer = None;
             }
         }

@@ -1,0 +1,73 @@
+//! Starting a helper thread on a core of its own. A new thread starts on its creator's core
+//! and may share it for a scheduler tick or more before it is moved: on the 2-core machine
+//! this project is measured on, two threads that each compute for 8 ms took 12 ms together,
+//! and `simulate` case (b) ran 8-9 ms with its writer thread sharing the engine's core about
+//! 3.5 ms of that (both threads' run-queue waits in `/proc/thread-self/schedstat`). A thread
+//! that first asks to leave its creator's core runs beside it at once; it then gives up the
+//! request, so the scheduler may move it as it sees fit. On other systems this does nothing.
+
+/// The core the calling thread runs on, where the system says.
+pub fn current_core() -> Option<usize> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: sched_getcpu takes no arguments and only returns a number.
+        let c = unsafe { libc::sched_getcpu() };
+        usize::try_from(c).ok()
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
+}
+
+/// While held, keeps the calling thread off one core (where it may run elsewhere); the
+/// thread's own set of cores is restored when it is dropped.
+pub struct Away {
+    #[cfg(target_os = "linux")]
+    original: libc::cpu_set_t,
+}
+
+/// Moves the calling thread off `core` if it may run on another, until the returned guard
+/// is dropped. `None` (and nothing changed) where it may not or the system refuses.
+pub fn away_from(core: usize) -> Option<Away> {
+    #[cfg(target_os = "linux")]
+    {
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: cpu_set_t is plain data (all zeros is the empty set); the calls get a
+        // pointer to it and its true size, and 0 names the calling thread.
+        unsafe {
+            let mut original: libc::cpu_set_t = std::mem::zeroed();
+            if libc::sched_getaffinity(0, size, &mut original) != 0 {
+                return None;
+            }
+            if core >= 8 * size || !libc::CPU_ISSET(core, &original) {
+                return None;
+            }
+            if libc::CPU_COUNT(&original) < 2 {
+                return None;
+            }
+            let mut others = original;
+            libc::CPU_CLR(core, &mut others);
+            if libc::sched_setaffinity(0, size, &others) != 0 {
+                return None;
+            }
+            Some(Away { original })
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = core;
+        None
+    }
+}
+
+impl Drop for Away {
+    fn drop(&mut self) {
+        #[cfg(target_os = "linux")]
+        // SAFETY: as in `away_from`; a refusal leaves the thread off one core, which is
+        // harmless.
+        unsafe {
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &self.original);
+        }
+    }
+}
