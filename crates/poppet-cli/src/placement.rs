@@ -71,3 +71,53 @@ impl Drop for Away {
         }
     }
 }
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// The calling thread's set of cores.
+    fn allowed() -> libc::cpu_set_t {
+        // SAFETY: as in `away_from`.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            assert_eq!(
+                libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set),
+                0
+            );
+            set
+        }
+    }
+
+    #[test]
+    fn a_thread_sent_away_runs_elsewhere_and_gets_its_cores_back() {
+        std::thread::spawn(|| {
+            let before = allowed();
+            // SAFETY: CPU_COUNT only reads the set.
+            let cores = unsafe { libc::CPU_COUNT(&before) };
+            let here = current_core().expect("Linux names the core");
+            let away = away_from(here);
+            if cores < 2 {
+                assert!(away.is_none(), "one core: nowhere to go");
+                return;
+            }
+            assert!(away.is_some());
+            // sched_setaffinity moves the caller off a core it no longer allows at once.
+            assert_ne!(current_core(), Some(here));
+            // SAFETY: as above.
+            assert!(!unsafe { libc::CPU_ISSET(here, &allowed()) });
+            drop(away);
+            let after = allowed();
+            // SAFETY: CPU_EQUAL only reads the sets.
+            assert!(unsafe { libc::CPU_EQUAL(&before, &after) });
+        })
+        .join()
+        .unwrap();
+    }
+
+    #[test]
+    fn a_core_the_thread_may_not_use_is_refused() {
+        assert!(away_from(usize::MAX).is_none());
+        assert!(away_from(8 * std::mem::size_of::<libc::cpu_set_t>()).is_none());
+    }
+}
