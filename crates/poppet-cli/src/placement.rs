@@ -1,10 +1,10 @@
-//! Starting a helper thread on a core of its own. A new thread starts on its creator's core
+//! Keeping a helper thread off its creator's core. A new thread starts on its creator's core
 //! and may share it for a scheduler tick or more before it is moved: on the 2-core machine
 //! this project is measured on, two threads that each compute for 8 ms took 12 ms together,
 //! and `simulate` case (b) ran 8-9 ms with its writer thread sharing the engine's core about
 //! 3.5 ms of that (both threads' run-queue waits in `/proc/thread-self/schedstat`). A thread
-//! that first asks to leave its creator's core runs beside it at once; it then gives up the
-//! request, so the scheduler may move it as it sees fit. On other systems this does nothing.
+//! that asks to leave its creator's core runs beside it at once, and, woken by its creator,
+//! is not moved onto the creator's core. On other systems this does nothing.
 
 /// The core the calling thread runs on, where the system says.
 pub fn current_core() -> Option<usize> {

@@ -7,7 +7,7 @@ use crate::error::{CliError, CliResult};
 use crate::output::{num, Decimated, Table};
 use crate::placement;
 use poppet::sim::{Event, Observer};
-use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
+use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
 
 /// Records per batch handed to the writer (about 56 kB for a three-dimensional model, below
@@ -98,8 +98,8 @@ impl RunTables {
 
 /// Sends `m`, yielding the core while the queue is full rather than sleeping until the writer
 /// wakes the run: a thread woken by another is often moved to the waker's core, and the run
-/// and the writer then share one core for a scheduler tick or more (see `placement`).
-/// `false` if the writer has hung up.
+/// and the writer then share one core for a scheduler tick or more (see `placement`; the
+/// writer, kept off the run's core, may sleep). `false` if the writer has hung up.
 fn send_awake<T>(tx: &SyncSender<T>, mut m: T) -> bool {
     loop {
         match tx.try_send(m) {
@@ -113,35 +113,16 @@ fn send_awake<T>(tx: &SyncSender<T>, mut m: T) -> bool {
     }
 }
 
-/// The next message, or `None` once the run has hung up. While none waits, the writer sleeps
-/// in steps of 20 µs doubling to 1 ms (woken by its own timer, not by the run, for the
-/// reason given at [`send_awake`]).
-fn receive_awake<T>(rx: &Receiver<T>) -> Option<T> {
-    let mut nap = std::time::Duration::from_micros(20);
-    loop {
-        match rx.try_recv() {
-            Ok(m) => return Some(m),
-            Err(TryRecvError::Empty) => {
-                std::thread::sleep(nap);
-                nap = (2 * nap).min(std::time::Duration::from_millis(1));
-            }
-            Err(TryRecvError::Disconnected) => return None,
-        }
-    }
-}
-
 /// Writes the batches it receives until the run hangs up, handing each emptied batch back;
 /// after the first i/o error the rest is drained unwritten and that error is the result.
 fn write_batches<const N: usize>(
     mut tables: RunTables,
     batches: Receiver<Message<N>>,
     spare: SyncSender<Vec<Record<N>>>,
-    mut away: Option<placement::Away>,
+    away: Option<placement::Away>,
 ) -> CliResult<()> {
     let mut failed = None;
-    while let Some(m) = receive_awake(&batches) {
-        // Running beside the run by now: the scheduler may place the thread freely again.
-        drop(away.take());
+    for m in batches {
         let Message::Rows(mut batch) = m else {
             return Ok(());
         };
@@ -156,6 +137,8 @@ fn write_batches<const N: usize>(
         batch.clear();
         let _ = spare.try_send(batch);
     }
+    // The run has ended: the thread may run anywhere while it finishes the tables.
+    drop(away);
     match failed {
         Some(e) => Err(e),
         None => tables.finish(),
@@ -192,7 +175,8 @@ impl<const N: usize> RunWriter<N> {
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
             .spawn(move || {
-                // Off the run's core from the start (see `placement`), until the first batch.
+                // Off the run's core for the whole run (see `placement`): woken by the run, it
+                // is not moved onto the run's core.
                 let away = run_core.and_then(placement::away_from);
                 write_batches(tables, batches, give_back, away)
             })
