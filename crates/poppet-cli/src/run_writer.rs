@@ -119,7 +119,6 @@ fn write_batches<const N: usize>(
     mut tables: RunTables,
     batches: Receiver<Message<N>>,
     spare: SyncSender<Vec<Record<N>>>,
-    away: Option<placement::Away>,
 ) -> CliResult<()> {
     let mut failed = None;
     for m in batches {
@@ -137,8 +136,6 @@ fn write_batches<const N: usize>(
         batch.clear();
         let _ = spare.try_send(batch);
     }
-    // The run has ended: the thread may run anywhere while it finishes the tables.
-    drop(away);
     match failed {
         Some(e) => Err(e),
         None => tables.finish(),
@@ -177,8 +174,8 @@ impl<const N: usize> RunWriter<N> {
             .spawn(move || {
                 // Off the run's core for the whole run (see `placement`): woken by the run, it
                 // is not moved onto the run's core.
-                let away = run_core.and_then(placement::away_from);
-                write_batches(tables, batches, give_back, away)
+                let _away = run_core.and_then(placement::away_from);
+                write_batches(tables, batches, give_back)
             })
             .map_err(|e| CliError(format!("cannot start the file writer: {e}")))?;
         Ok(RunWriter {

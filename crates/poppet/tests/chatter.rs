@@ -803,3 +803,83 @@ fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulatio
     );
     eprintln!("checked {checked} ({samples} samples), later {later}, other {other}");
 }
+
+/// For the sequence `sum` takes from `y`: whether it completed it, the impacts it solved one
+/// by one, and the first of the states it passed through (`y`, then each post-impact state,
+/// the first 1000) from which the cubic map alone sums the rest within the map's share of
+/// `tol` (`sum` gives the map three quarters), if any.
+fn takeover<M: ImpactingSystem<3>>(m: &M, y: [f64; 3], tol: f64) -> (bool, usize, Option<usize>) {
+    let mut memory = SeriesMemory::default();
+    let mut states = vec![y];
+    let outcome = sum(m, 0.0, &y, tol, &mut memory, &mut |_, _, after| {
+        if states.len() <= 1000 {
+            states.push(*after)
+        }
+    });
+    let (completed, solved) = match outcome {
+        Outcome::Complete { .. } => (true, states.len() - 1),
+        _ => (false, states.len() - 1),
+    };
+    let share = 0.75 * tol;
+    let first = states.iter().position(|s| {
+        matches!(cubic_sum(m, 0.0, s, share).0, Outcome::Complete { error, .. } if error <= share)
+    });
+    (completed, solved, first)
+}
+
+/// The series flights hand a sequence to the cubic map at most one flight after the first
+/// state from which the map alone would sum it (its retries are predicted from scaling laws in
+/// the speed, and may come a flight late, but must never put the map off), over a grid of
+/// valves, seat forces and first speeds (345 sequences the map can take over), and under a
+/// fading seat force (99).
+/// On 2026-12-21 every one was handed over at the first such state.
+#[test]
+fn the_map_takes_over_within_a_flight_of_where_it_first_could() {
+    // The lag of the hand-over, for the sequences the map could take over at some state.
+    let check = |y: [f64; 3], t: (bool, usize, Option<usize>), what: &str| {
+        let (completed, solved, first) = t;
+        let first = first?;
+        assert!(
+            completed && first <= solved && solved - first <= 1,
+            "{what} {y:?}: completed {completed}, {solved} flights solved, the map could sum \
+             from flight {first}"
+        );
+        Some(solved - first)
+    };
+    let mut valve_lags = Vec::new();
+    for q in [0.01, 0.03, 0.1, 0.3] {
+        for delta in [5.0, 10.0, 20.0, 40.0] {
+            let m = valve(q, delta);
+            for y in states(delta, &[0.5, 0.43, 0.3, 0.1, 0.03, 0.01, 3e-3, 1e-3]) {
+                valve_lags.extend(check(
+                    y,
+                    takeover(&m, y, 1e-11),
+                    &format!("valve {q} {delta}"),
+                ));
+            }
+        }
+    }
+    let mut fading_lags = Vec::new();
+    for r in [0.8, 0.95] {
+        let m = FadingGravity { r, series: true };
+        for u in [0.3, 0.6, 0.9] {
+            for k in 0..20 {
+                let y = [0.0, 1e-4 * 300f64.powf(k as f64 / 19.0), u];
+                fading_lags.extend(check(y, takeover(&m, y, 1e-10), &format!("fading r {r}")));
+            }
+        }
+    }
+    let count = |l: &[usize], n| l.iter().filter(|&&x| x == n).count();
+    assert!(
+        valve_lags.len() >= 300 && fading_lags.len() >= 90,
+        "{} valve sequences (lags 0/1/2: {}/{}/{}), {} under fading gravity ({}/{}/{})",
+        valve_lags.len(),
+        count(&valve_lags, 0),
+        count(&valve_lags, 1),
+        count(&valve_lags, 2),
+        fading_lags.len(),
+        count(&fading_lags, 0),
+        count(&fading_lags, 1),
+        count(&fading_lags, 2)
+    );
+}

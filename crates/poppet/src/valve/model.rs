@@ -496,9 +496,6 @@ impl ImpactingSystem<3> for Valve {
         }
         let pr = &self.p;
         let (kappa, beta) = (pr.kappa, pr.beta);
-        // s and its mirror image sr[K - 1 - i] = s[i]: every convolution term s[k - j] is then
-        // sr[K - 1 - k + j], so each sum is a dot product of two forward runs (several
-        // accumulators, no bounds checks inside), not a dependent chain of adds.
         c[0] = *y;
         if K == 1 {
             return true;
@@ -511,6 +508,9 @@ impl ImpactingSystem<3> for Valve {
         if K == 2 {
             return true;
         }
+        // s and its mirror image sr[K - 1 - i] = s[i]: every convolution term s[k - j] is then
+        // sr[K - 1 - k + j], so each sum is a dot product of two forward runs (several
+        // accumulators, no bounds checks inside), not a dependent chain of adds.
         let mut s = [0.0; K];
         let mut sr = [0.0; K];
         // The lift's coefficients, contiguous for the product.
