@@ -275,3 +275,99 @@ pub fn format_num(buf: &mut zmij::Buffer, v: f64) -> &str {
 pub fn num(x: f64) -> String {
     format_num(&mut zmij::Buffer::new(), x).to_string()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A field as CSV: quoted, quotes doubled, only where it holds a comma, a quote or a
+    /// line break.
+    fn csv_field(f: &str) -> String {
+        if f.contains([',', '"', '\n', '\r']) {
+            format!("\"{}\"", f.replace('"', "\"\""))
+        } else {
+            f.to_string()
+        }
+    }
+
+    /// A number drawn from every kind of `f64`: random bit patterns (subnormals, NaNs and
+    /// both infinities among them), signed zeros, integers and short decimals.
+    fn draw(state: &mut u64) -> f64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        let r = *state;
+        match r % 8 {
+            0 => f64::from_bits(r.rotate_left(17)),
+            1 => [
+                0.0,
+                -0.0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                f64::MIN_POSITIVE,
+            ][(r >> 8) as usize % 6],
+            2 => ((r >> 8) % 1000) as f64,
+            3 => ((r >> 8) % 100_000) as f64 * 1e-3,
+            4 => f64::from_bits(r >> 12 | 0x0000_0000_0000_0001),
+            _ => (r >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi((r % 40) as i32 - 20),
+        }
+    }
+
+    #[test]
+    fn rows_of_numbers_are_the_shortest_text_that_reads_back() {
+        // Enough rows to cross many blocks, with rows of 1 to 40 numbers and first fields
+        // short, long, quoted or absent.
+        let dir = std::env::temp_dir().join(format!("poppet-table-test-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.csv");
+        let firsts = [
+            None,
+            Some("impact"),
+            Some("a,b"),
+            Some("say \"hi\""),
+            Some("a field longer than thirty-two bytes, and with a comma"),
+            Some(""),
+        ];
+        let mut table = Table::create(&path, &["kind", "t"]).unwrap();
+        let mut expected = String::from("kind,t\n");
+        let mut rows = Vec::new();
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for i in 0..40_000usize {
+            let first = firsts[i % firsts.len()];
+            let t = draw(&mut state);
+            let values: Vec<f64> = (0..(i * 7919) % 40).map(|_| draw(&mut state)).collect();
+            table.row_nums(first, t, &values).unwrap();
+            let mut line: Vec<String> = first.map(csv_field).into_iter().collect();
+            line.extend(std::iter::once(&t).chain(&values).map(|&v| num(v)));
+            expected.push_str(&line.join(","));
+            expected.push('\n');
+            rows.push((first.is_some(), t, values));
+        }
+        table.finish().unwrap();
+        let text = fs::read_to_string(&path).unwrap();
+        fs::remove_dir_all(&dir).unwrap();
+        // The buffer holds 64 KiB.
+        assert!(text.len() > 10 << 16, "only {} bytes", text.len());
+        assert!(
+            text == expected,
+            "the table differs from its rows joined by hand"
+        );
+        // Every number reads back as itself (NaN as a NaN).
+        for (line, (has_first, t, values)) in text.lines().skip(1).zip(&rows) {
+            let fields: Vec<&str> = line.rsplitn(1 + values.len() + 1, ',').collect();
+            let nums: Vec<f64> = fields[..1 + values.len()]
+                .iter()
+                .rev()
+                .map(|f| f.parse().unwrap())
+                .collect();
+            for (got, want) in nums.iter().zip(std::iter::once(t).chain(values)) {
+                assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "{want:e} read back as {got:e} in {line:?}"
+                );
+            }
+            assert_eq!(fields.len() > 1 + values.len(), *has_first, "{line:?}");
+        }
+    }
+}
