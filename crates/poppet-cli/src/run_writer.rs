@@ -6,7 +6,7 @@
 use crate::error::{CliError, CliResult};
 use crate::output::{num, Decimated, Table};
 use crate::placement;
-use poppet::sim::{Event, Observer};
+use poppet::sim::{Event, EventKind, Observer};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
 
@@ -21,11 +21,12 @@ pub type PlotSamples<const N: usize> = Decimated<(f64, [f64; N])>;
 /// Decimated events (kind, time, state) kept for the figures.
 pub type PlotEvents<const N: usize> = Decimated<(&'static str, f64, [f64; N])>;
 
-/// One row of one of the run's tables, as numbers.
+/// One row of one of the run's tables, as numbers (40 bytes for a three-dimensional model:
+/// the writer reads every byte the run wrote, from the other core).
 #[derive(Debug, Clone, Copy)]
 enum Record<const N: usize> {
     Sample(f64, [f64; N]),
-    Event(&'static str, f64, [f64; N]),
+    Event(EventKind, f64, [f64; N]),
     Maximum(f64, [f64; N]),
     Chatter {
         t_start: f64,
@@ -63,7 +64,7 @@ impl RunTables {
                 Some(tr) => tr.row_nums(None, *t, y),
                 None => Ok(()),
             },
-            Record::Event(kind, t, y) => self.events.row_nums(Some(kind), *t, y),
+            Record::Event(kind, t, y) => self.events.row_nums(Some(kind.name()), *t, y),
             Record::Maximum(t, y) => match &mut self.maxima {
                 Some(m) => m.row_nums(Some("maximum"), *t, y),
                 None => Ok(()),
@@ -260,9 +261,9 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
                     complete: *complete,
                     error: *error,
                 });
-                self.push(Record::Event(e.kind(), t, y));
+                self.push(Record::Event(e.event_kind(), t, y));
             }
-            _ => self.push(Record::Event(e.kind(), t, y)),
+            _ => self.push(Record::Event(e.event_kind(), t, y)),
         }
         if self.keep_plots && !matches!(e, Event::Maximum { .. }) {
             self.plot_events.push((e.kind(), t, y));
@@ -276,5 +277,15 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
         if self.keep_plots {
             self.plot_samples.push((t, *y));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_of_a_three_dimensional_model_takes_forty_bytes() {
+        assert_eq!(std::mem::size_of::<Record<3>>(), 40);
     }
 }

@@ -72,18 +72,55 @@ pub enum Event<const N: usize> {
     },
 }
 
+/// The kind of an [`Event`] without its data (one byte, for compact records of events).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    /// [`Event::Impact`].
+    Impact,
+    /// [`Event::Graze`].
+    Graze,
+    /// [`Event::Chatter`].
+    Chatter,
+    /// [`Event::Stick`].
+    Stick,
+    /// [`Event::Release`].
+    Release,
+    /// [`Event::Maximum`].
+    Maximum,
+}
+
+impl EventKind {
+    /// Short lower-case name (`impact`, `graze`, `chatter`, `stick`, `release`, `maximum`),
+    /// as written in `events.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Impact => "impact",
+            EventKind::Graze => "graze",
+            EventKind::Chatter => "chatter",
+            EventKind::Stick => "stick",
+            EventKind::Release => "release",
+            EventKind::Maximum => "maximum",
+        }
+    }
+}
+
 impl<const N: usize> Event<N> {
+    /// The kind of the event.
+    pub fn event_kind(&self) -> EventKind {
+        match self {
+            Event::Impact { .. } => EventKind::Impact,
+            Event::Graze { .. } => EventKind::Graze,
+            Event::Chatter { .. } => EventKind::Chatter,
+            Event::Stick { .. } => EventKind::Stick,
+            Event::Release { .. } => EventKind::Release,
+            Event::Maximum { .. } => EventKind::Maximum,
+        }
+    }
+
     /// Short lower-case name of the kind (`impact`, `graze`, `chatter`, `stick`, `release`,
     /// `maximum`), as written in `events.csv`.
     pub fn kind(&self) -> &'static str {
-        match self {
-            Event::Impact { .. } => "impact",
-            Event::Graze { .. } => "graze",
-            Event::Chatter { .. } => "chatter",
-            Event::Stick { .. } => "stick",
-            Event::Release { .. } => "release",
-            Event::Maximum { .. } => "maximum",
-        }
+        self.event_kind().name()
     }
 
     /// The time and state that represent the event in a table (for an impact, the state just

@@ -14,6 +14,6 @@ pub mod options;
 pub mod recurrence;
 mod simulator;
 
-pub use events::{Discard, Event, Observer, Recorder};
+pub use events::{Discard, Event, EventKind, Observer, Recorder};
 pub use options::{ChatterMode, Sampling, SimOptions};
 pub use simulator::{RunStats, Simulator, Stop};
