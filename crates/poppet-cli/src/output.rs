@@ -314,6 +314,14 @@ mod tests {
         }
     }
 
+    /// The significant digits of a number's text (sign, point, exponent and the zeros
+    /// before the first and after the last nonzero digit left out).
+    fn digits(text: &str) -> String {
+        let mantissa = text.split(['e', 'E']).next().unwrap_or("");
+        let d: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+        d.trim_start_matches('0').trim_end_matches('0').to_string()
+    }
+
     #[test]
     fn rows_of_numbers_are_the_shortest_text_that_reads_back() {
         // Enough rows to cross many blocks, with rows of 1 to 40 numbers and first fields
@@ -361,11 +369,19 @@ mod tests {
                 .rev()
                 .map(|f| f.parse().unwrap())
                 .collect();
-            for (got, want) in nums.iter().zip(std::iter::once(t).chain(values)) {
+            let texts = fields[..1 + values.len()].iter().rev();
+            for ((got, want), text) in nums.iter().zip(std::iter::once(t).chain(values)).zip(texts)
+            {
                 assert!(
                     got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
                     "{want:e} read back as {got:e} in {line:?}"
                 );
+                // As few significant digits as the standard library's shortest form (the
+                // last digit may differ where two texts of that length read back the same).
+                if want.is_finite() && *want != 0.0 {
+                    let std = format!("{want:e}");
+                    assert_eq!(digits(text).len(), digits(&std).len(), "{text} for {std}");
+                }
             }
             assert_eq!(fields.len() > 1 + values.len(), *has_first, "{line:?}");
         }
