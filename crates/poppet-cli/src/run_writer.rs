@@ -19,7 +19,7 @@ pub const IN_FLIGHT: usize = 4;
 /// Decimated trajectory samples kept for the figures.
 pub type PlotSamples<const N: usize> = Decimated<(f64, [f64; N])>;
 /// Decimated events (kind, time, state) kept for the figures.
-pub type PlotEvents<const N: usize> = Decimated<(&'static str, f64, [f64; N])>;
+pub type PlotEvents<const N: usize> = Decimated<(EventKind, f64, [f64; N])>;
 
 /// One row of one of the run's tables, as numbers (40 bytes for a three-dimensional model:
 /// the writer reads every byte the run wrote, from the other core).
@@ -266,7 +266,7 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
             _ => self.push(Record::Event(e.event_kind(), t, y)),
         }
         if self.keep_plots && !matches!(e, Event::Maximum { .. }) {
-            self.plot_events.push((e.kind(), t, y));
+            self.plot_events.push((e.event_kind(), t, y));
         }
     }
 

@@ -8,7 +8,7 @@ use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;
 use poppet::model::{Parameters, VectorField};
-use poppet::sim::{ChatterMode, RunStats, Sampling, SimOptions, Simulator, Stop};
+use poppet::sim::{ChatterMode, EventKind, RunStats, Sampling, SimOptions, Simulator, Stop};
 use poppet::valve::Valve;
 use serde_json::json;
 use std::path::PathBuf;
@@ -262,7 +262,7 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
         let speed = events
             .points
             .iter()
-            .filter(|e| e.0 == "impact")
+            .filter(|e| e.0 == EventKind::Impact)
             .map(|e| e.2[1].abs())
             .fold(0.0, f64::max);
         json!({

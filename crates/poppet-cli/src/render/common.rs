@@ -3,6 +3,7 @@
 
 use crate::error::CliError;
 use plotters::prelude::*;
+use poppet::sim::EventKind;
 use std::sync::Once;
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -75,19 +76,19 @@ pub fn thin(
 }
 
 /// Marker style of an event kind.
-pub(super) fn marker(kind: &str) -> Option<(RGBColor, &'static str)> {
+pub(super) fn marker(kind: EventKind) -> Option<(RGBColor, &'static str)> {
     match kind {
-        "impact" => Some((RGBColor(214, 39, 40), "impact")),
-        "graze" => Some((RGBColor(148, 103, 189), "graze")),
-        "chatter" => Some((RGBColor(255, 127, 14), "chatter end")),
-        "stick" => Some((RGBColor(44, 160, 44), "stick")),
-        "release" => Some((RGBColor(23, 190, 207), "release")),
-        _ => None,
+        EventKind::Impact => Some((RGBColor(214, 39, 40), "impact")),
+        EventKind::Graze => Some((RGBColor(148, 103, 189), "graze")),
+        EventKind::Chatter => Some((RGBColor(255, 127, 14), "chatter end")),
+        EventKind::Stick => Some((RGBColor(44, 160, 44), "stick")),
+        EventKind::Release => Some((RGBColor(23, 190, 207), "release")),
+        EventKind::Maximum => None,
     }
 }
 
 pub(super) type Samples = [(f64, [f64; 3])];
-pub(super) type Events = [(&'static str, f64, [f64; 3])];
+pub(super) type Events = [(EventKind, f64, [f64; 3])];
 
 /// Tick text of an axis value: at most 12 significant digits, no "-0". Values below 1e-13 in
 /// size are the rounding residue of a tick at zero (no figure has an axis that fine).

@@ -4,6 +4,7 @@ use super::common::*;
 use crate::error::{CliError, CliResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use poppet::sim::EventKind;
 use std::path::Path;
 
 pub(super) fn time_panel<DB: DrawingBackend>(
@@ -16,7 +17,13 @@ pub(super) fn time_panel<DB: DrawingBackend>(
 ) -> CliResult<()> {
     let (t0, t1) = range(samples.iter().map(|s| s.0));
     let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
-    let kinds = ["impact", "graze", "chatter", "stick", "release"];
+    let kinds = [
+        EventKind::Impact,
+        EventKind::Graze,
+        EventKind::Chatter,
+        EventKind::Stick,
+        EventKind::Release,
+    ];
     let rows = 1 + kinds
         .iter()
         .filter(|k| events.iter().any(|e| e.0 == **k))
@@ -86,7 +93,7 @@ pub(super) fn phase_panel<DB: DrawingBackend>(
 ) -> CliResult<()> {
     let (x_lo, x_hi) = range(samples.iter().map(|s| s.1[0]).chain([0.0]));
     let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
-    let rows = 1 + usize::from(events.iter().any(|e| e.0 == "impact"));
+    let rows = 1 + usize::from(events.iter().any(|e| e.0 == EventKind::Impact));
     let (lo, hi) = headroom((lo, hi), rows, 14, area.dim_in_pixel().1 as f64 - 70.0);
     let mut chart = ChartBuilder::on(area)
         .margin(12)
@@ -117,7 +124,7 @@ pub(super) fn phase_panel<DB: DrawingBackend>(
         .map_err(fig_err)?;
     let imp: Vec<(f64, f64)> = events
         .iter()
-        .filter(|e| e.0 == "impact")
+        .filter(|e| e.0 == EventKind::Impact)
         .map(|e| (e.2[0], e.2[comp]))
         .collect();
     if !imp.is_empty() {
