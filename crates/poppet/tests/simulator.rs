@@ -1573,3 +1573,159 @@ fn the_end_gets_its_own_sample_only_when_it_lies_off_the_grid() {
         }
     }
 }
+
+/// A run sampled every `dt` may take at most as many samples as its step budget: over a grid
+/// of spans, spacings and budgets straddling the bound, `check_start` (and so `run`, before
+/// any work) refuses exactly the runs with more, for the valve and for the bouncing ball.
+#[test]
+fn a_run_with_more_samples_than_its_step_budget_is_refused_before_any_work() {
+    let v = valve(2.0, 10.0);
+    let ball = poppet::ball::BouncingBall::new(9.81, 0.8).unwrap();
+    let mut refused = 0;
+    let mut cases = 0;
+    for budget in [1u64, 7, 1000, 10_000_000] {
+        for i in 0..200 {
+            // Sample counts from 0.5 to 2 times the budget, both sides of it.
+            let ratio = 0.5 * 4f64.powf(i as f64 / 199.0);
+            for t_end in [1.0, 37.5, 2000.0] {
+                let dt = t_end / (ratio * budget as f64);
+                let opts = SimOptions {
+                    sampling: Sampling::Every(dt),
+                    max_steps: budget,
+                    ..SimOptions::default()
+                };
+                let want_ok = t_end / dt <= budget as f64;
+                let sim = Simulator::new(&v, opts).unwrap();
+                let got = sim.check_start(0.0, [0.1, 0.0, 10.0], t_end);
+                assert_eq!(
+                    got.is_ok(),
+                    want_ok,
+                    "valve: t_end {t_end}, dt {dt:e}, {budget}"
+                );
+                let sim = Simulator::new(&ball, opts).unwrap();
+                let got = sim.check_start(0.0, [1.0, 0.0], t_end);
+                assert_eq!(
+                    got.is_ok(),
+                    want_ok,
+                    "ball: t_end {t_end}, dt {dt:e}, {budget}"
+                );
+                if let Err(e) = got {
+                    assert!(e.to_string().contains("step budget"), "{e}");
+                    refused += 1;
+                }
+                cases += 1;
+            }
+        }
+    }
+    assert!(
+        refused > cases / 3 && refused < 2 * cases / 3,
+        "{refused} of {cases}"
+    );
+    // The run itself stops there, before observing anything.
+    let opts = SimOptions {
+        sampling: Sampling::Every(1e-9),
+        ..SimOptions::default()
+    };
+    let mut rec = Recorder::default();
+    let sim = Simulator::new(&v, opts).unwrap();
+    assert!(sim.run(0.0, [0.1, 0.0, 10.0], 50.0, &mut rec).is_err());
+    assert!(rec.samples.is_empty() && rec.events.is_empty());
+}
+
+/// The error a run ended with, whether refused at the start or failed part-way.
+fn failure<const N: usize>(
+    r: Result<poppet::sim::RunStats<N>, poppet::Error>,
+) -> Option<poppet::Error> {
+    match r {
+        Err(e) => Some(e),
+        Ok(s) => match s.stop {
+            Stop::Failed(e) => Some(e),
+            _ => None,
+        },
+    }
+}
+
+/// Counts samples after the first stick and asks to stop once stuck.
+#[derive(Default)]
+struct StopWhenStuck {
+    stuck: bool,
+    samples_after: usize,
+}
+
+impl<const N: usize> poppet::sim::Observer<N> for StopWhenStuck {
+    fn event(&mut self, e: &Event<N>) {
+        self.stuck |= matches!(e, Event::Stick { .. });
+    }
+    fn sample(&mut self, _t: f64, _y: &[f64; N]) {
+        self.samples_after += usize::from(self.stuck);
+    }
+    fn stop_requested(&self) -> bool {
+        self.stuck
+    }
+}
+
+/// A sticking phase spends the step budget and hears a cancel as a flight does. With the flow
+/// shut (q = 0) the valve sticks for good after its chatter; the ball rests on the floor for
+/// good. With steps of at most 0.01 to t = 10⁴ (a million steps of sticking), a run with a
+/// budget of B steps ends with the budget error, and an observer that asks to stop once stuck
+/// ends the run within 256 steps of sticking.
+#[test]
+fn a_sticking_phase_spends_the_step_budget_and_hears_a_cancel() {
+    let v = valve(0.0, 10.0);
+    let ball = poppet::ball::BouncingBall::new(9.81, 0.8).unwrap();
+    for budget in [500u64, 2_000, 20_000] {
+        let mut opts = SimOptions {
+            sampling: Sampling::Steps,
+            max_steps: budget,
+            ..SimOptions::default()
+        };
+        opts.stepper.max_step = 0.01;
+        let sim = Simulator::new(&v, opts).unwrap();
+        let r = failure(sim.run(0.0, [0.0, -0.5, 5.0], 1e4, &mut Recorder::default()));
+        assert!(
+            matches!(r, Some(poppet::Error::StepBudget { budget: b, t }) if b == budget && t < 1e4),
+            "valve, budget {budget}: {r:?}"
+        );
+        let sim = Simulator::new(&ball, opts).unwrap();
+        let r = failure(sim.run(0.0, [1.0, 0.0], 1e4, &mut Recorder::default()));
+        assert!(
+            matches!(r, Some(poppet::Error::StepBudget { budget: b, t }) if b == budget && t < 1e4),
+            "ball, budget {budget}: {r:?}"
+        );
+    }
+    let mut opts = SimOptions {
+        sampling: Sampling::Steps,
+        ..SimOptions::default()
+    };
+    opts.stepper.max_step = 0.01;
+    let mut w = StopWhenStuck::default();
+    let r = failure(
+        Simulator::new(&v, opts)
+            .unwrap()
+            .run(0.0, [0.0, -0.5, 5.0], 1e4, &mut w),
+    );
+    assert!(
+        matches!(r, Some(poppet::Error::Interrupted(_))),
+        "valve: {r:?}"
+    );
+    assert!(
+        w.stuck && w.samples_after <= 257,
+        "valve: {}",
+        w.samples_after
+    );
+    let mut w = StopWhenStuck::default();
+    let r = failure(
+        Simulator::new(&ball, opts)
+            .unwrap()
+            .run(0.0, [1.0, 0.0], 1e4, &mut w),
+    );
+    assert!(
+        matches!(r, Some(poppet::Error::Interrupted(_))),
+        "ball: {r:?}"
+    );
+    assert!(
+        w.stuck && w.samples_after <= 257,
+        "ball: {}",
+        w.samples_after
+    );
+}

@@ -141,8 +141,9 @@ pub trait Observer<const N: usize> {
     fn event(&mut self, _e: &Event<N>) {}
     /// A sample of the trajectory (at requested times, or at step ends and events).
     fn sample(&mut self, _t: f64, _y: &[f64; N]) {}
-    /// Asked every 256 steps of flight: `true` ends the run with [`crate::Error::Interrupted`]
-    /// (everything up to then reported), so a caller can cancel a long run.
+    /// Asked every 256 steps (of flight or of sticking): `true` ends the run with
+    /// [`crate::Error::Interrupted`] (everything up to then reported), so a caller can cancel
+    /// a long run.
     fn stop_requested(&self) -> bool {
         false
     }

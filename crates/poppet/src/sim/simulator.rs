@@ -125,8 +125,9 @@ impl<'m, M> Simulator<'m, M> {
 }
 
 impl<'m, M> Simulator<'m, M> {
-    /// Checks a run's start and end before any work: finite times with `t_end` after `t0`, a
-    /// finite initial state within the model's range and domain, not below the seat.
+    /// Checks a run's start and end before any work: finite times with `t_end` after `t0`, no
+    /// more samples than the step budget, a finite initial state within the model's range and
+    /// domain, not below the seat.
     pub fn check_start<const N: usize>(
         &self,
         t0: f64,
@@ -145,6 +146,21 @@ impl<'m, M> Simulator<'m, M> {
                 t_end,
                 "must be finite and after the start time",
             ));
+        }
+        if let Sampling::Every(dt) = self.opts.sampling {
+            // As many samples as steps at most: the output is bounded as a run by steps is.
+            let samples = (t_end - t0) / dt;
+            if samples > self.opts.max_steps as f64 {
+                return Err(Error::setting(
+                    "dt",
+                    dt,
+                    &format!(
+                        "gives {samples:.3e} samples, more than the step budget of {}: take a \
+                         larger dt (or a larger max_steps)",
+                        self.opts.max_steps
+                    ),
+                ));
+            }
         }
         if !y0.iter().all(|v| v.is_finite()) {
             return Err(Error::InvalidState(format!("{y0:?} is not finite")));
@@ -852,6 +868,16 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 Err(e) => break Err(e),
             };
             self.stats.steps += 1;
+            // Sticking spends the step budget and hears a cancel as a flight does.
+            if self.stats.steps >= opts.max_steps {
+                break Err(Error::StepBudget {
+                    budget: opts.max_steps,
+                    t: self.t,
+                });
+            }
+            if self.stats.steps.is_multiple_of(256) && self.obs.stop_requested() {
+                break Err(Error::Interrupted(format!("at t = {}", self.t)));
+            }
             let rho1 = seat.seat_force(&step.y1);
             let need_dense = rho1 >= 0.0 || matches!(opts.sampling, Sampling::Every(_));
             let dense = if need_dense {

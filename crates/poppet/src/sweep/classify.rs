@@ -122,6 +122,12 @@ impl Default for WindowSettings {
     }
 }
 
+/// Longest time a classification may simulate, transient and window together: a million time
+/// units, thousands of times the defaults (the valve's periods are of order 1 to 10). A longer
+/// request is refused before any work, instead of running into the step budget (a transient
+/// of 1e300 ran 40 s for each point before failing).
+pub const MAX_SPAN: f64 = 1e6;
+
 impl WindowSettings {
     /// A window read straight after a run that has already settled: no transient, a window
     /// of `window` time units (what the explorer's readout classifies a run's end with).
@@ -147,6 +153,13 @@ impl WindowSettings {
                 "window",
                 self.window,
                 "must be finite and > 0",
+            ));
+        }
+        if self.transient + self.window > MAX_SPAN {
+            return Err(Error::setting(
+                "transient + window",
+                self.transient + self.window,
+                "must be at most 1e6 time units",
             ));
         }
         if !(self.period_tol > 0.0 && self.period_tol < 1.0) {
@@ -443,4 +456,44 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
         last_impact_state: (!obs.last_impact.is_empty()).then_some(obs.last_impact),
         last_maximum_state: (!obs.last_maximum.is_empty()).then_some(obs.last_maximum),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{WindowSettings, MAX_SPAN};
+
+    /// Transients and windows over a grid that straddles the bound: accepted up to `MAX_SPAN`
+    /// together, refused beyond it (also a single ulp beyond), whichever of the two is long.
+    #[test]
+    fn a_classification_longer_than_its_bound_is_refused() {
+        let check = |transient: f64, window: f64| {
+            WindowSettings {
+                transient,
+                window,
+                ..WindowSettings::default()
+            }
+            .validate()
+        };
+        let mut cases = 0;
+        for i in 0..=400 {
+            let share = i as f64 / 400.0;
+            for scale in [0.5, 0.9, 0.999, 1.0, 1.001, 1.5, 1e3, 1e300] {
+                let span = MAX_SPAN * scale;
+                let (transient, window) = (span * share, span * (1.0 - share));
+                if window <= 0.0 {
+                    continue;
+                }
+                let ok = check(transient, window).is_ok();
+                assert_eq!(ok, transient + window <= MAX_SPAN, "{transient} + {window}");
+                cases += 1;
+            }
+        }
+        assert!(cases > 3000);
+        assert!(check(MAX_SPAN - 1.0, 1.0).is_ok());
+        assert!(check(MAX_SPAN - 1.0, 1.0 + 2f64.powi(-32)).is_err());
+        assert!(check(0.0, MAX_SPAN).is_ok());
+        assert!(check(0.0, f64::from_bits(MAX_SPAN.to_bits() + 1)).is_err());
+        let e = check(1e300, 200.0).unwrap_err().to_string();
+        assert!(e.contains("transient + window") && e.contains("1e6"), "{e}");
+    }
 }

@@ -11,7 +11,9 @@ pub mod grid;
 pub mod probe;
 pub mod sweep1d;
 
-pub use classify::{attractor, Attractor, Class, SampleKind, SectionSample, WindowSettings};
+pub use classify::{
+    attractor, Attractor, Class, SampleKind, SectionSample, WindowSettings, MAX_SPAN,
+};
 pub use grid::{Axis, Grid, Shard};
 pub use probe::{probe, Probe};
 pub use sweep1d::{sweep, sweep_watched, Direction, SweepPoint};

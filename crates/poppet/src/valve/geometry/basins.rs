@@ -10,7 +10,7 @@
 //! `G = {y1 = 0, y2 = 0, y3 > δ}` happens while the pressure still rises above δ, so this count
 //! changes by one across each pre-image of the grazing set.
 
-use crate::sim::{Event, Observer, SimOptions, Simulator};
+use crate::sim::{Event, Observer, SimOptions, Simulator, Stop};
 use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
@@ -102,6 +102,12 @@ impl Observer<3> for Watch {
         self.above |= y[2] > self.delta;
         self.last_y3 = y[2];
     }
+
+    /// The fate is known once the valve sticks or the sequence has ended: the rest of the run
+    /// (up to 10⁴ time units of sticking where the flow is near zero) is not needed.
+    fn stop_requested(&self) -> bool {
+        self.stuck.is_some() || self.ended.is_some()
+    }
 }
 
 /// The fate of the state `(0, y2, y3)` just before an impact (`y2 < 0`), with tolerance `tol`.
@@ -137,7 +143,12 @@ pub fn fate(valve: &Valve, y2: f64, y3: f64, tol: f64) -> Result<Fate, Error> {
         above: false,
         last_y3: y3,
     };
-    sim.run(0.0, [0.0, y2, y3], t_end, &mut w)?;
+    // A run that failed part-way is an error, but for the stop the watch asked for.
+    if let Stop::Failed(e) = sim.run(0.0, [0.0, y2, y3], t_end, &mut w)?.stop {
+        if !(matches!(e, Error::Interrupted(_)) && w.stop_requested()) {
+            return Err(e);
+        }
+    }
     Ok(match (w.stuck, w.ended) {
         (Some(n), _) => Fate::Complete { impacts: n },
         (None, Some(n)) => Fate::Incomplete { impacts: n },
