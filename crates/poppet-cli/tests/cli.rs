@@ -1232,6 +1232,7 @@ fn adversarial_inputs_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("out");
     let o = o.to_str().unwrap();
+    let oil = example("oil-valve.toml");
     let cases: &[(&[&str], &str)] = &[
         (&["bench", "--case", "z"], "--case z"),
         (&["bench", "--repeat", "0"], "--repeat 0"),
@@ -1278,6 +1279,37 @@ fn adversarial_inputs_are_refused_before_any_work() {
         (
             &["curve", "grazing", "--direction", "sideways", "--out", o],
             "choose down or up",
+        ),
+        // Found by a sweep over every flag (2026-12-21): these ran for minutes or hours.
+        (
+            &["simulate", "--t-end", "50", "--dt", "1e-9", "--out", o],
+            "step budget",
+        ),
+        (&["orbit", "--transient", "1e300"], "transient + window"),
+        (
+            &[
+                "sweep", "--from", "1", "--to", "3", "--window", "1e300", "--out", o,
+            ],
+            "transient + window",
+        ),
+        (
+            &[
+                "map",
+                "--q",
+                "1:3:3",
+                "--delta",
+                "5:10:3",
+                "--transient",
+                "1e7",
+                "--out",
+                o,
+            ],
+            "transient + window",
+        ),
+        (&["diagram", "--lift-max", "1e-100", "--out", o], "lift_max"),
+        (
+            &["check", &oil, "--lift-limit", "1e-300", "--out", o],
+            "lift_max",
         ),
     ];
     for (args, needle) in cases {

@@ -262,3 +262,30 @@ fn preimages_on_the_plane_y2_zero_reach_the_grazing_set_after_k_impacts() {
     }
     assert!(checked >= 10);
 }
+
+/// With the flow shut (q = 0), and with a trickle (q = 1e-9), the pressure cannot climb to δ
+/// during chatter (it grows at most at βq), so every state below δ on the impact section
+/// chatters to rest: over a 30 × 30 grid of speeds and pressures, at two precompressions,
+/// every fate is complete, each found without running out the bound of 10⁴ time units of
+/// sticking (the whole grid in well under a second of sticking steps).
+#[test]
+fn with_no_flow_every_chatter_completes_and_is_found_at_once() {
+    for (q, delta) in [(0.0, 10.0), (1e-9, 10.0), (0.0, 20.0)] {
+        let v = Valve::new(ValveParams {
+            q,
+            delta,
+            ..ValveParams::default()
+        })
+        .unwrap();
+        for i in 0..30 {
+            let y2 = -1.0 + 0.995 * i as f64 / 29.0;
+            for j in 0..30 {
+                let y3 = delta * (0.02 + 0.97 * j as f64 / 29.0);
+                match fate(&v, y2, y3, 1e-10).unwrap() {
+                    Fate::Complete { impacts } => assert!(impacts > 0, "({y2}, {y3})"),
+                    f => panic!("q = {q}, ({y2}, {y3}): {f:?}"),
+                }
+            }
+        }
+    }
+}

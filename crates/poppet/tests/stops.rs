@@ -1286,3 +1286,22 @@ fn settling_ends_a_run_at_rest_on_an_upper_stop_but_not_on_the_seat() {
         }
     }
 }
+
+/// The upper stop is accepted from `MIN_LIFT` to `MAX_LIFT` and refused outside, over a grid
+/// of 400 values spanning 1e-12 to 1e12 (both ends and a few ulps either side included).
+#[test]
+fn an_upper_stop_is_accepted_exactly_within_its_range() {
+    use poppet::valve::model::{MAX_LIFT, MIN_LIFT};
+    let base = poppet::valve::ValveParams::default();
+    let mut values: Vec<f64> = (0..400)
+        .map(|i| 10f64.powf(-12.0 + 24.0 * i as f64 / 399.0))
+        .collect();
+    for edge in [MIN_LIFT, MAX_LIFT] {
+        let b = edge.to_bits();
+        values.extend([b - 2, b - 1, b, b + 1, b + 2].map(f64::from_bits));
+    }
+    for y in values {
+        let ok = base.with_lift_max(y).is_ok();
+        assert_eq!(ok, (MIN_LIFT..=MAX_LIFT).contains(&y), "lift_max = {y:e}");
+    }
+}

@@ -143,11 +143,11 @@ impl ValveParams {
         }
         if let Some(y) = self.lift_max {
             finite("lift_max", y)?;
-            if !(y > 0.0 && y <= MAX_LIFT) {
+            if !(MIN_LIFT..=MAX_LIFT).contains(&y) {
                 return Err(Error::parameter(
                     "lift_max",
                     y,
-                    &format!("the upper stop must lie in (0, {MAX_LIFT:e}]"),
+                    &format!("the upper stop must lie in [{MIN_LIFT:e}, {MAX_LIFT:e}]"),
                 ));
             }
         }
@@ -185,6 +185,10 @@ pub const MAX_BETA: f64 = 1e6;
 pub const MAX_Q: f64 = 1e6;
 /// Largest upper stop accepted (as large as the state bound allows).
 pub const MAX_LIFT: f64 = 1e6;
+/// Smallest upper stop accepted: a millionth of the lift scale. Closer to the seat the valve
+/// is all but shut, and a run bounces between the stops ever faster (a stop at 1e-100 ran
+/// `diagram` for minutes without an end).
+pub const MIN_LIFT: f64 = 1e-6;
 
 /// The relief valve model (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

@@ -16,7 +16,7 @@ use crate::study::{HopfCycleStudy, Observer};
 use crate::sweep::{attractor, Attractor, Class, Direction, WindowSettings};
 use crate::valve::studies::HopfScan;
 use crate::valve::units::{FlowRate, PhysicalValve, Scales};
-use crate::valve::Valve;
+use crate::valve::{Valve, ValveParams};
 use crate::Error;
 use serde::Serialize;
 
@@ -293,6 +293,8 @@ impl CheckStudy {
             if !(f.is_finite() && f > 0.0 && f <= 1.0) {
                 return Err(Error::setting("lift_limit", f, "must lie in (0, 1]"));
             }
+            // The limited lift must itself be a valid upper stop.
+            Self::limited(valve, f, hi)?;
         }
         let t = &self.thresholds;
         let [b0, b1] = t.blowdown_percent;
@@ -312,6 +314,19 @@ impl CheckStudy {
             return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
         }
         Ok(())
+    }
+
+    /// The valve's dimensionless parameters with the lift limited to `f` of its full lift:
+    /// its upper stop, or the equilibrium lift at the top of the flow range (`top` l/min).
+    fn limited(valve: &PhysicalValve, f: f64, top: f64) -> Result<ValveParams, Error> {
+        let (p, sc) = valve.dimensionless()?;
+        let full = match p.lift_max {
+            Some(y) => y,
+            None => Valve::new(p)?
+                .with_param("q", sc.q_of(flow(top)))?
+                .equilibrium_lift(),
+        };
+        p.with_lift_max(f * full)
     }
 
     fn rated(&self, valve: &PhysicalValve) -> Result<f64, Error> {
@@ -349,16 +364,8 @@ impl CheckStudy {
         self.validate(valve)?;
         let mut check = self.one(valve, obs)?;
         if let Some(f) = self.lift_limit {
-            let (p, sc) = valve.dimensionless()?;
-            let full = match p.lift_max {
-                Some(y) => y,
-                None => {
-                    let top =
-                        Valve::new(p)?.with_param("q", sc.q_of(flow(check.flow_range_lpm.1)))?;
-                    top.equilibrium_lift()
-                }
-            };
-            let limited = valve.with_dimensionless(&p.with_lift_max(f * full)?)?;
+            let limited =
+                valve.with_dimensionless(&Self::limited(valve, f, check.flow_range_lpm.1)?)?;
             let mut study = self.clone();
             study.lift_limit = None;
             check.what_if = Some(Box::new(study.one(&limited, obs)?));
