@@ -159,7 +159,7 @@ impl WindowSettings {
             return Err(Error::setting(
                 "transient + window",
                 self.transient + self.window,
-                "must be at most 1e6 time units",
+                &format!("must be at most {MAX_SPAN:e} time units"),
             ));
         }
         if !(self.period_tol > 0.0 && self.period_tol < 1.0) {
