@@ -3,8 +3,8 @@
 infinities, zero, negative, huge, tiny, malformed), on top of a quick base request.
 
 A run must end within LIMIT seconds with exit code 0 or 2, without a panic, and an error must
-be one line. Prints each run that does not, then a count. Too long for CI (about 1500 runs,
-10 to 20 minutes on 2 cores); `tests/random_args.rs` draws random combinations in CI.
+be one line. Prints each run that does not, then a count. Too long for CI (about 2000 runs,
+20 to 30 minutes on 2 cores); `tests/random_args.rs` draws random combinations in CI.
 
 Usage: scripts/flag-sweep.py [COMMAND ...]   (default: every command below)
 """
