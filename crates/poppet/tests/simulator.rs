@@ -1671,61 +1671,44 @@ impl<const N: usize> poppet::sim::Observer<N> for StopWhenStuck {
 /// ends the run within 256 steps of sticking.
 #[test]
 fn a_sticking_phase_spends_the_step_budget_and_hears_a_cancel() {
-    let v = valve(0.0, 10.0);
-    let ball = poppet::ball::BouncingBall::new(9.81, 0.8).unwrap();
-    for budget in [500u64, 2_000, 20_000] {
+    fn check<M: ImpactingSystem<N>, const N: usize>(model: &M, y0: [f64; N], name: &str) {
         let mut opts = SimOptions {
             sampling: Sampling::Steps,
-            max_steps: budget,
             ..SimOptions::default()
         };
         opts.stepper.max_step = 0.01;
-        let sim = Simulator::new(&v, opts).unwrap();
-        let r = failure(sim.run(0.0, [0.0, -0.5, 5.0], 1e4, &mut Recorder::default()));
-        assert!(
-            matches!(r, Some(poppet::Error::StepBudget { budget: b, t }) if b == budget && t < 1e4),
-            "valve, budget {budget}: {r:?}"
+        for budget in [500u64, 2_000, 20_000] {
+            let o = SimOptions {
+                max_steps: budget,
+                ..opts
+            };
+            let sim = Simulator::new(model, o).unwrap();
+            let r = failure(sim.run(0.0, y0, 1e4, &mut Recorder::default()));
+            assert!(
+                matches!(r, Some(poppet::Error::StepBudget { budget: b, t }) if b == budget && t < 1e4),
+                "{name}, budget {budget}: {r:?}"
+            );
+        }
+        let mut w = StopWhenStuck::default();
+        let r = failure(
+            Simulator::new(model, opts)
+                .unwrap()
+                .run(0.0, y0, 1e4, &mut w),
         );
-        let sim = Simulator::new(&ball, opts).unwrap();
-        let r = failure(sim.run(0.0, [1.0, 0.0], 1e4, &mut Recorder::default()));
         assert!(
-            matches!(r, Some(poppet::Error::StepBudget { budget: b, t }) if b == budget && t < 1e4),
-            "ball, budget {budget}: {r:?}"
+            matches!(r, Some(poppet::Error::Interrupted(_))),
+            "{name}: {r:?}"
+        );
+        assert!(
+            w.stuck && w.samples_after <= 257,
+            "{name}: {}",
+            w.samples_after
         );
     }
-    let mut opts = SimOptions {
-        sampling: Sampling::Steps,
-        ..SimOptions::default()
-    };
-    opts.stepper.max_step = 0.01;
-    let mut w = StopWhenStuck::default();
-    let r = failure(
-        Simulator::new(&v, opts)
-            .unwrap()
-            .run(0.0, [0.0, -0.5, 5.0], 1e4, &mut w),
-    );
-    assert!(
-        matches!(r, Some(poppet::Error::Interrupted(_))),
-        "valve: {r:?}"
-    );
-    assert!(
-        w.stuck && w.samples_after <= 257,
-        "valve: {}",
-        w.samples_after
-    );
-    let mut w = StopWhenStuck::default();
-    let r = failure(
-        Simulator::new(&ball, opts)
-            .unwrap()
-            .run(0.0, [1.0, 0.0], 1e4, &mut w),
-    );
-    assert!(
-        matches!(r, Some(poppet::Error::Interrupted(_))),
-        "ball: {r:?}"
-    );
-    assert!(
-        w.stuck && w.samples_after <= 257,
-        "ball: {}",
-        w.samples_after
+    check(&valve(0.0, 10.0), [0.0, -0.5, 5.0], "valve");
+    check(
+        &poppet::ball::BouncingBall::new(9.81, 0.8).unwrap(),
+        [1.0, 0.0],
+        "ball",
     );
 }

@@ -314,6 +314,20 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
     }
 
     /// A sample at a point of the run (step ends, both sides of events) in step mode.
+    /// Counts an accepted step against the step budget, and every 256 steps asks the observer
+    /// whether to stop (flights and sticking alike).
+    fn count_step(&mut self) -> Result<(), Error> {
+        self.stats.steps += 1;
+        let budget = self.sim.opts.max_steps;
+        if self.stats.steps >= budget {
+            return Err(Error::StepBudget { budget, t: self.t });
+        }
+        if self.stats.steps.is_multiple_of(256) && self.obs.stop_requested() {
+            return Err(Error::Interrupted(format!("at t = {}", self.t)));
+        }
+        Ok(())
+    }
+
     fn sample_point(&mut self, t: f64, y: &[f64; N]) {
         if self.sim.opts.sampling == Sampling::Steps {
             self.obs.sample(t, y);
@@ -387,15 +401,8 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 Ok(s) => s,
                 Err(e) => break Err(e),
             };
-            self.stats.steps += 1;
-            if self.stats.steps >= opts.max_steps {
-                break Err(Error::StepBudget {
-                    budget: opts.max_steps,
-                    t: self.t,
-                });
-            }
-            if self.stats.steps.is_multiple_of(256) && self.obs.stop_requested() {
-                break Err(Error::Interrupted(format!("at t = {}", self.t)));
+            if let Err(e) = self.count_step() {
+                break Err(e);
             }
             let (v0, v1) = (step.y0[vel], step.y1[vel]);
             let h = step.h;
@@ -867,16 +874,9 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 Ok(s) => s,
                 Err(e) => break Err(e),
             };
-            self.stats.steps += 1;
             // Sticking spends the step budget and hears a cancel as a flight does.
-            if self.stats.steps >= opts.max_steps {
-                break Err(Error::StepBudget {
-                    budget: opts.max_steps,
-                    t: self.t,
-                });
-            }
-            if self.stats.steps.is_multiple_of(256) && self.obs.stop_requested() {
-                break Err(Error::Interrupted(format!("at t = {}", self.t)));
+            if let Err(e) = self.count_step() {
+                break Err(e);
             }
             let rho1 = seat.seat_force(&step.y1);
             let need_dense = rho1 >= 0.0 || matches!(opts.sampling, Sampling::Every(_));
