@@ -1712,3 +1712,96 @@ fn a_sticking_phase_spends_the_step_budget_and_hears_a_cancel() {
         "ball",
     );
 }
+
+/// A state at rest on the seat where the seat force is exactly zero and grows by far less
+/// than the rounding of the state (the valve released at p = δ with a compressibility β,
+/// the held model at p = 1/a relaxing at a rate, both from 10⁻³⁰⁰ to 10⁻²) never leaves the
+/// seat by more than rounding, and the run reaches its end within its step budget. Where the
+/// growth is below 10⁻³⁰ per unit time it rests there in a few steps, with one stick at the
+/// start and no other event. (A flight leaving at rest and touching at the same instant was
+/// a graze, and the graze started the same flight again: the step budget spent at t = 0 for
+/// every valve with β q below 2·10⁻²⁵.) Where the force does grow (rates from 10⁻¹⁰ up), the
+/// system leaves the seat.
+#[test]
+fn a_state_resting_on_the_seat_at_zero_force_rests_there_or_leaves_it() {
+    fn check<M: ImpactingSystem<3>>(m: &M, y0: [f64; 3], growth: f64, name: &str) {
+        let opts = SimOptions {
+            max_steps: 100_000,
+            ..SimOptions::default()
+        };
+        let mut rec = Recorder::default();
+        let stats = Simulator::new(m, opts)
+            .unwrap()
+            .run(0.0, y0, 1e4, &mut rec)
+            .unwrap();
+        assert!(
+            !matches!(stats.stop, Stop::Failed(_)) && stats.t_end == 1e4,
+            "{name}: {:?} at {}",
+            stats.stop,
+            stats.t_end
+        );
+        let (x, v) = (stats.y_end[0], stats.y_end[1]);
+        if growth * 1e4 <= 1e-3 * f64::EPSILON * y0[2] {
+            // Far below the rounding of p over the whole run: any motion is the flights'
+            // error, within ten times the tolerance (1e-10).
+            for e in &rec.events {
+                let y = match e {
+                    Event::Graze { y, .. } | Event::Stick { y, .. } | Event::Maximum { y, .. } => {
+                        *y
+                    }
+                    Event::Release { y, .. } => *y,
+                    Event::Impact { before, .. } => *before,
+                    other => panic!("{name}: {other:?}"),
+                };
+                assert!(y[0].abs() <= 1e-9 && y[1].abs() <= 1e-9, "{name}: {e:?}");
+            }
+            assert!(
+                x.abs() <= 1e-9 && v.abs() <= 1e-9,
+                "{name}: ends at {x:e}, {v:e}"
+            );
+        }
+        if growth <= 1e-30 {
+            assert!(
+                rec.events.len() == 1
+                    && matches!(rec.events[0], Event::Stick { t, .. } if t == 0.0),
+                "{name}: {:?}",
+                &rec.events[..3.min(rec.events.len())]
+            );
+            assert!(stats.steps <= 100, "{name}: {} steps", stats.steps);
+            assert_eq!((x, v), (0.0, 0.0), "{name}");
+        }
+        if growth >= 1e-10 {
+            assert!(x > 0.0, "{name}: ends at {x:e}");
+        }
+    }
+    let mut checked = 0;
+    for i in 0..200 {
+        let rate = 10f64.powf(-300.0 + 298.0 * i as f64 / 199.0);
+        let v = Valve::new(ValveParams {
+            beta: rate,
+            q: 0.5,
+            delta: 1.0,
+            ..ValveParams::default()
+        })
+        .unwrap();
+        check(
+            &v,
+            [0.0, 0.0, 1.0],
+            rate * 0.5,
+            &format!("valve, beta {rate:e}"),
+        );
+        let held = Held {
+            a: 2.0,
+            rate,
+            target: 1.0,
+        };
+        check(
+            &held,
+            [0.0, 0.0, 0.5],
+            rate * 0.5,
+            &format!("held, rate {rate:e}"),
+        );
+        checked += 2;
+    }
+    assert_eq!(checked, 400);
+}

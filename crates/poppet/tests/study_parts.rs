@@ -423,3 +423,48 @@ fn the_convergence_study_checks_its_recipe() {
         assert!(bad.validate().is_err(), "{bad:?}");
     }
 }
+
+/// The period-doubling search up in q ends at its flow limit: at δ = 10 from the orbit at
+/// q = 2, the doubling found with no limit (q_pd) is found again with any limit above it and
+/// with none below it, on both sides at relative distances from 10⁻¹ to 10⁻⁷ (a doubling met
+/// within the step that reaches the limit is found too); an undamped valve (κ = 0), whose
+/// branch has no doubling, ends at the limit instead of running on to q = 10⁴.
+#[test]
+fn a_period_doubling_search_ends_at_its_flow_limit_on_both_sides_of_the_doubling() {
+    use poppet::cont::Watch;
+    use poppet::orbits::attracting_orbit;
+    use poppet::valve::studies::curve::{period_doubling_start, MAX_DELTA};
+    use poppet::valve::studies::Towards;
+    let o = poppet::sim::SimOptions::default();
+    let search = |v: &Valve, q_max: f64| {
+        let orb = attracting_orbit(v, v.default_start(), &o, &WindowSettings::default()).unwrap();
+        period_doubling_start(v, &orb, Towards::Up, q_max, &o, &Watch::default())
+    };
+    let v = valve(2.0, 10.0);
+    let q_pd = search(&v, MAX_DELTA).unwrap().1.param;
+    assert!(q_pd > 2.0 && q_pd < 10.0, "{q_pd}");
+    for k in 1..=7 {
+        let d = 10f64.powi(-k);
+        let above = search(&v, q_pd * (1.0 + d)).unwrap_or_else(|e| panic!("+{d:e}: {e}"));
+        assert!(
+            (above.1.param - q_pd).abs() <= 1e-9 * q_pd,
+            "+{d:e}: {} vs {q_pd}",
+            above.1.param
+        );
+        let below = search(&v, q_pd * (1.0 - d)).unwrap_err().to_string();
+        assert!(
+            below.contains("no period doubling")
+                && below.contains(&format!("{}", q_pd * (1.0 - d))),
+            "-{d:e}: {below}"
+        );
+    }
+    let undamped = Valve::new(ValveParams {
+        kappa: 0.0,
+        q: 0.65,
+        delta: 10.5,
+        ..ValveParams::default()
+    })
+    .unwrap();
+    let e = search(&undamped, 24.0).unwrap_err().to_string();
+    assert!(e.contains("to q = 24"), "{e}");
+}

@@ -430,10 +430,18 @@ pub fn continuation<P: ZeroProblem + ?Sized>(
                 let end = newton(p, &xb, &e, Some((idx, bound)), s)
                     .and_then(|(x, _)| evaluate(p, x, &cur.t, s));
                 if let Ok(end) = end {
-                    for (sg, name, ev) in events_between(p, &cur, &end, sigma, &names, s) {
+                    // The bound point is solved with the bound pinned, off the hyperplane at
+                    // sigma where the events are located: measured along the tangent, it
+                    // lies on the hyperplane at `reach`, and an event between the two (the
+                    // curve bending before the bound) is bracketed. (With `sigma` a doubling
+                    // 10⁻⁵ below the bound was put at the end of the bracket, its multiplier
+                    // −0.999993.)
+                    let reach = (&end.x - &cur.x).dot(&cur.t);
+                    let reach = if reach > 0.0 { reach } else { sigma };
+                    for (sg, name, ev) in events_between(p, &cur, &end, reach, &names, s) {
                         push(&mut branch, &ev, arc + sg, Some(name));
                     }
-                    push(&mut branch, &end, arc + sigma, Some(Special::Boundary));
+                    push(&mut branch, &end, arc + reach, Some(Special::Boundary));
                     branch.stop = BranchStop::Boundary;
                     return Ok(branch);
                 }
@@ -567,6 +575,74 @@ mod tests {
         fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
             Ok(DVector::from_element(1, x[0] * x[0] + x[1] * x[1] - 1.0))
         }
+    }
+
+    /// The unit circle with a monitor that crosses zero at `x1 = m`.
+    struct CircleCrossing {
+        m: f64,
+    }
+
+    impl ZeroProblem for CircleCrossing {
+        fn equations(&self) -> usize {
+            1
+        }
+        fn unknown_names(&self) -> Vec<String> {
+            vec!["x0".into(), "x1".into()]
+        }
+        fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>, Error> {
+            Circle.residual(x)
+        }
+        fn monitor_names(&self) -> Vec<Special> {
+            vec![Special::Torus]
+        }
+        fn monitors(&self, x: &DVector<f64>) -> Result<Vec<f64>, Error> {
+            Ok(vec![x[1] - self.m])
+        }
+    }
+
+    #[test]
+    fn an_event_just_before_a_bound_within_the_same_step_is_located_exactly() {
+        // Up the circle from (1, 0) to a bound on x1 at b, with an event at b - d: where the
+        // step that reaches the bound also holds the event, the curve bends between the
+        // tangent's point at the bound's arclength and the bound, and the event must still be
+        // bracketed and located (it was put at the end of the bracket, d off).
+        let mut checked = 0;
+        for i in 0..40 {
+            let b = 0.2 + 0.7 * i as f64 / 39.0;
+            for k in 2..=8 {
+                let d = 10f64.powi(-k);
+                let s = Settings {
+                    max_step: 0.1,
+                    step: 0.1,
+                    bounds: vec![(1, -2.0, b)],
+                    ..Settings::default()
+                };
+                let p = CircleCrossing { m: b - d };
+                let x0 = DVector::from_vec(vec![1.0, 0.0]);
+                let dir = DVector::from_vec(vec![0.0, 1.0]);
+                let br = continuation(&p, &x0, &dir, &s).unwrap();
+                assert_eq!(br.stop, BranchStop::Boundary, "b {b}, d {d:e}");
+                let ev: Vec<f64> = br
+                    .points
+                    .iter()
+                    .filter(|q| q.label == Some(Special::Torus))
+                    .map(|q| q.x[1])
+                    .collect();
+                assert_eq!(ev.len(), 1, "b {b}, d {d:e}: {ev:?}");
+                assert!(
+                    (ev[0] - (b - d)).abs() <= 1e-11,
+                    "b {b}, d {d:e}: event at {} for {}",
+                    ev[0],
+                    b - d
+                );
+                // In arclength order, the bound last.
+                let last = br.points.last().unwrap();
+                assert_eq!(last.label, Some(Special::Boundary));
+                assert!((last.x[1] - b).abs() <= 1e-12, "b {b}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 280);
     }
 
     #[test]

@@ -109,6 +109,11 @@ struct Run<'a, 'm, M, O, const N: usize> {
     /// The chatter memories of the stops beyond the seat (stop `k` at `k - 1`).
     others: Vec<(chatter::SeriesMemory, Recurrence<N>)>,
     settled: bool,
+    /// Set when a flight leaving a stop at rest could not leave it (the force on it exactly
+    /// zero and not growing within rounding): the sticking phase that follows then lets go
+    /// only once the force is positive, so that the run moves on in time instead of leaving
+    /// and touching again at the same instant.
+    hold_at_zero: bool,
 }
 
 impl<'m, M> Simulator<'m, M> {
@@ -243,6 +248,7 @@ impl<'m, M> Simulator<'m, M> {
             recurrence: Recurrence::default(),
             others: Vec::new(),
             settled: false,
+            hold_at_zero: false,
         };
         if let Err(e) = run.go() {
             run.stats.stop = Stop::Failed(e);
@@ -503,6 +509,20 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 zc[vel] = zc[vel].min(0.0);
                 let yc = frame.from(&zc, pos, vel);
                 let tc = if th == 0.0 { step.t0 } else { d.time(th) };
+                if th == 0.0 && departing == Some(stop) && zc[vel] == 0.0 {
+                    // The flight never left the stop it was leaving at rest: the force on
+                    // it is zero within rounding. The system rests there (a graze at the
+                    // same instant would start the same flight again, forever).
+                    self.t = tc;
+                    self.y = yc;
+                    self.hold_at_zero = true;
+                    self.emit(Event::Stick {
+                        t: tc,
+                        y: yc,
+                        error: 0.0,
+                    })?;
+                    break Ok(Phase::Stuck(stop));
+                }
                 self.t = tc;
                 self.y = yc;
                 self.sample_point(tc, &yc);
@@ -859,7 +879,10 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             Ok(Phase::Flight { departing: Some(k) })
         };
         let mut z = frame.to(&self.y, pos, vel);
-        if seat.seat_force(&z) >= 0.0 {
+        // Held at a zero force, it lets go once the force is positive.
+        let hold = std::mem::take(&mut self.hold_at_zero);
+        let lets_go = |rho: f64| if hold { rho > 0.0 } else { rho >= 0.0 };
+        if lets_go(seat.seat_force(&z)) {
             let t = self.t;
             return release(self, t, z);
         }
@@ -879,20 +902,25 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 break Err(e);
             }
             let rho1 = seat.seat_force(&step.y1);
-            let need_dense = rho1 >= 0.0 || matches!(opts.sampling, Sampling::Every(_));
+            let need_dense = lets_go(rho1) || matches!(opts.sampling, Sampling::Every(_));
             let dense = if need_dense {
                 st.dense(&f, &step)
             } else {
                 None
             };
-            if rho1 >= 0.0 {
+            if lets_go(rho1) {
                 let Some(d) = dense else {
                     break Err(Error::StepSizeUnderflow {
                         t: self.t,
                         h: step.h,
                     });
                 };
-                let rho = |th: f64| seat.seat_force(&d.eval(th));
+                // Held at zero, the first positive force (a force still zero counts as
+                // holding).
+                let rho = |th: f64| match seat.seat_force(&d.eval(th)) {
+                    r if hold && r <= 0.0 => -f64::MIN_POSITIVE,
+                    r => r,
+                };
                 let th = illinois(0.0, 1.0, rho);
                 let tr = d.time(th);
                 self.samples_dense(frame, &d, tr);

@@ -390,7 +390,10 @@ impl ChartCurvesStudy {
                 }
                 let mut out = Vec::new();
                 for towards in [Towards::Down, Towards::Up] {
-                    let p = match period_doubling_start(&m, &orb, towards, &o, &watch) {
+                    // Up to twice the chart's top flow: a period doubling far above the
+                    // chart draws no curve in it.
+                    let q_max = 2.0 * q1;
+                    let p = match period_doubling_start(&m, &orb, towards, q_max, &o, &watch) {
                         Ok((_, p)) => p,
                         Err(e) => {
                             last = e;

@@ -4,13 +4,13 @@
 //! model's δ. The starts here are the ones the stability chart uses.
 
 use super::chart::{curve_settings, sticking_onset};
-use crate::cont::{Settings, Special, Watch};
+use crate::cont::{BranchStop, Settings, Special, Watch};
 use crate::equilibria::hopf_curve::{hopf_curve, HopfCurve};
 use crate::model::Parameters;
-use crate::orbits::branch::hopf_cycle_grazing;
+use crate::orbits::branch::{continue_orbit_to, hopf_cycle_grazing};
 use crate::orbits::curves::{curve, fold_of_hopf_cycles, Condition, CurvePoint};
 use crate::orbits::periodic::PeriodicOrbit;
-use crate::orbits::{attracting_orbit, continue_orbit, OrbitKind, OrbitPoint, Section};
+use crate::orbits::{attracting_orbit, OrbitKind, OrbitPoint, Section};
 use crate::sim::SimOptions;
 use crate::study::Observer;
 use crate::sweep::WindowSettings;
@@ -165,7 +165,8 @@ impl CurveStudy {
                         "period-doubling curves start from an impacting orbit: choose q, δ where the attractor impacts".into(),
                     ));
                 }
-                let (m, pd) = period_doubling_start(model, &orb, self.towards, &o, &watch)?;
+                let (m, pd) =
+                    period_doubling_start(model, &orb, self.towards, MAX_DELTA, &o, &watch)?;
                 curve(
                     &model.with_param("q", pd.param)?,
                     OrbitKind::Impacting(m),
@@ -213,28 +214,40 @@ pub fn grazing_start(model: &Valve, o: &SimOptions) -> Result<OrbitPoint, Error>
     hopf_cycle_grazing(&model.with_param("q", 1e-3)?, "q", 1e4, 1e-3, o)
 }
 
+/// Most points of the branch a period-doubling search continues before it gives up (the
+/// reference valve's searches take 21 points down and 122 up from q = 2.44 at δ = 10.5; an
+/// undamped valve's branch has no period doubling up to q = 10⁴, and its 10 000 points took
+/// minutes per search).
+pub const PD_SEARCH_POINTS: usize = 1500;
+
 /// The first period doubling of the impacting orbit `orb` of `model`, continued in q
-/// `towards` one end: the number of impacts per period and the located point.
+/// `towards` one end (down to q = 10⁻³, or up to `q_max`, at most [`PD_SEARCH_POINTS`]
+/// points): the number of impacts per period and the located point.
 pub fn period_doubling_start(
     model: &Valve,
     orb: &PeriodicOrbit,
     towards: Towards,
+    q_max: f64,
     o: &SimOptions,
     watch: &Watch,
 ) -> Result<(usize, OrbitPoint), Error> {
     let to = match towards {
         Towards::Down => 1e-3,
-        Towards::Up => MAX_DELTA,
+        Towards::Up => q_max.min(MAX_DELTA),
     };
+    if !(to.is_finite() && to > 0.0) {
+        return Err(Error::setting("q_max", q_max, "must be finite and > 0"));
+    }
     let s = Settings {
         step: 0.02,
         max_step: 0.2,
+        max_points: PD_SEARCH_POINTS,
         stop_at: vec![Special::PeriodDoubling],
         watch: watch.clone(),
         ..Settings::default()
     };
     let m = orb.impacts_per_period;
-    let b = continue_orbit(
+    let b = continue_orbit_to(
         model,
         OrbitKind::Impacting(m),
         &[orb.point[0], orb.point[1], orb.point[2]],
@@ -243,13 +256,21 @@ pub fn period_doubling_start(
         o,
         &s,
     )?;
+    // The doubling ends the branch, but a bound met within the same step is its last point.
     let pd = b
-        .last()
-        .filter(|p| p.label == Some(Special::PeriodDoubling))
+        .points
+        .iter()
+        .find(|p| p.label == Some(Special::PeriodDoubling))
         .cloned()
         .ok_or_else(|| {
+            let reached = b.points.last().map_or(model.p.q, |p| p.param);
+            let why = match b.stop {
+                BranchStop::MaxPoints => format!(" (stopped after {PD_SEARCH_POINTS} points)"),
+                BranchStop::Interrupted => " (interrupted)".to_string(),
+                _ => String::new(),
+            };
             Error::NoSolution(format!(
-                "no period doubling on the branch {} in q from q = {}",
+                "no period doubling on the branch {} in q from q = {} to q = {reached}{why}",
                 match towards {
                     Towards::Down => "down",
                     Towards::Up => "up",
