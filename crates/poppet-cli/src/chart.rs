@@ -47,8 +47,8 @@ pub struct ChartArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Exit 0 even when a curve could not be computed (it is still listed in summary.json
-    /// under `failures` and named on stderr).
+    /// Exit 0 even when a curve or map points could not be computed (they are still listed
+    /// in summary.json under `failures` and `map_failed`, and named on stderr).
     #[arg(long)]
     pub allow_missing: bool,
 }
@@ -118,6 +118,7 @@ fn plan(a: &ChartArgs) -> CliResult<Plan> {
         quiet: a.quiet,
         no_figures: true,
         json: false,
+        allow_missing: a.allow_missing,
     };
     map::check(&m)?;
     Ok(Plan {
@@ -144,7 +145,7 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
     let curves = &result.curves;
     let curves_wall = clock.elapsed().as_secs_f64();
     let map_dir = m.out.clone();
-    map::compute_map(&m)?;
+    let map_run = map::compute_map(&m)?;
     let (map_study, cells) = map::load(&map_dir)?;
     let wall = clock.elapsed().as_secs_f64();
     // `part` numbers the curves, so two curves of one kind stay apart.
@@ -173,6 +174,7 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
             "special": c.special.iter().map(|s| json!({"kind": s.kind.name(), "q": s.q, "delta": s.delta})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "failures": result.failures,
+        "map_failed": map_run.failed, "map_first_failure": map_run.first_failure,
         "notes": result.notes,
         "study": result.study,
     });
@@ -192,12 +194,13 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
             println!("  note: {n}");
         }
     }
-    if !result.failures.is_empty() {
-        let list: Vec<String> = result
-            .failures
-            .iter()
-            .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
-            .collect();
+    let mut list: Vec<String> = result
+        .failures
+        .iter()
+        .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
+        .collect();
+    list.extend(map_run.failure_line());
+    if !list.is_empty() {
         if a.allow_missing {
             for l in list.iter().filter(|_| print) {
                 eprintln!("poppet: missing: {l}");

@@ -73,6 +73,10 @@ pub struct MapArgs {
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Exit 0 even when points failed (they are marked `failed` in map.csv and counted in
+    /// the summary).
+    #[arg(long)]
+    pub allow_missing: bool,
 }
 
 /// Flags of `poppet merge`.
@@ -170,6 +174,41 @@ pub struct Row {
     pub index: usize,
     /// The CSV fields after the index.
     pub fields: Vec<String>,
+    /// Why the point could not be classified, if it could not.
+    pub failure: Option<String>,
+}
+
+/// What a map run computed: the points of the shard, those computed in this run (the rest
+/// resumed), the wall time, and the points that failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapRun {
+    /// Points of the shard.
+    pub total: usize,
+    /// Points computed in this run.
+    pub computed: usize,
+    /// Wall time of this run, in seconds.
+    pub wall: f64,
+    /// Points of the shard whose class is `failed` (this run's and resumed ones).
+    pub failed: usize,
+    /// The first failure of this run, as `point i: why`.
+    pub first_failure: Option<String>,
+}
+
+impl MapRun {
+    /// The failed points as one line (`None` when none failed).
+    pub fn failure_line(&self) -> Option<String> {
+        (self.failed > 0).then(|| {
+            format!(
+                "{} of {} map points failed{} (marked 'failed' in map.csv)",
+                self.failed,
+                self.total,
+                self.first_failure
+                    .as_ref()
+                    .map(|f| format!(", first {f}"))
+                    .unwrap_or_default()
+            )
+        })
+    }
 }
 
 fn header(study: &MapStudy) -> Vec<String> {
@@ -206,8 +245,17 @@ fn compute(study: &MapStudy, index: usize) -> Row {
     let pr = match &cell.probe {
         Ok(p) => p,
         Err(e) => {
-            fields.push(format!("error: {e}"));
-            return Row { index, fields };
+            // One CSV field: the class is `failed`, the reason in the summary.
+            fields.push("failed".into());
+            fields.extend(std::iter::repeat_n(String::new(), 5));
+            if study.probe {
+                fields.extend([String::new(), String::new()]);
+            }
+            return Row {
+                index,
+                fields,
+                failure: Some(format!("point {index}: {e}")),
+            };
         }
     };
     let push = |f: &mut Vec<String>, a: &Attractor| {
@@ -218,18 +266,13 @@ fn compute(study: &MapStudy, index: usize) -> Row {
         f.push(a.impacts.to_string());
         f.push(a.sticks.to_string());
     };
+    let mut failure = None;
     match &pr.far {
         Ok(a) => push(&mut fields, a),
         Err(e) => {
             fields.push("failed".into());
-            fields.extend([
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-            ]);
-            eprintln_once(&format!("point {index}: {e}"));
+            fields.extend(std::iter::repeat_n(String::new(), 5));
+            failure = Some(format!("point {index}: {e}"));
         }
     }
     if let Some(near) = &pr.near {
@@ -240,14 +283,10 @@ fn compute(study: &MapStudy, index: usize) -> Row {
         );
         fields.push(pr.coexistence().to_string());
     }
-    Row { index, fields }
-}
-
-fn eprintln_once(msg: &str) {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    static SAID: AtomicBool = AtomicBool::new(false);
-    if !SAID.swap(true, Ordering::Relaxed) {
-        eprintln!("poppet: warning: {msg} (further failures are marked 'failed' in map.csv)");
+    Row {
+        index,
+        fields,
+        failure,
     }
 }
 
@@ -433,7 +472,7 @@ fn resumable(out: &Path, file: &StudyFile) -> CliResult<bool> {
 
 /// Computes a map (resuming what is done) without printing: points of the shard, points
 /// computed now, and the wall time.
-pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
+pub fn compute_map(a: &MapArgs) -> CliResult<MapRun> {
     let (study, shard) = parse_study(a)?;
     let file = StudyFile {
         study: study.clone(),
@@ -460,6 +499,8 @@ pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
     let mut out = OpenOptions::new().append(true).open(&csv_path)?;
     let (tx, rx) = mpsc::channel::<Row>();
     let mut write_err = None;
+    // The first failure in grid order (rows arrive in any order).
+    let mut first_failure: Option<(usize, String)> = None;
     std::thread::scope(|scope| {
         let study = &study;
         let done = &done;
@@ -472,6 +513,11 @@ pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
                 });
         });
         for row in rx {
+            if let Some(f) = &row.failure {
+                if first_failure.as_ref().is_none_or(|(i, _)| row.index < *i) {
+                    first_failure = Some((row.index, f.clone()));
+                }
+            }
             let mut line = row.index.to_string();
             for f in &row.fields {
                 line.push(',');
@@ -494,18 +540,31 @@ pub fn compute_map(a: &MapArgs) -> CliResult<(usize, usize, f64)> {
     if !a.no_figures && shard == Shard::ALL {
         figures::map(&a.out, &study, &cells)?;
     }
-    Ok((total, todo_count, wall))
+    let failed_code = cells.classes.iter().position(|c| c == "failed");
+    let failed = (0..study.grid.len())
+        .filter(|i| shard.contains(*i))
+        .filter(|i| failed_code.is_some_and(|k| cells.code[*i] as usize == k))
+        .count();
+    Ok(MapRun {
+        total,
+        computed: todo_count,
+        wall,
+        failed,
+        first_failure: first_failure.map(|(_, f)| f),
+    })
 }
 
 /// Runs `poppet map`.
 pub fn run(a: &MapArgs) -> CliResult<()> {
-    let (total, computed, wall) = compute_map(a)?;
+    let run = compute_map(a)?;
+    let (total, computed, wall) = (run.total, run.computed, run.wall);
     let shard = match &a.shard {
         Some(s) => Shard::parse(s)?,
         None => Shard::ALL,
     };
     let csv_path = a.out.join("map.csv");
     let mut out = serde_json::json!({"points": total, "computed": computed, "wall_s": wall,
+                                     "failed": run.failed, "first_failure": run.first_failure,
                                      "shard": shard, "out": a.out});
     let args = crate::valve_args::ValveArgs {
         valve: a.valve.clone(),
@@ -538,7 +597,17 @@ pub fn run(a: &MapArgs) -> CliResult<()> {
             csv_path.display()
         );
     }
-    Ok(())
+    match run.failure_line() {
+        Some(line) if a.allow_missing => {
+            eprintln!("poppet: missing: {line}");
+            Ok(())
+        }
+        Some(line) => Err(CliError(format!(
+            "{line} (the rest is written to {}; --allow-missing to accept)",
+            a.out.display()
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Checks the shards and the output folder of `poppet merge`, without merging.

@@ -1155,6 +1155,7 @@ fn a_chart_curve_that_cannot_be_computed_is_an_error_unless_allowed() {
         .map(|f| f["curve"].as_str().unwrap())
         .collect();
     assert!(missing.contains(&"period-doubling") && missing.contains(&"sticking-onset"));
+    assert_eq!(s["map_failed"], 0);
     assert!(out.join("chart.png").exists());
 }
 
@@ -1814,4 +1815,65 @@ fn simulate_trajectory_is_the_library_runs_samples_bit_for_bit() {
         assert!(want.len() > 8 * 1024, "{}", want.len());
         assert_eq!(rows, want);
     }
+}
+
+/// Map points whose runs fail (a discharge coefficient 1 - y1 that turns negative as the valve
+/// opens wide: the pressure leaves its domain) are an error unless allowed: the count in one
+/// line naming the first failure, every failed row marked `failed` with all its columns (with
+/// and without the probe), and the count in the JSON summary, a resumed run's too.
+#[test]
+fn failed_map_points_are_an_error_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    for probe in [false, true] {
+        let out = dir.path().join(format!("map-{probe}"));
+        let o = out.to_str().unwrap();
+        let mut args = vec![
+            "map",
+            "--discharge=-1,0",
+            "--q",
+            "0.05:12:6",
+            "--delta",
+            "1:20:6",
+            "--quiet",
+            "--no-figures",
+            "--out",
+            o,
+        ];
+        if probe {
+            args.push("--probe");
+        }
+        let run = poppet(&args);
+        assert_eq!(run.status.code(), Some(2), "probe {probe}");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let csv = std::fs::read_to_string(out.join("map.csv")).unwrap();
+        let mut lines = csv.lines();
+        let columns = lines.next().unwrap().split(',').count();
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 36);
+        assert!(rows.iter().all(|r| r.len() == columns), "probe {probe}");
+        let failed = rows.iter().filter(|r| r[3] == "failed").count();
+        assert!(failed > 0 && failed < 36, "probe {probe}: {failed} failed");
+        assert!(
+            err.contains(&format!("{failed} of 36 map points failed, first point ")),
+            "{err}"
+        );
+        args.extend(["--allow-missing", "--json"]);
+        let s = json_of(&args);
+        assert_eq!(s["computed"], 0, "resumed");
+        assert_eq!(s["failed"], failed as u64);
+    }
+    // With no failed point, no error.
+    let out = dir.path().join("fine");
+    succeeds(&[
+        "map",
+        "--q",
+        "1:3:3",
+        "--delta",
+        "8:10:3",
+        "--quiet",
+        "--no-figures",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
 }

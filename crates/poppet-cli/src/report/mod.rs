@@ -465,6 +465,13 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
                             f["error"].as_str().unwrap_or("?")
                         ));
                     }
+                    // So are the chart's map points that failed.
+                    if let Some(n) = s["map_failed"].as_u64().filter(|n| *n > 0) {
+                        failed.push(format!(
+                            "{n} map points failed, first {}",
+                            s["map_first_failure"].as_str().unwrap_or("resumed")
+                        ));
+                    }
                     results.insert(j.dir.clone(), s);
                 }
                 Err(e) => failed.push(e),
