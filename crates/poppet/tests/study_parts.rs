@@ -468,3 +468,58 @@ fn a_period_doubling_search_ends_at_its_flow_limit_on_both_sides_of_the_doubling
     let e = search(&undamped, 24.0).unwrap_err().to_string();
     assert!(e.contains("to q = 24"), "{e}");
 }
+
+/// A branch searched without a doubling settles the starts on it: the undamped valve's
+/// period-1 branch searched down from q = 0.65 holds the attracting orbits computed afresh at
+/// 20 flows along it, and not the same points moved by 5% of their size, nor flows beyond it.
+#[test]
+fn orbits_on_a_searched_branch_are_recognised_and_others_are_not() {
+    use poppet::cont::Watch;
+    use poppet::orbits::attracting_orbit;
+    use poppet::valve::studies::curve::{on_branch, period_doubling_search, PdSearch};
+    use poppet::valve::studies::Towards;
+    let o = poppet::sim::SimOptions::default();
+    let undamped = |q: f64| {
+        Valve::new(ValveParams {
+            kappa: 0.0,
+            q,
+            delta: 10.5,
+            ..ValveParams::default()
+        })
+        .unwrap()
+    };
+    let v = undamped(0.65);
+    let orb = attracting_orbit(&v, v.default_start(), &o, &WindowSettings::default()).unwrap();
+    let Ok(PdSearch::NotFound { points, .. }) =
+        period_doubling_search(&v, &orb, Towards::Down, 24.0, &o, &Watch::default())
+    else {
+        panic!("a doubling down the undamped branch");
+    };
+    let lo = points.iter().map(|p| p.param).fold(f64::INFINITY, f64::min);
+    assert!(lo < 2e-3, "{lo}");
+    let mut checked = 0;
+    for i in 0..20 {
+        let q = 0.01 + 0.6 * i as f64 / 19.0;
+        let m = undamped(q);
+        let Ok(orb) = attracting_orbit(&m, m.default_start(), &o, &WindowSettings::default())
+        else {
+            continue;
+        };
+        if orb.impacts_per_period != 1 || orb.sticks {
+            continue;
+        }
+        assert!(on_branch(&points, q, &orb.point), "q {q}: {:?}", orb.point);
+        let size = 1.0 + orb.point.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        for k in 0..3 {
+            let mut off = orb.point.clone();
+            off[k] += 0.05 * size;
+            assert!(!on_branch(&points, q, &off), "q {q}: moved {k}");
+        }
+        assert!(
+            !on_branch(&points, 0.7, &orb.point) || q > 0.6,
+            "q {q} at 0.7"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 15, "{checked}");
+}

@@ -6,14 +6,16 @@
 //! pieces are joined until the range is covered. A curve that cannot be computed is a
 //! [`Failure`] of the result, never a silent omission.
 
-use super::curve::{grazing_start, period_doubling_start, smooth_curve, Towards, MAX_DELTA};
-use crate::cont::Settings;
+use super::curve::{
+    grazing_start, on_branch, period_doubling_search, smooth_curve, PdSearch, Towards, MAX_DELTA,
+};
 use crate::cont::Special;
+use crate::cont::{BranchStop, Settings};
 use crate::equilibria::hopf::HopfKind;
 use crate::equilibria::hopf_curve::hopf_curve;
 use crate::model::Parameters;
 use crate::orbits::curves::{crossings, curve, fold_of_hopf_cycles, Condition, CurvePoint};
-use crate::orbits::{attracting_orbit, OrbitKind, Section};
+use crate::orbits::{attracting_orbit, OrbitKind, OrbitPoint, Section};
 use crate::sim::SimOptions;
 use crate::study::Observer;
 use crate::sweep::WindowSettings;
@@ -369,12 +371,16 @@ impl ChartCurvesStudy {
             fail(&mut failures, ChartCurveKind::Grazing, e.to_string());
         }
 
-        // Period-doubling curves of the period-1 impacting orbit.
+        // Period-doubling curves of the period-1 impacting orbit. A start whose branch was
+        // searched both ways to the ends of the range without a doubling settles the starts
+        // on that branch: they are not searched again (an undamped valve's six starts at
+        // each δ searched the same branch six times).
         let pd = |d: f64| -> Result<Vec<Vec<CurvePoint>>, Error> {
             let v = base.with_param("delta", d)?;
             let mut last = Error::NoSolution(format!(
                 "no period-1 impacting orbit at δ = {d} for q in the range"
             ));
+            let mut searched: Vec<Vec<OrbitPoint>> = Vec::new();
             for f in [0.2, 0.3, 0.15, 0.4, 0.1, 0.05] {
                 let m = v.with_param("q", q0 + f * (q1 - q0))?;
                 let orb =
@@ -388,13 +394,28 @@ impl ChartCurvesStudy {
                 if orb.sticks || orb.section != Section::Impact || orb.impacts_per_period != 1 {
                     continue;
                 }
+                if searched.iter().any(|b| on_branch(b, m.p.q, &orb.point)) {
+                    continue;
+                }
                 let mut out = Vec::new();
+                let mut whole = Vec::new();
+                let mut ends = 0;
                 for towards in [Towards::Down, Towards::Up] {
                     // Up to twice the chart's top flow: a period doubling far above the
                     // chart draws no curve in it.
                     let q_max = 2.0 * q1;
-                    let p = match period_doubling_start(&m, &orb, towards, q_max, &o, &watch) {
-                        Ok((_, p)) => p,
+                    let p = match period_doubling_search(&m, &orb, towards, q_max, &o, &watch) {
+                        Ok(PdSearch::Found(_, p)) => p,
+                        Ok(PdSearch::NotFound {
+                            points,
+                            stop,
+                            error,
+                        }) => {
+                            ends += usize::from(stop == BranchStop::Boundary);
+                            whole.extend(points);
+                            last = error;
+                            continue;
+                        }
                         Err(e) => {
                             last = e;
                             continue;
@@ -419,6 +440,11 @@ impl ChartCurvesStudy {
                 }
                 if !out.is_empty() {
                     return Ok(out);
+                }
+                if ends == 2 {
+                    // Down, then up: in order of q along the branch.
+                    whole.sort_by(|a, b| a.param.total_cmp(&b.param));
+                    searched.push(whole);
                 }
             }
             Err(last)

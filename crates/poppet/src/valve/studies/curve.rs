@@ -231,6 +231,37 @@ pub fn period_doubling_start(
     o: &SimOptions,
     watch: &Watch,
 ) -> Result<(usize, OrbitPoint), Error> {
+    match period_doubling_search(model, orb, towards, q_max, o, watch)? {
+        PdSearch::Found(m, p) => Ok((m, p)),
+        PdSearch::NotFound { error, .. } => Err(error),
+    }
+}
+
+/// What a period-doubling search found.
+#[derive(Debug, Clone)]
+pub enum PdSearch {
+    /// The number of impacts per period and the located doubling.
+    Found(usize, OrbitPoint),
+    /// No doubling: the branch searched, how it ended, and the error saying so.
+    NotFound {
+        /// The points of the branch, from the start.
+        points: Vec<OrbitPoint>,
+        /// Why the branch ended.
+        stop: BranchStop,
+        /// What [`period_doubling_start`] reports.
+        error: Error,
+    },
+}
+
+/// [`period_doubling_start`], with the branch searched when it holds no doubling.
+pub fn period_doubling_search(
+    model: &Valve,
+    orb: &PeriodicOrbit,
+    towards: Towards,
+    q_max: f64,
+    o: &SimOptions,
+    watch: &Watch,
+) -> Result<PdSearch, Error> {
     let to = match towards {
         Towards::Down => 1e-3,
         Towards::Up => q_max.min(MAX_DELTA),
@@ -257,28 +288,53 @@ pub fn period_doubling_start(
         &s,
     )?;
     // The doubling ends the branch, but a bound met within the same step is its last point.
-    let pd = b
+    if let Some(pd) = b
         .points
         .iter()
         .find(|p| p.label == Some(Special::PeriodDoubling))
-        .cloned()
-        .ok_or_else(|| {
-            let reached = b.points.last().map_or(model.p.q, |p| p.param);
-            let why = match b.stop {
-                BranchStop::MaxPoints => format!(" (stopped after {PD_SEARCH_POINTS} points)"),
-                BranchStop::Interrupted => " (interrupted)".to_string(),
-                _ => String::new(),
-            };
-            Error::NoSolution(format!(
-                "no period doubling on the branch {} in q from q = {} to q = {reached}{why}",
-                match towards {
-                    Towards::Down => "down",
-                    Towards::Up => "up",
-                },
-                model.p.q
-            ))
-        })?;
-    Ok((m, pd))
+    {
+        return Ok(PdSearch::Found(m, pd.clone()));
+    }
+    let reached = b.points.last().map_or(model.p.q, |p| p.param);
+    let why = match b.stop {
+        BranchStop::MaxPoints => format!(" (stopped after {PD_SEARCH_POINTS} points)"),
+        BranchStop::Interrupted => " (interrupted)".to_string(),
+        _ => String::new(),
+    };
+    let error = Error::NoSolution(format!(
+        "no period doubling on the branch {} in q from q = {} to q = {reached}{why}",
+        match towards {
+            Towards::Down => "down",
+            Towards::Up => "up",
+        },
+        model.p.q
+    ));
+    Ok(PdSearch::NotFound {
+        points: b.points,
+        stop: b.stop,
+        error,
+    })
+}
+
+/// Whether the section point `y` at flow `q` lies on the branch `points` (within 1% of the
+/// state's size, between two of its points in q: a coexisting orbit of the same kind lies
+/// far off).
+pub fn on_branch(points: &[OrbitPoint], q: f64, y: &[f64]) -> bool {
+    let size = 1.0 + y.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    points.windows(2).any(|w| {
+        let (a, b) = (&w[0], &w[1]);
+        let (lo, hi) = (a.param.min(b.param), a.param.max(b.param));
+        if !(q >= lo && q <= hi) || a.state.len() != y.len() || b.state.len() != y.len() {
+            return false;
+        }
+        let s = if hi > lo {
+            (q - a.param) / (b.param - a.param)
+        } else {
+            0.0
+        };
+        (0..y.len())
+            .all(|i| (a.state[i] + s * (b.state[i] - a.state[i]) - y[i]).abs() <= 0.01 * size)
+    })
 }
 
 /// The two-parameter curve in (q, δ) of `condition` for smooth cycles, started from the
