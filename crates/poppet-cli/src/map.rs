@@ -242,12 +242,16 @@ fn compute(study: &MapStudy, index: usize) -> Row {
     let cell = study.cell(index);
     let (x, y) = cell.at;
     let mut fields = vec![x.to_string(), y.to_string()];
+    // A run that failed: its class `failed`, the other columns of the attractor empty (the
+    // reason goes to the summary).
+    let failed = |f: &mut Vec<String>| {
+        f.push("failed".into());
+        f.extend(std::iter::repeat_n(String::new(), 5));
+    };
     let pr = match &cell.probe {
         Ok(p) => p,
         Err(e) => {
-            // One CSV field: the class is `failed`, the reason in the summary.
-            fields.push("failed".into());
-            fields.extend(std::iter::repeat_n(String::new(), 5));
+            failed(&mut fields);
             if study.probe {
                 fields.extend([String::new(), String::new()]);
             }
@@ -270,8 +274,7 @@ fn compute(study: &MapStudy, index: usize) -> Row {
     match &pr.far {
         Ok(a) => push(&mut fields, a),
         Err(e) => {
-            fields.push("failed".into());
-            fields.extend(std::iter::repeat_n(String::new(), 5));
+            failed(&mut fields);
             failure = Some(format!("point {index}: {e}"));
         }
     }

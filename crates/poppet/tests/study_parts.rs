@@ -25,6 +25,18 @@ fn valve(q: f64, delta: f64) -> Valve {
     .unwrap()
 }
 
+/// The reference valve without damping (κ = 0) at δ = 10.5: its period-1 branch has no
+/// period doubling.
+fn undamped(q: f64) -> Valve {
+    Valve::new(ValveParams {
+        kappa: 0.0,
+        q,
+        delta: 10.5,
+        ..ValveParams::default()
+    })
+    .unwrap()
+}
+
 fn labelled(pts: &[OrbitPoint], k: Special) -> Vec<f64> {
     pts.iter()
         .filter(|p| p.label == Some(k))
@@ -425,10 +437,11 @@ fn the_convergence_study_checks_its_recipe() {
 }
 
 /// The period-doubling search up in q ends at its flow limit: at δ = 10 from the orbit at
-/// q = 2, the doubling found with no limit (q_pd) is found again with any limit above it and
-/// with none below it, on both sides at relative distances from 10⁻¹ to 10⁻⁷ (a doubling met
-/// within the step that reaches the limit is found too); an undamped valve (κ = 0), whose
-/// branch has no doubling, ends at the limit instead of running on to q = 10⁴.
+/// q = 2, the doubling found with no limit (q_pd, a multiplier at −1 to 1e-9) is found again,
+/// at −1 too, with any limit above it and with none below it, on both sides at relative
+/// distances from 10⁻¹ to 10⁻⁷ (a doubling met within the step that reaches the limit is found
+/// too: it was 2e-6 off, at −0.999993); an undamped valve (κ = 0), whose branch has no
+/// doubling, ends at the limit instead of running on to q = 10⁴.
 #[test]
 fn a_period_doubling_search_ends_at_its_flow_limit_on_both_sides_of_the_doubling() {
     use poppet::cont::Watch;
@@ -441,11 +454,20 @@ fn a_period_doubling_search_ends_at_its_flow_limit_on_both_sides_of_the_doubling
         period_doubling_start(v, &orb, Towards::Up, q_max, &o, &Watch::default())
     };
     let v = valve(2.0, 10.0);
-    let q_pd = search(&v, MAX_DELTA).unwrap().1.param;
+    // A doubling is where a multiplier of the section map passes through −1.
+    let at_minus_one = |p: &OrbitPoint| {
+        p.multipliers
+            .iter()
+            .any(|m| (m[0] + 1.0).abs() <= 1e-9 && m[1].abs() <= 1e-9)
+    };
+    let free = search(&v, MAX_DELTA).unwrap().1;
+    let q_pd = free.param;
     assert!(q_pd > 2.0 && q_pd < 10.0, "{q_pd}");
+    assert!(at_minus_one(&free), "{:?}", free.multipliers);
     for k in 1..=7 {
         let d = 10f64.powi(-k);
         let above = search(&v, q_pd * (1.0 + d)).unwrap_or_else(|e| panic!("+{d:e}: {e}"));
+        assert!(at_minus_one(&above.1), "+{d:e}: {:?}", above.1.multipliers);
         assert!(
             (above.1.param - q_pd).abs() <= 1e-9 * q_pd,
             "+{d:e}: {} vs {q_pd}",
@@ -458,14 +480,7 @@ fn a_period_doubling_search_ends_at_its_flow_limit_on_both_sides_of_the_doubling
             "-{d:e}: {below}"
         );
     }
-    let undamped = Valve::new(ValveParams {
-        kappa: 0.0,
-        q: 0.65,
-        delta: 10.5,
-        ..ValveParams::default()
-    })
-    .unwrap();
-    let e = search(&undamped, 24.0).unwrap_err().to_string();
+    let e = search(&undamped(0.65), 24.0).unwrap_err().to_string();
     assert!(e.contains("to q = 24"), "{e}");
 }
 
@@ -479,15 +494,6 @@ fn orbits_on_a_searched_branch_are_recognised_and_others_are_not() {
     use poppet::valve::studies::curve::{on_branch, period_doubling_search, PdSearch};
     use poppet::valve::studies::Towards;
     let o = poppet::sim::SimOptions::default();
-    let undamped = |q: f64| {
-        Valve::new(ValveParams {
-            kappa: 0.0,
-            q,
-            delta: 10.5,
-            ..ValveParams::default()
-        })
-        .unwrap()
-    };
     let v = undamped(0.65);
     let orb = attracting_orbit(&v, v.default_start(), &o, &WindowSettings::default()).unwrap();
     let Ok(PdSearch::NotFound { points, .. }) =

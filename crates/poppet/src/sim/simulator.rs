@@ -92,6 +92,10 @@ enum Phase {
     Flight { departing: Option<usize> },
     /// Held on the stop named.
     Stuck(usize),
+    /// Resting on the stop named at a zero force that a flight leaving it could not
+    /// overcome (zero within rounding, not growing): held until the force is positive, so
+    /// that the run moves on in time instead of leaving and touching at the same instant.
+    Resting(usize),
 }
 
 struct Run<'a, 'm, M, O, const N: usize> {
@@ -109,11 +113,6 @@ struct Run<'a, 'm, M, O, const N: usize> {
     /// The chatter memories of the stops beyond the seat (stop `k` at `k - 1`).
     others: Vec<(chatter::SeriesMemory, Recurrence<N>)>,
     settled: bool,
-    /// Set when a flight leaving a stop at rest could not leave it (the force on it exactly
-    /// zero and not growing within rounding): the sticking phase that follows then lets go
-    /// only once the force is positive, so that the run moves on in time instead of leaving
-    /// and touching again at the same instant.
-    hold_at_zero: bool,
 }
 
 impl<'m, M> Simulator<'m, M> {
@@ -248,7 +247,6 @@ impl<'m, M> Simulator<'m, M> {
             recurrence: Recurrence::default(),
             others: Vec::new(),
             settled: false,
-            hold_at_zero: false,
         };
         if let Err(e) = run.go() {
             run.stats.stop = Stop::Failed(e);
@@ -371,7 +369,8 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         while self.t < self.t_end && !self.settled {
             phase = match phase {
                 Phase::Flight { departing } => self.flight(departing)?,
-                Phase::Stuck(k) => self.stuck(k)?,
+                Phase::Stuck(k) => self.stuck(k, false)?,
+                Phase::Resting(k) => self.stuck(k, true)?,
             };
         }
         // Uniform samples end with one at t_end itself (the grid rarely lands on it exactly).
@@ -515,13 +514,12 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     // same instant would start the same flight again, forever).
                     self.t = tc;
                     self.y = yc;
-                    self.hold_at_zero = true;
                     self.emit(Event::Stick {
                         t: tc,
                         y: yc,
                         error: 0.0,
                     })?;
-                    break Ok(Phase::Stuck(stop));
+                    break Ok(Phase::Resting(stop));
                 }
                 self.t = tc;
                 self.y = yc;
@@ -837,14 +835,15 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         }
     }
 
-    /// Holds the system on stop `k` until its force reaches zero (release) or the end.
-    fn stuck(&mut self, k: usize) -> Result<Phase, Error> {
+    /// Holds the system on stop `k` until its force reaches zero (release) or the end; with
+    /// `hold`, until it is positive ([`Phase::Resting`]).
+    fn stuck(&mut self, k: usize, hold: bool) -> Result<Phase, Error> {
         let model: &M = self.sim.model;
         if k == 0 {
-            self.stuck_on(model, Frame::SEAT, 0)
+            self.stuck_on(model, Frame::SEAT, 0, hold)
         } else {
             let view = AtStop::new(model, k);
-            self.stuck_on(&view, view.frame(), k)
+            self.stuck_on(&view, view.frame(), k, hold)
         }
     }
 
@@ -855,6 +854,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         seat: &S,
         frame: Frame,
         k: usize,
+        hold: bool,
     ) -> Result<Phase, Error> {
         let opts = self.sim.opts;
         let (pos, vel) = (M::POS, M::VEL);
@@ -880,7 +880,6 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         };
         let mut z = frame.to(&self.y, pos, vel);
         // Held at a zero force, it lets go once the force is positive.
-        let hold = std::mem::take(&mut self.hold_at_zero);
         let lets_go = |rho: f64| if hold { rho > 0.0 } else { rho >= 0.0 };
         if lets_go(seat.seat_force(&z)) {
             let t = self.t;

@@ -398,7 +398,9 @@ impl ChartCurvesStudy {
                     continue;
                 }
                 let mut out = Vec::new();
-                let mut whole = Vec::new();
+                // The branches searched without a doubling (down, then up), each in its own
+                // order (a fold in q would interleave two merged ones).
+                let mut bare = Vec::new();
                 let mut ends = 0;
                 for towards in [Towards::Down, Towards::Up] {
                     // Up to twice the chart's top flow: a period doubling far above the
@@ -412,7 +414,7 @@ impl ChartCurvesStudy {
                             error,
                         }) => {
                             ends += usize::from(stop == BranchStop::Boundary);
-                            whole.extend(points);
+                            bare.push(points);
                             last = error;
                             continue;
                         }
@@ -442,9 +444,7 @@ impl ChartCurvesStudy {
                     return Ok(out);
                 }
                 if ends == 2 {
-                    // Down, then up: in order of q along the branch.
-                    whole.sort_by(|a, b| a.param.total_cmp(&b.param));
-                    searched.push(whole);
+                    searched.extend(bare);
                 }
             }
             Err(last)
