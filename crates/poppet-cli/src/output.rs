@@ -103,33 +103,64 @@ fn part_path(path: &Path) -> PathBuf {
 pub struct Table {
     w: BufWriter<File>,
     path: PathBuf,
-    /// A row of numbers gathered before it goes to the buffer (kept, so that it is not
-    /// zeroed again for every row).
-    line: Box<[u8; LINE]>,
+    /// A row gathered before it goes to the buffer (kept, so that its memory is reused).
+    line: Vec<u8>,
 }
-
-/// Bytes of a row gathered at once: the longest number is 24 bytes, with its comma 25.
-const LINE: usize = 512;
 
 /// Whether a field must be quoted: it holds a comma, a quote or a line break.
 fn needs_quotes(f: &[u8]) -> bool {
     f.iter().any(|c| matches!(c, b',' | b'"' | b'\n' | b'\r'))
 }
 
-/// Writes one field, quoted (quotes doubled) only if it holds a comma, a quote or a line break.
-fn field(w: &mut impl Write, f: &[u8]) -> std::io::Result<()> {
+/// Appends one field, quoted (quotes doubled) only if it holds a comma, a quote or a line
+/// break.
+fn push_field(out: &mut Vec<u8>, f: &[u8]) {
     if needs_quotes(f) {
-        w.write_all(b"\"")?;
+        out.push(b'"');
         for part in f.split_inclusive(|c| *c == b'"') {
-            w.write_all(part)?;
+            out.extend_from_slice(part);
             if part.last() == Some(&b'"') {
-                w.write_all(b"\"")?;
+                out.push(b'"');
             }
         }
-        w.write_all(b"\"")
+        out.push(b'"');
     } else {
-        w.write_all(f)
+        out.extend_from_slice(f);
     }
+}
+
+/// Appends one CSV row of fields to `out`.
+pub fn push_row<I, S>(out: &mut Vec<u8>, fields: I)
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<[u8]>,
+{
+    for (i, f) in fields.into_iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        push_field(out, f.as_ref());
+    }
+    out.push(b'\n');
+}
+
+/// Appends one CSV row of an optional text field followed by numbers to `out`, each number the
+/// shortest text that reads back as it, formatted straight into `out` (no allocation per
+/// value).
+pub fn push_row_nums(out: &mut Vec<u8>, first: Option<&str>, t: f64, values: &[f64]) {
+    if let Some(f) = first {
+        push_field(out, f.as_bytes());
+        out.push(b',');
+    }
+    // The longest number is 24 bytes, with its comma 25.
+    out.reserve(25 * (values.len() + 1) + 1);
+    let mut b = zmij::Buffer::new();
+    out.extend_from_slice(format_num(&mut b, t).as_bytes());
+    for &v in values {
+        out.push(b',');
+        out.extend_from_slice(format_num(&mut b, v).as_bytes());
+    }
+    out.push(b'\n');
 }
 
 impl Table {
@@ -139,7 +170,7 @@ impl Table {
         let mut t = Table {
             w: BufWriter::with_capacity(1 << 16, f),
             path: path.to_path_buf(),
-            line: Box::new([0; LINE]),
+            line: Vec::with_capacity(512),
         };
         t.row(header)?;
         Ok(t)
@@ -151,50 +182,15 @@ impl Table {
         I: IntoIterator<Item = S>,
         S: AsRef<[u8]>,
     {
-        for (i, f) in fields.into_iter().enumerate() {
-            if i > 0 {
-                self.w.write_all(b",")?;
-            }
-            field(&mut self.w, f.as_ref())?;
-        }
-        self.w.write_all(b"\n")?;
+        self.line.clear();
+        push_row(&mut self.line, fields);
+        self.w.write_all(&self.line)?;
         Ok(())
     }
 
-    /// Writes one row of an optional text field followed by numbers, each formatted by the
-    /// shortest-round-trip algorithm straight into the buffer (no allocation per value).
-    pub fn row_nums(&mut self, first: Option<&str>, t: f64, values: &[f64]) -> CliResult<()> {
-        // The row gathered in `line` (a short text field and at most 24 bytes and a comma
-        // per number), so the buffer takes one copy per row; longer rows go out in pieces.
-        let Table { w, line, .. } = self;
-        let mut n = 0;
-        if let Some(f) = first.map(str::as_bytes) {
-            if f.len() < LINE / 2 && !needs_quotes(f) {
-                line[..f.len()].copy_from_slice(f);
-                n = f.len();
-                line[n] = b',';
-                n += 1;
-            } else {
-                field(w, f)?;
-                w.write_all(b",")?;
-            }
-        }
-        let mut b = zmij::Buffer::new();
-        for (i, &v) in std::iter::once(&t).chain(values).enumerate() {
-            if n + 26 > LINE {
-                w.write_all(&line[..n])?;
-                n = 0;
-            }
-            if i > 0 {
-                line[n] = b',';
-                n += 1;
-            }
-            let s = format_num(&mut b, v).as_bytes();
-            line[n..n + s.len()].copy_from_slice(s);
-            n += s.len();
-        }
-        line[n] = b'\n';
-        w.write_all(&line[..n + 1])?;
+    /// Writes rows already formatted (by [`push_row`] or [`push_row_nums`]).
+    pub fn append(&mut self, rows: &[u8]) -> CliResult<()> {
+        self.w.write_all(rows)?;
         Ok(())
     }
 
@@ -341,11 +337,17 @@ mod tests {
         let mut expected = String::from("kind,t\n");
         let mut rows = Vec::new();
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        // Rows gathered in pieces of irregular size, each appended whole.
+        let mut piece = Vec::new();
         for i in 0..40_000usize {
             let first = firsts[i % firsts.len()];
             let t = draw(&mut state);
             let values: Vec<f64> = (0..(i * 7919) % 40).map(|_| draw(&mut state)).collect();
-            table.row_nums(first, t, &values).unwrap();
+            push_row_nums(&mut piece, first, t, &values);
+            if (i * 7919) % 701 < 3 || i == 39_999 {
+                table.append(&piece).unwrap();
+                piece.clear();
+            }
             let mut line: Vec<String> = first.map(csv_field).into_iter().collect();
             line.extend(std::iter::once(&t).chain(&values).map(|&v| num(v)));
             expected.push_str(&line.join(","));
