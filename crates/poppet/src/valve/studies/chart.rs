@@ -452,6 +452,7 @@ impl ChartCurvesStudy {
         obs.progress("period-doubling", 0, self.starts);
         let mut pd_err = None;
         let mut found = false;
+        let mut tried = Vec::new();
         for (k, f) in [0.5, 0.25, 0.75, 0.1, 0.9, 0.4]
             .iter()
             .take(self.starts)
@@ -461,7 +462,9 @@ impl ChartCurvesStudy {
                 break;
             }
             obs.progress("period-doubling", k + 1, self.starts);
-            match pd(d0 + f * (d1 - d0)) {
+            let d = d0 + f * (d1 - d0);
+            tried.push(d);
+            match pd(d) {
                 Ok(cs) => {
                     for c in cs {
                         curves.push(piece(ChartCurveKind::PeriodDoubling, &c, Vec::new()));
@@ -476,9 +479,20 @@ impl ChartCurvesStudy {
             fail(
                 &mut failures,
                 ChartCurveKind::PeriodDoubling,
-                pd_err
-                    .map(|e| e.to_string())
-                    .unwrap_or_else(|| "not tried".into()),
+                match pd_err {
+                    // Every start's search named, the last one's reason in full.
+                    Some(e) if tried.len() > 1 => format!(
+                        "none from {} starts (δ = {}); at the last: {e}",
+                        tried.len(),
+                        tried
+                            .iter()
+                            .map(|d| format!("{}", (d * 1e6).round() / 1e6))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    Some(e) => e.to_string(),
+                    None => "not tried".into(),
+                },
             );
         }
 
