@@ -186,7 +186,8 @@ impl<const N: usize> Shared<N> {
         &'a self,
         mut q: MutexGuard<'a, Queue<N>>,
     ) -> (bool, MutexGuard<'a, Queue<N>>) {
-        if q.stop {
+        // Formatted batches waiting for the disk count against the bound too.
+        if q.stop || q.formatted.len() >= QUEUED {
             return (false, q);
         }
         let Some((number, mut batch)) = q.waiting.pop_front() else {
@@ -202,6 +203,30 @@ impl<const N: usize> Shared<N> {
         q.spare_batches.push(batch);
         q.formatted.insert(number, rows);
         (true, self.append_ready(q))
+    }
+
+    /// The run waits until a batch has been appended (or 20 ms have passed). A writer that has
+    /// ended while the run waits for it stopped in a batch it had taken (a panic): then the
+    /// run stops too, with that error.
+    fn wait_for_append<'a>(
+        &'a self,
+        writer: Option<&JoinHandle<()>>,
+        mut q: MutexGuard<'a, Queue<N>>,
+    ) -> MutexGuard<'a, Queue<N>> {
+        if writer.is_none_or(|w| w.is_finished()) {
+            q.failed
+                .get_or_insert(CliError("the file writer stopped unexpectedly".into()));
+            q.stop = true;
+            return q;
+        }
+        q.run_waits = true;
+        let mut q = self
+            .appended
+            .wait_timeout(q, std::time::Duration::from_millis(20))
+            .unwrap_or_else(|e| e.into_inner())
+            .0;
+        q.run_waits = false;
+        q
     }
 
     /// Appends the formatted batches that are next in order, unless another thread is at it
@@ -333,13 +358,15 @@ impl<const N: usize> RunWriter<N> {
     /// Queues the current batch for formatting and continues in a recycled one; while
     /// [`QUEUED`] batches wait, the run formats the oldest itself.
     fn hand_over(&mut self) {
-        let sh = &*self.shared;
+        let shared = Arc::clone(&self.shared);
+        let sh = &*shared;
         let mut q = lock(&sh.queue);
-        while q.waiting.len() >= QUEUED {
+        while q.waiting.len() >= QUEUED && !q.stop {
             let (formatted, back) = sh.format_one(q);
             q = back;
             if !formatted {
-                break;
+                // As many formatted batches wait for the disk: wait until one is appended.
+                q = sh.wait_for_append(self.writer.as_ref(), q);
             }
         }
         let next = q
@@ -365,7 +392,8 @@ impl<const N: usize> RunWriter<N> {
         if !self.batch.is_empty() {
             self.hand_over();
         }
-        let sh = &*self.shared;
+        let shared = Arc::clone(&self.shared);
+        let sh = &*shared;
         let mut q = lock(&sh.queue);
         q.closed = true;
         sh.work.notify_one();
@@ -378,19 +406,8 @@ impl<const N: usize> RunWriter<N> {
             if q.stop || (q.next == q.handed && !q.appending) {
                 break;
             }
-            // Waiting for a batch the writer formats or appends: a writer that has ended
-            // with one unfinished stopped in it (a panic).
-            if self.writer.as_ref().is_none_or(|w| w.is_finished()) {
-                q.failed
-                    .get_or_insert(CliError("the file writer stopped unexpectedly".into()));
-                break;
-            }
-            q.run_waits = true;
-            q = sh
-                .appended
-                .wait_timeout(q, std::time::Duration::from_millis(20))
-                .unwrap_or_else(|e| e.into_inner())
-                .0;
+            // Waiting for a batch the writer formats or appends.
+            q = sh.wait_for_append(self.writer.as_ref(), q);
         }
         let failed = q.failed.take();
         drop(q);
