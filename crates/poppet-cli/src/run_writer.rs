@@ -205,18 +205,21 @@ impl<const N: usize> Shared<N> {
         (true, self.append_ready(q))
     }
 
-    /// The run waits until a batch has been appended (or 20 ms have passed). A writer that has
-    /// ended while the run waits for it stopped in a batch it had taken (a panic): then the
-    /// run stops too, with that error.
+    /// The run waits until a batch has been appended (or 20 ms have passed). Once the
+    /// writer has ended there is nothing to wait for: the run goes on by itself, unless a
+    /// batch is still being formatted or appended, which the writer then left unfinished (a
+    /// panic): the run stops too, with that error.
     fn wait_for_append<'a>(
         &'a self,
         writer: Option<&JoinHandle<()>>,
         mut q: MutexGuard<'a, Queue<N>>,
     ) -> MutexGuard<'a, Queue<N>> {
         if writer.is_none_or(|w| w.is_finished()) {
-            q.failed
-                .get_or_insert(CliError("the file writer stopped unexpectedly".into()));
-            q.stop = true;
+            if q.formatting > 0 || q.appending {
+                q.failed
+                    .get_or_insert(CliError("the file writer stopped unexpectedly".into()));
+                q.stop = true;
+            }
             return q;
         }
         q.run_waits = true;
@@ -272,7 +275,8 @@ fn write_batches<const N: usize>(shared: &Shared<N>) {
         if formatted {
             continue;
         }
-        if q.stop || q.closed {
+        // Batches may still wait while as many formatted ones wait for the disk.
+        if q.stop || (q.closed && q.waiting.is_empty()) {
             return;
         }
         q = shared
