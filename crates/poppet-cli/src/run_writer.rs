@@ -572,6 +572,47 @@ mod tests {
         }
     }
 
+    /// A slow disk: the events table is a pipe that another thread drains 16 kB at a time
+    /// with pauses, so formatted batches pile up for it and the run must wait.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn rows_reach_a_slow_disk_whole_and_in_order() {
+        use std::io::Read;
+        let dir = fresh_dir("writer-slow-disk");
+        let pipe = dir.join("events.csv.part");
+        let c = std::ffi::CString::new(pipe.to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path and a mode; the call only creates the pipe.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let reader = std::thread::spawn(move || {
+            let mut f = fs::File::open(&pipe).unwrap();
+            let (mut got, mut buf) = (Vec::new(), vec![0u8; 16 << 10]);
+            loop {
+                let n = f.read(&mut buf).unwrap();
+                if n == 0 {
+                    return got;
+                }
+                got.extend_from_slice(&buf[..n]);
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        });
+        let mut w = RunWriter::<3>::start(tables(&dir, false, false), false, 8, 8).unwrap();
+        let mut want = String::from("kind,t,a,b,c\n");
+        for i in 0..4 * QUEUED * BATCH {
+            let (t, y) = (i as f64 * 0.25, [i as f64, -1.0 / (1.0 + i as f64), 0.5]);
+            w.event(&Event::Graze { t, y });
+            want += &row(Some("graze"), t, &y);
+        }
+        w.finish().unwrap();
+        let got = reader.join().unwrap();
+        assert!(
+            got == want.as_bytes(),
+            "{} bytes against {}",
+            got.len(),
+            want.len()
+        );
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn an_abandoned_run_leaves_no_table_in_place() {
         let dir = fresh_dir("writer-abandoned");
