@@ -294,7 +294,6 @@ pub struct RunWriter<const N: usize> {
     batch: Vec<Record<N>>,
     shared: Arc<Shared<N>>,
     writer: Option<JoinHandle<()>>,
-    trajectory: bool,
     plot_samples: PlotSamples<N>,
     plot_events: PlotEvents<N>,
     keep_plots: bool,
@@ -309,7 +308,6 @@ impl<const N: usize> RunWriter<N> {
         max_samples: usize,
         max_events: usize,
     ) -> CliResult<Self> {
-        let trajectory = tables.trajectory.is_some();
         let shared = Arc::new(Shared {
             queue: Mutex::new(Queue {
                 waiting: VecDeque::new(),
@@ -345,7 +343,6 @@ impl<const N: usize> RunWriter<N> {
             batch: Vec::with_capacity(BATCH),
             shared,
             writer: Some(writer),
-            trajectory,
             plot_samples: Decimated::new(max_samples),
             plot_events: Decimated::new(max_events),
             keep_plots,
@@ -474,7 +471,7 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
     }
 
     fn sample(&mut self, t: f64, y: &[f64; N]) {
-        if self.trajectory {
+        if self.shared.which.trajectory {
             self.push(Record::Sample(t, *y));
         }
         if self.keep_plots {

@@ -446,12 +446,13 @@ fn the_convergence_study_checks_its_recipe() {
 fn a_period_doubling_search_ends_at_its_flow_limit_on_both_sides_of_the_doubling() {
     use poppet::cont::Watch;
     use poppet::orbits::attracting_orbit;
-    use poppet::valve::studies::curve::{period_doubling_start, MAX_DELTA};
+    use poppet::valve::studies::curve::{period_doubling_search, MAX_DELTA};
     use poppet::valve::studies::Towards;
     let o = poppet::sim::SimOptions::default();
     let search = |v: &Valve, q_max: f64| {
         let orb = attracting_orbit(v, v.default_start(), &o, &WindowSettings::default()).unwrap();
-        period_doubling_start(v, &orb, Towards::Up, q_max, &o, &Watch::default())
+        period_doubling_search(v, &orb, Towards::Up, q_max, &o, &Watch::default())
+            .and_then(|s| s.found())
     };
     let v = valve(2.0, 10.0);
     // A doubling is where a multiplier of the section map passes through −1.

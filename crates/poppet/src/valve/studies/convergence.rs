@@ -9,7 +9,7 @@ use crate::orbits::{attracting_orbit, Section};
 use crate::sim::SimOptions;
 use crate::sweep::WindowSettings;
 use crate::valve::studies::chart::sticking_onset_at;
-use crate::valve::studies::curve::{grazing_start, period_doubling_start, Towards, MAX_DELTA};
+use crate::valve::studies::curve::{grazing_start, period_doubling_search, Towards, MAX_DELTA};
 use crate::valve::Valve;
 use crate::Error;
 use serde::Serialize;
@@ -169,7 +169,8 @@ impl ConvergenceStudy {
             });
             let pd = |towards| {
                 let (m, orb) = orbit.as_ref().map_err(|e| e.to_string())?;
-                period_doubling_start(m, orb, towards, MAX_DELTA, &o, &Watch::default())
+                period_doubling_search(m, orb, towards, MAX_DELTA, &o, &Watch::default())
+                    .and_then(|s| s.found())
                     .map(|(_, p)| p.param)
                     .map_err(|e| e.to_string())
             };

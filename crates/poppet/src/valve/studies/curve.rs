@@ -166,7 +166,8 @@ impl CurveStudy {
                     ));
                 }
                 let (m, pd) =
-                    period_doubling_start(model, &orb, self.towards, MAX_DELTA, &o, &watch)?;
+                    period_doubling_search(model, &orb, self.towards, MAX_DELTA, &o, &watch)?
+                        .found()?;
                 curve(
                     &model.with_param("q", pd.param)?,
                     OrbitKind::Impacting(m),
@@ -220,23 +221,6 @@ pub fn grazing_start(model: &Valve, o: &SimOptions) -> Result<OrbitPoint, Error>
 /// minutes per search).
 pub const PD_SEARCH_POINTS: usize = 1500;
 
-/// The first period doubling of the impacting orbit `orb` of `model`, continued in q
-/// `towards` one end (down to q = 10⁻³, or up to `q_max`, at most [`PD_SEARCH_POINTS`]
-/// points): the number of impacts per period and the located point.
-pub fn period_doubling_start(
-    model: &Valve,
-    orb: &PeriodicOrbit,
-    towards: Towards,
-    q_max: f64,
-    o: &SimOptions,
-    watch: &Watch,
-) -> Result<(usize, OrbitPoint), Error> {
-    match period_doubling_search(model, orb, towards, q_max, o, watch)? {
-        PdSearch::Found(m, p) => Ok((m, p)),
-        PdSearch::NotFound { error, .. } => Err(error),
-    }
-}
-
 /// What a period-doubling search found.
 #[derive(Debug, Clone)]
 pub enum PdSearch {
@@ -248,12 +232,26 @@ pub enum PdSearch {
         points: Vec<OrbitPoint>,
         /// Why the branch ended.
         stop: BranchStop,
-        /// What [`period_doubling_start`] reports.
+        /// What [`PdSearch::found`] reports.
         error: Error,
     },
 }
 
-/// [`period_doubling_start`], with the branch searched when it holds no doubling.
+impl PdSearch {
+    /// The number of impacts per period and the located doubling, or the error saying why
+    /// there is none.
+    pub fn found(self) -> Result<(usize, OrbitPoint), Error> {
+        match self {
+            PdSearch::Found(m, p) => Ok((m, p)),
+            PdSearch::NotFound { error, .. } => Err(error),
+        }
+    }
+}
+
+/// The first period doubling of the impacting orbit `orb` of `model`, continued in q
+/// `towards` one end (down to q = 10⁻³, or up to `q_max`, at most [`PD_SEARCH_POINTS`]
+/// points), with the branch searched when it holds no doubling ([`PdSearch::found`] for the
+/// doubling alone).
 pub fn period_doubling_search(
     model: &Valve,
     orb: &PeriodicOrbit,
