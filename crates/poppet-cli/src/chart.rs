@@ -3,16 +3,18 @@
 //! impacting orbit, over the brute-force map with coexistence probed, with regions labelled.
 
 use crate::error::{CliError, CliResult};
-use crate::map::{self, MapArgs};
+use crate::map;
 use crate::output::{prepare_dir, Table};
 use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::model::Parameters;
-use poppet::study::Quiet;
-use poppet::valve::studies::ChartCurvesStudy;
+use poppet::sweep::Sink;
+use poppet::valve::studies::stability_chart::MAX_N;
+use poppet::valve::studies::{Chart, ChartStudy, MapCell, MapStudy};
 use poppet::valve::Valve;
 use serde_json::json;
+use std::io::Write;
 use std::path::PathBuf;
 
 /// Flags of `poppet chart`.
@@ -24,19 +26,19 @@ pub struct ChartArgs {
     /// Flow range A:B.
     #[arg(
         long = "q-range",
-        default_value = "0.05:12",
+        default_value_t = range_text(ChartStudy::DEFAULT_Q_RANGE),
         allow_hyphen_values = true
     )]
     pub q_range: String,
     /// Precompression range C:D.
     #[arg(
         long = "delta-range",
-        default_value = "1:20",
+        default_value_t = range_text(ChartStudy::DEFAULT_DELTA_RANGE),
         allow_hyphen_values = true
     )]
     pub delta_range: String,
     /// Map resolution (n × n points).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = ChartStudy::DEFAULT_N)]
     pub n: usize,
     /// Output folder (chart.png/svg, curves CSV, summary.json, the map in map/).
     #[arg(long, default_value = "out/chart")]
@@ -51,6 +53,11 @@ pub struct ChartArgs {
     /// in summary.json under `failures` and `map_failed`, and named on stderr).
     #[arg(long)]
     pub allow_missing: bool,
+}
+
+/// A range as its flag's text, `A:B`.
+pub(crate) fn range_text((a, b): (f64, f64)) -> String {
+    format!("{a}:{b}")
 }
 
 /// A range flag `A:B` with finite `A < B` (`name` is the flag, for the message).
@@ -72,82 +79,100 @@ pub fn run(a: &ChartArgs) -> CliResult<()> {
     execute(a, true).map(|_| ())
 }
 
-/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
-/// Checks the flags, the curve study, the map study and the output folder, without computing.
+/// Checks the flags, the study and the output folder, without computing.
 pub fn check(a: &ChartArgs) -> CliResult<()> {
     plan(a)?;
     crate::output::check_writable(&a.out)
 }
 
-/// The validated chart: ranges, valve, curve study and the map's flags.
-struct Plan {
-    q: (f64, f64),
-    d: (f64, f64),
-    base: Valve,
-    study: ChartCurvesStudy,
-    map: MapArgs,
-}
-
-fn plan(a: &ChartArgs) -> CliResult<Plan> {
-    let (q0, q1) = range(&a.q_range, "q-range")?;
-    let (d0, d1) = range(&a.delta_range, "delta-range")?;
-    if a.n < 2 || a.n > 2000 {
-        return Err(CliError(format!("--n {}: choose 2 to 2000", a.n)));
+/// The flags as the library's chart study, with the valve it runs on (checked whole).
+pub fn plan(a: &ChartArgs) -> CliResult<(Valve, ChartStudy)> {
+    let q = range(&a.q_range, "q-range")?;
+    let d = range(&a.delta_range, "delta-range")?;
+    if a.n < 2 || a.n > MAX_N {
+        return Err(CliError(format!("--n {}: choose 2 to {MAX_N}", a.n)));
     }
     let base = a.valve.valve()?;
-    let study = ChartCurvesStudy {
-        q_range: (q0, q1),
-        delta_range: (d0, d1),
-        ..ChartCurvesStudy::default()
-    };
-    study.validate()?;
-    let m = MapArgs {
-        valve: None,
-        q: Some(format!("{q0}:{q1}:{}", a.n)),
-        delta: Some(format!("{d0}:{d1}:{}", a.n)),
-        kappa: Some(base.p.kappa.to_string()),
-        beta: Some(base.p.beta.to_string()),
-        r: Some(base.p.r.to_string()),
-        extras: crate::valve_args::ValveExtras::of(&base.p),
-        transient: 100.0,
-        window: 50.0,
-        tol: 1e-8,
-        probe: true,
-        shard: None,
-        out: a.out.join("map"),
-        quiet: a.quiet,
-        no_figures: true,
-        json: false,
-        allow_missing: a.allow_missing,
-    };
-    map::check(&m)?;
-    Ok(Plan {
-        q: (q0, q1),
-        d: (d0, d1),
-        base,
-        study,
-        map: m,
-    })
+    let study = ChartStudy::new(q, d, a.n);
+    study.validate(&base)?;
+    Ok((base, study))
+}
+
+/// The map's cells written to `<out>/map` as `poppet map` writes them (`study.json`,
+/// `map.csv` in grid order), as the chart computes them.
+struct MapFolder {
+    study: MapStudy,
+    out: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+impl MapFolder {
+    fn create(dir: &std::path::Path, study: &MapStudy) -> CliResult<MapFolder> {
+        prepare_dir(dir)?;
+        let file = map::StudyFile {
+            study: study.clone(),
+            shard: poppet::sweep::Shard::ALL,
+        };
+        crate::output::write_json(&dir.join("study.json"), &file)?;
+        let path = dir.join("map.csv");
+        let part = path.with_extension("csv.part");
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&part)?);
+        writeln!(out, "{}", map::header(study).join(","))?;
+        Ok(MapFolder {
+            study: study.clone(),
+            out,
+            path,
+        })
+    }
+
+    fn finish(mut self) -> CliResult<()> {
+        self.out.flush()?;
+        std::fs::rename(self.path.with_extension("csv.part"), &self.path)?;
+        Ok(())
+    }
+}
+
+impl Sink<MapCell> for MapFolder {
+    fn put(&mut self, _: usize, cell: MapCell) -> Result<(), poppet::Error> {
+        let line = map::row(&self.study, &cell).line();
+        self.out
+            .write_all(line.as_bytes())
+            .map_err(|e| poppet::Error::Output(format!("{}: {e}", self.path.display())))
+    }
 }
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
-    let Plan {
-        q: (q0, q1),
-        d: (d0, d1),
-        base,
-        study,
-        map: m,
-    } = plan(a)?;
+    let (base, study) = plan(a)?;
     prepare_dir(&a.out)?;
-    let clock = std::time::Instant::now();
-    let result = study.compute(&base, &Quiet)?;
-    let curves = &result.curves;
-    let curves_wall = clock.elapsed().as_secs_f64();
-    let map_dir = m.out.clone();
-    let map_run = map::compute_map(&m)?;
-    let (map_study, cells) = map::load(&map_dir)?;
-    let wall = clock.elapsed().as_secs_f64();
+    let mut folder = MapFolder::create(&a.out.join("map"), &study.map_study(&base)?)?;
+    let pb = crate::progress::bar(1, "chart", a.quiet);
+    let result = study.run(
+        &base,
+        &mut folder,
+        &crate::progress::BarObserver(pb.clone()),
+    )?;
+    pb.finish_and_clear();
+    folder.finish()?;
+    write(a, &base, &result, print)
+}
+
+/// Writes a computed chart into `--out` (curves table, figure, summary) and returns the
+/// summary.
+pub fn write(
+    a: &ChartArgs,
+    base: &Valve,
+    result: &Chart,
+    print: bool,
+) -> CliResult<serde_json::Value> {
+    let (q0, q1) = result.study.q_range;
+    let (d0, d1) = result.study.delta_range;
+    let empty = Vec::new();
+    let curves = result.curves.as_ref().map_or(&empty, |c| &c.curves);
+    let (failures, notes) = match &result.curves {
+        Some(c) => (c.failures.clone(), c.notes.clone()),
+        None => (Vec::new(), Vec::new()),
+    };
     // `part` numbers the curves, so two curves of one kind stay apart.
     let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta", "part"])?;
     for (k, c) in curves.iter().enumerate() {
@@ -161,11 +186,19 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
         }
     }
     t.finish()?;
-    figures::chart(&a.out, &map_study, &cells, curves, (q0, q1), (d0, d1))?;
+    figures::chart(
+        &a.out,
+        &result.map,
+        &result.classes,
+        curves,
+        (q0, q1),
+        (d0, d1),
+    )?;
+    let (curves_wall, wall) = (result.curves_wall_s, result.wall_s);
     let mut summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta").collect::<std::collections::BTreeMap<_, _>>(),
-        "q_range": [q0, q1], "delta_range": [d0, d1], "n": a.n,
+        "q_range": [q0, q1], "delta_range": [d0, d1], "n": result.study.n,
         "curves_wall_s": curves_wall, "wall_s": wall,
         "curves": curves.iter().map(|c| json!({
             "kind": c.kind.family(),
@@ -173,10 +206,12 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
             "points": c.points.iter().map(|(q, d)| json!({"q": q, "delta": d})).collect::<Vec<_>>(),
             "special": c.special.iter().map(|s| json!({"kind": s.kind.name(), "q": s.q, "delta": s.delta})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
-        "failures": result.failures,
-        "map_failed": map_run.failed, "map_first_failure": map_run.first_failure,
-        "notes": result.notes,
-        "study": result.study,
+        "failures": failures,
+        "map_failed": result.map_failed, "map_first_failure": result.map_first_failure,
+        "notes": notes,
+        "study": result.curves.as_ref().map(|c| &c.study),
+        "chart_study": result.study,
+        "interrupted": result.interrupted,
     });
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if print && a.json {
@@ -185,21 +220,16 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
         println!(
             "chart: {} curves in {curves_wall:.2} s, map {}×{} in {:.2} s, written to {}",
             curves.len(),
-            a.n,
-            a.n,
+            result.study.n,
+            result.study.n,
             wall - curves_wall,
             a.out.display()
         );
-        for n in &result.notes {
+        for n in &notes {
             println!("  note: {n}");
         }
     }
-    let mut list: Vec<String> = result
-        .failures
-        .iter()
-        .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
-        .collect();
-    list.extend(map_run.failure_line());
+    let list = result.missing();
     if !list.is_empty() {
         if a.allow_missing {
             for l in list.iter().filter(|_| print) {

@@ -7,6 +7,8 @@ mod check;
 mod continuation;
 mod curve;
 mod diagram;
+#[cfg(test)]
+mod doors;
 mod equilibrium;
 mod error;
 mod geometry;

@@ -7,16 +7,14 @@ use crate::output::{prepare_dir, write_json};
 use crate::progress;
 use crate::render as figures;
 use clap::Args;
-use poppet::sweep::{Attractor, Axis, Grid, Shard, WindowSettings};
+use poppet::sweep::{Attractor, Axis, Grid, GridJob, Shard, WindowSettings};
 use poppet::valve::studies::map::NAMES;
-use poppet::valve::studies::{MapClasses, MapStudy};
-use rayon::prelude::*;
+use poppet::valve::studies::{MapCell, MapClasses, MapStudy};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{self, OpenOptions};
 use std::io::{BufRead, BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
 
 /// Flags of `poppet map`. Each parameter takes a value or an axis `A:B:N`; exactly two must
 /// be axes.
@@ -45,13 +43,13 @@ pub struct MapArgs {
     #[command(flatten)]
     pub extras: crate::valve_args::ValveExtras,
     /// Time discarded before classifying.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = MapStudy::DEFAULT_WINDOW.transient)]
     pub transient: f64,
     /// Length of the classified window.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = MapStudy::DEFAULT_WINDOW.window)]
     pub window: f64,
     /// Relative and absolute integration tolerance.
-    #[arg(long, default_value_t = 1e-8)]
+    #[arg(long, default_value_t = MapStudy::DEFAULT_TOL)]
     pub tol: f64,
     /// Run every point from two starts (near the equilibrium, and closed at half the opening
     /// pressure: a large excursion) and mark where a stable equilibrium coexists with an
@@ -144,7 +142,7 @@ fn parse_study(a: &MapArgs) -> CliResult<(MapStudy, Shard)> {
     let window = WindowSettings {
         transient: a.transient,
         window: a.window,
-        ..WindowSettings::default()
+        ..MapStudy::DEFAULT_WINDOW
     };
     window.validate()?;
     if !(a.tol > 0.0 && a.tol < 1.0) {
@@ -176,6 +174,19 @@ pub struct Row {
     pub fields: Vec<String>,
     /// Why the point could not be classified, if it could not.
     pub failure: Option<String>,
+}
+
+impl Row {
+    /// The CSV line, index first, with its newline.
+    pub fn line(&self) -> String {
+        let mut line = self.index.to_string();
+        for f in &self.fields {
+            line.push(',');
+            line.push_str(f);
+        }
+        line.push('\n');
+        line
+    }
 }
 
 /// What a map run computed: the points of the shard, those computed in this run (the rest
@@ -211,7 +222,8 @@ impl MapRun {
     }
 }
 
-fn header(study: &MapStudy) -> Vec<String> {
+/// The columns of `map.csv`.
+pub fn header(study: &MapStudy) -> Vec<String> {
     let mut h = vec![
         "index".to_string(),
         study.grid.first.name.clone(),
@@ -238,8 +250,9 @@ fn opt(v: Option<f64>) -> String {
     v.map(|x| x.to_string()).unwrap_or_default()
 }
 
-fn compute(study: &MapStudy, index: usize) -> Row {
-    let cell = study.cell(index);
+/// The row of a computed cell of `study` (what `map.csv` holds after the index).
+pub fn row(study: &MapStudy, cell: &MapCell) -> Row {
+    let index = cell.index;
     let (x, y) = cell.at;
     let mut fields = vec![x.to_string(), y.to_string()];
     // A run that failed: its class `failed`, the other columns of the attractor empty (the
@@ -425,15 +438,6 @@ fn recover(path: &Path, head: &str, grid: &Grid, shard: Shard) -> CliResult<(Vec
     Ok((done, n))
 }
 
-/// The study and cells of a finished map folder (for overlays such as `poppet chart`).
-pub fn load(dir: &Path) -> CliResult<(MapStudy, MapClasses)> {
-    let text = fs::read_to_string(dir.join("study.json"))?;
-    let f: StudyFile = serde_json::from_str(&text)?;
-    let head = header(&f.study).join(",");
-    let cells = finalize(&dir.join("map.csv"), &head, f.study.grid.len())?;
-    Ok((f.study, cells))
-}
-
 /// Checks the flags, the study and the output folder, without computing.
 pub fn check(a: &MapArgs) -> CliResult<()> {
     let (study, shard) = parse_study(a)?;
@@ -500,43 +504,24 @@ pub fn compute_map(a: &MapArgs) -> CliResult<MapRun> {
     pb.set_position((total - todo_count) as u64);
     let clock = std::time::Instant::now();
     let mut out = OpenOptions::new().append(true).open(&csv_path)?;
-    let (tx, rx) = mpsc::channel::<Row>();
-    let mut write_err = None;
-    // The first failure in grid order (rows arrive in any order).
-    let mut first_failure: Option<(usize, String)> = None;
-    std::thread::scope(|scope| {
-        let study = &study;
-        let done = &done;
-        scope.spawn(move || {
-            (0..study.grid.len())
-                .into_par_iter()
-                .filter(|i| shard.contains(*i) && !done[*i])
-                .for_each_with(tx, |tx, i| {
-                    let _ = tx.send(compute(study, i));
-                });
-        });
-        for row in rx {
-            if let Some(f) = &row.failure {
-                if first_failure.as_ref().is_none_or(|(i, _)| row.index < *i) {
-                    first_failure = Some((row.index, f.clone()));
-                }
-            }
-            let mut line = row.index.to_string();
-            for f in &row.fields {
-                line.push(',');
-                line.push_str(f);
-            }
-            line.push('\n');
-            if let Err(e) = out.write_all(line.as_bytes()).and_then(|_| out.flush()) {
-                write_err.get_or_insert(e);
-            }
-            pb.inc(1);
+    // The first failure in grid order (rows arrive in grid order).
+    let mut first_failure: Option<String> = None;
+    let mut sink = |_: usize, cell: MapCell| -> Result<(), poppet::Error> {
+        let r = row(&study, &cell);
+        if first_failure.is_none() {
+            first_failure = r.failure.clone();
         }
-    });
+        out.write_all(r.line().as_bytes())
+            .and_then(|_| out.flush())
+            .map_err(|e| poppet::Error::Output(format!("{}: {e}", csv_path.display())))
+    };
+    let job = GridJob {
+        len: study.grid.len(),
+        shard,
+        done: Some(&done),
+    };
+    study.run(job, &mut sink, &progress::BarObserver(pb.clone()))?;
     pb.finish_and_clear();
-    if let Some(e) = write_err {
-        return Err(e.into());
-    }
     let wall = clock.elapsed().as_secs_f64();
     // Complete: the rows in grid order.
     let cells = finalize(&csv_path, &head, study.grid.len())?;
@@ -553,7 +538,7 @@ pub fn compute_map(a: &MapArgs) -> CliResult<MapRun> {
         computed: todo_count,
         wall,
         failed,
-        first_failure: first_failure.map(|(_, f)| f),
+        first_failure,
     })
 }
 

@@ -56,16 +56,6 @@ pub struct ValveExtras {
 }
 
 impl ValveExtras {
-    /// The flags of a valve's stop and shape, so that a command can hand them on.
-    pub fn of(p: &ValveParams) -> Self {
-        ValveExtras {
-            lift_max: p.lift_max,
-            r_stop: p.r_stop,
-            area: p.shape.map(|s| s.area.to_vec()),
-            discharge: p.shape.map(|s| s.discharge.to_vec()),
-        }
-    }
-
     /// `base` with these flags over its stop and shape.
     fn over(&self, base: ValveParams) -> ValveParams {
         ValveParams {

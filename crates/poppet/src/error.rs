@@ -69,6 +69,10 @@ pub enum Error {
     /// (`at t = 12.5`, `at q = 3`).
     #[error("interrupted {0}")]
     Interrupted(String),
+    /// A result could not be handed on: the sink a caller gave (a file being written, say)
+    /// refused it.
+    #[error("{0}")]
+    Output(String),
     /// The step size fell below the smallest allowed value.
     #[error("step size underflow at t = {t} (h = {h:e}): the solution left the model's domain or is too stiff")]
     StepSizeUnderflow {

@@ -463,3 +463,57 @@ fn the_impacting_branch_leaves_grazing_on_the_side_where_the_cycle_would_cross_t
         );
     }
 }
+
+/// `poppet continue --from hopf --delta D` with its figures is this library call (the branch
+/// study with the equilibrium for the diagram): it works at 200 values of D over [0.05, 100],
+/// narrow branches included (below δ ≈ 2 the cycle grazes within 0.5 of its Hopf point, where
+/// the equilibrium's settings were once invalid), and the equilibrium it draws changes
+/// stability at the branch's own Hopf point.
+#[test]
+fn the_branch_from_hopf_with_its_figures_works_at_200_values_of_delta() {
+    use poppet::valve::studies::{BranchStart, BranchStudy};
+    let ds = deltas();
+    let failures: Vec<String> = std::thread::scope(|sc| {
+        let hs: Vec<_> = ds
+            .chunks(ds.len() / 2)
+            .map(|chunk| {
+                sc.spawn(move || {
+                    let mut bad = Vec::new();
+                    for &d in chunk {
+                        let study = BranchStudy {
+                            with_equilibrium: true,
+                            ..BranchStudy::new(BranchStart::Hopf, "q", None)
+                        };
+                        let r = match study.compute(&valve(2.0, d), &Quiet) {
+                            Ok(r) => r,
+                            Err(e) => {
+                                bad.push(format!("δ = {d}: {e}"));
+                                continue;
+                            }
+                        };
+                        let hq = r.hopf.as_ref().unwrap().param("q");
+                        let eq = r.equilibrium.as_ref().expect("the equilibrium branch");
+                        assert!(eq.points.len() >= 10, "δ = {d}: {} points", eq.points.len());
+                        let hopf_on_eq = eq
+                            .special
+                            .iter()
+                            .find(|s| s.kind == cont::Special::Hopf)
+                            .unwrap_or_else(|| panic!("δ = {d}: no Hopf point on the equilibrium"));
+                        let q_eq = hopf_on_eq.x[3];
+                        assert!(
+                            (q_eq - hq).abs() <= 1e-6 * hq.max(1.0),
+                            "δ = {d}: Hopf at q = {hq}, on the equilibrium at {q_eq}"
+                        );
+                    }
+                    bad
+                })
+            })
+            .collect();
+        hs.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    });
+    assert!(
+        failures.is_empty(),
+        "{} failures: {failures:?}",
+        failures.len()
+    );
+}

@@ -6,8 +6,8 @@ use crate::render::thin;
 use poppet::cont::Special;
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
 use poppet::study::Deadline;
-use poppet::sweep::{attractor, Axis, Class, Direction, Grid, SampleKind, WindowSettings};
-use poppet::valve::studies::{DiagramStudy, MapStudy};
+use poppet::sweep::{attractor, Class, Direction, SampleKind, WindowSettings};
+use poppet::valve::studies::{ChartStudy, DiagramStudy};
 use poppet::valve::{Valve, ValveParams};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -103,30 +103,49 @@ pub struct ParamsReq {
     /// Upper lift stop (0 or absent: none).
     #[serde(default)]
     pub lift_max: f64,
+    /// Restitution at the upper stop (absent: the seat's).
+    #[serde(default)]
+    pub r_stop: Option<f64>,
+    /// Lift-dependent area coefficients `[a1, a2]` (absent: constant area).
+    #[serde(default)]
+    pub area: Option<[f64; 2]>,
+    /// Lift-dependent discharge coefficients `[c1, c2]` (absent: constant).
+    #[serde(default)]
+    pub discharge: Option<[f64; 2]>,
 }
 
+// The reference valve's values, from the library (one home for the paper's parameters).
 fn d_q() -> f64 {
-    2.0
+    ValveParams::default().q
 }
 fn d_delta() -> f64 {
-    10.0
+    ValveParams::default().delta
 }
 fn d_kappa() -> f64 {
-    1.25
+    ValveParams::default().kappa
 }
 fn d_beta() -> f64 {
-    20.0
+    ValveParams::default().beta
 }
 fn d_r() -> f64 {
-    0.8
+    ValveParams::default().r
 }
 
 impl ParamsReq {
-    fn valve(&self) -> ApiResult<Valve> {
+    /// The valve asked for, validated (the stop and the shape included).
+    pub fn valve(&self) -> ApiResult<Valve> {
         let mut p = ValveParams::new(self.kappa, self.delta, self.beta, self.q, self.r)?;
         if self.lift_max != 0.0 {
             p = p.with_lift_max(self.lift_max)?;
         }
+        p.r_stop = self.r_stop;
+        if self.area.is_some() || self.discharge.is_some() {
+            p.shape = Some(poppet::valve::LiftShape {
+                area: self.area.unwrap_or([0.0, 0.0]),
+                discharge: self.discharge.unwrap_or([0.0, 0.0]),
+            });
+        }
+        p.validate()?;
         Ok(Valve::new(p)?)
     }
 }
@@ -461,10 +480,9 @@ pub struct ChartResp {
     pub wall_ms: f64,
 }
 
-/// Computes the brute-force map (and the curves when asked).
-pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
-    let clock = Instant::now();
-    let deadline = clock + Duration::from_secs_f64(lim.seconds);
+/// The request as the library's chart study (the same value `poppet chart` builds from its
+/// flags), with the valve it runs on.
+pub fn chart_study(req: &ChartReq, lim: &Limits) -> ApiResult<(poppet::valve::Valve, ChartStudy)> {
     let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::valve::model::MAX_Q)?;
     let (d0, d1) = check_range(
         "delta",
@@ -482,78 +500,55 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
         )));
     }
     let base = req.p.valve()?;
-    let qa = Axis::new("q", q0, q1, req.n)?;
-    let da = Axis::new("delta", d0, d1, req.n)?;
-    let map = MapStudy {
-        poppet_version: env!("CARGO_PKG_VERSION").into(),
-        fixed: [
-            ("kappa", base.p.kappa),
-            ("beta", base.p.beta),
-            ("r", base.p.r),
-        ]
-        .into_iter()
-        .chain(poppet::valve::studies::map::extras(&base.p))
-        .map(|(n, v)| (n.to_string(), v))
-        .collect(),
-        grid: Grid {
-            first: da.clone(),
-            second: qa.clone(),
-        },
-        window: WindowSettings::default(),
-        tol: 1e-8,
+    let study = ChartStudy {
         probe: req.probe,
+        curves: req.curves,
+        ..ChartStudy::new((q0, q1), (d0, d1), req.n)
     };
-    let cells: Vec<Option<(String, bool)>> = map
-        .compute(&Deadline::at(deadline))?
-        .into_iter()
-        .map(|c| c.map(|c| (c.class(), c.coexistence())))
+    study.validate(&base)?;
+    Ok((base, study))
+}
+
+/// Computes the chart (the map, and the curves when asked) under the server's deadline.
+pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
+    let clock = Instant::now();
+    let deadline = clock + Duration::from_secs_f64(lim.seconds);
+    let (base, study) = chart_study(req, lim)?;
+    let mut none = |_: usize, _: poppet::valve::studies::MapCell| Ok(());
+    let r = study.run(&base, &mut none, &Deadline::at(deadline))?;
+    if r.interrupted || Instant::now() > deadline {
+        return Err(ApiError::timeout());
+    }
+    let len = r.map.grid.len();
+    let classes = (0..len)
+        .map(|i| r.class(i).unwrap_or("failed").to_string())
         .collect();
-    if cells.iter().any(Option::is_none) {
-        return Err(ApiError::timeout());
-    }
-    let (classes, coexistence) = cells.into_iter().flatten().unzip();
-    let (mut curves, mut warnings) = (Vec::new(), Vec::new());
-    if req.curves {
-        let study = poppet::valve::studies::ChartCurvesStudy {
-            q_range: (q0, q1),
-            delta_range: (d0, d1),
-            ..Default::default()
-        };
-        let r = study.compute(&base, &poppet::study::Deadline::at(deadline))?;
-        if r.interrupted {
-            return Err(ApiError::timeout());
-        }
-        // A curve that could not be computed is named in the answer (the page shows it).
-        warnings = r
-            .failures
-            .iter()
-            .map(|f| format!("no {} curve ({})", f.curve.name(), f.error))
-            .collect();
-        curves = r
-            .curves
-            .into_iter()
-            .map(|c| CurveOut {
-                kind: c.kind.name().to_string(),
-                points: c.points.into_iter().map(|(q, d)| [q, d]).collect(),
-                special: c
-                    .special
-                    .into_iter()
-                    .map(|s| SpecialOut {
-                        kind: s.kind.name().to_string(),
-                        x: s.q,
-                        y: s.delta,
-                    })
-                    .collect(),
-            })
-            .collect();
-    }
-    if Instant::now() > deadline {
-        return Err(ApiError::timeout());
-    }
+    let coexistence = r.classes.coexists.clone();
+    // A curve that could not be computed is named in the answer (the page shows it), and so
+    // are failed cells.
+    let warnings = r.missing();
+    let curves = r
+        .curves
+        .iter()
+        .flat_map(|c| &c.curves)
+        .map(|c| CurveOut {
+            kind: c.kind.name().to_string(),
+            points: c.points.iter().map(|&(q, d)| [q, d]).collect(),
+            special: c
+                .special
+                .iter()
+                .map(|s| SpecialOut {
+                    kind: s.kind.name().to_string(),
+                    x: s.q,
+                    y: s.delta,
+                })
+                .collect(),
+        })
+        .collect();
     Ok(ChartResp {
-        n: req.n,
-        q: (0..req.n).map(|i| qa.value(i)).collect(),
-        delta: (0..req.n).map(|i| da.value(i)).collect(),
+        n: study.n,
+        q: (0..study.n).map(|i| r.map.grid.second.value(i)).collect(),
+        delta: (0..study.n).map(|i| r.map.grid.first.value(i)).collect(),
         classes,
         coexistence,
         curves,

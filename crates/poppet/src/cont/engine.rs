@@ -87,11 +87,28 @@ impl Default for Settings {
 
 impl Settings {
     /// The default settings with the largest step a fiftieth of the range `|to - from|` (at
-    /// least `floor`): a branch over any range gets about fifty points or more.
+    /// least `floor`): a branch over any range gets about fifty points or more. Valid for every
+    /// range: the first step is the default one or the largest, whichever is smaller, and
+    /// neither falls below the smallest step.
     pub fn spanning(from: f64, to: f64, floor: f64) -> Settings {
+        Settings::with_largest_step((to - from).abs() / 50.0, floor)
+    }
+
+    /// The default settings with the largest step `max_step` (at least `floor`, and at least
+    /// the smallest step; a non-finite value gives the default), the first step lowered to it
+    /// where the default would exceed it. Always valid.
+    pub fn with_largest_step(max_step: f64, floor: f64) -> Settings {
+        let d = Settings::default();
+        let floor = if floor.is_finite() { floor } else { 0.0 };
+        let largest = if max_step.is_finite() {
+            max_step.max(floor).max(d.min_step)
+        } else {
+            d.max_step
+        };
         Settings {
-            max_step: ((to - from).abs() / 50.0).max(floor),
-            ..Settings::default()
+            step: d.step.min(largest),
+            max_step: largest,
+            ..d
         }
     }
 
@@ -700,6 +717,37 @@ mod tests {
         ] {
             let got = Settings::spanning(from, to, floor).max_step;
             assert!((got - want).abs() < 1e-15, "{from}..{to}: {got}");
+        }
+    }
+
+    #[test]
+    fn spanning_settings_are_valid_for_every_range() {
+        // Ranges from 1e-14 to 1e6 wide (both sides of the 0.5 at which the fiftieth meets the
+        // default first step), floors from 0 to 1, and non-finite inputs.
+        let mut n = 0;
+        for k in -140..=60 {
+            let width = 10f64.powf(k as f64 / 10.0);
+            for floor in [0.0, 1e-12, 1e-3, 0.01, 1.0, f64::NAN] {
+                for from in [0.0, -3.0, 7.5] {
+                    let to = from + width;
+                    let s = Settings::spanning(from, to, floor);
+                    assert!(s.validate().is_ok(), "{width} {floor}: {s:?}");
+                    let f = if floor.is_finite() { floor } else { 0.0 };
+                    let want = ((to - from) / 50.0).max(f).max(s.min_step);
+                    assert!((s.max_step - want).abs() <= 1e-12 * want, "{width}: {s:?}");
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 3000);
+        for (m, f) in [
+            (f64::NAN, 0.0),
+            (f64::INFINITY, 0.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+        ] {
+            let s = Settings::with_largest_step(m, f);
+            assert!(s.validate().is_ok(), "{m} {f}: {s:?}");
         }
     }
 

@@ -113,12 +113,7 @@ pub struct WindowSettings {
 
 impl Default for WindowSettings {
     fn default() -> Self {
-        WindowSettings {
-            transient: 300.0,
-            window: 200.0,
-            period_tol: 1e-4,
-            max_period: 128,
-        }
+        WindowSettings::DEFAULT
     }
 }
 
@@ -129,6 +124,15 @@ impl Default for WindowSettings {
 pub const MAX_SPAN: f64 = 1e6;
 
 impl WindowSettings {
+    /// The window of one classification (an orbit's start, a sweep's point): 300 time units
+    /// of transient, 200 classified.
+    pub const DEFAULT: WindowSettings = WindowSettings {
+        transient: 300.0,
+        window: 200.0,
+        period_tol: 1e-4,
+        max_period: 128,
+    };
+
     /// A window read straight after a run that has already settled: no transient, a window
     /// of `window` time units (what the explorer's readout classifies a run's end with).
     pub fn readout(window: f64) -> Self {

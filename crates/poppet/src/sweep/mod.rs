@@ -4,9 +4,12 @@
 //!
 //! * [`classify`]: run a transient and a window, record impacts, maxima and sticking, classify;
 //! * [`grid`]: axes `A:B:N`, grid points in a fixed order, shards `i/n`;
+//! * [`executor`]: a grid's cells in parallel, delivered in order to a sink, resumable and
+//!   stoppable;
 //! * [`sweep1d`]: up, down and fresh sweeps of one parameter.
 
 pub mod classify;
+pub mod executor;
 pub mod grid;
 pub mod probe;
 pub mod sweep1d;
@@ -14,6 +17,7 @@ pub mod sweep1d;
 pub use classify::{
     attractor, Attractor, Class, SampleKind, SectionSample, WindowSettings, MAX_SPAN,
 };
+pub use executor::{run_grid, Collect, GridJob, GridOutcome, Sink};
 pub use grid::{Axis, Grid, Shard};
 pub use probe::{probe, Probe};
 pub use sweep1d::{sweep, sweep_watched, Direction, SweepPoint};

@@ -291,22 +291,26 @@ impl BranchStudy {
         }
         obs.progress("branch", 2, 3);
         if self.with_equilibrium && self.param == "q" {
+            // Over the branches' range and the Hopf point (a subcritical cycle starts on its
+            // far side), a tenth wider each way, so the equilibrium's change of stability is
+            // drawn.
             let all = r
                 .points
                 .iter()
                 .chain(r.impacting.iter().flatten())
-                .map(|p| p.param);
+                .map(|p| p.param)
+                .chain(r.hopf.as_ref().map(|h| h.param("q")));
             let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
                 (l.min(p), h.max(p))
             });
             if lo.is_finite() && hi > lo {
-                let m = start.with_param("q", lo.max(1e-3))?;
+                let pad = 0.1 * (hi - lo);
+                let m = start.with_param("q", (lo - pad).max(1e-3))?;
                 let es = Settings {
-                    max_step: (hi - lo) / 30.0,
                     watch: obs.watch(),
-                    ..Settings::default()
+                    ..Settings::with_largest_step((hi - lo) / 30.0, 0.0)
                 };
-                r.equilibrium = Some(equilibria::branch(&m, "q", hi * 1.1, None, &es)?);
+                r.equilibrium = Some(equilibria::branch(&m, "q", hi + pad, None, &es)?);
             }
         }
         obs.progress("branch", 3, 3);

@@ -234,9 +234,8 @@ impl DiagramStudy {
         // The equilibrium branch.
         obs.progress("equilibrium", done, steps);
         let settings = Settings {
-            max_step: ((q1 - q0) / 50.0).max(1e-3),
             watch: watch.clone(),
-            ..Settings::default()
+            ..Settings::spanning(q0, q1, 1e-3)
         };
         match equilibria::branch(&valve.with_param("q", q0)?, "q", q1, None, &settings) {
             Ok(b) => {

@@ -7,10 +7,11 @@
 use crate::model::Parameters;
 use crate::sim::SimOptions;
 use crate::study::Observer;
-use crate::sweep::{probe, Grid, Probe, WindowSettings};
+use crate::sweep::{
+    probe, run_grid, Collect, Grid, GridJob, GridOutcome, Probe, Sink, WindowSettings,
+};
 use crate::valve::{Valve, ValveParams};
 use crate::Error;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -92,6 +93,14 @@ impl MapCell {
         }
     }
 
+    /// Why the far start could not be classified (`None` when it was).
+    pub fn failure(&self) -> Option<String> {
+        match &self.probe {
+            Ok(p) => p.far.as_ref().err().map(|e| e.to_string()),
+            Err(e) => Some(e.to_string()),
+        }
+    }
+
     /// Whether a stable equilibrium coexists with an oscillation here.
     pub fn coexistence(&self) -> bool {
         self.probe.as_ref().is_ok_and(|p| p.coexistence())
@@ -136,6 +145,41 @@ impl MapClasses {
 }
 
 impl MapStudy {
+    /// The window a map classifies every cell with unless told otherwise (`poppet map`,
+    /// `poppet chart`, the explorer's chart, Python's `map` and `chart`): 100 time units of
+    /// transient, 50 classified.
+    pub const DEFAULT_WINDOW: WindowSettings = WindowSettings {
+        transient: 100.0,
+        window: 50.0,
+        ..WindowSettings::DEFAULT
+    };
+
+    /// The integration tolerance of a map's cells unless told otherwise.
+    pub const DEFAULT_TOL: f64 = 1e-8;
+
+    /// A map of `valve` over `grid` with the default window and tolerance: the valve's
+    /// parameters that are not axes (and its stop and shape) are the fixed values.
+    pub fn over(valve: &Valve, grid: Grid, probe: bool) -> MapStudy {
+        let p = &valve.p;
+        let axes = [grid.first.name.as_str(), grid.second.name.as_str()];
+        let fixed = NAMES
+            .iter()
+            .copied()
+            .zip([p.q, p.delta, p.kappa, p.beta, p.r])
+            .filter(|(n, _)| !axes.contains(n))
+            .chain(extras(p))
+            .map(|(n, v)| (n.to_string(), v))
+            .collect();
+        MapStudy {
+            poppet_version: env!("CARGO_PKG_VERSION").into(),
+            fixed,
+            grid,
+            window: MapStudy::DEFAULT_WINDOW,
+            tol: MapStudy::DEFAULT_TOL,
+            probe,
+        }
+    }
+
     /// Checks the study: window, tolerance, and every corner of the grid a valid valve.
     pub fn validate(&self) -> Result<(), Error> {
         self.window.validate()?;
@@ -203,14 +247,30 @@ impl MapStudy {
         MapCell { index, at, probe }
     }
 
-    /// Computes every grid point in parallel. Points not started once the observer stops the
+    /// Computes the cells of `job` (a shard, the cells already done skipped) through the grid
+    /// executor, handing each to `sink` in grid order; stops when the observer says so.
+    pub fn run(
+        &self,
+        job: GridJob<'_>,
+        sink: &mut dyn Sink<MapCell>,
+        obs: &dyn Observer,
+    ) -> Result<GridOutcome, Error> {
+        self.validate()?;
+        if job.len != self.grid.len() {
+            return Err(Error::InvalidRequest(format!(
+                "a run of {} cells for a map of {}",
+                job.len,
+                self.grid.len()
+            )));
+        }
+        run_grid(job, &|i| self.cell(i), sink, obs, "map")
+    }
+
+    /// Computes every grid point in parallel. Points not computed once the observer stops the
     /// study are left out (`None`).
     pub fn compute(&self, obs: &dyn Observer) -> Result<Vec<Option<MapCell>>, Error> {
-        self.validate()?;
-        let watch = obs.watch();
-        Ok((0..self.grid.len())
-            .into_par_iter()
-            .map(|i| (!watch.stopped()).then(|| self.cell(i)))
-            .collect())
+        let mut all = Collect::new(self.grid.len());
+        self.run(GridJob::all(self.grid.len()), &mut all, obs)?;
+        Ok(all.0)
     }
 }

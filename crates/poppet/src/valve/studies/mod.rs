@@ -12,6 +12,7 @@
 //! * [`geometry`]: the geometry of chatter (basins of complete chatter, pre-images of the
 //!   grazing set);
 //! * [`chart`]: the curves of the stability chart in (q, δ);
+//! * [`stability_chart`]: the stability chart as one study (the map and the curves);
 //! * [`convergence`]: the paper's located points located again at several tolerances;
 //! * [`check`]: the designer's check of a physical valve (regimes over a flow range both
 //!   ways, margins, overpressure, blowdown, verdicts, and the same with the lift limited).
@@ -26,6 +27,7 @@ pub mod geometry;
 pub mod hopf;
 pub mod map;
 pub mod orbit;
+pub mod stability_chart;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
@@ -37,3 +39,4 @@ pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
 pub use hopf::{HopfCurveStudy, HopfScan};
 pub use map::{MapCell, MapClasses, MapStudy};
 pub use orbit::OrbitStudy;
+pub use stability_chart::{Chart, ChartStudy};

@@ -1,0 +1,137 @@
+//! One question, one answer: the same request asked through the command line, the
+//! explorer's API and a study file builds the same library study and gets the same result,
+//! for the paper's valve and for a valve with a lift stop and a lift-dependent shape.
+
+use crate::serve::api;
+use crate::{Cli, Command};
+use clap::Parser;
+use serde_json::json;
+
+fn cli(args: &[&str]) -> Command {
+    let mut all = vec!["poppet"];
+    all.extend_from_slice(args);
+    Cli::try_parse_from(all)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}"))
+        .command
+}
+
+fn chart_args(args: &[&str]) -> crate::chart::ChartArgs {
+    match cli(args) {
+        Command::Chart(a) => a,
+        c => panic!("not a chart: {c:?}"),
+    }
+}
+
+/// The chart's request in both doors' words: CLI flags and the API's JSON body.
+struct ChartAsk {
+    flags: Vec<String>,
+    body: serde_json::Value,
+}
+
+fn asks(n: usize) -> Vec<ChartAsk> {
+    let n_s = n.to_string();
+    vec![
+        ChartAsk {
+            flags: [
+                "chart",
+                "--n",
+                &n_s,
+                "--q-range",
+                "0.05:14",
+                "--delta-range",
+                "1:20",
+            ]
+            .map(String::from)
+            .to_vec(),
+            body: json!({"q_range": [0.05, 14], "delta_range": [1, 20], "n": n, "curves": true}),
+        },
+        ChartAsk {
+            flags: [
+                "chart",
+                "--n",
+                &n_s,
+                "--q-range",
+                "0.5:10",
+                "--delta-range",
+                "2:20",
+                "--lift-max",
+                "1",
+                "--r-stop",
+                "0.5",
+                "--area=0.05,-0.01",
+                "--discharge=-0.02,0",
+                "--kappa",
+                "1",
+                "--beta",
+                "25",
+            ]
+            .map(String::from)
+            .to_vec(),
+            body: json!({"q_range": [0.5, 10], "delta_range": [2, 20], "n": n, "curves": true,
+                         "lift_max": 1, "r_stop": 0.5, "area": [0.05, -0.01],
+                         "discharge": [-0.02, 0], "kappa": 1, "beta": 25}),
+        },
+    ]
+}
+
+#[test]
+fn the_cli_and_the_explorer_build_the_same_chart_study() {
+    for ask in asks(12) {
+        let flags: Vec<&str> = ask.flags.iter().map(String::as_str).collect();
+        let (valve_cli, study_cli) = crate::chart::plan(&chart_args(&flags)).unwrap();
+        let req: api::ChartReq = serde_json::from_value(ask.body.clone()).unwrap();
+        let (valve_api, study_api) = api::chart_study(&req, &api::Limits::default())
+            .unwrap_or_else(|e| panic!("{}", e.message));
+        assert_eq!(valve_cli.p, valve_api.p, "{flags:?}");
+        assert_eq!(study_cli, study_api, "{flags:?}");
+        assert_eq!(
+            study_cli.map_study(&valve_cli).unwrap(),
+            study_api.map_study(&valve_api).unwrap()
+        );
+    }
+}
+
+#[test]
+fn the_cli_and_the_explorer_classify_every_chart_cell_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    for (k, ask) in asks(8).into_iter().enumerate() {
+        let out = dir.path().join(format!("c{k}"));
+        let mut flags: Vec<String> = ask.flags.clone();
+        flags.extend(["--out".into(), out.to_string_lossy().into_owned()]);
+        flags.extend(["--quiet".into(), "--allow-missing".into()]);
+        let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+        let summary = crate::chart::execute(&chart_args(&flags), false).unwrap();
+        let req: api::ChartReq = serde_json::from_value(ask.body.clone()).unwrap();
+        let resp =
+            api::chart(&req, &api::Limits::default()).unwrap_or_else(|e| panic!("{}", e.message));
+        // The CLI's cells as it wrote them, in grid order (δ slow, q fast).
+        let csv = std::fs::read_to_string(out.join("map/map.csv")).unwrap();
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+        let (ci, cc, cq, cd) = (col("class"), col("coexistence"), col("q"), col("delta"));
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 64);
+        assert_eq!(resp.classes.len(), 64);
+        for (i, r) in rows.iter().enumerate() {
+            assert_eq!(r[0], i.to_string());
+            assert_eq!(r[ci], resp.classes[i], "cell {i} of ask {k}");
+            assert_eq!(r[cc] == "true", resp.coexistence[i], "cell {i} of ask {k}");
+            assert_eq!(r[cq].parse::<f64>().unwrap(), resp.q[i % 8]);
+            assert_eq!(r[cd].parse::<f64>().unwrap(), resp.delta[i / 8]);
+        }
+        // The curves, point by point.
+        let cli_curves = summary["curves"].as_array().unwrap();
+        assert_eq!(cli_curves.len(), resp.curves.len(), "ask {k}");
+        for (c, a) in cli_curves.iter().zip(&resp.curves) {
+            assert_eq!(c["part"], a.kind.as_str());
+            let pts = c["points"].as_array().unwrap();
+            assert_eq!(pts.len(), a.points.len());
+            for (p, q) in pts.iter().zip(&a.points) {
+                assert_eq!(p["q"].as_f64().unwrap(), q[0]);
+                assert_eq!(p["delta"].as_f64().unwrap(), q[1]);
+            }
+        }
+        assert!(!resp.curves.is_empty(), "ask {k}: no curves");
+    }
+}
