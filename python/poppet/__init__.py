@@ -126,7 +126,7 @@ def simulate(
     beta: Optional[float] = None,
     r: Optional[float] = None,
     y0: Optional[Sequence[float]] = None,
-    t_end: float = 2000.0,
+    t_end: float = 100.0,
     rtol: float = 1e-10,
     atol: float = 1e-10,
     dt: Optional[float] = None,
@@ -435,8 +435,8 @@ def map(  # noqa: A001 - the name the CLI uses
     r: Optional[float] = None,
     tol: float = 1e-8,
     probe: bool = True,
-    transient: float = 300.0,
-    window: float = 200.0,
+    transient: float = 100.0,
+    window: float = 50.0,
     valve: ValveLike = None,
 ) -> Dict[str, np.ndarray]:
     """The brute-force (q, δ) map on an ``nq`` × ``ndelta`` grid, computed on all cores.
@@ -469,24 +469,37 @@ def map(  # noqa: A001 - the name the CLI uses
 def chart(
     q: Tuple[float, float] = (0.05, 12.0),
     delta: Tuple[float, float] = (1.0, 20.0),
+    n: int = 100,
     kappa: Optional[float] = None,
     beta: Optional[float] = None,
     r: Optional[float] = None,
     tol: float = 1e-10,
+    curves: bool = True,
     valve: ValveLike = None,
 ) -> Dict[str, Any]:
-    """The stability chart's curves in (q, δ): the Hopf curve, grazing of the Hopf cycle,
-    period doubling, the end of sticking. Returns the library's result as a dict: ``curves``
-    (each with ``kind`` and its points) and ``failures`` (curves that could not be
-    computed, with why: never dropped silently)."""
-    return json.loads(
+    """The stability chart in (q, δ), the same library study as ``poppet chart`` and the
+    explorer's chart: the brute-force map on an ``n`` × ``n`` grid (``q`` and ``delta`` the
+    axis values, ``classes`` and ``coexistence`` an ``(n, n)`` array each, rows δ, columns
+    q) and, with ``curves``, the Hopf, grazing, period-doubling, fold and end-of-sticking
+    curves (``curves``: the library's result, each curve with its ``kind`` and points, and
+    its ``failures``: never dropped silently). ``missing`` lists what could not be
+    computed; ``tol`` is the curves' tolerance."""
+    res = json.loads(
         _poppet.chart(
             _spec(valve, kappa=kappa, beta=beta, r=r),
             (float(q[0]), float(q[1])),
             (float(delta[0]), float(delta[1])),
+            int(n),
+            bool(curves),
             float(tol),
         )
     )
+    nn = int(n)
+    res["q"] = _floats(res["q"])
+    res["delta"] = _floats(res["delta"])
+    res["classes"] = np.array(res["classes"], dtype=str).reshape(nn, nn)
+    res["coexistence"] = np.array(res["coexistence"], dtype=bool).reshape(nn, nn)
+    return res
 
 
 def preimages(

@@ -429,7 +429,8 @@ fn sweep(
     to_json(&points)
 }
 
-/// The brute-force (q, δ) map (see `poppet.map`).
+/// The brute-force (q, δ) map (see `poppet.map`): the library's map study of the valve, q
+/// the slow axis.
 #[pyfunction]
 #[pyo3(signature = (spec, q, delta, nq, ndelta, tol, probe, transient, window))]
 #[allow(clippy::too_many_arguments)]
@@ -453,23 +454,14 @@ fn map(
         Axis::new("delta", delta.0, delta.1, ndelta).map_err(py_err)?,
     )
     .map_err(py_err)?;
-    let fixed = valve
-        .param_list()
-        .into_iter()
-        .filter(|(k, _)| *k != "q" && *k != "delta")
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
     let study = MapStudy {
-        poppet_version: env!("CARGO_PKG_VERSION").into(),
-        fixed,
-        grid,
         window: WindowSettings {
             transient,
             window,
-            ..WindowSettings::default()
+            ..MapStudy::DEFAULT_WINDOW
         },
         tol,
-        probe,
+        ..MapStudy::over(&valve, grid, probe)
     };
     study.validate().map_err(py_err)?;
     let cells = interruptible(py, |flag| {
@@ -490,27 +482,85 @@ fn map(
     to_json(&out)
 }
 
-/// The chart's curves in (q, δ): Hopf, grazing, period doubling, end of sticking (see
-/// `poppet.chart`).
+/// The stability chart (see `poppet.chart`): the library's chart study, the one `poppet
+/// chart` and the explorer run, its map's classes in grid order (δ slow, q fast).
 #[pyfunction]
+#[pyo3(signature = (spec, q, delta, n, curves, tol))]
 fn chart(
     py: Python<'_>,
     spec: &str,
     q: (f64, f64),
     delta: (f64, f64),
+    n: usize,
+    curves: bool,
     tol: f64,
 ) -> PyResult<String> {
-    use poppet::valve::studies::ChartCurvesStudy;
+    use poppet::valve::studies::ChartStudy;
     let (valve, _) = valve_of(spec)?;
-    let study = ChartCurvesStudy {
-        q_range: q,
-        delta_range: delta,
-        tol,
-        ..ChartCurvesStudy::default()
+    let study = ChartStudy {
+        curves,
+        curve_tol: tol,
+        ..ChartStudy::new(q, delta, n)
     };
-    study.validate().map_err(py_err)?;
-    let r = interruptible(py, |flag| study.compute(&valve, &Deadline::on(flag)))?;
-    to_json(&r)
+    study.validate(&valve).map_err(py_err)?;
+    let r = interruptible(py, |flag| {
+        let mut none = |_: usize, _: poppet::valve::studies::MapCell| Ok(());
+        let r = study.run_into(&valve, &mut none, &Deadline::on(flag.clone()))?;
+        if r.interrupted {
+            return Err(Error::Interrupted("during the chart".into()));
+        }
+        Ok(r)
+    })?;
+    let len = r.map.grid.len();
+    let mut v = serde_json::to_value(&r).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    v["q"] = json!((0..n)
+        .map(|i| r.map.grid.second.value(i))
+        .collect::<Vec<_>>());
+    v["delta"] = json!((0..n)
+        .map(|i| r.map.grid.first.value(i))
+        .collect::<Vec<_>>());
+    v["classes"] = json!((0..len)
+        .map(|i| r.class(i).unwrap_or("failed"))
+        .collect::<Vec<_>>());
+    v["coexistence"] = json!(r.classes.coexists);
+    v["missing"] = json!(r.missing());
+    to_json(&v)
+}
+
+/// The library's defaults of every keyword the package exposes, by function (the Python
+/// signatures are tested against them).
+#[pyfunction]
+fn defaults() -> PyResult<String> {
+    use poppet::flow::StepperOptions;
+    use poppet::sweep::WindowSettings;
+    use poppet::valve::studies::geometry as geo;
+    use poppet::valve::studies::{BranchStudy, ChartStudy, CheckStudy, MapStudy, Thresholds};
+    let st = StepperOptions::default();
+    let orbit = OrbitStudy::default();
+    let check = CheckStudy::default();
+    let th = Thresholds::default();
+    to_json(&json!({
+        "simulate": {"t_end": poppet::sim::options::DEFAULT_T_END, "rtol": st.rtol,
+                     "atol": st.atol, "max_steps": SimOptions::DEFAULT_MAX_STEPS},
+        "hopf": {"q_min": HopfScan::DEFAULT.q_min, "q_max": HopfScan::DEFAULT.q_max},
+        "hopf_curve": {"delta_min": HopfCurveStudy::DEFAULT.delta_min,
+                       "delta_max": HopfCurveStudy::DEFAULT.delta_max,
+                       "q_max": HopfCurveStudy::DEFAULT.q_max},
+        "orbit": {"transient": orbit.transient, "window": orbit.window},
+        "continue_orbit": {"tol": BranchStudy::DEFAULT_TOL},
+        "sweep": {"n": poppet::sweep::sweep1d::DEFAULT_POINTS,
+                  "transient": WindowSettings::DEFAULT.transient,
+                  "window": WindowSettings::DEFAULT.window,
+                  "tol": poppet::sweep::sweep1d::DEFAULT_TOL},
+        "map": {"q": ChartStudy::DEFAULT_Q_RANGE, "delta": ChartStudy::DEFAULT_DELTA_RANGE,
+                "tol": MapStudy::DEFAULT_TOL, "transient": MapStudy::DEFAULT_WINDOW.transient,
+                "window": MapStudy::DEFAULT_WINDOW.window},
+        "chart": {"q": ChartStudy::DEFAULT_Q_RANGE, "delta": ChartStudy::DEFAULT_DELTA_RANGE,
+                  "n": ChartStudy::DEFAULT_N, "tol": ChartStudy::DEFAULT_CURVE_TOL},
+        "preimages": {"k": geo::DEFAULT_ORDER, "samples": geo::DEFAULT_SAMPLES},
+        "check": {"points": check.points, "max_overpressure": th.max_overpressure_percent,
+                  "blowdown_band": th.blowdown_percent},
+    }))
 }
 
 /// Pre-images of the grazing set (see `poppet.preimages`).
@@ -610,5 +660,6 @@ fn _poppet(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(preimages, m)?)?;
     m.add_function(wrap_pyfunction!(units, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
     Ok(())
 }

@@ -253,3 +253,44 @@ def test_check_refuses_bad_requests():
             poppet.check(valve, **kwargs)
     with pytest.raises(ValueError):
         poppet.check(None)
+
+
+def test_every_keyword_default_is_the_library_s():
+    # One home for defaults: each function's keyword defaults equal the library's constants
+    # (the same ones the command line's flags take their defaults from).
+    import inspect
+
+    table = json.loads(poppet._poppet.defaults())
+    assert len(table) >= 10
+    for name, want in table.items():
+        params = inspect.signature(getattr(poppet, name)).parameters
+        for key, value in want.items():
+            got = params[key].default
+            if isinstance(value, list):
+                assert tuple(got) == tuple(value), (name, key, got, value)
+            else:
+                assert got == value, (name, key, got, value)
+
+
+def test_the_chart_is_the_command_line_s_chart(cli, tmp_path):
+    # The same chart through Python and `poppet chart`: every cell's class and coexistence
+    # mark, and the curves point by point.
+    c = poppet.chart(q=(0.05, 14.0), delta=(1.0, 20.0), n=6)
+    assert c["classes"].shape == c["coexistence"].shape == (6, 6)
+    assert c["q"].shape == c["delta"].shape == (6,)
+    s = run_json(
+        cli, "chart", "--n", "6", "--q-range", "0.05:14", "--delta-range", "1:20",
+        "--quiet", "--json", "--allow-missing", "--out", str(tmp_path),
+    )
+    rows = (tmp_path / "map" / "map.csv").read_text().strip().splitlines()
+    head = rows[0].split(",")
+    cells = [r.split(",") for r in rows[1:]]
+    assert len(cells) == 36
+    for i, row in enumerate(cells):
+        assert row[head.index("class")] == c["classes"][i // 6, i % 6]
+        assert (row[head.index("coexistence")] == "true") == c["coexistence"][i // 6, i % 6]
+    mine = c["curves"]["curves"]
+    assert len(mine) == len(s["curves"])
+    for a, b in zip(mine, s["curves"]):
+        assert a["kind"] == b["part"]
+        assert [tuple(p) for p in a["points"]] == [(p["q"], p["delta"]) for p in b["points"]]

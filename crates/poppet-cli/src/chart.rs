@@ -147,7 +147,7 @@ pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
     prepare_dir(&a.out)?;
     let mut folder = MapFolder::create(&a.out.join("map"), &study.map_study(&base)?)?;
     let pb = crate::progress::bar(1, "chart", a.quiet);
-    let result = study.run(
+    let result = study.run_into(
         &base,
         &mut folder,
         &crate::progress::BarObserver(pb.clone()),

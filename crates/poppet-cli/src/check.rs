@@ -13,6 +13,11 @@ use poppet::valve::studies::{CheckStudy, Thresholds};
 use poppet::valve::units::{FlowRate, PhysicalValve};
 use std::path::PathBuf;
 
+/// A band as its flag's text, `LO,HI`.
+fn band_text([lo, hi]: [f64; 2]) -> String {
+    format!("{lo},{hi}")
+}
+
 /// Flags of `poppet check`.
 #[derive(Args, Debug, Clone)]
 pub struct CheckArgs {
@@ -28,7 +33,7 @@ pub struct CheckArgs {
     #[arg(long, value_name = "FROM:TO")]
     pub flow_range: Option<String>,
     /// Flows in each sweep (the rated flow is added).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = CheckStudy::default().points)]
     pub points: usize,
     /// Also check with the lift limited to this fraction of the full lift (the file's
     /// max_lift, or else the equilibrium lift at the top of the range), side by side.
@@ -38,13 +43,13 @@ pub struct CheckArgs {
     #[arg(long, default_value_t = Thresholds::default().max_overpressure_percent)]
     pub max_overpressure: f64,
     /// Accepted blowdown band, % of the set pressure, as LO,HI.
-    #[arg(long, value_name = "LO,HI", default_value = "2,20")]
+    #[arg(long, value_name = "LO,HI", default_value_t = band_text(Thresholds::default().blowdown_percent))]
     pub blowdown_band: String,
     /// Time discarded at each flow before the regime is read.
-    #[arg(long, default_value_t = WindowSettings::default().transient)]
+    #[arg(long, default_value_t = CheckStudy::default().window.transient)]
     pub transient: f64,
     /// Time over which the regime is read at each flow.
-    #[arg(long, default_value_t = WindowSettings::default().window)]
+    #[arg(long, default_value_t = CheckStudy::default().window.window)]
     pub window: f64,
     /// Output folder (check.json, check.html, points.csv, check.png/svg).
     #[arg(long, default_value = "out/check")]

@@ -54,7 +54,7 @@ pub struct ContinueArgs {
     #[arg(long)]
     pub through_grazing: bool,
     /// Integration tolerance.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = BranchStudy::DEFAULT_TOL)]
     pub tol: f64,
     /// Output folder (branch.csv, summary.json, branch.png/svg).
     #[arg(long, default_value = "out/continue")]

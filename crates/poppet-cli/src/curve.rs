@@ -48,13 +48,13 @@ pub struct CurveArgs {
     #[arg(long, default_value = "down")]
     pub direction: String,
     /// Lower end of the δ range.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = CurveStudy::DEFAULT_DELTA_RANGE.0, allow_negative_numbers = true)]
     pub delta_min: f64,
     /// Upper end of the δ range.
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = CurveStudy::DEFAULT_DELTA_RANGE.1, allow_negative_numbers = true)]
     pub delta_max: f64,
     /// Integration tolerance.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = CurveStudy::DEFAULT_TOL)]
     pub tol: f64,
     /// Output folder (curve.csv, summary.json, curve.png/svg).
     #[arg(long, default_value = "out/curve")]

@@ -28,12 +28,12 @@ pub struct DiagramArgs {
     /// Flow range A:B.
     #[arg(
         long = "q-range",
-        default_value = "0.05:10",
+        default_value_t = crate::chart::range_text(DiagramStudy::DEFAULT_Q_RANGE),
         allow_hyphen_values = true
     )]
     pub q_range: String,
     /// Values of q in each brute-force sweep.
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, default_value_t = DiagramStudy::DEFAULT_N)]
     pub n: usize,
     /// Range A:B over which the impacting orbit is continued (default: the q range).
     #[arg(long = "impacting-range", allow_hyphen_values = true)]

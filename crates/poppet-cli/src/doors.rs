@@ -135,3 +135,151 @@ fn the_cli_and_the_explorer_classify_every_chart_cell_alike() {
         assert!(!resp.curves.is_empty(), "ask {k}: no curves");
     }
 }
+
+/// Every default of every command's flags, as the library defines it: `(command, flag, value)`.
+fn library_defaults() -> Vec<(&'static str, &'static str, String)> {
+    use poppet::flow::StepperOptions;
+    use poppet::sim::SimOptions;
+    use poppet::sweep::WindowSettings;
+    use poppet::valve::studies::geometry as geo;
+    use poppet::valve::studies::{
+        BranchStudy, ChartStudy, CheckStudy, CurveStudy, DiagramStudy, HopfCurveStudy, HopfScan,
+        MapStudy, OrbitStudy, Thresholds,
+    };
+    let pair = |(a, b): (f64, f64)| format!("{a}:{b}");
+    let s = |v: &dyn std::fmt::Display| v.to_string();
+    let stepper = StepperOptions::default();
+    let sim = SimOptions::default();
+    let check = CheckStudy::default();
+    let band = Thresholds::default().blowdown_percent;
+    vec![
+        ("simulate", "t_end", s(&poppet::sim::options::DEFAULT_T_END)),
+        ("simulate", "rtol", s(&stepper.rtol)),
+        ("simulate", "atol", s(&stepper.atol)),
+        (
+            "simulate",
+            "chatter_tol",
+            s(&SimOptions::DEFAULT_CHATTER_TOL),
+        ),
+        ("simulate", "velocity_floor", s(&sim.velocity_floor)),
+        ("simulate", "max_steps", s(&sim.max_steps)),
+        ("simulate", "max_events", s(&sim.max_events)),
+        ("hopf", "q_min", s(&HopfScan::DEFAULT.q_min)),
+        ("hopf", "q_max", s(&HopfScan::DEFAULT.q_max)),
+        (
+            "hopf-curve",
+            "delta_min",
+            s(&HopfCurveStudy::DEFAULT.delta_min),
+        ),
+        (
+            "hopf-curve",
+            "delta_max",
+            s(&HopfCurveStudy::DEFAULT.delta_max),
+        ),
+        ("hopf-curve", "q_max", s(&HopfCurveStudy::DEFAULT.q_max)),
+        ("orbit", "transient", s(&OrbitStudy::default().transient)),
+        ("orbit", "window", s(&OrbitStudy::default().window)),
+        ("continue", "tol", s(&BranchStudy::DEFAULT_TOL)),
+        ("curve", "delta_min", s(&CurveStudy::DEFAULT_DELTA_RANGE.0)),
+        ("curve", "delta_max", s(&CurveStudy::DEFAULT_DELTA_RANGE.1)),
+        ("curve", "tol", s(&CurveStudy::DEFAULT_TOL)),
+        ("chart", "q_range", pair(ChartStudy::DEFAULT_Q_RANGE)),
+        (
+            "chart",
+            "delta_range",
+            pair(ChartStudy::DEFAULT_DELTA_RANGE),
+        ),
+        ("chart", "n", s(&ChartStudy::DEFAULT_N)),
+        ("sweep", "n", s(&poppet::sweep::sweep1d::DEFAULT_POINTS)),
+        ("sweep", "transient", s(&WindowSettings::DEFAULT.transient)),
+        ("sweep", "window", s(&WindowSettings::DEFAULT.window)),
+        ("sweep", "tol", s(&poppet::sweep::sweep1d::DEFAULT_TOL)),
+        ("diagram", "q_range", pair(DiagramStudy::DEFAULT_Q_RANGE)),
+        ("diagram", "n", s(&DiagramStudy::DEFAULT_N)),
+        ("map", "transient", s(&MapStudy::DEFAULT_WINDOW.transient)),
+        ("map", "window", s(&MapStudy::DEFAULT_WINDOW.window)),
+        ("map", "tol", s(&MapStudy::DEFAULT_TOL)),
+        ("preimages", "k", s(&geo::DEFAULT_ORDER)),
+        ("preimages", "samples", s(&geo::DEFAULT_SAMPLES)),
+        (
+            "basins",
+            "y2",
+            format!(
+                "{}:{}:{}",
+                geo::DEFAULT_Y2.0,
+                geo::DEFAULT_Y2.1,
+                geo::DEFAULT_Y2.2
+            ),
+        ),
+        ("basins", "preimages", s(&geo::DEFAULT_ORDER)),
+        ("basins", "tol", s(&geo::DEFAULT_TOL)),
+        ("check", "points", s(&check.points)),
+        (
+            "check",
+            "max_overpressure",
+            s(&Thresholds::default().max_overpressure_percent),
+        ),
+        ("check", "blowdown_band", format!("{},{}", band[0], band[1])),
+        ("check", "transient", s(&check.window.transient)),
+        ("check", "window", s(&check.window.window)),
+    ]
+}
+
+/// Flags whose defaults are the shell's own, not numerics: where files go, which choice of an
+/// enumeration, the server's and the benchmark's knobs.
+const SHELL_KNOBS: &[(&str, &str)] = &[
+    ("*", "out"),
+    ("*", "param"),
+    ("*", "direction"),
+    ("*", "flights"),
+    ("continue", "from"),
+    ("continue", "stop_at"),
+    ("curve", "direction"),
+    ("preimages", "section"),
+    ("serve", "port"),
+    ("serve", "bind"),
+    ("serve", "workers"),
+    ("serve", "time_limit"),
+    ("bench", "repeat"),
+];
+
+#[test]
+fn every_flag_default_is_the_library_s() {
+    use clap::CommandFactory;
+    let table = library_defaults();
+    let mut seen = 0;
+    let mut missing = Vec::new();
+    for cmd in Cli::command().get_subcommands() {
+        let name = cmd.get_name();
+        for arg in cmd.get_arguments() {
+            let id = arg.get_id().as_str();
+            let defaults = arg.get_default_values();
+            if defaults.is_empty() || defaults.iter().all(|v| v == "false") {
+                continue;
+            }
+            let got: Vec<String> = defaults
+                .iter()
+                .map(|v| v.to_string_lossy().into_owned())
+                .collect();
+            let got = got.join(",");
+            if SHELL_KNOBS
+                .iter()
+                .any(|(c, f)| (*c == "*" || *c == name) && *f == id)
+            {
+                continue;
+            }
+            match table.iter().find(|(c, f, _)| *c == name && *f == id) {
+                Some((_, _, want)) => {
+                    assert_eq!(&got, want, "poppet {name} --{id}");
+                    seen += 1;
+                }
+                None => missing.push(format!("{name} --{id} = {got}")),
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "flags whose default has no home in the library: {missing:?}"
+    );
+    assert_eq!(seen, table.len(), "every library default is some flag's");
+}

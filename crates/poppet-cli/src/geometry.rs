@@ -17,6 +17,13 @@ use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use poppet::valve::studies::geometry as geometry_defaults;
+
+/// An axis as its flag's text, `A:B:N`.
+fn axis_text((a, b, n): (f64, f64, usize)) -> String {
+    format!("{a}:{b}:{n}")
+}
+
 /// Flags of `poppet preimages`.
 #[derive(Args, Debug, Clone)]
 pub struct PreimageArgs {
@@ -24,7 +31,7 @@ pub struct PreimageArgs {
     #[command(flatten)]
     pub valve: ValveArgs,
     /// Highest pre-image order k.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = geometry_defaults::DEFAULT_ORDER)]
     pub k: usize,
     /// Section: `impact` (states just before an impact, coordinates (y2, y3)) or `y2=0`
     /// (maxima of the lift, coordinates (y1, y3)).
@@ -34,7 +41,7 @@ pub struct PreimageArgs {
     #[arg(long)]
     pub y3_max: Option<f64>,
     /// Initial number of points on the grazing set (refined adaptively).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = geometry_defaults::DEFAULT_SAMPLES)]
     pub samples: usize,
     /// Output folder (preimages.csv, summary.json, preimages.png/svg).
     #[arg(long, default_value = "out/preimages")]
@@ -54,16 +61,16 @@ pub struct BasinArgs {
     #[command(flatten)]
     pub valve: ValveArgs,
     /// Velocity just before impact, axis A:B:N (negative values).
-    #[arg(long, default_value = "-1:-0.005:200", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = axis_text(geometry_defaults::DEFAULT_Y2), allow_hyphen_values = true)]
     pub y2: String,
     /// Pressure at impact, axis A:B:N (default 0.5 δ to δ).
     #[arg(long, allow_hyphen_values = true)]
     pub y3: Option<String>,
     /// Overlay the pre-images up to this order (0: none).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = geometry_defaults::DEFAULT_ORDER)]
     pub preimages: usize,
     /// Integration tolerance.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = geometry_defaults::DEFAULT_TOL)]
     pub tol: f64,
     /// Output folder (basins.csv, summary.json, basins.png/svg, preimages.csv).
     #[arg(long, default_value = "out/basins")]

@@ -20,10 +20,10 @@ pub struct HopfArgs {
     #[command(flatten)]
     pub valve: ValveArgs,
     /// Smallest flow rate of the sweep.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = HopfScan::DEFAULT.q_min)]
     pub q_min: f64,
     /// Largest flow rate of the sweep.
-    #[arg(long, default_value_t = 1e3)]
+    #[arg(long, default_value_t = HopfScan::DEFAULT.q_max)]
     pub q_max: f64,
     /// Print one JSON object on stdout.
     #[arg(long)]
@@ -37,13 +37,13 @@ pub struct HopfCurveArgs {
     #[command(flatten)]
     pub valve: ValveArgs,
     /// Lower end of the δ range.
-    #[arg(long, default_value_t = 0.001, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = HopfCurveStudy::DEFAULT.delta_min, allow_negative_numbers = true)]
     pub delta_min: f64,
     /// Upper end of the δ range.
-    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = HopfCurveStudy::DEFAULT.delta_max, allow_negative_numbers = true)]
     pub delta_max: f64,
     /// Largest flow rate followed.
-    #[arg(long, default_value_t = 1e4)]
+    #[arg(long, default_value_t = HopfCurveStudy::DEFAULT.q_max)]
     pub q_max: f64,
     /// Output folder (hopf_curve.csv, summary.json, hopf_curve.png/svg).
     #[arg(long, default_value = "out/hopf-curve")]

@@ -17,10 +17,10 @@ pub struct OrbitArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub y0: Option<String>,
     /// Time discarded before looking for the period.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = OrbitStudy::default().transient)]
     pub transient: f64,
     /// Window in which the period is looked for.
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, default_value_t = OrbitStudy::default().window)]
     pub window: f64,
     /// Print one JSON object on stdout.
     #[arg(long)]

@@ -24,13 +24,13 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "Y1,Y2,Y3", allow_hyphen_values = true)]
     pub y0: Option<String>,
     /// End time.
-    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = poppet::sim::options::DEFAULT_T_END, allow_negative_numbers = true)]
     pub t_end: f64,
     /// Relative tolerance in (0, 1).
-    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = StepperOptions::default().rtol, allow_negative_numbers = true)]
     pub rtol: f64,
     /// Absolute tolerance in (0, 1).
-    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = StepperOptions::default().atol, allow_negative_numbers = true)]
     pub atol: f64,
     /// Sample spacing of trajectory.csv (default: every step and both sides of every event).
     #[arg(long, allow_negative_numbers = true)]
@@ -50,17 +50,17 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = Flights::Auto)]
     pub flights: Flights,
     /// Error bound on chatter accumulation times for the chatter map.
-    #[arg(long, default_value_t = 1e-11, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimOptions::DEFAULT_CHATTER_TOL, allow_negative_numbers = true)]
     pub chatter_tol: f64,
     /// Impacts slower than this on a holding seat start sticking.
-    #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimOptions::default().velocity_floor, allow_negative_numbers = true)]
     pub velocity_floor: f64,
     /// Stop with an error after this many steps (the trajectory has one row per step, so this
     /// also bounds its size: about 80 bytes a row).
-    #[arg(long, default_value_t = 10_000_000)]
+    #[arg(long, default_value_t = SimOptions::DEFAULT_MAX_STEPS)]
     pub max_steps: u64,
     /// Stop with an error after this many events.
-    #[arg(long, default_value_t = 100_000_000)]
+    #[arg(long, default_value_t = SimOptions::DEFAULT_MAX_EVENTS)]
     pub max_events: u64,
     /// Output folder.
     #[arg(long, default_value = "out/simulate")]

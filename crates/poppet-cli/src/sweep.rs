@@ -41,7 +41,7 @@ pub struct SweepArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub to: f64,
     /// Number of values.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = poppet::sweep::sweep1d::DEFAULT_POINTS)]
     pub n: usize,
     /// Direction (the state of one value starts the next).
     #[arg(long, value_enum, default_value_t = Dir::Both)]
@@ -53,13 +53,13 @@ pub struct SweepArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub y0: Option<String>,
     /// Time discarded before recording.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = WindowSettings::DEFAULT.transient)]
     pub transient: f64,
     /// Length of the recorded window.
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, default_value_t = WindowSettings::DEFAULT.window)]
     pub window: f64,
     /// Relative and absolute integration tolerance.
-    #[arg(long, default_value_t = 1e-8)]
+    #[arg(long, default_value_t = poppet::sweep::sweep1d::DEFAULT_TOL)]
     pub tol: f64,
     /// Output folder (samples.csv, classes.csv, summary.json, sweep.png/svg).
     #[arg(long, default_value = "out/sweep")]

@@ -515,7 +515,7 @@ pub fn chart(req: &ChartReq, lim: &Limits) -> ApiResult<ChartResp> {
     let deadline = clock + Duration::from_secs_f64(lim.seconds);
     let (base, study) = chart_study(req, lim)?;
     let mut none = |_: usize, _: poppet::valve::studies::MapCell| Ok(());
-    let r = study.run(&base, &mut none, &Deadline::at(deadline))?;
+    let r = study.run_into(&base, &mut none, &Deadline::at(deadline))?;
     if r.interrupted || Instant::now() > deadline {
         return Err(ApiError::timeout());
     }

@@ -72,6 +72,9 @@ pub struct SimOptions {
     pub flights: Method,
 }
 
+/// The end time of a run when none is given (`poppet simulate`, Python's `simulate`).
+pub const DEFAULT_T_END: f64 = 100.0;
+
 fn reuse_by_default() -> bool {
     true
 }
@@ -80,13 +83,15 @@ impl Default for SimOptions {
     fn default() -> Self {
         SimOptions {
             stepper: StepperOptions::default(),
-            chatter: ChatterMode::Sum { tol: 1e-11 },
+            chatter: ChatterMode::Sum {
+                tol: SimOptions::DEFAULT_CHATTER_TOL,
+            },
             velocity_floor: 1e-9,
             graze_velocity: 1e-9,
             maxima: true,
             sampling: Sampling::None,
-            max_steps: 100_000_000,
-            max_events: 100_000_000,
+            max_steps: SimOptions::DEFAULT_MAX_STEPS,
+            max_events: SimOptions::DEFAULT_MAX_EVENTS,
             settle_tol: None,
             reuse_chatter: true,
             flights: Method::Auto,
@@ -95,6 +100,16 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
+    /// The step budget of a run unless told otherwise: ten million steps, spent in flight and
+    /// in sticking alike (a run that keeps every step writes about 80 bytes a step).
+    pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+
+    /// The error bound on chatter accumulation times unless told otherwise.
+    pub const DEFAULT_CHATTER_TOL: f64 = 1e-11;
+
+    /// The event budget of a run unless told otherwise.
+    pub const DEFAULT_MAX_EVENTS: u64 = 100_000_000;
+
     /// The default options with the stepper's relative and absolute tolerances both `tol`.
     pub fn at_tolerance(tol: f64) -> Self {
         let mut o = SimOptions::default();

@@ -2,12 +2,21 @@
 //! previous one, so hysteresis shows) or fresh (every value from the same start).
 
 use super::classify::{attractor, Attractor, WindowSettings};
+use super::executor::{run_grid, GridJob};
 use super::grid::Axis;
 use crate::cont::Watch;
 use crate::model::ImpactingSystem;
 use crate::sim::SimOptions;
+use crate::study::Deadline;
 use crate::Error;
 use serde::Serialize;
+
+/// Values of the parameter in a sweep unless told otherwise.
+pub const DEFAULT_POINTS: usize = 100;
+
+/// The integration tolerance of a sweep's runs unless told otherwise (brute force: looser
+/// than the continuations' 10⁻¹⁰).
+pub const DEFAULT_TOL: f64 = 1e-8;
 
 /// Direction of a sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -81,27 +90,32 @@ pub fn sweep_watched<M: ImpactingSystem<N>, const N: usize>(
     watch: &Watch,
     each: &mut dyn FnMut(&SweepPoint),
 ) -> Result<(), Error> {
-    use rayon::prelude::*;
     model.param(&axis.name)?;
     let stopped = |value: f64| Error::Interrupted(format!("at {} = {value}", axis.name));
     if direction == Direction::Fresh {
-        let points: Vec<Result<SweepPoint, Error>> = (0..axis.n)
-            .into_par_iter()
-            .map(|i| {
-                let value = axis.value(i);
-                if watch.stopped() {
-                    return Err(stopped(value));
-                }
-                let m = model.with_param(&axis.name, value)?;
-                Ok(SweepPoint {
-                    value,
-                    direction,
-                    attractor: attractor(&m, y0, opts, window)?,
-                })
+        // Every value from the same start: independent cells, through the grid executor.
+        let compute = |i: usize| -> Result<SweepPoint, Error> {
+            let value = axis.value(i);
+            let m = model.with_param(&axis.name, value)?;
+            Ok(SweepPoint {
+                value,
+                direction,
+                attractor: attractor(&m, y0, opts, window)?,
             })
-            .collect();
-        for p in points {
+        };
+        let mut sink = |_: usize, p: Result<SweepPoint, Error>| -> Result<(), Error> {
             each(&p?);
+            Ok(())
+        };
+        let done = run_grid(
+            GridJob::all(axis.n),
+            &compute,
+            &mut sink,
+            &Deadline(watch.clone()),
+            "sweep",
+        )?;
+        if !done.complete() {
+            return Err(stopped(axis.value(done.computed.min(axis.n - 1))));
         }
         return Ok(());
     }

@@ -16,10 +16,10 @@ use crate::study::Observer;
 use crate::sweep::WindowSettings;
 use crate::valve::Valve;
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Where a branch starts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BranchStart {
     /// The cycle born at the first Hopf point met sweeping `param` up from 10⁻³.
@@ -41,7 +41,7 @@ pub enum BranchFamily {
 }
 
 /// The recipe of a branch.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BranchStudy {
     /// Where the branch starts.
     pub start: BranchStart,
@@ -109,13 +109,16 @@ pub struct BranchSpecial {
 }
 
 impl BranchStudy {
+    /// The integration tolerance of a branch unless told otherwise.
+    pub const DEFAULT_TOL: f64 = 1e-10;
+
     /// A branch in `param` from `start` to `to`, with no companions.
     pub fn new(start: BranchStart, param: &str, to: Option<f64>) -> Self {
         BranchStudy {
             start,
             param: param.to_string(),
             to,
-            tol: 1e-10,
+            tol: BranchStudy::DEFAULT_TOL,
             stop_at: Vec::new(),
             switch: false,
             through_grazing: false,
@@ -378,5 +381,19 @@ impl BranchResult {
     /// Whether the main branch has no orbit.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+impl crate::study::Study for BranchStudy {
+    type Model = Valve;
+    type Output = BranchResult;
+    const KIND: &'static str = "branch";
+
+    fn execute(&self, valve: &Valve, control: &dyn Observer) -> Result<BranchResult, Error> {
+        self.compute(valve, control)
+    }
+
+    fn interrupted(out: &BranchResult) -> bool {
+        out.stop == Some(BranchStop::Interrupted)
     }
 }

@@ -18,7 +18,7 @@ use crate::valve::studies::HopfScan;
 use crate::valve::units::{FlowRate, PhysicalValve, Scales};
 use crate::valve::{Valve, ValveParams};
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What the valve does at one flow, in a designer's words.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -84,7 +84,7 @@ impl Regime {
 }
 
 /// Thresholds of the verdicts, each with its default.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
     /// Largest overpressure at the rated flow, % of the set pressure (default 10).
     pub max_overpressure_percent: f64,
@@ -102,7 +102,7 @@ impl Default for Thresholds {
 }
 
 /// The recipe.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckStudy {
     /// Rated flow (default: the valve file's pump flow).
     pub rated_flow_lpm: Option<f64>,
@@ -268,6 +268,9 @@ pub struct Check {
     pub points: Vec<CheckPoint>,
     /// What could not be computed.
     pub failures: Vec<String>,
+    /// Whether the observer stopped the check before every flow was run (its verdicts are
+    /// then not given).
+    pub interrupted: bool,
     /// The same check with the lift limited (with `lift_limit`).
     pub what_if: Option<Box<Check>>,
 }
@@ -363,7 +366,7 @@ impl CheckStudy {
     pub fn compute(&self, valve: &PhysicalValve, obs: &dyn Observer) -> Result<Check, Error> {
         self.validate(valve)?;
         let mut check = self.one(valve, obs)?;
-        if let Some(f) = self.lift_limit {
+        if let Some(f) = self.lift_limit.filter(|_| !check.interrupted) {
             let limited =
                 valve.with_dimensionless(&Self::limited(valve, f, check.flow_range_lpm.1)?)?;
             let mut study = self.clone();
@@ -406,8 +409,9 @@ impl CheckStudy {
             let mut out = Vec::with_capacity(order.len());
             let mut failed = Vec::new();
             for q in order {
+                // Stopped: the sweep keeps the flows it has (the check is marked interrupted).
                 if obs.watch().stopped() {
-                    return Err(Error::Interrupted(format!("at q = {q}")));
+                    break;
                 }
                 let v = valve.with_param("q", q)?;
                 let point = |regime, mean: f64, peak: f64, speed: f64, lift: f64| CheckPoint {
@@ -469,29 +473,37 @@ impl CheckStudy {
         let ((up, f_up), (down, f_down)) = (up?, down?);
         failures.extend(f_up);
         failures.extend(f_down);
+        let interrupted = obs.watch().stopped();
+        if interrupted {
+            failures.push(
+                "interrupted: the check stopped before every flow was run; no verdict is given"
+                    .into(),
+            );
+        }
         let ranges: Vec<FlowRange> = runs(&up).into_iter().chain(runs(&down)).collect();
         let hysteresis = differ(&up, &down);
         // Stability margins.
         obs.progress("hopf", 0, 1);
-        let hopf = match (HopfScan {
+        let hopf = match (!interrupted).then(|| HopfScan {
             q_min: q_of(lo).max(1e-3),
             q_max: q_of(hi),
-        })
-        .compute(&valve)
-        {
-            Ok(h) => h.first().map(|h| {
-                let q = h.param("q");
-                HopfMargin {
-                    flow_lpm: lpm(q),
-                    q,
-                    kind: h.kind,
-                    below_stop: valve.p.lift_max.is_none_or(|top| h.y[0] < top),
+        }) {
+            None => None,
+            Some(scan) => match scan.compute(&valve) {
+                Ok(h) => h.first().map(|h| {
+                    let q = h.param("q");
+                    HopfMargin {
+                        flow_lpm: lpm(q),
+                        q,
+                        kind: h.kind,
+                        below_stop: valve.p.lift_max.is_none_or(|top| h.y[0] < top),
+                    }
+                }),
+                Err(e) => {
+                    failures.push(format!("Hopf point: {e}"));
+                    None
                 }
-            }),
-            Err(e) => {
-                failures.push(format!("Hopf point: {e}"));
-                None
-            }
+            },
         };
         let grazing = match &hopf {
             Some(h) => {
@@ -515,7 +527,7 @@ impl CheckStudy {
             }
             None => None,
         };
-        let pinned_from = match valve.p.lift_max {
+        let pinned_from = match valve.p.lift_max.filter(|_| !interrupted) {
             Some(top) => {
                 let vals: Vec<f64> = qs.iter().copied().filter(|q| *q > 0.0).collect();
                 let guess = [top, 0.0, top + valve.p.delta];
@@ -553,7 +565,7 @@ impl CheckStudy {
             .map(|c| c.impact_velocity_m_s)
             .filter(|v| *v > 0.0)
             .reduce(f64::max);
-        let verdicts = verdicts(
+        let mut verdicts = verdicts(
             &self.thresholds,
             overpressure,
             blowdown,
@@ -561,6 +573,12 @@ impl CheckStudy {
             &down,
             at_rated,
         );
+        if interrupted {
+            for v in &mut verdicts {
+                v.pass = None;
+                v.note = "not judged: the check was interrupted".into();
+            }
+        }
         let mut points = up;
         points.extend(down);
         Ok(Check {
@@ -584,6 +602,7 @@ impl CheckStudy {
             verdicts,
             points,
             failures,
+            interrupted,
             what_if: None,
         })
     }
@@ -722,4 +741,37 @@ fn verdicts(
             },
         },
     ]
+}
+
+impl crate::study::Described for PhysicalValve {
+    fn described(&self) -> Vec<(String, f64)> {
+        match self.dimensionless() {
+            Ok((p, _)) => Valve::new(p)
+                .map(|v| crate::study::Described::described(&v))
+                .unwrap_or_default(),
+            Err(_) => Vec::new(),
+        }
+    }
+}
+
+impl crate::study::Study for CheckStudy {
+    type Model = PhysicalValve;
+    type Output = Check;
+    const KIND: &'static str = "check";
+
+    fn execute(&self, valve: &PhysicalValve, control: &dyn Observer) -> Result<Check, Error> {
+        self.compute(valve, control)
+    }
+
+    fn failures(out: &Check) -> Vec<String> {
+        let mut all = out.failures.clone();
+        if let Some(w) = &out.what_if {
+            all.extend(w.failures.iter().map(|f| format!("lift-limited: {f}")));
+        }
+        all
+    }
+
+    fn interrupted(out: &Check) -> bool {
+        out.interrupted
+    }
 }

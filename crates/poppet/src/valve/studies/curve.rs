@@ -16,14 +16,14 @@ use crate::study::Observer;
 use crate::sweep::WindowSettings;
 use crate::valve::Valve;
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The largest δ a curve may run to (the chart's curves grow like δ^{3/2} in q; beyond this
 /// a run would take minutes without telling anything new).
 pub const MAX_DELTA: f64 = 1e4;
 
 /// Which curve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CurveKind {
     /// Where the cycle born at the Hopf point grazes the seat.
@@ -49,7 +49,7 @@ impl CurveKind {
 }
 
 /// Which way in q to look for a period doubling.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Towards {
     /// Towards smaller q.
@@ -59,7 +59,7 @@ pub enum Towards {
 }
 
 /// The recipe of one curve.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CurveStudy {
     /// The curve.
     pub kind: CurveKind,
@@ -89,13 +89,19 @@ pub struct CurveResult {
 }
 
 impl CurveStudy {
+    /// The δ range of a curve unless told otherwise.
+    pub const DEFAULT_DELTA_RANGE: (f64, f64) = (1.0, 30.0);
+
+    /// The integration tolerance of a curve unless told otherwise.
+    pub const DEFAULT_TOL: f64 = 1e-10;
+
     /// The curve of `kind` over δ in `delta_range`.
     pub fn new(kind: CurveKind, delta_range: (f64, f64)) -> Self {
         CurveStudy {
             kind,
             delta_range,
             towards: Towards::Down,
-            tol: 1e-10,
+            tol: CurveStudy::DEFAULT_TOL,
             with_hopf_curve: false,
         }
     }
@@ -357,4 +363,14 @@ pub(super) fn smooth_curve(
         o,
         &curve_settings(watch),
     )
+}
+
+impl crate::study::Study for CurveStudy {
+    type Model = Valve;
+    type Output = CurveResult;
+    const KIND: &'static str = "curve";
+
+    fn execute(&self, valve: &Valve, control: &dyn Observer) -> Result<CurveResult, Error> {
+        self.compute(valve, control)
+    }
 }

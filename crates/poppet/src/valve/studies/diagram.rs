@@ -12,10 +12,10 @@ use crate::orbits::{attracting_orbit, OrbitKind, OrbitPoint, Section};
 use crate::sim::SimOptions;
 use crate::study::HopfCycleStudy;
 use crate::study::Observer;
-use crate::sweep::{sweep, Axis, Direction, SampleKind, WindowSettings};
+use crate::sweep::{sweep_watched, Axis, Direction, SampleKind, WindowSettings};
 use crate::valve::Valve;
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A part of the diagram.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -56,7 +56,7 @@ pub struct DiagramFailure {
 }
 
 /// The recipe.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiagramStudy {
     /// The range of q.
     pub q_range: (f64, f64),
@@ -129,6 +129,12 @@ pub struct Diagram {
 }
 
 impl DiagramStudy {
+    /// The flow range of a diagram unless told otherwise.
+    pub const DEFAULT_Q_RANGE: (f64, f64) = (0.05, 10.0);
+
+    /// Values of q in each sweep unless told otherwise.
+    pub const DEFAULT_N: usize = 300;
+
     /// The diagram over `q_range` with `n` sweep values.
     pub fn new(q_range: (f64, f64), n: usize) -> Self {
         DiagramStudy {
@@ -199,13 +205,14 @@ impl DiagramStudy {
         for dir in [Direction::Up, Direction::Down] {
             let mut samples = Vec::new();
             // The sweep sets q at every value itself.
-            let r = sweep(
+            let r = sweep_watched(
                 valve,
                 &axis,
                 dir,
                 valve.default_start(),
                 &o,
                 &self.window,
+                &watch,
                 &mut |p| {
                     for s in &p.attractor.samples {
                         samples.push(DiagramSample {
@@ -223,8 +230,11 @@ impl DiagramStudy {
                 },
             );
             d.samples.extend(samples);
-            if let Err(e) = r {
-                fail(&mut d, DiagramPart::Sweep, e.to_string());
+            match r {
+                // A stop is the diagram's outcome (marked below), not a failure of its sweep.
+                Err(Error::Interrupted(_)) => {}
+                Err(e) => fail(&mut d, DiagramPart::Sweep, e.to_string()),
+                Ok(()) => {}
             }
             if watch.stopped() {
                 d.interrupted = true;
@@ -393,4 +403,25 @@ fn doubled_branch(
     }
     pts.extend(away);
     Ok(pts)
+}
+
+impl crate::study::Study for DiagramStudy {
+    type Model = Valve;
+    type Output = Diagram;
+    const KIND: &'static str = "diagram";
+
+    fn execute(&self, valve: &Valve, control: &dyn Observer) -> Result<Diagram, Error> {
+        self.compute(valve, control)
+    }
+
+    fn failures(out: &Diagram) -> Vec<String> {
+        out.failures
+            .iter()
+            .map(|f| format!("{}: {}", f.part.name(), f.error))
+            .collect()
+    }
+
+    fn interrupted(out: &Diagram) -> bool {
+        out.interrupted
+    }
 }

@@ -4,15 +4,13 @@
 
 use crate::model::Parameters;
 use crate::study::Observer;
-use crate::sweep::Axis;
+use crate::sweep::{run_grid, Axis, GridJob};
 use crate::valve::geometry::basins::{fate, BasinCell};
 use crate::valve::geometry::preimages::{preimages, PreimagePoint, PreimageSettings, Section};
 use crate::valve::Valve;
 use crate::Error;
-use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The largest pre-image order (each order doubles the work, roughly).
 pub const MAX_ORDER: usize = 12;
@@ -21,7 +19,7 @@ pub const MAX_ORDER: usize = 12;
 pub const MAX_CELLS: usize = 4_000_000;
 
 /// The recipe.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ChatterGeometryStudy {
     /// Velocities just before an impact (negative).
     pub y2: Axis,
@@ -108,24 +106,19 @@ impl ChatterGeometryStudy {
         self.validate(valve)?;
         let (ax, ay) = (&self.y2, self.y3_axis(valve)?);
         let n = ax.n * ay.n;
-        let watch = obs.watch();
-        let done = AtomicUsize::new(0);
-        obs.progress("basins", 0, n);
-        let cells: Vec<Option<Result<BasinCell, Error>>> = (0..n)
-            .into_par_iter()
-            .map(|idx| {
-                if watch.stopped() {
-                    return None;
-                }
-                let (i, j) = (idx / ay.n, idx % ay.n);
-                let (y2, y3) = (ax.value(i), ay.value(j));
-                let r = fate(valve, y2, y3, self.tol).map(|fate| BasinCell { i, j, y2, y3, fate });
-                obs.progress("basins", done.fetch_add(1, Ordering::Relaxed) + 1, n);
-                Some(r)
-            })
-            .collect();
-        let interrupted = cells.iter().any(Option::is_none);
-        let cells = cells.into_iter().flatten().collect::<Result<Vec<_>, _>>()?;
+        // The cells through the grid executor (in grid order, stopped by the observer).
+        let compute = |idx: usize| {
+            let (i, j) = (idx / ay.n, idx % ay.n);
+            let (y2, y3) = (ax.value(i), ay.value(j));
+            fate(valve, y2, y3, self.tol).map(|fate| BasinCell { i, j, y2, y3, fate })
+        };
+        let mut cells = Vec::with_capacity(n);
+        let mut keep = |_: usize, c: Result<BasinCell, Error>| -> Result<(), Error> {
+            cells.push(c?);
+            Ok(())
+        };
+        let outcome = run_grid(GridJob::all(n), &compute, &mut keep, obs, "basins")?;
+        let interrupted = outcome.interrupted;
         let mut counts = BTreeMap::new();
         for c in &cells {
             *counts.entry(c.fate.name()).or_insert(0) += 1;
@@ -134,7 +127,13 @@ impl ChatterGeometryStudy {
             obs.progress("pre-images", 0, 1);
             preimages(
                 valve,
-                &preimage_settings(valve, self.preimages, None, 200, Section::Impact),
+                &preimage_settings(
+                    valve,
+                    self.preimages,
+                    None,
+                    DEFAULT_SAMPLES,
+                    Section::Impact,
+                ),
             )?
         } else {
             Vec::new()
@@ -152,6 +151,19 @@ impl ChatterGeometryStudy {
     }
 }
 
+/// The highest pre-image order unless told otherwise (`poppet preimages --k`, the basins'
+/// overlay).
+pub const DEFAULT_ORDER: usize = 5;
+
+/// Initial points on the grazing set unless told otherwise.
+pub const DEFAULT_SAMPLES: usize = 200;
+
+/// The basins' impact velocities unless told otherwise: 200 values from −1 to −0.005.
+pub const DEFAULT_Y2: (f64, f64, usize) = (-1.0, -0.005, 200);
+
+/// The basins' integration tolerance unless told otherwise.
+pub const DEFAULT_TOL: f64 = 1e-10;
+
 /// The pre-image settings of the geometry: orders up to `k`, the grazing set up to `y3_max`
 /// (default 1.5 δ), `samples` initial points on it, on `section`.
 pub fn preimage_settings(
@@ -167,5 +179,19 @@ pub fn preimage_settings(
         samples,
         section,
         ..PreimageSettings::for_delta(valve.p.delta)
+    }
+}
+
+impl crate::study::Study for ChatterGeometryStudy {
+    type Model = Valve;
+    type Output = ChatterGeometry;
+    const KIND: &'static str = "basins";
+
+    fn execute(&self, valve: &Valve, control: &dyn Observer) -> Result<ChatterGeometry, Error> {
+        self.compute(valve, control)
+    }
+
+    fn interrupted(out: &ChatterGeometry) -> bool {
+        out.interrupted
     }
 }

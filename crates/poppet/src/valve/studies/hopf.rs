@@ -9,10 +9,10 @@ use crate::model::Parameters;
 use crate::valve::model::{MAX_DELTA, MAX_Q};
 use crate::valve::Valve;
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The Hopf points of the equilibrium for q in `[q_min, q_max]` at the valve's δ.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HopfScan {
     /// Lowest flow rate.
     pub q_min: f64,
@@ -21,6 +21,12 @@ pub struct HopfScan {
 }
 
 impl HopfScan {
+    /// The scan unless told otherwise: q from 10⁻³ to 10³.
+    pub const DEFAULT: HopfScan = HopfScan {
+        q_min: 1e-3,
+        q_max: 1e3,
+    };
+
     /// Checks the range against `valve`: `0 < q_min < q_max`, both valid flow rates.
     pub fn validate(&self, valve: &Valve) -> Result<(), Error> {
         let (lo, hi) = (self.q_min, self.q_max);
@@ -43,7 +49,7 @@ impl HopfScan {
 }
 
 /// The Hopf curve for δ in `[delta_min, delta_max]` and q up to `q_max`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HopfCurveStudy {
     /// Lowest precompression.
     pub delta_min: f64,
@@ -54,6 +60,13 @@ pub struct HopfCurveStudy {
 }
 
 impl HopfCurveStudy {
+    /// The curve unless told otherwise: δ from 10⁻³ to 50, q up to 10⁴.
+    pub const DEFAULT: HopfCurveStudy = HopfCurveStudy {
+        delta_min: 1e-3,
+        delta_max: 50.0,
+        q_max: 1e4,
+    };
+
     /// Checks the ranges and returns the valve the curve starts from (q = 10⁻³, δ clamped).
     pub fn start(&self, valve: &Valve) -> Result<Valve, Error> {
         let (lo, hi) = (self.delta_min, self.delta_max);
@@ -96,5 +109,29 @@ impl HopfCurveStudy {
             (self.delta_min, self.delta_max),
             &Settings::default(),
         )
+    }
+}
+
+impl crate::study::Study for HopfScan {
+    type Model = Valve;
+    type Output = Vec<HopfPoint>;
+    const KIND: &'static str = "hopf";
+
+    fn execute(
+        &self,
+        valve: &Valve,
+        _: &dyn crate::study::Observer,
+    ) -> Result<Vec<HopfPoint>, Error> {
+        self.compute(valve)
+    }
+}
+
+impl crate::study::Study for HopfCurveStudy {
+    type Model = Valve;
+    type Output = HopfCurve;
+    const KIND: &'static str = "hopf-curve";
+
+    fn execute(&self, valve: &Valve, _: &dyn crate::study::Observer) -> Result<HopfCurve, Error> {
+        self.compute(valve)
     }
 }

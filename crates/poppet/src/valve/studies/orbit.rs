@@ -7,13 +7,13 @@ use crate::sim::{SimOptions, Simulator};
 use crate::sweep::WindowSettings;
 use crate::valve::Valve;
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The integration tolerance of the orbit's simulation and Newton solve.
 pub const ORBIT_TOL: f64 = 1e-11;
 
 /// The periodic orbit the valve settles on from `y0`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OrbitStudy {
     /// The start (`None`: the valve's default start).
     pub y0: Option<[f64; 3]>,
@@ -53,5 +53,19 @@ impl OrbitStudy {
     pub fn compute(&self, valve: &Valve) -> Result<PeriodicOrbit, Error> {
         let (y0, o, w) = self.plan(valve)?;
         attracting_orbit(valve, y0, &o, &w)
+    }
+}
+
+impl crate::study::Study for OrbitStudy {
+    type Model = Valve;
+    type Output = PeriodicOrbit;
+    const KIND: &'static str = "orbit";
+
+    fn execute(
+        &self,
+        valve: &Valve,
+        _: &dyn crate::study::Observer,
+    ) -> Result<PeriodicOrbit, Error> {
+        self.compute(valve)
     }
 }

@@ -7,7 +7,7 @@
 
 use super::chart::{ChartCurves, ChartCurvesStudy};
 use super::map::{MapCell, MapClasses, MapStudy};
-use crate::study::Observer;
+use crate::study::{Observer, Study};
 use crate::sweep::{Axis, Grid, GridJob, GridOutcome, Sink, WindowSettings};
 use crate::valve::model::{MAX_DELTA, MAX_Q};
 use crate::valve::Valve;
@@ -121,9 +121,10 @@ impl ChartStudy {
     }
 
     /// Runs the chart on `valve`: the curves first (when asked for), then the map, every cell
-    /// handed to `sink` in grid order as well as kept as its class. Stops when `obs` says so,
+    /// handed to `sink` in grid order as well as kept as its class (the cells' full results go
+    /// to the sink only; [`Study::run`] keeps the classes). Stops when `obs` says so,
     /// with the result marked `interrupted`.
-    pub fn run(
+    pub fn run_into(
         &self,
         valve: &Valve,
         sink: &mut dyn Sink<MapCell>,
@@ -232,5 +233,23 @@ impl Chart {
             ));
         }
         list
+    }
+}
+
+impl Study for ChartStudy {
+    type Model = Valve;
+    type Output = Chart;
+    const KIND: &'static str = "chart";
+
+    fn execute(&self, valve: &Valve, control: &dyn Observer) -> Result<Chart, Error> {
+        self.run_into(valve, &mut |_: usize, _: MapCell| Ok(()), control)
+    }
+
+    fn failures(out: &Chart) -> Vec<String> {
+        out.missing()
+    }
+
+    fn interrupted(out: &Chart) -> bool {
+        out.interrupted
     }
 }
