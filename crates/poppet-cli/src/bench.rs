@@ -23,8 +23,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub no_chatter_reuse: bool,
     /// Stepper of the free flights (as for `simulate`).
-    #[arg(long, value_enum, default_value_t = crate::simulate::Flights::Auto)]
-    pub flights: crate::simulate::Flights,
+    #[arg(long, value_enum, default_value_t = crate::flags::Flights::Auto)]
+    pub flights: crate::flags::Flights,
 }
 
 struct Case {

@@ -3,9 +3,9 @@
 //! impacting orbit, over the brute-force map with coexistence probed, with regions labelled.
 
 use crate::error::{CliError, CliResult};
-use crate::map;
+use crate::flags::{range, range_text};
+use crate::map_files;
 use crate::output::{prepare_dir, Table};
-use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::model::Parameters;
@@ -13,6 +13,7 @@ use poppet::sweep::Sink;
 use poppet::valve::studies::stability_chart::MAX_N;
 use poppet::valve::studies::{Chart, ChartStudy, MapCell, MapStudy};
 use poppet::valve::Valve;
+use poppet_render as figures;
 use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
@@ -55,25 +56,6 @@ pub struct ChartArgs {
     pub allow_missing: bool,
 }
 
-/// A range as its flag's text, `A:B`.
-pub(crate) fn range_text((a, b): (f64, f64)) -> String {
-    format!("{a}:{b}")
-}
-
-/// A range flag `A:B` with finite `A < B` (`name` is the flag, for the message).
-pub(crate) fn range(s: &str, name: &str) -> CliResult<(f64, f64)> {
-    let bad = || CliError(format!("--{name} '{s}': expected A:B with A < B"));
-    let (a, b) = s.split_once(':').ok_or_else(bad)?;
-    let (a, b): (f64, f64) = (
-        a.trim().parse().map_err(|_| bad())?,
-        b.trim().parse().map_err(|_| bad())?,
-    );
-    if !(a.is_finite() && b.is_finite() && a < b) {
-        return Err(bad());
-    }
-    Ok((a, b))
-}
-
 /// Runs `poppet chart`.
 pub fn run(a: &ChartArgs) -> CliResult<()> {
     execute(a, true).map(|_| ())
@@ -109,7 +91,7 @@ struct MapFolder {
 impl MapFolder {
     fn create(dir: &std::path::Path, study: &MapStudy) -> CliResult<MapFolder> {
         prepare_dir(dir)?;
-        let file = map::StudyFile {
+        let file = map_files::StudyFile {
             study: study.clone(),
             shard: poppet::sweep::Shard::ALL,
         };
@@ -117,7 +99,7 @@ impl MapFolder {
         let path = dir.join("map.csv");
         let part = path.with_extension("csv.part");
         let mut out = std::io::BufWriter::new(std::fs::File::create(&part)?);
-        writeln!(out, "{}", map::header(study).join(","))?;
+        writeln!(out, "{}", map_files::header(study).join(","))?;
         Ok(MapFolder {
             study: study.clone(),
             out,
@@ -134,7 +116,7 @@ impl MapFolder {
 
 impl Sink<MapCell> for MapFolder {
     fn put(&mut self, _: usize, cell: MapCell) -> Result<(), poppet::Error> {
-        let line = map::row(&self.study, &cell).line();
+        let line = map_files::row(&self.study, &cell).line();
         self.out
             .write_all(line.as_bytes())
             .map_err(|e| poppet::Error::Output(format!("{}: {e}", self.path.display())))

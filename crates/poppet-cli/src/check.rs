@@ -4,13 +4,13 @@
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, write_atomic, write_json, Table};
 use crate::progress::{bar, BarObserver};
-use crate::render as figures;
 use crate::valve_args::{load_physical, ValveArgs};
 use clap::Args;
 use poppet::sweep::WindowSettings;
 use poppet::valve::studies::check::{Check, Threshold};
 use poppet::valve::studies::{CheckStudy, Thresholds};
 use poppet::valve::units::{FlowRate, PhysicalValve};
+use poppet_render as figures;
 use std::path::PathBuf;
 
 /// A band as its flag's text, `LO,HI`.

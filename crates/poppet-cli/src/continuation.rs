@@ -4,7 +4,6 @@
 
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, Table};
-use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::cont::Special;
@@ -14,6 +13,7 @@ use poppet::orbits::OrbitKind;
 use poppet::study::Quiet;
 use poppet::valve::studies::{BranchFamily, BranchResult, BranchStart, BranchStudy};
 use poppet::valve::Valve;
+use poppet_render as figures;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -359,8 +359,8 @@ fn through_grazing_figure(
     impacting: &[poppet::orbits::OrbitPoint],
     eq: Option<&poppet::cont::Branch>,
 ) -> CliResult<()> {
-    use crate::render::diagram::{self, Curve, Diagram, Mark};
-    use plotters::style::RGBColor;
+    use poppet_render::diagram::{self, Curve, Diagram, Mark};
+    use poppet_render::RGBColor;
     let curve = |label: &str, pts: &[poppet::orbits::OrbitPoint], colour| Curve {
         label: label.into(),
         points: pts
@@ -433,5 +433,6 @@ fn through_grazing_figure(
                 "the impacting orbit born at grazing (impact speed)",
             ],
         },
-    )
+    )?;
+    Ok(())
 }

@@ -4,12 +4,12 @@
 
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, Table};
-use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::model::Parameters;
 use poppet::study::Quiet;
 use poppet::valve::studies::{CurveKind as LibKind, CurveResult, CurveStudy, Towards};
+use poppet_render as figures;
 use serde_json::json;
 use std::path::PathBuf;
 

@@ -3,18 +3,18 @@
 //! cycle to its grazing, the impacting orbit both ways with its period doublings and the
 //! doubled branch; CSV per part, summary.json, the figure. The report draws the same.
 
-use crate::chart::range;
 use crate::error::{CliError, CliResult};
+use crate::flags::range;
 use crate::output::{prepare_dir, write_json, Table};
-use crate::render as figures;
-use crate::render::diagram::{Curve, Diagram as DiagramFigure, Mark};
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use plotters::style::RGBColor;
 use poppet::cont::Special;
 use poppet::orbits::OrbitPoint;
 use poppet::sweep::SampleKind;
 use poppet::valve::studies::{Diagram, DiagramStudy};
+use poppet_render as figures;
+use poppet_render::diagram::{Curve, Diagram as DiagramFigure, Mark};
+use poppet_render::RGBColor;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -28,7 +28,7 @@ pub struct DiagramArgs {
     /// Flow range A:B.
     #[arg(
         long = "q-range",
-        default_value_t = crate::chart::range_text(DiagramStudy::DEFAULT_Q_RANGE),
+        default_value_t = crate::flags::range_text(DiagramStudy::DEFAULT_Q_RANGE),
         allow_hyphen_values = true
     )]
     pub q_range: String,

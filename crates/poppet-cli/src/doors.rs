@@ -2,9 +2,9 @@
 //! explorer's API and a study file builds the same library study and gets the same result,
 //! for the paper's valve and for a valve with a lift stop and a lift-dependent shape.
 
-use crate::serve::api;
 use crate::{Cli, Command};
 use clap::Parser;
+use poppet_serve::api;
 use serde_json::json;
 
 fn cli(args: &[&str]) -> Command {

@@ -18,6 +18,12 @@ impl From<poppet::Error> for CliError {
     }
 }
 
+impl From<poppet_render::RenderError> for CliError {
+    fn from(e: poppet_render::RenderError) -> Self {
+        CliError(e.0)
+    }
+}
+
 impl From<std::io::Error> for CliError {
     fn from(e: std::io::Error) -> Self {
         CliError(format!("i/o: {e}"))

@@ -4,7 +4,6 @@
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, Table};
 use crate::progress;
-use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::model::Parameters;
@@ -13,6 +12,7 @@ use poppet::valve::geometry::preimages::{preimages, PreimagePoint, Section};
 use poppet::valve::studies::geometry::{preimage_settings, MAX_ORDER};
 use poppet::valve::studies::ChatterGeometryStudy;
 use poppet::valve::Valve;
+use poppet_render as figures;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;

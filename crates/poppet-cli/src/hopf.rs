@@ -3,12 +3,12 @@
 
 use crate::error::CliResult;
 use crate::output::{prepare_dir, Table};
-use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::equilibria::hopf::HopfPoint;
 use poppet::model::Parameters;
 use poppet::valve::studies::{HopfCurveStudy, HopfScan};
+use poppet_render as figures;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;

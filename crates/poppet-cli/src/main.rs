@@ -11,21 +11,23 @@ mod diagram;
 mod doors;
 mod equilibrium;
 mod error;
+mod flags;
 mod geometry;
 mod hopf;
 mod map;
+mod map_files;
 mod orbit;
 mod output;
 mod physical;
 mod placement;
 mod progress;
-mod render;
 mod report;
 mod run_writer;
 mod serve;
 mod simulate;
 mod study;
 mod sweep;
+mod units;
 mod valve_args;
 
 use clap::{Parser, Subcommand};
@@ -78,7 +80,7 @@ pub(crate) enum Command {
     /// Run the analyses described in a study file (TOML).
     Run(study::RunArgs),
     /// Convert a physical valve file (TOML with units) to dimensionless parameters, or back.
-    Units(physical::UnitsArgs),
+    Units(units::UnitsArgs),
     /// A designer's verdict on a physical valve: regimes over a flow range (up and down),
     /// stability margins, overpressure, blowdown, pass/fail in bar and l/min.
     Check(check::CheckArgs),
@@ -142,7 +144,7 @@ pub(crate) fn check(command: &Command) -> error::CliResult<()> {
         Command::Preimages(a) => geometry::check_preimages(a),
         Command::Basins(a) => geometry::check_basins(a),
         Command::Bench(a) => bench::check(a),
-        Command::Units(a) => physical::check(a),
+        Command::Units(a) => units::check(a),
         Command::Check(a) => check::check(a),
         Command::Run(_) | Command::Serve(_) | Command::Reproduce(_) => Ok(()),
     }
@@ -169,7 +171,7 @@ pub(crate) fn dispatch(command: Command) -> error::CliResult<()> {
         Command::Run(a) => study::run(&a),
         Command::Serve(a) => serve::run(&a),
         Command::Reproduce(a) => report::run(&a),
-        Command::Units(a) => physical::run(&a),
+        Command::Units(a) => units::run(&a),
         Command::Check(a) => check::run(&a),
     }
 }

@@ -35,7 +35,7 @@ pub fn check(a: &OrbitArgs) -> CliResult<()> {
 fn plan(a: &OrbitArgs) -> CliResult<(poppet::valve::Valve, OrbitStudy)> {
     let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
-        Some(s) => Some(crate::simulate::parse_state(s)?),
+        Some(s) => Some(crate::flags::parse_state(s)?),
         None => None,
     };
     let study = OrbitStudy {

@@ -1,8 +1,8 @@
 //! `poppet simulate`: one run of the valve with its data files, summary and figures.
 
 use crate::error::{CliError, CliResult};
+use crate::flags::{parse_state, Flights};
 use crate::output::{prepare_dir, write_json, Table};
-use crate::render as figures;
 use crate::run_writer::{RunTables, RunWriter};
 use crate::valve_args::ValveArgs;
 use clap::Args;
@@ -10,6 +10,7 @@ use poppet::flow::StepperOptions;
 use poppet::model::{Parameters, VectorField};
 use poppet::sim::{ChatterMode, EventKind, RunStats, Sampling, SimOptions, Simulator, Stop};
 use poppet::valve::Valve;
+use poppet_render as figures;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,23 +78,6 @@ pub struct SimulateArgs {
     /// Print one JSON line with the run's summary on stdout.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Parses `a,b,c` into a state.
-pub fn parse_state(s: &str) -> CliResult<[f64; 3]> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(CliError(format!(
-            "--y0 needs three comma-separated numbers y1,y2,y3, got '{s}'"
-        )));
-    }
-    let mut y = [0.0; 3];
-    for (i, p) in parts.iter().enumerate() {
-        y[i] = p
-            .parse::<f64>()
-            .map_err(|_| CliError(format!("--y0: '{p}' is not a number")))?;
-    }
-    Ok(y)
 }
 
 /// The model and simulator options the flags describe (validated).
@@ -293,26 +277,4 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
         )));
     }
     Ok(s)
-}
-
-/// The `--flights` choices (see [`poppet::flow::Method`]).
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Flights {
-    /// The faster stepper for the model (Taylor where the model has series).
-    Auto,
-    /// DOP853 always.
-    Dop853,
-    /// Taylor steps wherever the model has series.
-    Taylor,
-}
-
-impl Flights {
-    /// The library's method.
-    pub fn method(self) -> poppet::flow::Method {
-        match self {
-            Flights::Auto => poppet::flow::Method::Auto,
-            Flights::Dop853 => poppet::flow::Method::Dop853,
-            Flights::Taylor => poppet::flow::Method::Taylor,
-        }
-    }
 }

@@ -4,12 +4,12 @@
 use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, Table};
 use crate::progress;
-use crate::render as figures;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::model::Parameters;
 use poppet::sim::SimOptions;
 use poppet::sweep::{attractor, sweep, Axis, Direction, SampleKind, SweepPoint, WindowSettings};
+use poppet_render as figures;
 use rayon::prelude::*;
 use serde_json::json;
 use std::path::PathBuf;
@@ -97,7 +97,7 @@ fn plan(a: &SweepArgs) -> CliResult<(poppet::valve::Valve, Axis, WindowSettings,
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
     let y0 = match &a.y0 {
-        Some(s) => crate::simulate::parse_state(s)?,
+        Some(s) => crate::flags::parse_state(s)?,
         None => valve.default_start(),
     };
     poppet::sim::Simulator::new(&valve, SimOptions::at_tolerance(a.tol))?

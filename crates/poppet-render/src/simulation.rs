@@ -1,7 +1,7 @@
 //! The time series with events marked, and phase portraits with the seat.
 
 use super::common::*;
-use crate::error::{CliError, CliResult};
+use crate::{RenderError, RenderResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use poppet::sim::EventKind;
@@ -14,7 +14,7 @@ pub(super) fn time_panel<DB: DrawingBackend>(
     comp: usize,
     name: &str,
     caption: Option<&str>,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let (t0, t1) = range(samples.iter().map(|s| s.0));
     let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
     let kinds = [
@@ -90,7 +90,7 @@ pub(super) fn phase_panel<DB: DrawingBackend>(
     events: &Events,
     comp: usize,
     name: &str,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let (x_lo, x_hi) = range(samples.iter().map(|s| s.1[0]).chain([0.0]));
     let (lo, hi) = range(samples.iter().map(|s| s.1[comp]));
     let rows = 1 + usize::from(events.iter().any(|e| e.0 == EventKind::Impact));
@@ -151,7 +151,7 @@ pub(super) fn draw_time<DB: DrawingBackend>(
     title: &str,
     samples: &Samples,
     events: &Events,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let panels = root.split_evenly((2, 1));
     time_panel(&panels[0], samples, events, 0, "y1 (lift)", Some(title))?;
@@ -164,7 +164,7 @@ pub(super) fn draw_phase<DB: DrawingBackend>(
     title: &str,
     samples: &Samples,
     events: &Events,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(fig_err)?;
     let panels = root.split_evenly((1, 2));
@@ -174,10 +174,10 @@ pub(super) fn draw_phase<DB: DrawingBackend>(
 }
 
 /// Writes `timeseries.{png,svg}` and `phase.{png,svg}` into `dir`.
-pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -> CliResult<()> {
+pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -> RenderResult<()> {
     register_font();
     if samples.is_empty() {
-        return Err(CliError("figure: no samples to draw".into()));
+        return Err(RenderError("figure: no samples to draw".into()));
     }
     png_and_svg!(
         dir,

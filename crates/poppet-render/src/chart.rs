@@ -2,7 +2,7 @@
 
 use super::common::*;
 use super::key;
-use crate::error::CliResult;
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -14,7 +14,7 @@ pub(super) fn draw_chart<DB: DrawingBackend>(
     curves: &[poppet::valve::studies::chart::ChartCurve],
     (q0, q1): (f64, f64),
     (d0, d1): (f64, f64),
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let g = &study.grid;
     root.fill(&WHITE).map_err(fig_err)?;
     let (plot, legend) = root.split_horizontally(root.dim_in_pixel().0 - 330);
@@ -170,7 +170,7 @@ pub fn chart(
     curves: &[poppet::valve::studies::chart::ChartCurve],
     q: (f64, f64),
     d: (f64, f64),
-) -> CliResult<()> {
+) -> RenderResult<()> {
     register_font();
     png_and_svg!(
         dir,

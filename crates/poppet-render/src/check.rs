@@ -3,7 +3,7 @@
 //! each sweep as coloured bands with their key.
 
 use super::common::*;
-use crate::error::CliResult;
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use poppet::sweep::Direction;
@@ -36,12 +36,12 @@ const REGIMES: [Regime; 8] = [
 ];
 
 /// Writes `<stem>.{png,svg}` for one check.
-pub fn check(dir: &Path, stem: &str, c: &Check) -> CliResult<()> {
+pub fn check(dir: &Path, stem: &str, c: &Check) -> RenderResult<()> {
     register_font();
     png_and_svg!(dir, stem, (1200, 820), draw_check(c))
 }
 
-fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> CliResult<()> {
+fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let (top, bottom) = root.split_vertically(560);
     let (x0, x1) = c.flow_range_lpm;

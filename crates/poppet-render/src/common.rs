@@ -1,12 +1,12 @@
 //! Shared helpers of the figures: the embedded font, writing PNG and SVG, padded ranges,
 //! thinning of point clouds.
 
-use crate::error::CliError;
+use crate::RenderError;
 use plotters::prelude::*;
 use poppet::sim::EventKind;
 use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
@@ -35,8 +35,8 @@ macro_rules! png_and_svg {
 }
 pub(crate) use png_and_svg;
 
-pub(crate) fn fig_err<E: std::fmt::Display>(e: E) -> CliError {
-    CliError(format!("figure: {e}"))
+pub(crate) fn fig_err<E: std::fmt::Display>(e: E) -> RenderError {
+    RenderError(format!("figure: {e}"))
 }
 
 /// Padded range of values (never empty).

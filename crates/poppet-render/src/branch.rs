@@ -1,7 +1,7 @@
 //! A one-parameter orbit branch with stability and special points, over the equilibrium branch.
 
 use super::common::*;
-use crate::error::{CliError, CliResult};
+use crate::{RenderError, RenderResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -11,7 +11,7 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
     param: &str,
     branch: &[poppet::orbits::OrbitPoint],
     eq: Option<&poppet::cont::Branch>,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let (x0, x1) = range(branch.iter().map(|p| p.param));
     let eq_pts: Vec<(f64, f64, Option<poppet::cont::Special>)> = eq
@@ -89,7 +89,7 @@ pub(super) fn draw_branch<DB: DrawingBackend>(
     let mut stable = branch.first().map(|p| p.stable).unwrap_or(true);
     let (mut said_s, mut said_u) = (false, false);
     let mut flush =
-        |chart: &mut ChartContext<DB, _>, run: &[(f64, f64)], stable: bool| -> CliResult<()> {
+        |chart: &mut ChartContext<DB, _>, run: &[(f64, f64)], stable: bool| -> RenderResult<()> {
             if run.len() < 2 {
                 return Ok(());
             }
@@ -184,7 +184,7 @@ fn equilibrium_curve<DB: DrawingBackend>(
     eq_pts: &[(f64, f64, Option<poppet::cont::Special>)],
     param: &str,
     offset: &dyn Fn(f64) -> (i32, i32),
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let grey = RGBColor(90, 90, 90);
     chart
         .draw_series(LineSeries::new(
@@ -218,10 +218,10 @@ pub fn branch_diagram(
     param: &str,
     branch: &[poppet::orbits::OrbitPoint],
     eq: Option<&poppet::cont::Branch>,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     register_font();
     if branch.is_empty() {
-        return Err(CliError("figure: the branch is empty".into()));
+        return Err(RenderError("figure: the branch is empty".into()));
     }
     png_and_svg!(dir, "branch", (1200, 800), draw_branch(param, branch, eq))
 }

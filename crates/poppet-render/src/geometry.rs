@@ -2,7 +2,7 @@
 
 use super::common::*;
 use super::key;
-use crate::error::CliResult;
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -31,7 +31,7 @@ pub(super) fn draw_geometry<DB: DrawingBackend>(
     )>,
     pts: &[poppet::valve::geometry::preimages::PreimagePoint],
     lift_section: bool,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     // The section's free coordinate: y2 just before impact, or y1 on y2 = 0.
     let c = if lift_section { 0 } else { 1 };
     root.fill(&WHITE).map_err(fig_err)?;
@@ -163,7 +163,7 @@ pub fn geometry(
     )>,
     pts: &[poppet::valve::geometry::preimages::PreimagePoint],
     lift_section: bool,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     register_font();
     let p = valve.p;
     let title = format!(

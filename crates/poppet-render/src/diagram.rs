@@ -2,10 +2,8 @@
 //! unstable dashed) drawn over the brute-force cloud, in two panels: the lift maxima with the
 //! equilibrium and the smooth cycle, and the impact speeds with the impacting orbits.
 
-use crate::error::CliResult;
-use crate::render::common::{
-    fig_err, headroom, png_and_svg, range, register_font, thin, FigureAxes,
-};
+use crate::common::{fig_err, headroom, png_and_svg, range, register_font, thin, FigureAxes};
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -55,7 +53,7 @@ fn panel<DB: DrawingBackend>(
     d: &Diagram,
     which: usize,
     x: (f64, f64),
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let (cloud, curves, caption, ydesc) = if which == 0 {
         (d.cloud_max, d.top, d.captions[0], "y1")
     } else {
@@ -149,7 +147,7 @@ fn panel<DB: DrawingBackend>(
     Ok(())
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, d: &Diagram) -> CliResult<()> {
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, d: &Diagram) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let x = range(
         d.cloud_max.iter().chain(d.cloud_impact).map(|p| p.0).chain(
@@ -167,7 +165,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, d: &Diagram) -> CliRes
 }
 
 /// Writes `<stem>.{png,svg}` into `dir`.
-pub fn write(dir: &Path, stem: &str, d: &Diagram) -> CliResult<()> {
+pub fn write(dir: &Path, stem: &str, d: &Diagram) -> RenderResult<()> {
     register_font();
     png_and_svg!(dir, stem, (1200, 1100), draw(d))
 }

@@ -1,7 +1,7 @@
 //! A two-parameter curve in (q, δ), with the Hopf curve for reference.
 
 use super::common::*;
-use crate::error::{CliError, CliResult};
+use crate::{RenderError, RenderResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -11,7 +11,7 @@ pub(super) fn draw_curves<DB: DrawingBackend>(
     name: &str,
     c: &[poppet::orbits::curves::CurvePoint],
     hopf: Option<&poppet::equilibria::hopf_curve::HopfCurve>,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let value = |p: &poppet::equilibria::hopf::HopfPoint, n: &str| {
         p.parameters
             .iter()
@@ -81,10 +81,10 @@ pub fn curves(
     name: &str,
     c: &[poppet::orbits::curves::CurvePoint],
     hopf: Option<&poppet::equilibria::hopf_curve::HopfCurve>,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     register_font();
     if c.is_empty() {
-        return Err(CliError("figure: the curve is empty".into()));
+        return Err(RenderError("figure: the curve is empty".into()));
     }
     png_and_svg!(dir, "curve", (1100, 800), draw_curves(name, c, hopf))
 }

@@ -2,13 +2,13 @@
 //! synchronous functions over the library. Every request is validated with the library's
 //! parameter checks and bounded (horizon, samples, grid size, a deadline) before any work.
 
-use crate::render::thin;
 use poppet::cont::Special;
 use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
 use poppet::study::Deadline;
 use poppet::sweep::{attractor, Class, Direction, SampleKind, WindowSettings};
 use poppet::valve::studies::{ChartStudy, DiagramStudy};
 use poppet::valve::{Valve, ValveParams};
+use poppet_render::thin;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 

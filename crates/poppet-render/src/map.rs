@@ -1,7 +1,7 @@
 //! The two-parameter map coloured by attractor class, with a legend of regimes.
 
 use super::common::*;
-use crate::error::CliResult;
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -16,7 +16,7 @@ pub(super) fn draw_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &poppet::valve::studies::MapStudy,
     cells: &poppet::valve::studies::MapClasses,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     let g = &study.grid;
     let class_of = |i: usize| {
         cells
@@ -121,7 +121,7 @@ pub fn map(
     dir: &Path,
     study: &poppet::valve::studies::MapStudy,
     cells: &poppet::valve::studies::MapClasses,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     register_font();
     png_and_svg!(
         dir,

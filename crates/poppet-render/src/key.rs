@@ -2,7 +2,7 @@
 //! each a swatch (filled box, line, dashed line) and its text, wrapped to the key's width.
 
 use super::common::fig_err;
-use crate::error::CliResult;
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -43,7 +43,10 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
 }
 
 /// Draws the groups top-down in `area` (the strip beside the plot).
-pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, groups: &[Group]) -> CliResult<()> {
+pub fn draw<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    groups: &[Group],
+) -> RenderResult<()> {
     let width_px = area.dim_in_pixel().0 as f64;
     // About 0.55 em per character of the embedded sans-serif font at 14 px.
     let chars = ((width_px - 44.0) / (14.0 * 0.55)).max(12.0) as usize;

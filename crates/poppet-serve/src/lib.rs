@@ -1,11 +1,12 @@
-//! `poppet serve`: the interactive explorer. A local HTTP server (axum) with one page whose
-//! assets are all embedded in the binary, and a JSON API over the library (see [`api`]).
-//! Bound to 127.0.0.1 unless `--bind` says otherwise; every request is validated and bounded,
-//! at most as many computations run at once as there are permits, and no request names a file.
+//! The explorer behind `poppet serve`: a local HTTP server (axum) with one page whose assets
+//! are all embedded, and a JSON API over the library's studies (see [`api`]): the same
+//! studies with the same defaults as the command line, differing only by the request's
+//! deadline. Every request is validated and bounded, at most as many computations run at once
+//! as there are permits, and no request names a file. It depends on the library and the
+//! figures' palette, never on the command line.
 
 pub mod api;
 
-use crate::error::{CliError, CliResult};
 use api::{ApiError, Limits};
 use axum::extract::rejection::JsonRejection;
 use axum::extract::{DefaultBodyLimit, State};
@@ -13,7 +14,6 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
-use clap::Args;
 use serde::Serialize;
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
@@ -22,21 +22,42 @@ use tokio::sync::Semaphore;
 /// The page: HTML, CSS and JavaScript in one file, no external asset.
 pub const PAGE: &str = include_str!("page.html");
 
-/// Flags of `poppet serve`.
-#[derive(Args, Debug, Clone)]
-pub struct ServeArgs {
-    /// Port (0 picks a free one; the address is printed).
-    #[arg(long, default_value_t = 8377)]
+/// How the server runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Port (0 picks a free one).
     pub port: u16,
-    /// Address to listen on. Anything but a loopback address exposes the explorer to the network.
-    #[arg(long, default_value = "127.0.0.1")]
+    /// Address to listen on; anything but a loopback address exposes the explorer.
     pub bind: IpAddr,
     /// Computations allowed at once (further requests get 503 until one ends).
-    #[arg(long, default_value_t = 2)]
     pub workers: usize,
     /// Wall-time limit of one request, seconds.
-    #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            port: 8377,
+            bind: IpAddr::V4(std::net::Ipv4Addr::LOCALHOST),
+            workers: 2,
+            time_limit: 60.0,
+        }
+    }
+}
+
+impl Config {
+    /// Checks the configuration before anything listens: one line naming the bad setting.
+    pub fn validate(&self) -> Result<(), String> {
+        let t = self.time_limit;
+        if !(t.is_finite() && t > 0.0 && t <= 3600.0) {
+            return Err(format!("time limit {t:.3e} s must lie in (0, 3600]"));
+        }
+        if self.workers == 0 || self.workers > 64 {
+            return Err(format!("workers {}: choose 1 to 64", self.workers));
+        }
+        Ok(())
+    }
 }
 
 /// Shared state of the server.
@@ -101,10 +122,10 @@ async fn method_not_allowed(method: axum::http::Method, uri: axum::http::Uri) ->
 fn page_text() -> &'static str {
     static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     TEXT.get_or_init(|| {
-        PAGE.replace("__CLASS_PALETTE__", &crate::render::palette::palette_json())
+        PAGE.replace("__CLASS_PALETTE__", &poppet_render::palette::palette_json())
             .replace(
                 "__CURVE_STYLES__",
-                &crate::render::palette::curve_styles_json(),
+                &poppet_render::palette::curve_styles_json(),
             )
     })
 }
@@ -219,50 +240,34 @@ async fn units(
     }
 }
 
-/// Runs `poppet serve` until interrupted.
-pub fn run(a: &ServeArgs) -> CliResult<()> {
-    if !(a.time_limit.is_finite() && a.time_limit > 0.0 && a.time_limit <= 3600.0) {
-        return Err(CliError(format!(
-            "--time-limit {} must lie in (0, 3600]",
-            a.time_limit
-        )));
-    }
-    if a.workers == 0 || a.workers > 64 {
-        return Err(CliError(format!("--workers {}: choose 1 to 64", a.workers)));
-    }
+/// Serves until Ctrl-C: `listening` is told the address once the server listens (before any
+/// request is answered).
+pub fn run(c: &Config, listening: impl FnOnce(SocketAddr)) -> Result<(), String> {
+    c.validate()?;
     let limits = Limits {
-        seconds: a.time_limit,
+        seconds: c.time_limit,
         ..Limits::default()
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
-        .map_err(|e| CliError(format!("cannot start the server runtime: {e}")))?;
+        .map_err(|e| format!("cannot start the server runtime: {e}"))?;
     rt.block_on(async {
-        let addr = SocketAddr::new(a.bind, a.port);
+        let addr = SocketAddr::new(c.bind, c.port);
         let listener = tokio::net::TcpListener::bind(addr)
             .await
-            .map_err(|e| CliError(format!("cannot listen on {addr}: {e}")))?;
+            .map_err(|e| format!("cannot listen on {addr}: {e}"))?;
         let local = listener
             .local_addr()
-            .map_err(|e| CliError(format!("cannot read the listening address: {e}")))?;
-        if !a.bind.is_loopback() {
-            eprintln!(
-                "poppet: WARNING: listening on {local}, which other machines can reach. The explorer \
-                 has no authentication: anyone who reaches this address can use its computing time."
-            );
-        }
-        // The first line on stdout is the address, for scripts.
-        println!("poppet explorer at http://{local}/ (Ctrl-C to stop)");
-        use std::io::Write;
-        let _ = std::io::stdout().flush();
-        axum::serve(listener, router(a.workers, limits))
+            .map_err(|e| format!("cannot read the listening address: {e}"))?;
+        listening(local);
+        axum::serve(listener, router(c.workers, limits))
             .with_graceful_shutdown(async {
                 let _ = tokio::signal::ctrl_c().await;
             })
             .await
-            .map_err(|e| CliError(format!("server: {e}")))
+            .map_err(|e| format!("server: {e}"))
     })
 }
 

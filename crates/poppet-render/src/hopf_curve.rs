@@ -1,7 +1,7 @@
 //! The Hopf curve in (q, δ) with its super- and subcritical parts, Bautin points and ends.
 
 use super::common::*;
-use crate::error::{CliError, CliResult};
+use crate::{RenderError, RenderResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -10,7 +10,7 @@ pub(super) fn draw_hopf<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
     curve: &poppet::equilibria::hopf_curve::HopfCurve,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     use poppet::equilibria::hopf::{HopfKind, HopfPoint};
     let value = |p: &HopfPoint, n: &str| {
         p.parameters
@@ -155,10 +155,10 @@ pub fn hopf_curve(
     dir: &Path,
     valve: &poppet::valve::Valve,
     curve: &poppet::equilibria::hopf_curve::HopfCurve,
-) -> CliResult<()> {
+) -> RenderResult<()> {
     register_font();
     if curve.points.is_empty() {
-        return Err(CliError("figure: the curve has no points".into()));
+        return Err(RenderError("figure: the curve has no points".into()));
     }
     let p = valve.p;
     let title = format!(

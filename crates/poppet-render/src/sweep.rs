@@ -1,14 +1,14 @@
 //! The brute-force one-parameter diagram: impact speeds (or lift maxima) per sweep direction.
 
 use super::common::*;
-use crate::error::CliResult;
+use crate::RenderResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
 /// Writes `sweep.{png,svg}`: impact speeds (and maxima of the lift when there are no impacts)
 /// against the swept parameter, one colour per sweep direction.
-pub fn sweep(dir: &Path, param: &str, points: &[(f64, &'static str, f64)]) -> CliResult<()> {
+pub fn sweep(dir: &Path, param: &str, points: &[(f64, &'static str, f64)]) -> RenderResult<()> {
     register_font();
     png_and_svg!(dir, "sweep", (1200, 750), draw_sweep(param, points))
 }
@@ -17,7 +17,7 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     param: &str,
     points: &[(f64, &'static str, f64)],
-) -> CliResult<()> {
+) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let (x0, x1) = range(points.iter().map(|p| p.0));
     let (y0, y1) = range(points.iter().map(|p| p.2).chain([0.0]));
