@@ -27,6 +27,8 @@ pub struct Limits {
     pub sweep_n: usize,
     /// Wall-time limit of one request.
     pub seconds: f64,
+    /// Step budget of one simulation (a server's bound, tighter than the library's default).
+    pub max_steps: u64,
 }
 
 impl Default for Limits {
@@ -38,6 +40,7 @@ impl Default for Limits {
             chart_n: 128,
             sweep_n: 400,
             seconds: 60.0,
+            max_steps: 5_000_000,
         }
     }
 }
@@ -353,7 +356,7 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
     let opts = SimOptions {
         // Spaced for the window, from t = 0 (the sampler's origin).
         sampling: Sampling::Every((to - from) / (req.samples - 1) as f64),
-        max_steps: 5_000_000,
+        max_steps: lim.max_steps,
         max_events: 5_000_000,
         ..SimOptions::default()
     };
@@ -377,7 +380,7 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
     // the long-time behaviour and costs one window.
     let window = WindowSettings::readout(60.0);
     let base = SimOptions {
-        max_steps: 5_000_000,
+        max_steps: lim.max_steps,
         max_events: 5_000_000,
         ..SimOptions::default()
     };
