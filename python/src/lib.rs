@@ -183,7 +183,6 @@ fn simulate<'py>(
     if !(t_end.is_finite() && t_end > 0.0) {
         return Err(bad(format!("t_end {t_end} must be finite and > 0")));
     }
-    let y0 = y0.unwrap_or_else(|| valve.default_start());
     let mut opts = SimOptions::at_tolerance(rtol);
     opts.stepper.atol = atol;
     opts.max_steps = max_steps;
@@ -195,8 +194,14 @@ fn simulate<'py>(
     if resolve_chatter {
         opts.chatter = ChatterMode::Resolve;
     }
-    let sim = Simulator::new(&valve, opts).map_err(py_err)?;
-    sim.check_start(0.0, y0, t_end).map_err(py_err)?;
+    // The library's simulation study, as `poppet simulate` runs it.
+    let study = poppet::valve::studies::SimulationStudy {
+        y0,
+        t_end,
+        options: opts,
+    };
+    study.validate(&valve).map_err(py_err)?;
+    let y0 = study.start(&valve);
     let (stats, cols) = interruptible(py, |flag| {
         let mut c = Columns {
             flag,
@@ -206,7 +211,7 @@ fn simulate<'py>(
             et: Vec::new(),
             ey: Vec::new(),
         };
-        let stats = sim.run(0.0, y0, t_end, &mut c)?;
+        let stats = study.run_into(&valve, &mut c)?;
         if let Stop::Failed(e @ Error::Interrupted(_)) = &stats.stop {
             return Err(e.clone());
         }

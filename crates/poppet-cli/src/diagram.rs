@@ -62,7 +62,8 @@ pub struct DiagramArgs {
     pub allow_missing: bool,
 }
 
-fn plan(a: &DiagramArgs) -> CliResult<(poppet::valve::Valve, DiagramStudy)> {
+/// The flags as the library's diagram study, with the valve it runs on (checked whole).
+pub fn plan(a: &DiagramArgs) -> CliResult<(poppet::valve::Valve, DiagramStudy)> {
     let valve = a.valve.valve()?;
     if a.n < 2 || a.n > 5000 {
         return Err(CliError(format!("--n {}: choose 2 to 5000", a.n)));

@@ -283,3 +283,109 @@ fn every_flag_default_is_the_library_s() {
     );
     assert_eq!(seen, table.len(), "every library default is some flag's");
 }
+
+#[test]
+fn the_cli_and_the_explorer_simulate_the_same_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let asks = [
+        (
+            vec!["--q", "0.1", "--delta", "20"],
+            json!({"q": 0.1, "delta": 20, "t_end": 40, "samples": 400}),
+        ),
+        (
+            vec![
+                "--q",
+                "3",
+                "--delta",
+                "10",
+                "--lift-max",
+                "0.6",
+                "--r-stop",
+                "0.5",
+                "--area=0.05,-0.01",
+                "--discharge=-0.02,0",
+            ],
+            json!({"q": 3, "delta": 10, "t_end": 40, "samples": 400, "lift_max": 0.6,
+                   "r_stop": 0.5, "area": [0.05, -0.01], "discharge": [-0.02, 0]}),
+        ),
+    ];
+    for (k, (flags, body)) in asks.iter().enumerate() {
+        let out = dir.path().join(format!("s{k}"));
+        let out_s = out.to_string_lossy().into_owned();
+        let mut all = vec!["simulate", "--t-end", "40", "--no-figures", "--out", &out_s];
+        all.extend(flags.iter().copied());
+        let a = match cli(&all) {
+            Command::Simulate(a) => a,
+            c => panic!("{c:?}"),
+        };
+        crate::simulate::execute(&a, false).unwrap();
+        let req: api::SimulateReq = serde_json::from_value(body.clone()).unwrap();
+        let resp = api::simulate(&req, &api::Limits::default())
+            .unwrap_or_else(|e| panic!("{}", e.message));
+        let csv = std::fs::read_to_string(out.join("events.csv")).unwrap();
+        let rows: Vec<Vec<&str>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|r| r[0] != "maximum")
+            .collect();
+        assert!(rows.len() > 10, "ask {k}: {} events", rows.len());
+        assert_eq!(rows.len(), resp.events.len(), "ask {k}");
+        assert_eq!(resp.events_dropped, 0);
+        for (r, e) in rows.iter().zip(&resp.events) {
+            assert_eq!(r[0], e.kind, "ask {k}");
+            let t: f64 = r[1].parse().unwrap();
+            let want = if e.kind == "chatter" { e.t_end } else { e.t };
+            assert_eq!(t, want, "ask {k}: {} at {t}", e.kind);
+            for i in 0..3 {
+                assert_eq!(r[2 + i].parse::<f64>().unwrap(), e.y[i], "ask {k}");
+            }
+        }
+        if k == 1 {
+            assert!(
+                rows.iter()
+                    .any(|r| r[0] == "impact" && r[2].parse::<f64>().unwrap() > 0.5),
+                "the stop is reached"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_cli_and_the_explorer_build_the_same_diagram_study() {
+    for (flags, body) in [
+        (
+            vec!["diagram", "--q-range", "0.05:10", "--delta", "10"],
+            json!({"q_range": [0.05, 10], "delta": 10}),
+        ),
+        (
+            vec![
+                "diagram",
+                "--q-range",
+                "0.5:9",
+                "--n",
+                "80",
+                "--delta",
+                "12",
+                "--lift-max",
+                "1",
+                "--r-stop",
+                "0.4",
+                "--area=0.1,0",
+            ],
+            json!({"q_range": [0.5, 9], "n": 80, "delta": 12, "lift_max": 1, "r_stop": 0.4,
+                   "area": [0.1, 0]}),
+        ),
+    ] {
+        let a = match cli(&flags) {
+            Command::Diagram(a) => a,
+            c => panic!("{c:?}"),
+        };
+        let (v_cli, s_cli) = crate::diagram::plan(&a).unwrap();
+        let req: api::DiagramReq = serde_json::from_value(body).unwrap();
+        let (v_api, s_api) = api::diagram_study(&req, &api::Limits::default())
+            .unwrap_or_else(|e| panic!("{}", e.message));
+        assert_eq!(v_cli.p, v_api.p, "{flags:?}");
+        assert_eq!(s_cli, s_api, "{flags:?}");
+    }
+}

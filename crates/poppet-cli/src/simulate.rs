@@ -8,7 +8,8 @@ use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;
 use poppet::model::{Parameters, VectorField};
-use poppet::sim::{ChatterMode, EventKind, RunStats, Sampling, SimOptions, Simulator, Stop};
+use poppet::sim::{ChatterMode, EventKind, RunStats, Sampling, SimOptions, Stop};
+use poppet::valve::studies::SimulationStudy;
 use poppet::valve::Valve;
 use poppet_render as figures;
 use serde_json::json;
@@ -80,12 +81,13 @@ pub struct SimulateArgs {
     pub json: bool,
 }
 
-/// The model and simulator options the flags describe (validated).
-pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
+/// The valve and the library's simulation study the flags describe (validated whole, the
+/// start included).
+pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimulationStudy)> {
     let valve = a.valve.valve()?;
     let y0 = match &a.y0 {
-        Some(s) => parse_state(s)?,
-        None => valve.default_start(),
+        Some(s) => Some(parse_state(s)?),
+        None => None,
     };
     let opts = SimOptions {
         stepper: StepperOptions {
@@ -122,8 +124,13 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimOptions, [f64; 3])> {
         )));
     }
     // The start is checked here, before any output file exists.
-    Simulator::new(&valve, opts)?.check_start(0.0, y0, a.t_end)?;
-    Ok((valve, opts, y0))
+    let study = SimulationStudy {
+        y0,
+        t_end: a.t_end,
+        options: opts,
+    };
+    study.validate(&valve)?;
+    Ok((valve, study))
 }
 
 /// Checks the flags, the start and the output folder, without running.
@@ -183,8 +190,8 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
 
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
-    let (valve, opts, y0) = setup(a)?;
-    let sim = Simulator::new(&valve, opts)?;
+    let (valve, study) = setup(a)?;
+    let (opts, y0) = (study.options, study.start(&valve));
     prepare_dir(&a.out)?;
     // Files of an earlier run in this folder that this run does not write would sit beside the
     // new summary as if they belonged to it: remove them.
@@ -225,7 +232,7 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     // The wall time covers the run and its tables, written and in place.
     let start = Instant::now();
     let mut w = RunWriter::<3>::start(tables, keep_plots, 200_000, 20_000)?;
-    let stats = match sim.run(0.0, y0, a.t_end, &mut w) {
+    let stats = match study.run_into(&valve, &mut w) {
         Ok(s) => s,
         Err(e) => {
             w.abandon();

@@ -3,10 +3,10 @@
 //! parameter checks and bounded (horizon, samples, grid size, a deadline) before any work.
 
 use poppet::cont::Special;
-use poppet::sim::{Event, Observer, Sampling, SimOptions, Simulator, Stop};
+use poppet::sim::{Event, Observer, Sampling, SimOptions, Stop};
 use poppet::study::Deadline;
 use poppet::sweep::{attractor, Class, Direction, SampleKind, WindowSettings};
-use poppet::valve::studies::{ChartStudy, DiagramStudy};
+use poppet::valve::studies::{ChartStudy, DiagramStudy, SimulationStudy};
 use poppet::valve::{Valve, ValveParams};
 use poppet_render::thin;
 use serde::{Deserialize, Serialize};
@@ -352,13 +352,16 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
             (a, b)
         }
     };
-    let y0 = req.y0.unwrap_or_else(|| valve.default_start());
-    let opts = SimOptions {
-        // Spaced for the window, from t = 0 (the sampler's origin).
-        sampling: Sampling::Every((to - from) / (req.samples - 1) as f64),
-        max_steps: lim.max_steps,
-        max_events: 5_000_000,
-        ..SimOptions::default()
+    // The library's simulation study, as `poppet simulate` runs it: the page's samples spaced
+    // for the window, from t = 0 (the sampler's origin), and the server's step budget.
+    let study = SimulationStudy {
+        y0: req.y0,
+        t_end: req.t_end,
+        options: SimOptions {
+            sampling: Sampling::Every((to - from) / (req.samples - 1) as f64),
+            max_steps: lim.max_steps,
+            ..SimOptions::default()
+        },
     };
     let mut c = Collect {
         from,
@@ -369,7 +372,7 @@ pub fn simulate(req: &SimulateReq, lim: &Limits) -> ApiResult<SimulateResp> {
         cap: lim.events,
         dropped: 0,
     };
-    let stats = Simulator::new(&valve, opts)?.run(0.0, y0, req.t_end, &mut c)?;
+    let stats = study.run_into(&valve, &mut c)?;
     if let Stop::Failed(e) = &stats.stop {
         return Err(ApiError::bad(format!(
             "the run stopped at t = {}: {e}",
@@ -575,7 +578,7 @@ pub struct DiagramReq {
 }
 
 fn d_sweep_n() -> usize {
-    120
+    DiagramStudy::DEFAULT_N
 }
 
 /// A branch for the diagram: points `[q, value, stable (0/1)]`.
@@ -607,10 +610,9 @@ pub struct DiagramResp {
     pub wall_ms: f64,
 }
 
-/// The one-parameter diagram in q at the request's δ.
-pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
-    let clock = Instant::now();
-    let deadline = clock + Duration::from_secs_f64(lim.seconds);
+/// The request as the library's diagram study (the value `poppet diagram` builds from its
+/// flags), with the valve it runs on.
+pub fn diagram_study(req: &DiagramReq, lim: &Limits) -> ApiResult<(Valve, DiagramStudy)> {
     let (q0, q1) = check_range("q", req.q_range, 0.0, poppet::valve::model::MAX_Q)?;
     if req.n < 2 || req.n > lim.sweep_n {
         return Err(ApiError::bad(format!(
@@ -624,6 +626,16 @@ pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
         switch: true,
         ..DiagramStudy::new((q0, q1), req.n)
     };
+    study.validate()?;
+    Ok((valve, study))
+}
+
+/// The one-parameter diagram in q at the request's δ.
+pub fn diagram(req: &DiagramReq, lim: &Limits) -> ApiResult<DiagramResp> {
+    let clock = Instant::now();
+    let deadline = clock + Duration::from_secs_f64(lim.seconds);
+    let (valve, study) = diagram_study(req, lim)?;
+    let (q0, q1) = study.q_range;
     let d = study.compute(&valve, &Deadline::at(deadline))?;
     if d.interrupted {
         return Err(ApiError::timeout());

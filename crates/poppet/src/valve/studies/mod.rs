@@ -6,6 +6,7 @@
 //!   its doubled and grazing-born companions;
 //! * [`hopf`]: the Hopf points at one δ and the Hopf curve in (q, δ);
 //! * [`orbit`]: the attracting periodic orbit from a start;
+//! * [`simulation`]: one run from a start to an end time;
 //! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
 //! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
 //! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
@@ -27,6 +28,7 @@ pub mod geometry;
 pub mod hopf;
 pub mod map;
 pub mod orbit;
+pub mod simulation;
 pub mod stability_chart;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
@@ -39,4 +41,5 @@ pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
 pub use hopf::{HopfCurveStudy, HopfScan};
 pub use map::{MapCell, MapClasses, MapStudy};
 pub use orbit::OrbitStudy;
+pub use simulation::SimulationStudy;
 pub use stability_chart::{Chart, ChartStudy};
