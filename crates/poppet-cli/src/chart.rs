@@ -123,29 +123,37 @@ impl Sink<MapCell> for MapFolder {
     }
 }
 
+/// Runs `study` on `base` into `out`: the map's cells into `out/map` as they are computed,
+/// then the curves table and the figure. Returns the chart and its summary (without the
+/// physical block).
+pub fn compute_into(
+    out: &std::path::Path,
+    base: &Valve,
+    study: &ChartStudy,
+    quiet: bool,
+) -> CliResult<(Chart, serde_json::Value)> {
+    prepare_dir(out)?;
+    let mut folder = MapFolder::create(&out.join("map"), &study.map_study(base)?)?;
+    let pb = crate::progress::bar(1, "chart", quiet);
+    let result = study.run_into(base, &mut folder, &crate::progress::BarObserver(pb.clone()))?;
+    pb.finish_and_clear();
+    folder.finish()?;
+    let summary = write_files(out, base, &result)?;
+    Ok((result, summary))
+}
+
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute(a: &ChartArgs, print: bool) -> CliResult<serde_json::Value> {
     let (base, study) = plan(a)?;
-    prepare_dir(&a.out)?;
-    let mut folder = MapFolder::create(&a.out.join("map"), &study.map_study(&base)?)?;
-    let pb = crate::progress::bar(1, "chart", a.quiet);
-    let result = study.run_into(
-        &base,
-        &mut folder,
-        &crate::progress::BarObserver(pb.clone()),
-    )?;
-    pb.finish_and_clear();
-    folder.finish()?;
-    write(a, &base, &result, print)
+    let (result, summary) = compute_into(&a.out, &base, &study, a.quiet)?;
+    report(a, &result, summary, print)
 }
 
-/// Writes a computed chart into `--out` (curves table, figure, summary) and returns the
-/// summary.
-pub fn write(
-    a: &ChartArgs,
+/// The curves table and the figure of a computed chart in `out`, and its summary.
+fn write_files(
+    out: &std::path::Path,
     base: &Valve,
     result: &Chart,
-    print: bool,
 ) -> CliResult<serde_json::Value> {
     let (q0, q1) = result.study.q_range;
     let (d0, d1) = result.study.delta_range;
@@ -156,7 +164,7 @@ pub fn write(
         None => (Vec::new(), Vec::new()),
     };
     // `part` numbers the curves, so two curves of one kind stay apart.
-    let mut t = Table::create(&a.out.join("curves.csv"), &["curve", "q", "delta", "part"])?;
+    let mut t = Table::create(&out.join("curves.csv"), &["curve", "q", "delta", "part"])?;
     for (k, c) in curves.iter().enumerate() {
         for (q, d) in &c.points {
             t.row([
@@ -169,19 +177,18 @@ pub fn write(
     }
     t.finish()?;
     figures::chart(
-        &a.out,
+        out,
         &result.map,
         &result.classes,
         curves,
         (q0, q1),
         (d0, d1),
     )?;
-    let (curves_wall, wall) = (result.curves_wall_s, result.wall_s);
-    let mut summary = json!({
+    Ok(json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta").collect::<std::collections::BTreeMap<_, _>>(),
         "q_range": [q0, q1], "delta_range": [d0, d1], "n": result.study.n,
-        "curves_wall_s": curves_wall, "wall_s": wall,
+        "curves_wall_s": result.curves_wall_s, "wall_s": result.wall_s,
         "curves": curves.iter().map(|c| json!({
             "kind": c.kind.family(),
             "part": c.kind.name(),
@@ -194,14 +201,30 @@ pub fn write(
         "study": result.curves.as_ref().map(|c| &c.study),
         "chart_study": result.study,
         "interrupted": result.interrupted,
-    });
+    }))
+}
+
+/// Adds the physical block, prints, and turns what is missing into the exit code.
+fn report(
+    a: &ChartArgs,
+    result: &Chart,
+    mut summary: serde_json::Value,
+    print: bool,
+) -> CliResult<serde_json::Value> {
+    let curves_n = result.curves.as_ref().map_or(0, |c| c.curves.len());
+    let notes = result
+        .curves
+        .as_ref()
+        .map(|c| c.notes.clone())
+        .unwrap_or_default();
+    let (curves_wall, wall) = (result.curves_wall_s, result.wall_s);
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if print && a.json {
         println!("{summary}");
     } else if print {
         println!(
             "chart: {} curves in {curves_wall:.2} s, map {}×{} in {:.2} s, written to {}",
-            curves.len(),
+            curves_n,
             result.study.n,
             result.study.n,
             wall - curves_wall,

@@ -5,9 +5,9 @@ use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
-use poppet::cont::Settings;
 use poppet::equilibria::{self, analyse};
 use poppet::model::{Parameters, VectorField};
+use poppet::valve::studies::{EquilibriumBranch, EquilibriumBranchStudy};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -78,11 +78,57 @@ fn branch_plan(
     Ok(Some((param.clone(), from, to)))
 }
 
+/// Writes a computed equilibrium branch into `out` (`equilibria.csv`) and returns its summary
+/// (without the physical block).
+pub fn write_branch(
+    out: &std::path::Path,
+    valve: &poppet::valve::Valve,
+    study: &EquilibriumBranchStudy,
+    branch: &EquilibriumBranch,
+) -> CliResult<serde_json::Value> {
+    let param: &str = &study.param;
+    prepare_dir(out)?;
+    let mut t = Table::create(
+        &out.join("equilibria.csv"),
+        &[
+            param, "y1", "y2", "y3", "re1", "im1", "re2", "im2", "re3", "im3", "stable", "label",
+        ],
+    )?;
+    let mut special = Vec::new();
+    for p in &branch.points {
+        let mut row = vec![
+            p.value.to_string(),
+            p.y[0].to_string(),
+            p.y[1].to_string(),
+            p.y[2].to_string(),
+        ];
+        for z in &p.eigenvalues {
+            row.push(z[0].to_string());
+            row.push(z[1].to_string());
+        }
+        row.push(p.stable.to_string());
+        row.push(p.label.map(|l| l.to_string()).unwrap_or_default());
+        t.row(row)?;
+        if let Some(l) = &p.label {
+            special.push(
+                json!({"kind": l, param: p.value, "y": p.y, "eigenvalues": eig_json(&p.eigenvalues)}),
+            );
+        }
+    }
+    t.finish()?;
+    Ok(json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+        "param": param, "from": branch.from, "to": study.to, "points": branch.points.len(),
+        "special": special, "stop": branch.stop, "settings": branch.settings,
+    }))
+}
+
 /// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
 pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value> {
     let valve = a.valve.valve()?;
     let plan = branch_plan(a, &valve)?;
-    let Some((param, from, to)) = plan else {
+    let Some((param, _, to)) = plan else {
         let guess = valve
             .equilibrium_guess()
             .unwrap_or([0.0, 0.0, valve.p.delta]);
@@ -116,47 +162,14 @@ pub fn execute(a: &EquilibriumArgs, print: bool) -> CliResult<serde_json::Value>
         }
         return Ok(v);
     };
-    let param: &str = &param;
-    let settings = Settings::spanning(from, to, 1e-3);
-    let branch = equilibria::branch(&valve, param, to, None, &settings)?;
-    prepare_dir(&a.out)?;
-    let mut t = Table::create(
-        &a.out.join("equilibria.csv"),
-        &[
-            param, "y1", "y2", "y3", "re1", "im1", "re2", "im2", "re3", "im3", "stable", "label",
-        ],
-    )?;
-    let mut special = Vec::new();
-    for p in &branch.points {
-        let m = valve.with_param(param, p.x[3])?;
-        let y = [p.x[0], p.x[1], p.x[2]];
-        let e = analyse(&m, &y);
-        let mut row = vec![
-            p.x[3].to_string(),
-            y[0].to_string(),
-            y[1].to_string(),
-            y[2].to_string(),
-        ];
-        for z in &e.eigenvalues {
-            row.push(z[0].to_string());
-            row.push(z[1].to_string());
-        }
-        row.push(e.stable.to_string());
-        row.push(p.label.map(|l| l.to_string()).unwrap_or_default());
-        t.row(row)?;
-        if let Some(l) = &p.label {
-            special.push(
-                json!({"kind": l, param: p.x[3], "y": y, "eigenvalues": eig_json(&e.eigenvalues)}),
-            );
-        }
-    }
-    t.finish()?;
-    let mut summary = json!({
-        "poppet_version": env!("CARGO_PKG_VERSION"),
-        "parameters": valve.param_list().into_iter().collect::<std::collections::BTreeMap<_, _>>(),
-        "param": param, "from": from, "to": to, "points": branch.points.len(),
-        "special": special, "stop": branch.stop, "settings": settings,
-    });
+    let study = EquilibriumBranchStudy {
+        param: param.clone(),
+        to,
+    };
+    let branch = study.compute(&valve, &poppet::study::Quiet)?;
+    let mut summary = write_branch(&a.out, &valve, &study, &branch)?;
+    let special: Vec<serde_json::Value> =
+        summary["special"].as_array().cloned().unwrap_or_default();
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if print && a.json {
         println!("{summary}");

@@ -10,7 +10,7 @@ use poppet::model::Parameters;
 use poppet::sweep::Axis;
 use poppet::valve::geometry::preimages::{preimages, PreimagePoint, Section};
 use poppet::valve::studies::geometry::{preimage_settings, MAX_ORDER};
-use poppet::valve::studies::ChatterGeometryStudy;
+use poppet::valve::studies::{ChatterGeometry, ChatterGeometryStudy};
 use poppet::valve::Valve;
 use poppet_render as figures;
 use serde_json::json;
@@ -86,7 +86,7 @@ pub struct BasinArgs {
     pub json: bool,
 }
 
-fn compute_preimages(
+pub fn compute_preimages(
     valve: &Valve,
     k: usize,
     y3_max: Option<f64>,
@@ -180,24 +180,9 @@ pub fn execute_preimages(a: &PreimageArgs, print: bool) -> CliResult<serde_json:
     let clock = std::time::Instant::now();
     let pts = compute_preimages(&valve, a.k, a.y3_max, a.samples, section)?;
     let wall = clock.elapsed().as_secs_f64();
-    prepare_dir(&a.out)?;
-    write_preimages(&a.out.join("preimages.csv"), &pts)?;
-    let mut summary = json!({
-        "poppet_version": env!("CARGO_PKG_VERSION"),
-        "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
-        "section": a.section, "k": a.k, "points_per_k": per_k(&pts), "wall_s": wall,
-    });
+    let mut summary =
+        write_preimage_files(&a.out, &valve, &pts, section, a.k, wall, !a.no_figures)?;
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
-    if !a.no_figures {
-        figures::geometry(
-            &a.out,
-            "preimages",
-            &valve,
-            None,
-            &pts,
-            section == Section::VelocityZero,
-        )?;
-    }
     if print && a.json {
         println!("{summary}");
     } else if print {
@@ -209,6 +194,75 @@ pub fn execute_preimages(a: &PreimageArgs, print: bool) -> CliResult<serde_json:
         );
     }
     Ok(summary)
+}
+
+/// Writes computed pre-images into `out` (`preimages.csv`, the figure) and returns their
+/// summary (without the physical block).
+pub fn write_preimage_files(
+    out: &std::path::Path,
+    valve: &Valve,
+    pts: &[PreimagePoint],
+    section: Section,
+    k: usize,
+    wall: f64,
+    figures: bool,
+) -> CliResult<serde_json::Value> {
+    prepare_dir(out)?;
+    write_preimages(&out.join("preimages.csv"), pts)?;
+    let name = match section {
+        Section::Impact => "impact",
+        Section::VelocityZero => "y2=0",
+    };
+    if figures {
+        figures::geometry(
+            out,
+            "preimages",
+            valve,
+            None,
+            pts,
+            section == Section::VelocityZero,
+        )?;
+    }
+    Ok(json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
+        "section": name, "k": k, "points_per_k": per_k(pts), "wall_s": wall,
+    }))
+}
+
+/// Writes computed basins into `out` (`basins.csv`, the pre-images, the figure) and returns
+/// their summary (without the physical block).
+pub fn write_basins(
+    out: &std::path::Path,
+    valve: &Valve,
+    g: &ChatterGeometry,
+    wall: f64,
+    figures: bool,
+) -> CliResult<serde_json::Value> {
+    prepare_dir(out)?;
+    let (ax, ay, cells, pts, counts) = (&g.study.y2, &g.y3, &g.cells, &g.preimages, &g.counts);
+    let mut t = Table::create(&out.join("basins.csv"), &["y2", "y3", "fate", "impacts"])?;
+    for c in cells {
+        t.row([
+            c.y2.to_string(),
+            c.y3.to_string(),
+            c.fate.name().to_string(),
+            c.fate.impacts().to_string(),
+        ])?;
+    }
+    t.finish()?;
+    if !pts.is_empty() {
+        write_preimages(&out.join("preimages.csv"), pts)?;
+    }
+    if figures {
+        figures::geometry(out, "basins", valve, Some((ax, ay, cells)), pts, false)?;
+    }
+    Ok(json!({
+        "poppet_version": env!("CARGO_PKG_VERSION"),
+        "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
+        "y2": ax, "y3": ay, "tol": g.study.tol, "counts": counts,
+        "points_per_k": per_k(pts), "wall_s": wall, "study": g.study,
+    }))
 }
 
 /// Runs `poppet basins`.
@@ -226,31 +280,9 @@ pub fn execute_basins(a: &BasinArgs, print: bool) -> CliResult<serde_json::Value
     let g = study.compute(&valve, &progress::BarObserver(pb.clone()))?;
     pb.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
-    let (ax, ay, cells, pts, counts) = (&g.study.y2, &g.y3, &g.cells, &g.preimages, &g.counts);
-    let n = cells.len();
-    let mut t = Table::create(&a.out.join("basins.csv"), &["y2", "y3", "fate", "impacts"])?;
-    for c in cells {
-        t.row([
-            c.y2.to_string(),
-            c.y3.to_string(),
-            c.fate.name().to_string(),
-            c.fate.impacts().to_string(),
-        ])?;
-    }
-    t.finish()?;
-    if !pts.is_empty() {
-        write_preimages(&a.out.join("preimages.csv"), pts)?;
-    }
-    let mut summary = json!({
-        "poppet_version": env!("CARGO_PKG_VERSION"),
-        "parameters": valve.param_list().into_iter().collect::<BTreeMap<_, _>>(),
-        "y2": ax, "y3": ay, "tol": a.tol, "counts": counts,
-        "points_per_k": per_k(pts), "wall_s": wall, "study": g.study,
-    });
+    let (n, pts) = (g.cells.len(), &g.preimages);
+    let mut summary = write_basins(&a.out, &valve, &g, wall, !a.no_figures)?;
     crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
-    if !a.no_figures {
-        figures::geometry(&a.out, "basins", &valve, Some((ax, ay, cells)), pts, false)?;
-    }
     if print && a.json {
         println!("{summary}");
     } else if print {

@@ -6,6 +6,7 @@ use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::equilibria::hopf::HopfPoint;
+use poppet::equilibria::hopf_curve::HopfCurve;
 use poppet::model::Parameters;
 use poppet::valve::studies::{HopfCurveStudy, HopfScan};
 use poppet_render as figures;
@@ -135,17 +136,19 @@ pub fn run_curve(a: &HopfCurveArgs) -> CliResult<()> {
     execute_curve(a, true).map(|_| ())
 }
 
-/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
-pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Value> {
-    let base = a.valve.valve()?;
-    let study = curve_study(a);
-    study.start(&base)?;
-    prepare_dir(&a.out)?;
-    let clock = Instant::now();
-    let curve = study.compute(&base)?;
-    let wall = clock.elapsed().as_secs_f64();
+/// Writes a computed Hopf curve into `out` (`hopf_curve.csv`, the figure) and returns its
+/// summary (without the physical block).
+pub fn write_curve(
+    out: &std::path::Path,
+    base: &poppet::valve::Valve,
+    study: &HopfCurveStudy,
+    curve: &HopfCurve,
+    wall: f64,
+    figures: bool,
+) -> CliResult<serde_json::Value> {
+    prepare_dir(out)?;
     let mut t = Table::create(
-        &a.out.join("hopf_curve.csv"),
+        &out.join("hopf_curve.csv"),
         &["q", "delta", "y1", "y2", "y3", "omega", "l1", "kind"],
     )?;
     for p in &curve.points {
@@ -170,20 +173,32 @@ pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Va
         };
         json!({"q": get("q"), "delta": get("delta")})
     };
-    let mut summary = json!({
+    let summary = json!({
         "poppet_version": env!("CARGO_PKG_VERSION"),
         "parameters": base.param_list().into_iter().filter(|(n, _)| *n != "q" && *n != "delta")
             .collect::<std::collections::BTreeMap<_, _>>(),
-        "delta_range": [a.delta_min, a.delta_max], "q_max": a.q_max, "wall_s": wall,
+        "delta_range": [study.delta_min, study.delta_max], "q_max": study.q_max, "wall_s": wall,
         "points": curve.points.iter().map(point_json).collect::<Vec<_>>(),
         "bautin": curve.bautin.iter().map(|b| json!({"q": b.param("q"), "delta": b.param("delta"), "omega": b.omega})).collect::<Vec<_>>(),
         "ends": curve.ends.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
         "folds": curve.folds.iter().map(|ps| pair(ps)).collect::<Vec<_>>(),
     });
-    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
-    if !a.no_figures {
-        figures::hopf_curve(&a.out, &base, &curve)?;
+    if figures {
+        figures::hopf_curve(out, base, curve)?;
     }
+    Ok(summary)
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Value> {
+    let base = a.valve.valve()?;
+    let study = curve_study(a);
+    study.start(&base)?;
+    let clock = Instant::now();
+    let curve = study.compute(&base)?;
+    let wall = clock.elapsed().as_secs_f64();
+    let mut summary = write_curve(&a.out, &base, &study, &curve, wall, !a.no_figures)?;
+    crate::physical::write_summary(&a.out, &mut summary, &a.valve)?;
     if print && a.json {
         println!("{summary}");
     } else if print {
@@ -202,8 +217,8 @@ pub fn execute_curve(a: &HopfCurveArgs, print: bool) -> CliResult<serde_json::Va
                 b.param("delta")
             );
         }
-        for e in &curve.ends {
-            println!("  end at {}", pair(e));
+        for e in summary["ends"].as_array().into_iter().flatten() {
+            println!("  end at {e}");
         }
     }
     Ok(summary)

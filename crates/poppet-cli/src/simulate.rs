@@ -188,51 +188,79 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     execute(a, true).map(|_| ())
 }
 
-/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
-pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
-    let (valve, study) = setup(a)?;
-    let (opts, y0) = (study.options, study.start(&valve));
-    prepare_dir(&a.out)?;
-    // Files of an earlier run in this folder that this run does not write would sit beside the
-    // new summary as if they belonged to it: remove them.
+/// Which files a run writes beside `events.csv`, `chatter.csv` and `summary.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunFiles {
+    /// `trajectory.csv`.
+    pub trajectory: bool,
+    /// `maxima.csv` (the study's options must locate maxima).
+    pub maxima: bool,
+    /// The time series and phase portraits.
+    pub figures: bool,
+    /// Keep the (decimated) samples and events in memory for the caller.
+    pub series: bool,
+}
+
+/// A run written to its folder: the counts, the wall time (the run and its tables), and the
+/// decimated samples and events kept for figures.
+pub struct Written {
+    /// The run's counts and end state.
+    pub stats: RunStats<3>,
+    /// Wall time, seconds.
+    pub wall: f64,
+    /// Samples `(t, y)` kept for figures.
+    pub samples: Vec<(f64, [f64; 3])>,
+    /// Events `(kind, t, y)` kept for figures.
+    pub events: Vec<(EventKind, f64, [f64; 3])>,
+}
+
+/// Runs `study` on `valve` into `out`: the tables streamed as the run goes, the figures after
+/// it. The files of an earlier run that this one does not write are removed.
+pub fn write_run(
+    out: &std::path::Path,
+    valve: &Valve,
+    study: &SimulationStudy,
+    files: RunFiles,
+) -> CliResult<Written> {
+    prepare_dir(out)?;
     let mut stale: Vec<&str> = Vec::new();
-    if a.no_trajectory {
+    if !files.trajectory {
         stale.push("trajectory.csv");
     }
-    if a.no_maxima {
+    if !files.maxima {
         stale.push("maxima.csv");
     }
-    if a.no_figures {
+    if !files.figures {
         stale.extend(["timeseries.png", "timeseries.svg", "phase.png", "phase.svg"]);
     }
-    crate::output::remove_stale(&a.out, &stale)?;
+    crate::output::remove_stale(out, &stale)?;
     let names = valve.state_names();
     let mut head = vec!["t"];
     head.extend(names);
     let mut ev_head = vec!["kind", "t"];
     ev_head.extend(names);
     let tables = RunTables {
-        trajectory: if a.no_trajectory {
-            None
+        trajectory: if files.trajectory {
+            Some(Table::create(&out.join("trajectory.csv"), &head)?)
         } else {
-            Some(Table::create(&a.out.join("trajectory.csv"), &head)?)
+            None
         },
-        events: Table::create(&a.out.join("events.csv"), &ev_head)?,
-        maxima: if a.no_maxima {
-            None
+        events: Table::create(&out.join("events.csv"), &ev_head)?,
+        maxima: if files.maxima {
+            Some(Table::create(&out.join("maxima.csv"), &ev_head)?)
         } else {
-            Some(Table::create(&a.out.join("maxima.csv"), &ev_head)?)
+            None
         },
         chatter: Table::create(
-            &a.out.join("chatter.csv"),
+            &out.join("chatter.csv"),
             &["t_start", "t_end", "impacts_summed", "complete", "error"],
         )?,
     };
-    let keep_plots = !a.no_figures || a.valve.valve.is_some();
+    let keep_plots = files.figures || files.series;
     // The wall time covers the run and its tables, written and in place.
     let start = Instant::now();
     let mut w = RunWriter::<3>::start(tables, keep_plots, 200_000, 20_000)?;
-    let stats = match study.run_into(&valve, &mut w) {
+    let stats = match study.run_into(valve, &mut w) {
         Ok(s) => s,
         Err(e) => {
             w.abandon();
@@ -242,16 +270,47 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
     let written = w.finish();
     let wall = start.elapsed().as_secs_f64();
     let (samples, events) = written?;
+    if files.figures {
+        let p = valve.p;
+        let title = format!(
+            "relief valve: q = {}, δ = {}, κ = {}, β = {}, r = {}",
+            p.q, p.delta, p.kappa, p.beta, p.r
+        );
+        figures::simulation(out, &title, &samples.points, &events.points)?;
+    }
+    Ok(Written {
+        stats,
+        wall,
+        samples: samples.points,
+        events: events.points,
+    })
+}
+
+/// Computes and writes the results into `--out`, printing only when `print`; returns the summary.
+pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
+    let (valve, study) = setup(a)?;
+    let (opts, y0) = (study.options, study.start(&valve));
+    let files = RunFiles {
+        trajectory: !a.no_trajectory,
+        maxima: !a.no_maxima,
+        figures: !a.no_figures,
+        series: a.valve.valve.is_some(),
+    };
+    let Written {
+        stats,
+        wall,
+        samples,
+        events,
+    } = write_run(&a.out, &valve, &study, files)?;
     let mut s = summary(&valve, &opts, &y0, &stats, wall);
     crate::physical::attach(&mut s, &a.valve, |u| {
         let (mut lift, mut pmin, mut pmax) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
-        for (_, y) in &samples.points {
+        for (_, y) in &samples {
             lift = lift.max(y[0]);
             pmin = pmin.min(y[2]);
             pmax = pmax.max(y[2]);
         }
         let speed = events
-            .points
             .iter()
             .filter(|e| e.0 == EventKind::Impact)
             .map(|e| e.2[1].abs())
@@ -265,14 +324,6 @@ pub fn execute(a: &SimulateArgs, print: bool) -> CliResult<serde_json::Value> {
         })
     })?;
     write_json(&a.out.join("summary.json"), &s)?;
-    if !a.no_figures {
-        let p = valve.p;
-        let title = format!(
-            "relief valve: q = {}, δ = {}, κ = {}, β = {}, r = {}",
-            p.q, p.delta, p.kappa, p.beta, p.r
-        );
-        figures::simulation(&a.out, &title, &samples.points, &events.points)?;
-    }
     if print && a.json {
         println!("{}", serde_json::to_string(&s)?);
     }

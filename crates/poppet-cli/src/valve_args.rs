@@ -84,18 +84,9 @@ fn pair(v: &[f64]) -> [f64; 2] {
     ]
 }
 
-/// The reference parameters: κ = 1.25, δ = 10, β = 20, q = 2, r = 0.8.
+/// The reference parameters (the library's: κ = 1.25, δ = 10, β = 20, q = 2, r = 0.8).
 pub fn reference() -> ValveParams {
-    ValveParams {
-        kappa: 1.25,
-        delta: 10.0,
-        beta: 20.0,
-        q: 2.0,
-        r: 0.8,
-        lift_max: None,
-        r_stop: None,
-        shape: None,
-    }
+    ValveParams::default()
 }
 
 /// Reads and checks a physical valve file; TOML errors carry the line and column.

@@ -1,8 +1,9 @@
 //! `poppet reproduce --out DIR`: runs the paper's analyses at the reference parameters in this
-//! process, each part as the library study or the `poppet` command it is (the command line is
-//! kept in `logs/` so any part can be rerun alone), takes the tables from the results
-//! returned (no file is read back), and writes `index.html`, a self-contained report.
-//! `--quick` runs the same parts at reduced resolution (for tests and a first look).
+//! process, each part as the library study it is (simulations, the equilibrium branch, the
+//! Hopf curve, the diagram, the chart, the pre-images and basins), written by the commands'
+//! own writers; the tables come from the typed results (no command line is parsed, no file is
+//! read back). `logs/` keeps the equivalent command line of each part, so any part can be
+//! rerun alone. `--quick` runs the same parts at reduced resolution.
 
 pub mod html;
 mod points;
@@ -11,9 +12,16 @@ use crate::error::{CliError, CliResult};
 use crate::output::{prepare_dir, write_atomic, write_json};
 use clap::Args;
 use html::{Block, Section};
-use poppet::valve::studies::{ConvergenceStudy, Diagram, DiagramStudy};
-use poppet::valve::Valve;
-use serde_json::{json, Value};
+use poppet::equilibria::hopf_curve::HopfCurve;
+use poppet::sim::{RunStats, Sampling, SimOptions};
+use poppet::study::Quiet;
+use poppet::valve::geometry::preimages::{PreimagePoint, Section as PreimageSection};
+use poppet::valve::studies::{
+    Chart, ChartStudy, ChatterGeometry, ChatterGeometryStudy, ConvergenceStudy, Diagram,
+    DiagramStudy, EquilibriumBranch, EquilibriumBranchStudy, HopfCurveStudy, SimulationStudy,
+};
+use poppet::valve::{Valve, ValveParams};
+use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,165 +44,339 @@ pub struct ReproduceArgs {
     pub allow_missing: bool,
 }
 
-/// One `poppet` command of a part, writing into `<out>/<dir>`.
-struct Job {
-    dir: String,
-    args: Vec<String>,
+/// What the parts computed, typed: the report's tables are made from these.
+#[derive(Default)]
+pub(crate) struct Results {
+    /// The regimes' runs (in the order of [`REGIMES`]) with their wall times.
+    regimes: Vec<Option<(RunStats<3>, f64)>>,
+    /// The equilibrium branch in q at δ = 10.
+    pub(crate) branch: Option<EquilibriumBranch>,
+    /// The Hopf curve.
+    pub(crate) hopf_curve: Option<HopfCurve>,
+    /// The diagram.
+    pub(crate) diagram: Option<Diagram>,
+    /// The stability chart.
+    pub(crate) chart: Option<Chart>,
+    /// The pre-images of the grazing set.
+    preimages: Option<Vec<PreimagePoint>>,
+    /// The basins of complete chatter.
+    basins: Option<ChatterGeometry>,
 }
 
-fn job(dir: &str, args: &[&str]) -> Job {
-    Job {
-        dir: dir.to_string(),
-        args: args.iter().map(|s| s.to_string()).collect(),
-    }
-}
+/// The five regimes shown as time series and phase portraits: folder, label, q, δ.
+const REGIMES: [(&str, &str, f64, f64); 5] = [
+    ("equilibrium", "stable equilibrium", 9.5, 10.0),
+    ("smooth-cycle", "smooth limit cycle (no impact)", 8.0, 10.0),
+    ("period-1", "period-1 impacting orbit", 2.0, 10.0),
+    (
+        "period-2",
+        "period-2 impacting orbit (after period doubling)",
+        1.2,
+        10.0,
+    ),
+    ("chatter", "chatter with sticking on the seat", 0.1, 20.0),
+];
 
-/// Runs one job in this process (its command line and one-line outcome go to `logs/`) and
-/// returns the summary it wrote.
-fn run_job(out: &Path, j: &Job) -> Result<Value, String> {
-    use clap::Parser;
-    let mut args = vec!["poppet".to_string()];
-    args.extend(j.args.iter().cloned());
-    args.push("--out".into());
-    args.push(out.join(&j.dir).to_string_lossy().into_owned());
-    let line = args[1..].join(" ");
-    let res = match crate::Cli::try_parse_from(&args) {
-        Err(e) => Err(CliError(format!("bad report command: {e}"))),
-        Ok(cli) => match cli.command {
-            crate::Command::Simulate(a) => crate::simulate::execute(&a, false),
-            crate::Command::Equilibrium(a) => crate::equilibrium::execute(&a, false),
-            crate::Command::HopfCurve(a) => crate::hopf::execute_curve(&a, false),
-            crate::Command::Chart(a) => crate::chart::execute(&a, false),
-            crate::Command::Preimages(a) => crate::geometry::execute_preimages(&a, false),
-            crate::Command::Basins(a) => crate::geometry::execute_basins(&a, false),
-            _ => Err(CliError(format!("not a report command: {line}"))),
-        },
-    };
-    let log = match &res {
-        Ok(_) => format!("$ poppet {line}\nok\n"),
-        Err(e) => format!("$ poppet {line}\nerror: {e}\n"),
-    };
-    let name = j.dir.replace('/', "_");
-    let _ = std::fs::write(out.join("logs").join(format!("{name}.log")), log);
-    res.map_err(|e| format!("poppet {} failed: {e}", j.args.join(" ")))
-}
-
-fn fmt(v: &Value) -> String {
-    match v {
-        Value::Number(n) => match n.as_f64() {
-            Some(x) if x.fract() != 0.0 => format!("{x:.6}"),
-            _ => n.to_string(),
-        },
-        Value::String(s) => s.clone(),
-        Value::Null => String::new(),
-        other => other.to_string(),
-    }
-}
-
-/// The parts of the report: id, title, explanation, jobs.
+/// A part of the report: id, title, explanation.
 struct Part {
     id: &'static str,
     title: &'static str,
     text: &'static str,
-    jobs: Vec<Job>,
-    /// The diagram study (the diagram part).
-    diagram: Option<DiagramStudy>,
 }
 
-/// The five regimes shown as time series and phase portraits: folder, label, q, δ.
-const REGIMES: [(&str, &str, &str, &str); 5] = [
-    ("equilibrium", "stable equilibrium", "9.5", "10"),
-    ("smooth-cycle", "smooth limit cycle (no impact)", "8", "10"),
-    ("period-1", "period-1 impacting orbit", "2", "10"),
-    (
-        "period-2",
-        "period-2 impacting orbit (after period doubling)",
-        "1.2",
-        "10",
-    ),
-    ("chatter", "chatter with sticking on the seat", "0.1", "20"),
+const PARTS: [Part; 5] = [
+    Part {
+        id: "regimes",
+        title: "Regimes of motion",
+        text: "Time series and phase portraits at δ = 10 (and δ = 20 for chatter), from y = (0.1, 0, δ). \
+               Impacts, chatter sequences (summed to their accumulation point) and sticking are marked.",
+    },
+    Part {
+        id: "equilibria",
+        title: "Equilibria and the Hopf curve",
+        text: "The equilibrium branch in q at δ = 10, its Hopf point with the first Lyapunov coefficient, \
+               and the Hopf curve in the (q, δ) plane with its Bautin point (super- and subcritical parts).",
+    },
+    Part {
+        id: "diagram",
+        title: "One-parameter bifurcation diagram (δ = 10)",
+        text: "Brute force: for each q the attractor reached by sweeping up and down (hysteresis shows as \
+               two clouds). Continuation: the equilibrium, the smooth cycle from the Hopf point down to its \
+               grazing, and the period-1 impacting orbit in both directions with its period doublings, \
+               the doubled branch followed from the first one.",
+    },
+    Part {
+        id: "chart",
+        title: "Two-parameter stability chart",
+        text: "The Hopf, grazing and period-doubling curves in (q, δ) over the brute-force map of \
+               attractor classes, with coexistence of a stable equilibrium and an oscillation probed \
+               from two starts.",
+    },
+    Part {
+        id: "geometry",
+        title: "Geometry of chatter (q = 0.1, δ = 20)",
+        text: "Pre-images of the grazing set on the impact section, and the basins of complete chatter \
+               (sequences that accumulate and stick) with the pre-images drawn over them.",
+    },
 ];
 
-fn parts(quick: bool) -> Vec<Part> {
-    let pick = |full: &'static str, q: &'static str| if quick { q } else { full };
-    let regimes = REGIMES
-        .iter()
-        .map(|(dir, _, q, d)| {
-            job(
-                &format!("regimes/{dir}"),
-                &[
-                    "simulate", "--q", q, "--delta", d, "--t-end", "60", "--dt", "0.01",
-                ],
-            )
-        })
-        .collect();
-    vec![
-        Part {
-            id: "regimes",
-            title: "Regimes of motion",
-            text: "Time series and phase portraits at δ = 10 (and δ = 20 for chatter), from y = (0.1, 0, δ). \
-                   Impacts, chatter sequences (summed to their accumulation point) and sticking are marked.",
-            jobs: regimes,
-            diagram: None,
-        },
-        Part {
-            id: "equilibria",
-            title: "Equilibria and the Hopf curve",
-            text: "The equilibrium branch in q at δ = 10, its Hopf point with the first Lyapunov coefficient, \
-                   and the Hopf curve in the (q, δ) plane with its Bautin point (super- and subcritical parts).",
-            jobs: vec![
-                job("equilibria/branch", &["equilibrium", "--param", "q", "--q", "0.05", "--to", "10"]),
-                job("equilibria/hopf-curve", &["hopf-curve", "--delta-min", "0.01", "--delta-max", "50"]),
-            ],
-            diagram: None,
-        },
-        Part {
-            id: "diagram",
-            title: "One-parameter bifurcation diagram (δ = 10)",
-            text: "Brute force: for each q the attractor reached by sweeping up and down (hysteresis shows as \
-                   two clouds). Continuation: the equilibrium, the smooth cycle from the Hopf point down to its \
-                   grazing, and the period-1 impacting orbit in both directions with its period doublings, \
-                   the doubled branch followed from the first one.",
-            jobs: Vec::new(),
-            diagram: Some(DiagramStudy {
+/// The reference valve at (q, δ).
+fn valve_at(q: f64, delta: f64) -> CliResult<Valve> {
+    Ok(Valve::new(ValveParams {
+        q,
+        delta,
+        ..ValveParams::default()
+    })?)
+}
+
+/// The resolution of the parts: full, or reduced with `--quick`.
+struct Sizes {
+    diagram_n: usize,
+    chart_n: usize,
+    preimage_order: usize,
+    basin_cells: usize,
+}
+
+impl Sizes {
+    fn of(quick: bool) -> Sizes {
+        if quick {
+            Sizes {
+                diagram_n: 40,
+                chart_n: 14,
+                preimage_order: 3,
+                basin_cells: 24,
+            }
+        } else {
+            Sizes {
+                diagram_n: 300,
+                chart_n: 100,
+                preimage_order: 5,
+                basin_cells: 160,
+            }
+        }
+    }
+}
+
+/// Runs one part: fills `r`, writes its files under `out`, returns the equivalent command
+/// lines (for `logs/`) and what could not be computed.
+fn run_part(
+    out: &Path,
+    id: &str,
+    sz: &Sizes,
+    r: &mut Results,
+    quiet: bool,
+) -> (Vec<String>, Vec<String>) {
+    let mut lines = Vec::new();
+    let mut failed = Vec::new();
+    let mut note = |line: String, res: CliResult<()>, failed: &mut Vec<String>| {
+        if let Err(e) = res {
+            failed.push(format!("{line}: {e}"));
+        }
+        lines.push(line);
+    };
+    match id {
+        "regimes" => {
+            for (dir, _, q, d) in REGIMES {
+                let line = format!(
+                    "poppet simulate --q {q} --delta {d} --t-end 60 --dt 0.01 --out {}",
+                    out.join("regimes").join(dir).display()
+                );
+                let study = SimulationStudy {
+                    options: SimOptions {
+                        sampling: Sampling::Every(0.01),
+                        ..SimOptions::default()
+                    },
+                    ..SimulationStudy::new(60.0)
+                };
+                let files = crate::simulate::RunFiles {
+                    trajectory: true,
+                    maxima: true,
+                    figures: true,
+                    series: false,
+                };
+                let res = valve_at(q, d).and_then(|v| {
+                    let w = crate::simulate::write_run(
+                        &out.join("regimes").join(dir),
+                        &v,
+                        &study,
+                        files,
+                    )?;
+                    let s = crate::simulate::summary(
+                        &v,
+                        &study.options,
+                        &study.start(&v),
+                        &w.stats,
+                        w.wall,
+                    );
+                    write_json(&out.join("regimes").join(dir).join("summary.json"), &s)?;
+                    if let poppet::sim::Stop::Failed(e) = &w.stats.stop {
+                        return Err(CliError(format!(
+                            "the run stopped at t = {}: {e}",
+                            w.stats.t_end
+                        )));
+                    }
+                    r.regimes.push(Some((w.stats, w.wall)));
+                    Ok(())
+                });
+                if res.is_err() {
+                    r.regimes.push(None);
+                }
+                note(line, res, &mut failed);
+            }
+        }
+        "equilibria" => {
+            let dir = out.join("equilibria/branch");
+            let line = format!(
+                "poppet equilibrium --param q --q 0.05 --to 10 --out {}",
+                dir.display()
+            );
+            let study = EquilibriumBranchStudy {
+                param: "q".into(),
+                to: 10.0,
+            };
+            let res = valve_at(0.05, 10.0).and_then(|v| {
+                let b = study.compute(&v, &Quiet)?;
+                let s = crate::equilibrium::write_branch(&dir, &v, &study, &b)?;
+                write_json(&dir.join("summary.json"), &s)?;
+                r.branch = Some(b);
+                Ok(())
+            });
+            note(line, res, &mut failed);
+            let dir = out.join("equilibria/hopf-curve");
+            let line = format!(
+                "poppet hopf-curve --delta-min 0.01 --delta-max 50 --out {}",
+                dir.display()
+            );
+            let study = HopfCurveStudy {
+                delta_min: 0.01,
+                delta_max: 50.0,
+                ..HopfCurveStudy::DEFAULT
+            };
+            let res = Valve::new(ValveParams::default())
+                .map_err(CliError::from)
+                .and_then(|v| {
+                    let clock = Instant::now();
+                    let c = study.compute(&v)?;
+                    let wall = clock.elapsed().as_secs_f64();
+                    let s = crate::hopf::write_curve(&dir, &v, &study, &c, wall, true)?;
+                    write_json(&dir.join("summary.json"), &s)?;
+                    r.hopf_curve = Some(c);
+                    Ok(())
+                });
+            note(line, res, &mut failed);
+        }
+        "diagram" => {
+            let study = DiagramStudy {
                 impacting_range: Some((0.3, 9.0)),
                 impacting_starts: vec![2.0],
                 switch: true,
-                ..DiagramStudy::new((0.05, 10.0), if quick { 40 } else { 300 })
-            }),
-        },
-        Part {
-            id: "chart",
-            title: "Two-parameter stability chart",
-            text: "The Hopf, grazing and period-doubling curves in (q, δ) over the brute-force map of \
-                   attractor classes, with coexistence of a stable equilibrium and an oscillation probed \
-                   from two starts.",
-            jobs: vec![job(
-                "chart",
-                &["chart", "--n", pick("100", "14"), "--q-range", "0.05:50", "--delta-range", "1:40", "--quiet", "--allow-missing"],
-            )],
-            diagram: None,
-        },
-        Part {
-            id: "geometry",
-            title: "Geometry of chatter (q = 0.1, δ = 20)",
-            text: "Pre-images of the grazing set on the impact section, and the basins of complete chatter \
-                   (sequences that accumulate and stick) with the pre-images drawn over them.",
-            jobs: vec![
-                job("geometry/preimages", &["preimages", "--q", "0.1", "--delta", "20", "--k", pick("5", "3")]),
-                job(
-                    "geometry/basins",
-                    &[
-                        "basins", "--q", "0.1", "--delta", "20",
-                        "--y2", pick("-0.75:-0.005:160", "-0.75:-0.005:24"),
-                        "--y3", pick("17.2:20:160", "17.2:20:24"),
-                        "--preimages", pick("5", "3"), "--quiet",
-                    ],
-                ),
-            ],
-            diagram: None,
-        },
-    ]
+                ..DiagramStudy::new((0.05, 10.0), sz.diagram_n)
+            };
+            let line = format!(
+                "poppet diagram --q-range 0.05:10 --n {} --impacting-range 0.3:9 --impacting-start 2 --out {}",
+                sz.diagram_n,
+                out.join("diagram").display()
+            );
+            let res = Valve::new(ValveParams::default())
+                .map_err(CliError::from)
+                .and_then(|v| {
+                    let d = study.compute(&v, &Quiet)?;
+                    for f in &d.failures {
+                        failed.push(format!("no {}: {}", f.part.name(), f.error));
+                    }
+                    r.diagram = Some(d);
+                    Ok(())
+                });
+            note(line, res, &mut failed);
+        }
+        "chart" => {
+            let dir = out.join("chart");
+            let line = format!(
+                "poppet chart --n {} --q-range 0.05:50 --delta-range 1:40 --out {}",
+                sz.chart_n,
+                dir.display()
+            );
+            let study = ChartStudy::new((0.05, 50.0), (1.0, 40.0), sz.chart_n);
+            let res = Valve::new(ValveParams::default())
+                .map_err(CliError::from)
+                .and_then(|v| {
+                    let (c, s) = crate::chart::compute_into(&dir, &v, &study, quiet)?;
+                    write_json(&dir.join("summary.json"), &s)?;
+                    // Curves the chart could not compute, and failed map points, are failures
+                    // of the report.
+                    failed.extend(c.missing());
+                    r.chart = Some(c);
+                    Ok(())
+                });
+            note(line, res, &mut failed);
+        }
+        "geometry" => {
+            let dir = out.join("geometry/preimages");
+            let k = sz.preimage_order;
+            let line = format!(
+                "poppet preimages --q 0.1 --delta 20 --k {k} --out {}",
+                dir.display()
+            );
+            let res = valve_at(0.1, 20.0).and_then(|v| {
+                let clock = Instant::now();
+                let pts = crate::geometry::compute_preimages(
+                    &v,
+                    k,
+                    None,
+                    poppet::valve::studies::geometry::DEFAULT_SAMPLES,
+                    PreimageSection::Impact,
+                )?;
+                let wall = clock.elapsed().as_secs_f64();
+                let s = crate::geometry::write_preimage_files(
+                    &dir,
+                    &v,
+                    &pts,
+                    PreimageSection::Impact,
+                    k,
+                    wall,
+                    true,
+                )?;
+                write_json(&dir.join("summary.json"), &s)?;
+                r.preimages = Some(pts);
+                Ok(())
+            });
+            note(line, res, &mut failed);
+            let dir = out.join("geometry/basins");
+            let n = sz.basin_cells;
+            let line = format!(
+                "poppet basins --q 0.1 --delta 20 --y2 -0.75:-0.005:{n} --y3 17.2:20:{n} --preimages {k} --out {}",
+                dir.display()
+            );
+            let res = valve_at(0.1, 20.0).and_then(|v| {
+                let study = ChatterGeometryStudy {
+                    y2: poppet::sweep::Axis::new("y2", -0.75, -0.005, n)?,
+                    y3: Some(poppet::sweep::Axis::new("y3", 17.2, 20.0, n)?),
+                    preimages: k,
+                    tol: poppet::valve::studies::geometry::DEFAULT_TOL,
+                };
+                study.validate(&v)?;
+                let clock = Instant::now();
+                let g = study.compute(&v, &Quiet)?;
+                let wall = clock.elapsed().as_secs_f64();
+                let s = crate::geometry::write_basins(&dir, &v, &g, wall, true)?;
+                write_json(&dir.join("summary.json"), &s)?;
+                r.basins = Some(g);
+                Ok(())
+            });
+            note(line, res, &mut failed);
+        }
+        _ => {}
+    }
+    (lines, failed)
+}
+
+/// A table's number: six decimals, or as written when it is whole (`10.0`).
+fn f6(x: f64) -> String {
+    if x.fract() != 0.0 {
+        format!("{x:.6}")
+    } else {
+        format!("{x:?}")
+    }
 }
 
 fn now_utc() -> String {
@@ -221,14 +403,8 @@ fn now_utc() -> String {
     )
 }
 
-/// The blocks of one part after its jobs ran.
-fn blocks(
-    out: &Path,
-    id: &str,
-    results: &BTreeMap<String, Value>,
-    diagram: Option<&Diagram>,
-) -> CliResult<Vec<Block>> {
-    let summary = |dir: &str| results.get(dir).cloned().unwrap_or(Value::Null);
+/// The blocks of one part after it ran.
+fn blocks(out: &Path, id: &str, r: &Results) -> CliResult<Vec<Block>> {
     let fig = |file: &str, caption: &str| Block::Figure {
         file: file.to_string(),
         caption: caption.to_string(),
@@ -237,18 +413,18 @@ fn blocks(
     match id {
         "regimes" => {
             let mut rows = Vec::new();
-            for (dir, label, q, d) in REGIMES {
-                let s = summary(&format!("regimes/{dir}"));
+            for ((_, label, q, d), run) in REGIMES.iter().zip(&r.regimes) {
+                let Some((s, wall)) = run else { continue };
                 rows.push(vec![
                     label.to_string(),
                     q.to_string(),
                     d.to_string(),
-                    fmt(&s["impacts"]),
-                    fmt(&s["impacts_summed"]),
-                    fmt(&s["chatters"]),
-                    fmt(&s["sticks"]),
-                    fmt(&s["steps"]),
-                    format!("{:.3}", s["wall_s"].as_f64().unwrap_or(f64::NAN)),
+                    s.impacts.to_string(),
+                    s.impacts_summed.to_string(),
+                    s.chatters.to_string(),
+                    s.sticks.to_string(),
+                    s.steps.to_string(),
+                    format!("{wall:.3}"),
                 ]);
             }
             b.push(Block::Table {
@@ -279,31 +455,27 @@ fn blocks(
             }
         }
         "equilibria" => {
-            let s = summary("equilibria/branch");
             let mut rows = Vec::new();
-            for p in s["special"].as_array().into_iter().flatten() {
+            for p in r.branch.iter().flat_map(|b| b.special()) {
                 // The first Lyapunov coefficient at the Hopf point, from exact derivatives.
                 let (mut omega, mut l1, mut kind) = (String::new(), String::new(), String::new());
-                if p["kind"] == "hopf" {
-                    let y = [p["y"][0].as_f64(), p["y"][1].as_f64(), p["y"][2].as_f64()];
-                    if let ([Some(a), Some(b), Some(c)], Some(q)) = (y, p["q"].as_f64()) {
-                        if let Some((w, l)) = points::hopf_l1(q, [a, b, c]) {
-                            omega = format!("{w:.6}");
-                            l1 = format!("{l:.4e}");
-                            kind = if l < 0.0 {
-                                "supercritical"
-                            } else {
-                                "subcritical"
-                            }
-                            .into();
+                if p.label == Some(poppet::cont::Special::Hopf) {
+                    if let Some((w, l)) = points::hopf_l1(p.value, p.y) {
+                        omega = f6(w);
+                        l1 = format!("{l:.4e}");
+                        kind = if l < 0.0 {
+                            "supercritical"
+                        } else {
+                            "subcritical"
                         }
+                        .into();
                     }
                 }
                 rows.push(vec![
-                    fmt(&p["kind"]),
-                    fmt(&p["q"]),
-                    fmt(&p["y"][0]),
-                    fmt(&p["y"][2]),
+                    p.label.map(|l| l.to_string()).unwrap_or_default(),
+                    f6(p.value),
+                    f6(p.y[0]),
+                    f6(p.y[2]),
                     omega,
                     l1,
                     kind,
@@ -315,23 +487,25 @@ fn blocks(
                     .to_vec(),
                 rows,
             });
-            let c = summary("equilibria/hopf-curve");
             let mut rows = Vec::new();
-            for p in c["bautin"].as_array().into_iter().flatten() {
-                rows.push(vec![
-                    "Bautin point (l1 = 0)".into(),
-                    fmt(&p["q"]),
-                    fmt(&p["delta"]),
-                    fmt(&p["omega"]),
-                ]);
-            }
-            for p in c["ends"].as_array().into_iter().flatten() {
-                rows.push(vec![
-                    "end of the computed curve".into(),
-                    fmt(&p["q"]),
-                    fmt(&p["delta"]),
-                    String::new(),
-                ]);
+            if let Some(c) = &r.hopf_curve {
+                for p in &c.bautin {
+                    rows.push(vec![
+                        "Bautin point (l1 = 0)".into(),
+                        f6(p.param("q")),
+                        f6(p.param("delta")),
+                        f6(p.omega),
+                    ]);
+                }
+                for e in &c.ends {
+                    let get = |n: &str| e.iter().find(|(k, _)| k == n).map(|v| v.1);
+                    rows.push(vec![
+                        "end of the computed curve".into(),
+                        get("q").map(f6).unwrap_or_default(),
+                        get("delta").map(f6).unwrap_or_default(),
+                        String::new(),
+                    ]);
+                }
             }
             if !rows.is_empty() {
                 b.push(Block::Table {
@@ -347,7 +521,7 @@ fn blocks(
             ));
         }
         "diagram" => {
-            let Some(d) = diagram else {
+            let Some(d) = &r.diagram else {
                 return Ok(b);
             };
             prepare_dir(&out.join("diagram"))?;
@@ -364,27 +538,22 @@ fn blocks(
             });
         }
         "chart" => {
-            let s = summary("chart");
             let mut rows = Vec::new();
-            for c in s["curves"].as_array().into_iter().flatten() {
-                let pts = c["points"].as_array().map(|a| a.len()).unwrap_or(0);
-                let special: Vec<String> = c["special"]
-                    .as_array()
-                    .into_iter()
-                    .flatten()
-                    .map(|p| {
-                        format!(
-                            "{} at (q, δ) = ({:.4}, {:.4})",
-                            fmt(&p["kind"]),
-                            p["q"].as_f64().unwrap_or(f64::NAN),
-                            p["delta"].as_f64().unwrap_or(f64::NAN)
-                        )
-                    })
+            for c in r
+                .chart
+                .iter()
+                .flat_map(|c| &c.curves)
+                .flat_map(|c| &c.curves)
+            {
+                let special: Vec<String> = c
+                    .special
+                    .iter()
+                    .map(|p| format!("{} at (q, δ) = ({:.4}, {:.4})", p.kind.name(), p.q, p.delta))
                     .collect();
                 rows.push(vec![
-                    fmt(&c["kind"]),
-                    fmt(&c["part"]),
-                    pts.to_string(),
+                    c.kind.family().to_string(),
+                    c.kind.name().to_string(),
+                    c.points.len().to_string(),
                     special.join("; "),
                 ]);
             }
@@ -400,18 +569,16 @@ fn blocks(
             ));
         }
         "geometry" => {
-            let p = summary("geometry/preimages");
-            let s = summary("geometry/basins");
             let mut rows = Vec::new();
-            if let Some(m) = p["points_per_k"].as_object() {
-                for (k, v) in m {
-                    rows.push(vec![format!("pre-image order {k}"), fmt(v)]);
-                }
+            let mut per_k = BTreeMap::new();
+            for p in r.preimages.iter().flatten() {
+                *per_k.entry(p.k).or_insert(0usize) += 1;
             }
-            if let Some(m) = s["counts"].as_object() {
-                for (k, v) in m {
-                    rows.push(vec![format!("basin cells: {k} chatter"), fmt(v)]);
-                }
+            for (k, v) in per_k {
+                rows.push(vec![format!("pre-image order {k}"), v.to_string()]);
+            }
+            for (k, v) in r.basins.iter().flat_map(|g| &g.counts) {
+                rows.push(vec![format!("basin cells: {k} chatter"), v.to_string()]);
             }
             b.push(Block::Table {
                 head: ["quantity", "count"].map(String::from).to_vec(),
@@ -435,89 +602,36 @@ fn blocks(
 pub fn run(a: &ReproduceArgs) -> CliResult<()> {
     prepare_dir(&a.out)?;
     prepare_dir(&a.out.join("logs"))?;
-    let parts = parts(a.quick);
-    let total_jobs: usize = parts
-        .iter()
-        .map(|p| p.jobs.len() + usize::from(p.diagram.is_some()))
-        .sum::<usize>()
-        + 1;
-    let pb = crate::progress::bar(total_jobs as u64, "reproduce", a.quiet);
+    let sz = Sizes::of(a.quick);
+    let pb = crate::progress::bar(PARTS.len() as u64 + 1, "reproduce", a.quiet);
     let clock = Instant::now();
     let mut sections = Vec::new();
     let mut failures = Vec::new();
     let mut timings = Vec::new();
-    // Every part's results and the diagram, for the table of special points.
-    let mut all = BTreeMap::new();
-    let mut kept_diagram: Option<Diagram> = None;
-    for p in &parts {
+    let mut results = Results::default();
+    for p in &PARTS {
         let start = Instant::now();
-        let mut failed = Vec::new();
-        let mut results = BTreeMap::new();
-        for j in &p.jobs {
-            pb.set_message(format!("{}: {}", p.title, j.dir));
-            match run_job(&a.out, j) {
-                Ok(s) => {
-                    // Curves the chart could not compute are failures of the report.
-                    for f in s["failures"].as_array().into_iter().flatten() {
-                        failed.push(format!(
-                            "no {} curve: {}",
-                            f["curve"].as_str().unwrap_or("?"),
-                            f["error"].as_str().unwrap_or("?")
-                        ));
-                    }
-                    // So are the chart's map points that failed.
-                    if let Some(n) = s["map_failed"].as_u64().filter(|n| *n > 0) {
-                        failed.push(format!(
-                            "{n} map points failed, first {}",
-                            s["map_first_failure"].as_str().unwrap_or("resumed")
-                        ));
-                    }
-                    results.insert(j.dir.clone(), s);
-                }
-                Err(e) => failed.push(e),
-            }
-            pb.inc(1);
-        }
-        let mut diagram = None;
-        if let Some(study) = &p.diagram {
-            pb.set_message(format!("{}: diagram", p.title));
-            let valve = crate::valve_args::reference();
-            match Valve::new(valve).map_err(CliError::from).and_then(|v| {
-                study
-                    .compute(&v, &poppet::study::Quiet)
-                    .map_err(CliError::from)
-            }) {
-                Ok(d) => {
-                    for f in &d.failures {
-                        failed.push(format!("no {}: {}", f.part.name(), f.error));
-                    }
-                    diagram = Some(d);
-                }
-                Err(e) => failed.push(format!("diagram: {e}")),
-            }
-            pb.inc(1);
-        }
+        pb.set_message(p.title.to_string());
+        let (lines, mut failed) = run_part(&a.out, p.id, &sz, &mut results, true);
+        let log: String = lines
+            .iter()
+            .map(|l| format!("$ {l}\n"))
+            .chain(failed.iter().map(|f| format!("error: {f}\n")))
+            .collect();
+        let _ = std::fs::write(a.out.join("logs").join(format!("{}.log", p.id)), log);
+        pb.inc(1);
         let mut content = vec![Block::Text(p.text.to_string())];
-        for e in &failed {
-            content.push(Block::Failure(e.clone()));
-        }
-        match blocks(&a.out, p.id, &results, diagram.as_ref()) {
+        match blocks(&a.out, p.id, &results) {
             Ok(bs) => content.extend(bs),
-            Err(e) => {
-                content.push(Block::Failure(e.0.clone()));
-                failed.push(e.0.clone());
-            }
+            Err(e) => failed.push(e.0.clone()),
         }
-        for (k, v) in &results {
-            all.insert(k.clone(), v.clone());
-        }
-        if diagram.is_some() {
-            kept_diagram = diagram.take();
+        for (k, e) in failed.iter().enumerate() {
+            content.insert(1 + k, Block::Failure(e.clone()));
         }
         let wall = start.elapsed().as_secs_f64();
         timings.push(vec![
             p.title.to_string(),
-            (p.jobs.len() + usize::from(p.diagram.is_some())).to_string(),
+            lines.len().to_string(),
             format!("{wall:.2}"),
         ]);
         failures.extend(failed.iter().map(|e| format!("{}: {e}", p.title)));
@@ -534,7 +648,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
         pb.set_message("special points: convergence");
         let mut failed = Vec::new();
         let conv = ConvergenceStudy::default();
-        let conv = Valve::new(crate::valve_args::reference())
+        let conv = Valve::new(ValveParams::default())
             .map_err(CliError::from)
             .and_then(|v| conv.compute(&v).map_err(CliError::from));
         let mut content = vec![Block::Text(
@@ -555,11 +669,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
         for e in &failed {
             content.push(Block::Failure(e.clone()));
         }
-        content.push(points::special_points_table(
-            &all,
-            kept_diagram.as_ref(),
-            conv.as_ref().ok(),
-        ));
+        content.push(points::special_points_table(&results, conv.as_ref().ok()));
         if let Ok(c) = &conv {
             content.push(points::convergence_table(c));
         }
@@ -579,13 +689,13 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
     }
     pb.finish_and_clear();
     let total = clock.elapsed().as_secs_f64();
-    let r = crate::valve_args::reference();
+    let r = ValveParams::default();
     let intro = vec![
         Block::Text(
             "The analyses of Hős & Champneys, Grazing bifurcations and chatter in a pressure relief valve model \
              (Physica D 2012), recomputed by poppet at the reference parameters. Every figure below is also a \
-             file in this folder (SVG and PNG) with its data (CSV) and summary (JSON) beside it; logs/ holds each \
-             command's output."
+             file in this folder (SVG and PNG) with its data (CSV) and summary (JSON) beside it; logs/ holds the \
+             equivalent command line of each part, to rerun it alone."
                 .into(),
         ),
         Block::Table {

@@ -2,14 +2,9 @@
 //! few of them located again at two tolerances.
 
 use super::html::Block;
+use super::Results;
 use poppet::cont::Special;
-use poppet::valve::studies::{Convergence, Diagram};
-use serde_json::Value;
-use std::collections::BTreeMap;
-
-fn num(v: &Value) -> Option<f64> {
-    v.as_f64()
-}
+use poppet::valve::studies::Convergence;
 
 fn q_fmt(q: f64) -> String {
     format!("{q:.6}")
@@ -18,57 +13,45 @@ fn q_fmt(q: f64) -> String {
 /// The first Lyapunov coefficient at a Hopf point of the reference valve at flow `q`:
 /// (ω, l1), from exact derivatives.
 pub(super) fn hopf_l1(q: f64, y: [f64; 3]) -> Option<(f64, f64)> {
-    let v = crate::valve_args::ValveArgs {
-        q: Some(q),
+    let v = poppet::valve::Valve::new(poppet::valve::ValveParams {
+        q,
         ..Default::default()
-    }
-    .valve()
+    })
     .ok()?;
     poppet::equilibria::hopf::first_lyapunov(&v, &y).ok()
 }
 
 /// Rows: point, where, q, δ, values.
-pub(super) fn special_points_table(
-    all: &BTreeMap<String, Value>,
-    diagram: Option<&Diagram>,
-    conv: Option<&Convergence>,
-) -> Block {
+pub(super) fn special_points_table(r: &Results, conv: Option<&Convergence>) -> Block {
     let mut rows: Vec<Vec<String>> = Vec::new();
     let delta = |d: f64| format!("{d}");
-    if let Some(b) = all.get("equilibria/branch") {
-        for p in b["special"].as_array().into_iter().flatten() {
-            if p["kind"] != "hopf" {
-                continue;
-            }
-            let (Some(q), Some(a), Some(b2), Some(c)) = (
-                num(&p["q"]),
-                num(&p["y"][0]),
-                num(&p["y"][1]),
-                num(&p["y"][2]),
-            ) else {
-                continue;
-            };
-            let extra = match hopf_l1(q, [a, b2, c]) {
-                Some((w, l)) => format!(
-                    "ω = {w:.6}, l1 = {l:.4e} ({})",
-                    if l < 0.0 {
-                        "supercritical"
-                    } else {
-                        "subcritical"
-                    }
-                ),
-                None => String::new(),
-            };
-            rows.push(vec![
-                "Hopf point of the equilibrium".into(),
-                "equilibrium branch".into(),
-                q_fmt(q),
-                delta(10.0),
-                format!("y1 = {a:.6}; {extra}"),
-            ]);
-        }
+    for p in r
+        .branch
+        .iter()
+        .flat_map(|b| b.special())
+        .filter(|p| p.label == Some(Special::Hopf))
+    {
+        let (q, y) = (p.value, p.y);
+        let extra = match hopf_l1(q, y) {
+            Some((w, l)) => format!(
+                "ω = {w:.6}, l1 = {l:.4e} ({})",
+                if l < 0.0 {
+                    "supercritical"
+                } else {
+                    "subcritical"
+                }
+            ),
+            None => String::new(),
+        };
+        rows.push(vec![
+            "Hopf point of the equilibrium".into(),
+            "equilibrium branch".into(),
+            q_fmt(q),
+            delta(10.0),
+            format!("y1 = {:.6}; {extra}", y[0]),
+        ]);
     }
-    if let Some(d) = diagram {
+    if let Some(d) = &r.diagram {
         for p in d
             .smooth
             .iter()
@@ -97,41 +80,40 @@ pub(super) fn special_points_table(
             }
         }
     }
-    if let Some(c) = all.get("equilibria/hopf-curve") {
-        for p in c["bautin"].as_array().into_iter().flatten() {
-            rows.push(vec![
-                "Bautin point (l1 = 0)".into(),
-                "Hopf curve".into(),
-                num(&p["q"]).map(q_fmt).unwrap_or_default(),
-                num(&p["delta"]).map(q_fmt).unwrap_or_default(),
-                num(&p["omega"])
-                    .map(|w| format!("ω = {w:.6}"))
-                    .unwrap_or_default(),
-            ]);
-        }
+    for p in r.hopf_curve.iter().flat_map(|c| &c.bautin) {
+        rows.push(vec![
+            "Bautin point (l1 = 0)".into(),
+            "Hopf curve".into(),
+            q_fmt(p.param("q")),
+            q_fmt(p.param("delta")),
+            format!("ω = {:.6}", p.omega),
+        ]);
     }
-    if let Some(s) = all.get("chart") {
-        let mut seen = Vec::new();
-        for c in s["curves"].as_array().into_iter().flatten() {
-            for p in c["special"].as_array().into_iter().flatten() {
-                let kind = p["kind"].as_str().unwrap_or("?");
-                if kind == "bautin" || seen.contains(&kind.to_string()) {
-                    continue;
-                }
-                seen.push(kind.to_string());
-                let what = match kind {
-                    "hopf-grazing" => "the grazing curve meets the Hopf curve",
-                    "fold-ends-at-bautin" => "the fold of cycles ends (at the Bautin point)",
-                    other => other,
-                };
-                rows.push(vec![
-                    what.into(),
-                    format!("chart, {} curve", c["kind"].as_str().unwrap_or("?")),
-                    num(&p["q"]).map(q_fmt).unwrap_or_default(),
-                    num(&p["delta"]).map(q_fmt).unwrap_or_default(),
-                    String::new(),
-                ]);
+    let mut seen = Vec::new();
+    for c in r
+        .chart
+        .iter()
+        .flat_map(|c| &c.curves)
+        .flat_map(|c| &c.curves)
+    {
+        for p in &c.special {
+            let kind = p.kind.name();
+            if kind == "bautin" || seen.contains(&kind) {
+                continue;
             }
+            seen.push(kind);
+            let what = match kind {
+                "hopf-grazing" => "the grazing curve meets the Hopf curve",
+                "fold-ends-at-bautin" => "the fold of cycles ends (at the Bautin point)",
+                other => other,
+            };
+            rows.push(vec![
+                what.into(),
+                format!("chart, {} curve", c.kind.family()),
+                q_fmt(p.q),
+                q_fmt(p.delta),
+                String::new(),
+            ]);
         }
     }
     if let Some(c) = conv {

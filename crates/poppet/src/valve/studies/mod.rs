@@ -4,6 +4,7 @@
 //!
 //! * [`branch`]: a branch of periodic orbits from the Hopf point or the attracting orbit, with
 //!   its doubled and grazing-born companions;
+//! * [`equilibrium`]: the equilibrium followed in one parameter;
 //! * [`hopf`]: the Hopf points at one δ and the Hopf curve in (q, δ);
 //! * [`orbit`]: the attracting periodic orbit from a start;
 //! * [`simulation`]: one run from a start to an end time;
@@ -24,6 +25,7 @@ pub mod check;
 pub mod convergence;
 pub mod curve;
 pub mod diagram;
+pub mod equilibrium;
 pub mod geometry;
 pub mod hopf;
 pub mod map;
@@ -37,6 +39,7 @@ pub use check::{Check, CheckStudy, Regime, Thresholds};
 pub use convergence::{Convergence, ConvergenceStudy, LocatedPoint};
 pub use curve::{CurveKind, CurveResult, CurveStudy, Towards};
 pub use diagram::{Diagram, DiagramPart, DiagramStudy};
+pub use equilibrium::{EquilibriumBranch, EquilibriumBranchStudy, EquilibriumPoint};
 pub use geometry::{ChatterGeometry, ChatterGeometryStudy};
 pub use hopf::{HopfCurveStudy, HopfScan};
 pub use map::{MapCell, MapClasses, MapStudy};
