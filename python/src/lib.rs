@@ -5,9 +5,9 @@
 //! one, stops the worker through the library's cancellation flag.
 
 use numpy::{PyArray1, PyArrayMethods};
-use poppet::cont::{Special, Watch};
+use poppet::cont::Special;
 use poppet::model::Parameters;
-use poppet::sim::{ChatterMode, Event, Observer, Sampling, SimOptions, Simulator, Stop};
+use poppet::sim::{ChatterMode, Event, Observer, Sampling, SimOptions, Stop};
 use poppet::study::Deadline;
 use poppet::valve::studies::{HopfCurveStudy, HopfScan, OrbitStudy};
 use poppet::valve::units::physical::PhysicalValve;
@@ -367,19 +367,10 @@ fn sweep(
     window: f64,
     tol: f64,
 ) -> PyResult<String> {
-    use poppet::sweep::{sweep_watched, Axis, Direction, WindowSettings};
+    use poppet::sweep::{Direction, WindowSettings};
+    use poppet::valve::studies::SweepStudy;
     let (valve, _) = valve_of(spec)?;
     valve.param(param).map_err(py_err)?;
-    let (lo, hi) = (start.min(end), start.max(end));
-    let axis = Axis::new(param, lo, hi, n).map_err(py_err)?;
-    let w = WindowSettings {
-        transient,
-        window,
-        ..WindowSettings::default()
-    };
-    w.validate().map_err(py_err)?;
-    let o = SimOptions::at_tolerance(tol);
-    o.validate().map_err(py_err)?;
     let dirs = directions
         .iter()
         .map(|d| match d.as_str() {
@@ -391,26 +382,37 @@ fn sweep(
             ))),
         })
         .collect::<PyResult<Vec<_>>>()?;
-    let y0 = y0.unwrap_or_else(|| valve.default_start());
-    Simulator::new(&valve, o)
-        .and_then(|s| s.check_start(0.0, y0, 1.0))
-        .map_err(py_err)?;
+    // The library's sweep study, as `poppet sweep` runs it.
+    let study = SweepStudy {
+        n,
+        directions: dirs.clone(),
+        y0,
+        window: WindowSettings {
+            transient,
+            window,
+            ..WindowSettings::DEFAULT
+        },
+        tol,
+        ..SweepStudy::new(param, start, end)
+    };
+    study.validate(&valve).map_err(py_err)?;
     let points = interruptible(py, |flag| {
-        let watch = Watch {
-            deadline: None,
-            cancel: Some(flag),
-        };
-        // Directions run side by side, each on its own thread.
+        let control = Deadline::on(flag);
+        // Directions run side by side, each on its own thread, each as the study of that
+        // direction alone.
         let runs: Vec<Result<Vec<Value>, Error>> = std::thread::scope(|s| {
             let hs: Vec<_> = dirs
                 .iter()
                 .map(|d| {
-                    let (watch, axis, w, valve) = (&watch, &axis, &w, &valve);
+                    let (control, valve) = (&control, &valve);
+                    let one = SweepStudy {
+                        directions: vec![*d],
+                        ..study.clone()
+                    };
                     s.spawn(move || {
-                        // The sweep sets the parameter at every value itself.
                         let mut out = Vec::new();
-                        sweep_watched(valve, axis, *d, y0, &o, w, watch, &mut |p| {
-                            out.push(json!({"value": p.value, "direction": d.name(),
+                        one.run_each(valve, control, &mut |p| {
+                            out.push(json!({"value": p.value, "direction": p.direction.name(),
                                 "class": p.attractor.class.name(), "attractor": p.attractor}))
                         })
                         .map(|_| out)

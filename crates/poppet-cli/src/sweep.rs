@@ -7,10 +7,9 @@ use crate::progress;
 use crate::valve_args::ValveArgs;
 use clap::{Args, ValueEnum};
 use poppet::model::Parameters;
-use poppet::sim::SimOptions;
-use poppet::sweep::{attractor, sweep, Axis, Direction, SampleKind, SweepPoint, WindowSettings};
+use poppet::sweep::{Direction, SampleKind, SweepPoint, WindowSettings};
+use poppet::valve::studies::SweepStudy;
 use poppet_render as figures;
-use rayon::prelude::*;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -81,34 +80,45 @@ pub fn check(a: &SweepArgs) -> CliResult<()> {
     crate::output::check_writable(&a.out)
 }
 
-/// The validated sweep: the valve at the start, the axis, the window, the start state.
-fn plan(a: &SweepArgs) -> CliResult<(poppet::valve::Valve, Axis, WindowSettings, [f64; 3])> {
+/// The flags as the library's sweep study, with the valve it runs on (checked whole).
+fn plan(a: &SweepArgs) -> CliResult<(poppet::valve::Valve, SweepStudy)> {
     let valve = a.valve.valve()?;
-    let axis = Axis::new(&a.param, a.from, a.to, a.n)?;
-    let valve = valve.with_param(&a.param, a.from)?;
-    valve.with_param(&a.param, a.to)?;
-    let window = WindowSettings {
-        transient: a.transient,
-        window: a.window,
-        ..WindowSettings::default()
-    };
-    window.validate()?;
     if !(a.tol > 0.0 && a.tol < 1.0) {
         return Err(CliError(format!("--tol {} must lie in (0, 1)", a.tol)));
     }
-    let y0 = match &a.y0 {
-        Some(s) => crate::flags::parse_state(s)?,
-        None => valve.default_start(),
+    let directions = if a.fresh {
+        vec![Direction::Fresh]
+    } else {
+        match a.direction {
+            Dir::Up => vec![Direction::Up],
+            Dir::Down => vec![Direction::Down],
+            Dir::Both => vec![Direction::Up, Direction::Down],
+        }
     };
-    poppet::sim::Simulator::new(&valve, SimOptions::at_tolerance(a.tol))?
-        .check_start(0.0, y0, 1.0)?;
-    Ok((valve, axis, window, y0))
+    let y0 = match &a.y0 {
+        Some(s) => Some(crate::flags::parse_state(s)?),
+        None => None,
+    };
+    let study = SweepStudy {
+        n: a.n,
+        directions,
+        y0,
+        window: WindowSettings {
+            transient: a.transient,
+            window: a.window,
+            ..WindowSettings::DEFAULT
+        },
+        tol: a.tol,
+        ..SweepStudy::new(&a.param, a.from, a.to)
+    };
+    study.validate(&valve)?;
+    Ok((valve, study))
 }
 
 /// Runs `poppet sweep`.
 pub fn run(a: &SweepArgs) -> CliResult<()> {
-    let (valve, axis, window, y0) = plan(a)?;
-    let o = SimOptions::at_tolerance(a.tol);
+    let (valve, study) = plan(a)?;
+    let (window, y0) = (study.window, study.start(&valve)?);
     prepare_dir(&a.out)?;
     let mut samples = Table::create(
         &a.out.join("samples.csv"),
@@ -165,46 +175,13 @@ pub fn run(a: &SweepArgs) -> CliResult<()> {
             plot.push((p.value, dir, 0.0));
         }
     };
-    let (lo, hi) = (axis.from.min(axis.to), axis.from.max(axis.to));
-    let up_axis = Axis::new(&a.param, lo, hi, a.n)?;
-    let runs: Vec<Direction> = if a.fresh {
-        vec![Direction::Fresh]
-    } else {
-        match a.direction {
-            Dir::Up => vec![Direction::Up],
-            Dir::Down => vec![Direction::Down],
-            Dir::Both => vec![Direction::Up, Direction::Down],
-        }
-    };
+    let runs = study.directions.clone();
     let pb = progress::bar((a.n * runs.len()) as u64, "sweep", a.quiet);
     let clock = std::time::Instant::now();
-    for d in &runs {
-        if *d == Direction::Fresh {
-            let results: Vec<Result<SweepPoint, poppet::Error>> = (0..a.n)
-                .into_par_iter()
-                .map(|i| {
-                    let v = up_axis.value(i);
-                    let m = valve.with_param(&a.param, v)?;
-                    let r = attractor(&m, y0, &o, &window).map(|at| SweepPoint {
-                        value: v,
-                        direction: Direction::Fresh,
-                        attractor: at,
-                    });
-                    pb.inc(1);
-                    r
-                })
-                .collect();
-            for r in results {
-                write(&r?);
-            }
-        } else {
-            // The sweep sets the parameter at every value itself.
-            sweep(&valve, &up_axis, *d, y0, &o, &window, &mut |p| {
-                write(p);
-                pb.inc(1);
-            })?;
-        }
-    }
+    study.run_each(&valve, &poppet::study::Quiet, &mut |p| {
+        write(p);
+        pb.inc(1);
+    })?;
     pb.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
     if let Some(e) = err {

@@ -9,7 +9,7 @@ use crate::model::ImpactingSystem;
 use crate::sim::SimOptions;
 use crate::study::Deadline;
 use crate::Error;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Values of the parameter in a sweep unless told otherwise.
 pub const DEFAULT_POINTS: usize = 100;
@@ -19,7 +19,7 @@ pub const DEFAULT_POINTS: usize = 100;
 pub const DEFAULT_TOL: f64 = 1e-8;
 
 /// Direction of a sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Direction {
     /// Increasing parameter, state carried.

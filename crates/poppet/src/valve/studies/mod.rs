@@ -10,6 +10,7 @@
 //! * [`simulation`]: one run from a start to an end time;
 //! * [`curve`]: one two-parameter curve in (q, δ) from its special point at one δ;
 //! * [`diagram`]: the one-parameter bifurcation diagram in q (sweeps and branches);
+//! * [`sweep`]: a brute-force sweep of one parameter (up, down, fresh);
 //! * [`map`]: the brute-force map over two parameters (cells one by one or all at once);
 //! * [`geometry`]: the geometry of chatter (basins of complete chatter, pre-images of the
 //!   grazing set);
@@ -32,6 +33,7 @@ pub mod map;
 pub mod orbit;
 pub mod simulation;
 pub mod stability_chart;
+pub mod sweep;
 
 pub use branch::{BranchFamily, BranchResult, BranchSpecial, BranchStart, BranchStudy};
 pub use chart::{ChartCurves, ChartCurvesStudy};
@@ -46,3 +48,4 @@ pub use map::{MapCell, MapClasses, MapStudy};
 pub use orbit::OrbitStudy;
 pub use simulation::SimulationStudy;
 pub use stability_chart::{Chart, ChartStudy};
+pub use sweep::SweepStudy;
