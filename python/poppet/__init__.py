@@ -441,9 +441,12 @@ def map(  # noqa: A001 - the name the CLI uses
 ) -> Dict[str, np.ndarray]:
     """The brute-force (q, δ) map on an ``nq`` × ``ndelta`` grid, computed on all cores.
 
-    Returns arrays ``q``, ``delta``, ``class`` (``equilibrium``, ``periodic-1``, ...,
-    ``chatter``, ``irregular``, ``failed``) and ``coexistence`` (a stable equilibrium beside
-    an oscillation, seen with ``probe``), one entry per grid point.
+    Returns arrays ``q``, ``delta``, ``class`` (the library's class names: ``equilibrium``,
+    ``periodic``, ``impacting-periodic-k``, ``chatter-sticking``, ``pinned``,
+    ``impacting-stop-k``, ``irregular``, or ``failed``) and ``coexistence`` (a stable
+    equilibrium beside an oscillation, seen with ``probe``), one entry per grid point, q the
+    slow index. The defaults (window, tolerance) are the library's map defaults, as for
+    ``poppet map``.
     """
     cells = json.loads(
         _poppet.map(

@@ -1,14 +1,15 @@
 //! Studies as values: every study's JSON reads back into the same study and reruns to the
 //! identical report (wall times aside); and a cancel during each long study (diagram, chart,
-//! map, check, basins, branch, sweep) ends it within 100 ms with a partial result marked as
-//! such.
+//! map, check, basins, branch, sweep, simulation) ends it within 100 ms with a partial result
+//! marked as such.
 
 use poppet::cont::BranchStop;
 use poppet::study::{Deadline, Observer, Quiet, StopReason, Study};
 use poppet::sweep::{sweep_watched, Axis, Direction, GridJob, Shard, WindowSettings};
 use poppet::valve::studies::{
     BranchStart, BranchStudy, ChartStudy, ChatterGeometryStudy, CheckStudy, CurveKind, CurveStudy,
-    DiagramStudy, HopfCurveStudy, HopfScan, MapStudy, OrbitStudy,
+    DiagramStudy, EquilibriumBranchStudy, HopfCurveStudy, HopfScan, MapStudy, OrbitStudy,
+    SimulationStudy, SweepStudy,
 };
 use poppet::valve::units::PhysicalValve;
 use poppet::valve::{Valve, ValveParams};
@@ -107,6 +108,30 @@ fn every_study_reruns_from_its_json_to_the_same_report() {
         ..CheckStudy::default()
     };
     round_trip::<CheckStudy>(&serde_json::to_string(&check).unwrap(), &physical);
+    let r = round_trip::<SimulationStudy>(
+        &serde_json::to_string(&SimulationStudy::new(40.0)).unwrap(),
+        &valve(0.1, 20.0),
+    );
+    assert!(
+        r["output"]["sticks"].as_u64().unwrap() > 0,
+        "{}",
+        r["output"]
+    );
+    let sweep = SweepStudy {
+        n: 12,
+        ..SweepStudy::new("q", 1.0, 9.5)
+    };
+    let r = round_trip::<SweepStudy>(&serde_json::to_string(&sweep).unwrap(), &v);
+    assert_eq!(r["output"].as_array().unwrap().len(), 24);
+    let eq = EquilibriumBranchStudy {
+        param: "q".into(),
+        to: 10.0,
+    };
+    let r = round_trip::<EquilibriumBranchStudy>(
+        &serde_json::to_string(&eq).unwrap(),
+        &valve(0.05, 10.0),
+    );
+    assert!(r["output"]["points"].as_array().unwrap().len() > 10);
 }
 
 /// Raises a flag `after` the study starts.
@@ -212,6 +237,10 @@ fn a_cancel_ends_every_long_study_within_100_ms_with_its_partial_result_marked()
             &mut |_| {},
         );
         matches!(r, Err(poppet::Error::Interrupted(_)))
+    });
+    stops_promptly("simulation", |c| {
+        let r = SimulationStudy::new(1e7).run(&v, c).unwrap();
+        r.stop == StopReason::Interrupted && r.output.t_end < 1e7
     });
     let physical = example("oil-valve");
     stops_promptly("check", |c| {

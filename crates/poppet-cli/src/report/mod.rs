@@ -754,3 +754,77 @@ pub fn run(a: &ReproduceArgs) -> CliResult<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    //! The report's parts are the commands' answers: the same study with the same defaults.
+    use super::*;
+    use clap::Parser;
+
+    #[test]
+    fn the_report_s_chart_and_regimes_are_the_commands_own() {
+        let dir = tempfile::tempdir().unwrap();
+        let sz = Sizes::of(true);
+        let mut r = Results::default();
+        let (_, failed) = run_part(dir.path(), "chart", &sz, &mut r, true);
+        assert!(failed.is_empty(), "{failed:?}");
+        let (_, failed) = run_part(dir.path(), "regimes", &sz, &mut r, true);
+        assert!(failed.is_empty(), "{failed:?}");
+        // The chart part's command line, run as a command: the same map, cell by cell.
+        let cli = dir.path().join("cli-chart");
+        let c = crate::Cli::try_parse_from([
+            "poppet",
+            "chart",
+            "--n",
+            "14",
+            "--q-range",
+            "0.05:50",
+            "--delta-range",
+            "1:40",
+            "--quiet",
+            "--allow-missing",
+            "--out",
+            cli.to_str().unwrap(),
+        ])
+        .unwrap();
+        let crate::Command::Chart(a) = c.command else {
+            panic!("not a chart")
+        };
+        crate::chart::execute(&a, false).unwrap();
+        for f in ["map/map.csv", "curves.csv"] {
+            assert_eq!(
+                std::fs::read(dir.path().join("chart").join(f)).unwrap(),
+                std::fs::read(cli.join(f)).unwrap(),
+                "{f}"
+            );
+        }
+        // A regime's events, as `poppet simulate` writes them with the part's command line.
+        let sim = dir.path().join("cli-sim");
+        let c = crate::Cli::try_parse_from([
+            "poppet",
+            "simulate",
+            "--q",
+            "0.1",
+            "--delta",
+            "20",
+            "--t-end",
+            "60",
+            "--dt",
+            "0.01",
+            "--out",
+            sim.to_str().unwrap(),
+        ])
+        .unwrap();
+        let crate::Command::Simulate(a) = c.command else {
+            panic!("not a simulation")
+        };
+        crate::simulate::execute(&a, false).unwrap();
+        for f in ["events.csv", "trajectory.csv", "chatter.csv"] {
+            assert_eq!(
+                std::fs::read(dir.path().join("regimes/chatter").join(f)).unwrap(),
+                std::fs::read(sim.join(f)).unwrap(),
+                "{f}"
+            );
+        }
+    }
+}

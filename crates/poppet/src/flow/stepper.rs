@@ -16,10 +16,29 @@ pub struct StepperOptions {
     pub rtol: f64,
     /// Absolute tolerance, in (0, 1).
     pub atol: f64,
-    /// Largest step allowed (infinite by default).
+    /// Largest step allowed (infinite by default; `null` in JSON, and read back as infinite).
+    #[serde(with = "unbounded")]
     pub max_step: f64,
     /// Smallest step allowed before the run fails with a step-size underflow.
     pub min_step: f64,
+}
+
+/// An upper bound that may be infinite: JSON has no infinity, so it is written as `null` (as
+/// serde_json writes any non-finite number) and `null` reads back as no bound.
+mod unbounded {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_some(v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 impl Default for StepperOptions {
