@@ -133,6 +133,7 @@ pub fn compute_into(
     quiet: bool,
 ) -> CliResult<(Chart, serde_json::Value)> {
     prepare_dir(out)?;
+    let _lock = crate::output::FolderLock::take(out)?;
     let mut folder = MapFolder::create(&out.join("map"), &study.map_study(base)?)?;
     let pb = crate::progress::bar(1, "chart", quiet);
     let result = study.run_into(base, &mut folder, &crate::progress::BarObserver(pb.clone()))?;

@@ -368,8 +368,10 @@ pub fn compute_map(a: &MapArgs) -> CliResult<MapRun> {
         study: study.clone(),
         shard,
     };
-    let resume = resumable(&a.out, &file)?;
+    // One run at a time in a folder: the lock is taken before the folder's study is read.
     prepare_dir(&a.out)?;
+    let _lock = crate::output::FolderLock::take(&a.out)?;
+    let resume = resumable(&a.out, &file)?;
     if !resume {
         write_json(&a.out.join("study.json"), &file)?;
     }
@@ -410,6 +412,16 @@ pub fn compute_map(a: &MapArgs) -> CliResult<MapRun> {
     let cells = finalize(&csv_path, &head, study.grid.len())?;
     if !a.no_figures && shard == Shard::ALL {
         figures::map(&a.out, &study, &cells)?;
+    }
+    // A finished run holds every point of its shard.
+    let held = (0..study.grid.len())
+        .filter(|i| shard.contains(*i) && cells.code[*i] != u8::MAX)
+        .count();
+    if held != total {
+        return Err(CliError(format!(
+            "{} holds {held} of the shard's {total} points after the run: rerun the same command to complete it",
+            csv_path.display()
+        )));
     }
     let failed_code = cells.classes.iter().position(|c| c == "failed");
     let failed = (0..study.grid.len())
@@ -560,6 +572,7 @@ fn merge_plan(a: &MergeArgs) -> CliResult<(Vec<(PathBuf, StudyFile)>, MapStudy, 
 pub fn merge(a: &MergeArgs) -> CliResult<()> {
     let (files, study, count) = merge_plan(a)?;
     prepare_dir(&a.out)?;
+    let _lock = crate::output::FolderLock::take(&a.out)?;
     let head = header(&study).join(",");
     let csv_path = a.out.join("map.csv");
     let tmp = csv_path.with_extension("csv.part");

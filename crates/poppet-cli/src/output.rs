@@ -27,6 +27,79 @@ pub fn prepare_dir(dir: &Path) -> CliResult<()> {
     Ok(())
 }
 
+/// An output folder held by one run: `.poppet-lock` (with the run's process id) exists while
+/// the run writes there, and is removed when the run ends. A second run into the same folder
+/// is refused; a lock left by a run that was killed (its process gone) is taken over.
+#[derive(Debug)]
+pub struct FolderLock {
+    path: PathBuf,
+}
+
+impl FolderLock {
+    /// Takes the folder `dir` (which must exist) for this run.
+    pub fn take(dir: &Path) -> CliResult<FolderLock> {
+        let path = dir.join(".poppet-lock");
+        for _ in 0..2 {
+            match fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(FolderLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|t| t.trim().parse::<u32>().ok());
+                    match holder {
+                        Some(pid) if alive(pid) => {
+                            return Err(CliError(format!(
+                                "output folder {} is in use by another poppet run (process {pid}): wait for it to end, or use another --out",
+                                dir.display()
+                            )))
+                        }
+                        // Left by a run that has ended (killed): take it over.
+                        _ => {
+                            let _ = fs::remove_file(&path);
+                        }
+                    }
+                }
+                Err(e) => {
+                    return Err(CliError(format!(
+                        "cannot lock output folder {}: {e}",
+                        dir.display()
+                    )))
+                }
+            }
+        }
+        Err(CliError(format!(
+            "output folder {} is in use by another poppet run: use another --out",
+            dir.display()
+        )))
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+/// Whether process `pid` is running (on Linux, from /proc; elsewhere every holder counts as
+/// running, so a stale lock must be removed by hand, as the message says).
+fn alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    if cfg!(target_os = "linux") {
+        Path::new(&format!("/proc/{pid}")).exists()
+    } else {
+        true
+    }
+}
+
 /// Checks, without creating it, that the output folder `dir` could be created and written:
 /// it is a writable folder, or its nearest existing ancestor is.
 pub fn check_writable(dir: &Path) -> CliResult<()> {

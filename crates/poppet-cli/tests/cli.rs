@@ -1877,3 +1877,78 @@ fn failed_map_points_are_an_error_unless_allowed() {
         out.to_str().unwrap(),
     ]);
 }
+
+/// Two map runs of one study into one folder, the second started at several offsets while the
+/// first runs: one is refused with one line, and the map is complete; a lock left by a killed
+/// run is taken over.
+#[test]
+fn a_folder_holds_one_map_run_at_a_time() {
+    use std::process::Stdio;
+    let args = [
+        "map",
+        "--q",
+        "0.1:10:60",
+        "--delta",
+        "1:20:60",
+        "--probe",
+        "--quiet",
+        "--no-figures",
+    ];
+    for (k, offset_ms) in [0u64, 150, 400].into_iter().enumerate() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("m{k}"));
+        let spawn = || {
+            Command::new(env!("CARGO_BIN_EXE_poppet"))
+                .args(args)
+                .args(["--out", out.to_str().unwrap()])
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let a = spawn();
+        std::thread::sleep(std::time::Duration::from_millis(offset_ms));
+        let b = spawn();
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        let refused: Vec<&Output> = [&a, &b]
+            .into_iter()
+            .filter(|o| !o.status.success())
+            .collect();
+        // The map takes over a second: the second run starts while the first holds the folder.
+        assert_eq!(refused.len(), 1, "offset {offset_ms} ms");
+        for r in &refused {
+            assert_eq!(r.status.code(), Some(2));
+            let e = String::from_utf8_lossy(&r.stderr);
+            assert!(e.contains("in use by another poppet run"), "{e}");
+            assert_eq!(e.trim().lines().count(), 1, "{e}");
+        }
+        let csv = std::fs::read_to_string(out.join("map.csv")).unwrap();
+        let rows: Vec<usize> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(rows, (0..3600).collect::<Vec<_>>(), "offset {offset_ms} ms");
+        assert!(
+            !out.join(".poppet-lock").exists(),
+            "the lock is left behind"
+        );
+    }
+    // A lock whose process has ended (a killed run) does not hold the folder.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stale");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join(".poppet-lock"), "4194304999").unwrap();
+    succeeds(&[
+        "map",
+        "--q",
+        "0.1:10:4",
+        "--delta",
+        "1:20:4",
+        "--quiet",
+        "--no-figures",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!out.join(".poppet-lock").exists());
+}
