@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's Slurm job-array recipe on a real one-node Slurm cluster: installs Debian's
+# The guide's Slurm job-array recipe (docs/guide.md) on a real one-node Slurm cluster: installs Debian's
 # slurm-wlm and munge when they are missing (root, apt), starts munged, slurmctld and slurmd
 # with a throw-away configuration, submits a small sharded map as an array job, merges the
 # shards and compares the merged map.csv byte for byte with an unsharded run.
@@ -81,7 +81,7 @@ for _ in $(seq 1 60); do
 done
 sinfo -h -o "%P %D %T" >&2
 
-# The README's array job, at a size that runs in seconds: 4 shards of a 16 × 12 map.
+# The guide's array job, at a size that runs in seconds: 4 shards of a 16 × 12 map.
 AXES=(--q 0.5:6:16 --delta 5:15:12 --probe)
 cat > "$W/map.sbatch" <<EOF
 #!/bin/bash

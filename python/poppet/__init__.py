@@ -60,11 +60,17 @@ def _spec(valve: ValveLike, **params: Optional[float]) -> str:
     elif isinstance(valve, dict):
         spec["physical"] = valve
     elif isinstance(valve, (str, os.PathLike)):
+        limit = _poppet.MAX_FILE_BYTES
         try:
             with open(valve, encoding="utf-8") as f:
-                spec["physical_toml"] = f.read()
-        except OSError as e:
+                text = f.read(limit + 1)
+        except (OSError, UnicodeDecodeError) as e:
             raise ValueError(f"cannot read valve file {valve}: {e}") from None
+        if len(text) > limit:
+            raise ValueError(
+                f"valve file {valve} is larger than {limit // 1024} KiB: not a valve file"
+            )
+        spec["physical_toml"] = text
     else:
         raise ValueError("valve must be a TOML file path or a dict")
     return json.dumps(spec, allow_nan=True)

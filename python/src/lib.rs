@@ -668,5 +668,6 @@ fn _poppet(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(units, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add("MAX_FILE_BYTES", poppet::valve::units::MAX_FILE_BYTES)?;
     Ok(())
 }

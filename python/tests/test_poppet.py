@@ -294,3 +294,13 @@ def test_the_chart_is_the_command_line_s_chart(cli, tmp_path):
     for a, b in zip(mine, s["curves"]):
         assert a["kind"] == b["part"]
         assert [tuple(p) for p in a["points"]] == [(p["q"], p["delta"]) for p in b["points"]]
+
+
+def test_a_valve_file_that_never_ends_is_refused():
+    # /dev/zero would be read until memory runs out: the file is refused past the limit.
+    if not os.path.exists("/dev/zero"):
+        pytest.skip("no /dev/zero")
+    t0 = time.monotonic()
+    with pytest.raises(ValueError, match="larger than"):
+        poppet.simulate(valve="/dev/zero")
+    assert time.monotonic() - t0 < 5.0

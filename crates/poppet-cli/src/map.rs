@@ -250,6 +250,12 @@ fn copy_rows(
         if !(same(cols.next(), x) && same(cols.next(), y)) {
             continue;
         }
+        if let Err(why) = crate::map_files::check_row(row) {
+            return Err(CliError(format!(
+                "{}: row {index} is not a map row poppet writes ({why})",
+                src.display()
+            )));
+        }
         done[index] = true;
         dst.write_all(row.as_bytes())?;
         dst.write_all(b"\n")?;

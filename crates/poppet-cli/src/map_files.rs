@@ -121,3 +121,54 @@ pub fn row(study: &MapStudy, cell: &MapCell) -> Row {
         failure,
     }
 }
+
+/// Checks the values of a `map.csv` row (index, the two axis values, then the columns of
+/// [`header`]): a class poppet names, finite numbers where a number stands, the near class
+/// and coexistence mark of a probed map. A forged or corrupted row is refused, never merged.
+pub fn check_row(row: &str) -> Result<(), String> {
+    let f: Vec<&str> = row.split(',').collect();
+    if f.len() != 9 && f.len() != 11 {
+        return Err(format!("{} columns", f.len()));
+    }
+    let class = |c: &str| c == "failed" || poppet::sweep::Class::parse(c).is_some();
+    let number = |c: &str, what: &str| -> Result<f64, String> {
+        c.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("{what} '{c}' is not a finite number"))
+    };
+    number(f[1], "axis value")?;
+    number(f[2], "axis value")?;
+    if !class(f[3]) {
+        return Err(format!("unknown class '{}'", f[3]));
+    }
+    if f[3] == "failed" {
+        if f[4..9].iter().any(|c| !c.is_empty()) {
+            return Err("a failed point with values".into());
+        }
+    } else {
+        if !f[4].is_empty() && number(f[4], "period")? <= 0.0 {
+            return Err(format!("period '{}' is not positive", f[4]));
+        }
+        for (c, what) in [(f[5], "amplitude"), (f[6], "impact velocity")] {
+            if number(c, what)? < 0.0 {
+                return Err(format!("{what} '{c}' is negative"));
+            }
+        }
+        for (c, what) in [(f[7], "impacts"), (f[8], "sticks")] {
+            c.parse::<u64>()
+                .map_err(|_| format!("{what} '{c}' is not a count"))?;
+        }
+    }
+    // A point that could not be set up at all has no near class either.
+    let unset = f[3] == "failed" && f.len() == 11 && f[9].is_empty() && f[10].is_empty();
+    if f.len() == 11 && !unset {
+        if !class(f[9]) {
+            return Err(format!("unknown class '{}' near the equilibrium", f[9]));
+        }
+        if f[10] != "true" && f[10] != "false" {
+            return Err(format!("coexistence '{}' is not true or false", f[10]));
+        }
+    }
+    Ok(())
+}

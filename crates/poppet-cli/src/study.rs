@@ -283,8 +283,7 @@ fn locate(loc: &Located, run: &Run, e: CliError) -> CliError {
 
 /// Runs `poppet run`.
 pub fn run(a: &RunArgs) -> CliResult<()> {
-    let text = std::fs::read_to_string(&a.file)
-        .map_err(|e| CliError(format!("cannot read study file {}: {e}", a.file.display())))?;
+    let text = crate::valve_args::read_input(&a.file, "study file")?;
     let loc = Located {
         path: &a.file,
         text: &text,

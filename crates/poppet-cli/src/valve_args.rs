@@ -89,10 +89,32 @@ pub fn reference() -> ValveParams {
     ValveParams::default()
 }
 
+/// Reads an input file (`what`: "valve file", "study file") of at most
+/// [`MAX_FILE_BYTES`](poppet::valve::units::MAX_FILE_BYTES); a larger one, or one that never
+/// ends, is refused after that many bytes.
+pub fn read_input(path: &Path, what: &str) -> CliResult<String> {
+    use std::io::Read;
+    let limit = poppet::valve::units::MAX_FILE_BYTES;
+    let cant = |e: std::io::Error| CliError(format!("cannot read {what} {}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cant)?;
+    let mut bytes = Vec::new();
+    file.take(limit as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cant)?;
+    if bytes.len() > limit {
+        return Err(CliError(format!(
+            "{what} {} is larger than {} KiB: not a {what}",
+            path.display(),
+            limit / 1024
+        )));
+    }
+    String::from_utf8(bytes)
+        .map_err(|_| CliError(format!("{what} {} is not UTF-8 text", path.display())))
+}
+
 /// Reads and checks a physical valve file; TOML errors carry the line and column.
 pub fn load_physical(path: &Path) -> CliResult<PhysicalValve> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError(format!("cannot read valve file {}: {e}", path.display())))?;
+    let text = read_input(path, "valve file")?;
     let v: PhysicalValve = toml::from_str(&text)
         .map_err(|e| CliError(format!("valve file {}", CliError::toml(path, &text, &e))))?;
     v.validate()

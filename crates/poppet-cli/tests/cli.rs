@@ -1952,3 +1952,115 @@ fn a_folder_holds_one_map_run_at_a_time() {
     ]);
     assert!(!out.join(".poppet-lock").exists());
 }
+
+/// Input files are bounded: a valve or study file that never ends (`/dev/zero`) is refused
+/// in one line, as is one a byte over the limit; one at the limit is read.
+#[test]
+fn input_files_have_a_size_limit() {
+    #[cfg(target_os = "linux")]
+    for args in [
+        vec!["check", "/dev/zero"],
+        vec!["run", "/dev/zero"],
+        vec![
+            "simulate",
+            "--valve",
+            "/dev/zero",
+            "--out",
+            "/nonexistent/x",
+        ],
+        vec!["units", "/dev/zero"],
+    ] {
+        let t = std::time::Instant::now();
+        fails_cleanly(&args, "is larger than 1024 KiB");
+        assert!(t.elapsed().as_secs_f64() < 5.0, "{args:?}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let valve = std::fs::read_to_string(root.join("examples/hand-valve.toml")).unwrap();
+    let limit = 1usize << 20;
+    let padded = |n: usize| {
+        let mut t = valve.clone();
+        if !t.ends_with('\n') {
+            t.push('\n');
+        }
+        t.push('#');
+        while t.len() < n - 1 {
+            t.push('x');
+        }
+        t.push('\n');
+        assert_eq!(t.len(), n);
+        t
+    };
+    let at = dir.path().join("at.toml");
+    std::fs::write(&at, padded(limit)).unwrap();
+    succeeds(&["units", at.to_str().unwrap()]);
+    let over = dir.path().join("over.toml");
+    std::fs::write(&over, padded(limit + 1)).unwrap();
+    fails_cleanly(
+        &["units", over.to_str().unwrap()],
+        "is larger than 1024 KiB",
+    );
+}
+
+/// Merge validates every row's values: a shard row with a class poppet does not name, a NaN
+/// amplitude, a negative count or a coexistence mark that is not true or false is refused
+/// with one line naming the file and the row; the untouched shards merge.
+#[test]
+fn merge_refuses_rows_poppet_did_not_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let shard = |i: usize| dir.path().join(format!("sh{i}"));
+    for i in 0..2 {
+        let spec = format!("{i}/2");
+        succeeds(&[
+            "map",
+            "--q",
+            "1:9:4",
+            "--delta",
+            "5:15:3",
+            "--probe",
+            "--shard",
+            &spec,
+            "--quiet",
+            "--no-figures",
+            "--out",
+            shard(i).to_str().unwrap(),
+        ]);
+    }
+    let merge = |out: &str| {
+        poppet(&[
+            "merge",
+            shard(0).to_str().unwrap(),
+            shard(1).to_str().unwrap(),
+            "--no-figures",
+            "--out",
+            dir.path().join(out).to_str().unwrap(),
+        ])
+    };
+    assert!(merge("good").status.success());
+    let csv = shard(1).join("map.csv");
+    let original = std::fs::read_to_string(&csv).unwrap();
+    // Columns: index, q, delta, class, period, amplitude, velocity, impacts, sticks, near, mark.
+    for (k, (col, value, needle)) in [
+        (3, "invented", "unknown class"),
+        (5, "NaN", "not a finite number"),
+        (7, "-3", "not a count"),
+        (9, "nowhere", "unknown class"),
+        (10, "maybe", "true or false"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut lines: Vec<String> = original.lines().map(String::from).collect();
+        let mut cols: Vec<String> = lines[1].split(',').map(String::from).collect();
+        cols[col] = value.to_string();
+        lines[1] = cols.join(",");
+        std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+        let out = merge(&format!("bad{k}"));
+        assert_eq!(out.status.code(), Some(2), "{value}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains(needle) && e.contains("sh1"), "{value}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+    }
+    std::fs::write(&csv, &original).unwrap();
+    assert!(merge("again").status.success());
+}

@@ -16,6 +16,11 @@ pub mod physical;
 pub mod quantity;
 
 pub use physical::{LiftDependence, PhysicalValve, Scales, Scaling};
+
+/// The largest valve or study file a shell reads, in bytes (1 MiB: a valve file is a few
+/// hundred bytes). A larger input, or one that never ends (`/dev/zero`), is refused after
+/// this many bytes instead of being read until memory runs out.
+pub const MAX_FILE_BYTES: usize = 1 << 20;
 pub use quantity::{
     Area, Damping, Density, Dimension, FlowRate, Frequency, Length, Mass, Pressure, Stiffness,
     Time, Velocity, Volume,
