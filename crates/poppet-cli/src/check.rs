@@ -141,6 +141,25 @@ pub fn run(a: &CheckArgs) -> CliResult<()> {
     pb.finish_and_clear();
     let c = result?;
     let wall = clock.elapsed().as_secs_f64();
+    // Files of an earlier check in this folder that this one does not write (a what-if,
+    // figures) would sit beside the new page as if they belonged to it: remove them.
+    let mut stale = Vec::new();
+    if c.what_if.is_none() {
+        stale.extend([
+            "points-limited.csv",
+            "check-limited.png",
+            "check-limited.svg",
+        ]);
+    }
+    if a.no_figures {
+        stale.extend([
+            "check.png",
+            "check.svg",
+            "check-limited.png",
+            "check-limited.svg",
+        ]);
+    }
+    crate::output::remove_stale(&a.out, &stale)?;
     write_json(&a.out.join("check.json"), &c)?;
     points_csv(&a.out.join("points.csv"), &c)?;
     if let Some(w) = &c.what_if {

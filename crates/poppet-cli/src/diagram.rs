@@ -212,12 +212,20 @@ pub fn write(dir: &Path, d: &Diagram, figure: bool) -> CliResult<Vec<Vec<String>
     }
     t.finish()?;
     branch_table(&dir.join("smooth-cycle.csv"), &d.smooth, 0)?;
-    if let Some((k, pts)) = &d.impacting {
-        branch_table(&dir.join("impacting.csv"), pts, *k)?;
+    // A branch this diagram does not have leaves no file of an earlier diagram behind.
+    let mut stale = Vec::new();
+    match &d.impacting {
+        Some((k, pts)) => branch_table(&dir.join("impacting.csv"), pts, *k)?,
+        None => stale.push("impacting.csv"),
     }
-    if let Some((k, pts)) = &d.doubled {
-        branch_table(&dir.join("doubled.csv"), pts, *k)?;
+    match &d.doubled {
+        Some((k, pts)) => branch_table(&dir.join("doubled.csv"), pts, *k)?,
+        None => stale.push("doubled.csv"),
     }
+    if !figure {
+        stale.extend(["diagram.png", "diagram.svg"]);
+    }
+    crate::output::remove_stale(dir, &stale)?;
     write_json(&dir.join("summary.json"), &summary(d))?;
     let pick = |kind: SampleKind| -> Vec<(f64, f64)> {
         d.samples

@@ -2064,3 +2064,85 @@ fn merge_refuses_rows_poppet_did_not_write() {
     std::fs::write(&csv, &original).unwrap();
     assert!(merge("again").status.success());
 }
+
+/// A check or a diagram leaves no file of an earlier run that it does not write itself; a
+/// check whose flow range ends below the Hopf search's usual floor (10⁻³) still runs.
+#[test]
+fn checks_and_diagrams_leave_no_stale_files_and_tiny_flows_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let oil = root.join("examples/oil-valve.toml");
+    let out = dir.path().join("check");
+    let o = out.to_str().unwrap();
+    succeeds(&[
+        "check",
+        oil.to_str().unwrap(),
+        "--points",
+        "6",
+        "--lift-limit",
+        "0.5",
+        "--quiet",
+        "--out",
+        o,
+    ]);
+    assert!(out.join("points-limited.csv").exists());
+    succeeds(&[
+        "check",
+        oil.to_str().unwrap(),
+        "--points",
+        "6",
+        "--quiet",
+        "--out",
+        o,
+    ]);
+    for f in [
+        "points-limited.csv",
+        "check-limited.png",
+        "check-limited.svg",
+    ] {
+        assert!(!out.join(f).exists(), "{f} of the earlier check is left");
+    }
+    let out = dir.path().join("diagram");
+    let o = out.to_str().unwrap();
+    succeeds(&[
+        "diagram", "--delta", "10", "--n", "16", "--quiet", "--out", o,
+    ]);
+    assert!(out.join("doubled.csv").exists());
+    succeeds(&[
+        "diagram",
+        "--delta",
+        "12",
+        "--n",
+        "16",
+        "--no-switch",
+        "--quiet",
+        "--out",
+        o,
+    ]);
+    assert!(
+        !out.join("doubled.csv").exists(),
+        "the δ = 10 doubled branch is left"
+    );
+    for v in ["oil-valve", "water-valve", "hand-valve"] {
+        let f = root.join(format!("examples/{v}.toml"));
+        for flow in ["0.001 l/min", "0.002 l/min"] {
+            let o = dir.path().join(format!("tiny-{v}-{flow}"));
+            let j = json_of(&[
+                "check",
+                f.to_str().unwrap(),
+                "--flow",
+                flow,
+                "--points",
+                "6",
+                "--quiet",
+                "--json",
+                "--out",
+                o.to_str().unwrap(),
+            ]);
+            assert!(
+                j["failures"].as_array().unwrap().is_empty(),
+                "{v} at {flow}: {j}"
+            );
+        }
+    }
+}

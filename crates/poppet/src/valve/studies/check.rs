@@ -484,8 +484,11 @@ impl CheckStudy {
         let hysteresis = differ(&up, &down);
         // Stability margins.
         obs.progress("hopf", 0, 1);
+        // The Hopf search starts at 10⁻³ (or the range's low end), and always below the top of
+        // the range: a range that ends below 10⁻³ is searched from half its top.
+        let q_low = q_of(lo).max(1e-3).min(0.5 * q_of(hi));
         let hopf = match (!interrupted).then(|| HopfScan {
-            q_min: q_of(lo).max(1e-3),
+            q_min: q_low,
             q_max: q_of(hi),
         }) {
             None => None,
@@ -509,10 +512,10 @@ impl CheckStudy {
             Some(h) => {
                 let study = HopfCycleStudy {
                     tol: self.tol,
-                    ..HopfCycleStudy::new("q", q_of(hi) * 10.0, Some(q_of(lo).max(1e-3)))
+                    ..HopfCycleStudy::new("q", q_of(hi) * 10.0, Some(q_low))
                 };
                 match valve
-                    .with_param("q", q_of(lo).max(1e-3).min(h.q))
+                    .with_param("q", q_low.min(h.q))
                     .and_then(|m| study.compute(&m, obs))
                 {
                     Ok(c) => c.grazing.map(|g| FlowMark {
