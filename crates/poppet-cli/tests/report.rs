@@ -186,12 +186,23 @@ fn bad_valve_files_are_clear_errors() {
             base.replace("[pump]", "[pump]\npressure = \"3 bar\""),
             "unknown field `pressure`",
         ),
+        // Values whose scales overflow are named in the file's terms, not as a NaN parameter.
+        (
+            base.replace("spring_rate = \"10 N/mm\"", "spring_rate = \"1e300 N/mm\""),
+            "too far apart",
+        ),
+        // The lift scale is fixed once.
+        (
+            base.replace("beta = 20", "beta = 20\nlift = \"1 mm\""),
+            "give beta or lift, not both",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let f = dir.path().join(format!("v{i}.toml"));
         std::fs::write(&f, text).unwrap();
         let e = err(&poppet_in(dir.path(), &["units", f.to_str().unwrap()]));
         assert!(e.contains(needle), "case {i}: {e}");
+        assert!(!e.contains("NaN"), "case {i}: {e}");
         let e = err(&poppet_in(
             dir.path(),
             &["equilibrium", "--valve", f.to_str().unwrap()],

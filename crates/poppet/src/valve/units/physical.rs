@@ -181,14 +181,54 @@ pub struct Pump {
     pub flow: FlowRate,
 }
 
-/// How the free lift scale X is fixed.
+/// How the free lift scale X is fixed: `[scaling]` with `beta = …` or `lift = "…"`, one of
+/// the two.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
+#[serde(try_from = "ScalingTable", into = "ScalingTable")]
 pub enum Scaling {
     /// X such that the dimensionless β takes this value (default [`REFERENCE_BETA`]).
     Beta(f64),
     /// X given directly.
     Lift(Length),
+}
+
+/// `[scaling]` as written in a valve file.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScalingTable {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    beta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    lift: Option<Length>,
+}
+
+impl TryFrom<ScalingTable> for Scaling {
+    type Error = String;
+    fn try_from(t: ScalingTable) -> Result<Self, String> {
+        match (t.beta, t.lift) {
+            (Some(b), None) => Ok(Scaling::Beta(b)),
+            (None, Some(x)) => Ok(Scaling::Lift(x)),
+            (Some(_), Some(_)) => {
+                Err("[scaling] fixes the lift scale once: give beta or lift, not both".into())
+            }
+            (None, None) => Err("[scaling] needs beta or lift".into()),
+        }
+    }
+}
+
+impl From<Scaling> for ScalingTable {
+    fn from(s: Scaling) -> Self {
+        match s {
+            Scaling::Beta(b) => ScalingTable {
+                beta: Some(b),
+                lift: None,
+            },
+            Scaling::Lift(x) => ScalingTable {
+                beta: None,
+                lift: Some(x),
+            },
+        }
+    }
 }
 
 impl Default for Scaling {
@@ -348,6 +388,27 @@ impl PhysicalValve {
         let beta = self.fluid.bulk_modulus.value() * self.orifice_coefficient() * sc.lift.value()
             / (self.chamber.volume.value() * self.omega0() * sc.pressure.value().sqrt());
         let q = self.pump.flow.value() / sc.flow.value();
+        // Values so far apart that a scale overflows give no dimensionless valve: say so in
+        // the file's terms, not as a NaN parameter.
+        let scales = [
+            sc.lift.value(),
+            sc.pressure.value(),
+            sc.flow.value(),
+            self.omega0(),
+        ];
+        if !scales
+            .iter()
+            .chain(&[kappa, delta, beta, q])
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::Units(
+                "the valve file's values are too far apart for poppet's model: its lift, \
+                 pressure or flow scale overflows (check mass, spring_rate, damping, \
+                 precompression, the seat, bulk_modulus, volume and flow for a unit or \
+                 exponent slip)"
+                    .into(),
+            ));
+        }
         let mut params = ValveParams::new(kappa, delta, beta, q, self.poppet.restitution)?;
         params.lift_max = self.poppet.max_lift.map(|l| l.value() / sc.lift.value());
         params.r_stop = self.poppet.stop_restitution;
