@@ -45,6 +45,17 @@ impl Default for Limits {
     }
 }
 
+/// A TOML error on one line: `valve file:line:column: what` (the parser's own text spans
+/// several lines with a picture of the source).
+fn toml_line(text: &str, e: &toml::de::Error) -> String {
+    let at = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let what = e.message().lines().next().unwrap_or("invalid TOML").trim();
+    format!("valve file:{line}:{col}: {what}")
+}
+
 /// A request error: HTTP status and a one-line message.
 #[derive(Debug)]
 pub struct ApiError {
@@ -782,7 +793,8 @@ pub fn units(req: &UnitsReq) -> ApiResult<UnitsResp> {
         return Err(ApiError::bad("valve file longer than 16 KiB"));
     }
     let v: poppet::valve::units::PhysicalValve =
-        toml::from_str(&req.toml).map_err(|e| ApiError::bad(format!("valve file: {e}")))?;
+        toml::from_str(&req.toml).map_err(|e| ApiError::bad(toml_line(&req.toml, &e)))?;
+    v.validate()?;
     let (p, sc) = v.dimensionless()?;
     Ok(UnitsResp {
         kappa: p.kappa,

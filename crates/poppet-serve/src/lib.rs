@@ -436,8 +436,19 @@ mod tests {
         ] {
             let (s, v) = post(app(), uri, body.clone()).await;
             assert_eq!(s, 400, "{uri} {body}: {v}");
-            assert!(v["error"].as_str().is_some_and(|m| !m.is_empty()));
+            // One line for the page to show (a TOML error names its line and column).
+            assert!(
+                v["error"]
+                    .as_str()
+                    .is_some_and(|m| !m.is_empty() && m.lines().count() == 1),
+                "{uri}: {v}"
+            );
         }
+        let (_, v) = post(app(), "/api/units", json!({"toml": "[poppet]\nmass = 3\n"})).await;
+        assert!(
+            v["error"].as_str().unwrap().starts_with("valve file:2:"),
+            "{v}"
+        );
     }
 
     #[test]
