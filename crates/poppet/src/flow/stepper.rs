@@ -16,15 +16,17 @@ pub struct StepperOptions {
     pub rtol: f64,
     /// Absolute tolerance, in (0, 1).
     pub atol: f64,
-    /// Largest step allowed (infinite by default; `null` in JSON, and read back as infinite).
-    #[serde(with = "unbounded")]
+    /// Largest step allowed (infinite by default; `null` in JSON, absent in TOML, and read
+    /// back as infinite).
+    #[serde(with = "unbounded", default = "unbounded::none")]
     pub max_step: f64,
     /// Smallest step allowed before the run fails with a step-size underflow.
     pub min_step: f64,
 }
 
 /// An upper bound that may be infinite: JSON has no infinity, so it is written as `null` (as
-/// serde_json writes any non-finite number) and `null` reads back as no bound.
+/// serde_json writes any non-finite number; TOML leaves it out) and `null` or an absent value
+/// reads back as no bound.
 mod unbounded {
     use serde::{Deserialize, Deserializer, Serializer};
 
@@ -38,6 +40,11 @@ mod unbounded {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
+
+    /// No bound: what an absent value reads as (TOML writes none for `None`).
+    pub fn none() -> f64 {
+        f64::INFINITY
     }
 }
 
