@@ -547,7 +547,7 @@ fn defaults() -> PyResult<String> {
     let check = CheckStudy::default();
     let th = Thresholds::default();
     to_json(&json!({
-        "simulate": {"t_end": poppet::sim::options::DEFAULT_T_END, "rtol": st.rtol,
+        "simulate": {"t_end": poppet::valve::studies::SimulationStudy::DEFAULT_T_END, "rtol": st.rtol,
                      "atol": st.atol, "max_steps": SimOptions::DEFAULT_MAX_STEPS},
         "hopf": {"q_min": HopfScan::DEFAULT.q_min, "q_max": HopfScan::DEFAULT.q_max},
         "hopf_curve": {"delta_min": HopfCurveStudy::DEFAULT.delta_min,

@@ -9,13 +9,11 @@ use crate::output::{prepare_dir, Table};
 use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::model::Parameters;
-use poppet::sweep::Sink;
 use poppet::valve::studies::stability_chart::MAX_N;
-use poppet::valve::studies::{Chart, ChartStudy, MapCell, MapStudy};
+use poppet::valve::studies::{Chart, ChartStudy};
 use poppet::valve::Valve;
 use poppet_render as figures;
 use serde_json::json;
-use std::io::Write;
 use std::path::PathBuf;
 
 /// Flags of `poppet chart`.
@@ -80,49 +78,6 @@ pub fn plan(a: &ChartArgs) -> CliResult<(Valve, ChartStudy)> {
     Ok((base, study))
 }
 
-/// The map's cells written to `<out>/map` as `poppet map` writes them (`study.json`,
-/// `map.csv` in grid order), as the chart computes them.
-struct MapFolder {
-    study: MapStudy,
-    out: std::io::BufWriter<std::fs::File>,
-    path: PathBuf,
-}
-
-impl MapFolder {
-    fn create(dir: &std::path::Path, study: &MapStudy) -> CliResult<MapFolder> {
-        prepare_dir(dir)?;
-        let file = map_files::StudyFile {
-            study: study.clone(),
-            shard: poppet::sweep::Shard::ALL,
-        };
-        crate::output::write_json(&dir.join("study.json"), &file)?;
-        let path = dir.join("map.csv");
-        let part = path.with_extension("csv.part");
-        let mut out = std::io::BufWriter::new(std::fs::File::create(&part)?);
-        writeln!(out, "{}", map_files::header(study).join(","))?;
-        Ok(MapFolder {
-            study: study.clone(),
-            out,
-            path,
-        })
-    }
-
-    fn finish(mut self) -> CliResult<()> {
-        self.out.flush()?;
-        std::fs::rename(self.path.with_extension("csv.part"), &self.path)?;
-        Ok(())
-    }
-}
-
-impl Sink<MapCell> for MapFolder {
-    fn put(&mut self, _: usize, cell: MapCell) -> Result<(), poppet::Error> {
-        let line = map_files::row(&self.study, &cell).line();
-        self.out
-            .write_all(line.as_bytes())
-            .map_err(|e| poppet::Error::Output(format!("{}: {e}", self.path.display())))
-    }
-}
-
 /// Runs `study` on `base` into `out`: the map's cells into `out/map` as they are computed,
 /// then the curves table and the figure. Returns the chart and its summary (without the
 /// physical block).
@@ -134,7 +89,7 @@ pub fn compute_into(
 ) -> CliResult<(Chart, serde_json::Value)> {
     prepare_dir(out)?;
     let _lock = crate::output::FolderLock::take(out)?;
-    let mut folder = MapFolder::create(&out.join("map"), &study.map_study(base)?)?;
+    let mut folder = map_files::MapFolder::create(&out.join("map"), &study.map_study(base)?)?;
     let pb = crate::progress::bar(1, "chart", quiet);
     let result = study.run_into(base, &mut folder, &crate::progress::BarObserver(pb.clone()))?;
     pb.finish_and_clear();

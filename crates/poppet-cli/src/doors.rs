@@ -153,7 +153,11 @@ fn library_defaults() -> Vec<(&'static str, &'static str, String)> {
     let check = CheckStudy::default();
     let band = Thresholds::default().blowdown_percent;
     vec![
-        ("simulate", "t_end", s(&poppet::sim::options::DEFAULT_T_END)),
+        (
+            "simulate",
+            "t_end",
+            s(&poppet::valve::studies::SimulationStudy::DEFAULT_T_END),
+        ),
         ("simulate", "rtol", s(&stepper.rtol)),
         ("simulate", "atol", s(&stepper.atol)),
         (

@@ -1,9 +1,13 @@
 //! The files of a map folder, as `poppet map`, `poppet merge` and `poppet chart` write them:
 //! `study.json` (the study and the shard) and the columns and rows of `map.csv`.
 
-use poppet::sweep::{Attractor, Shard};
+use crate::error::CliResult;
+use crate::output::{prepare_dir, write_json};
+use poppet::sweep::{Attractor, Shard, Sink};
 use poppet::valve::studies::{MapCell, MapStudy};
 use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 /// The study file: the study and which shard this folder holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -171,4 +175,49 @@ pub fn check_row(row: &str) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// A whole map written into a fresh folder as `poppet map` writes one (`study.json`, `map.csv`
+/// in grid order), cell by cell as the cells are computed (`poppet chart`'s map).
+pub struct MapFolder {
+    study: MapStudy,
+    out: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+impl MapFolder {
+    /// Starts the folder `dir` of `study`: `study.json`, and `map.csv` being written.
+    pub fn create(dir: &Path, study: &MapStudy) -> CliResult<MapFolder> {
+        prepare_dir(dir)?;
+        let file = StudyFile {
+            study: study.clone(),
+            shard: Shard::ALL,
+        };
+        write_json(&dir.join("study.json"), &file)?;
+        let path = dir.join("map.csv");
+        let part = path.with_extension("csv.part");
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&part)?);
+        writeln!(out, "{}", header(study).join(","))?;
+        Ok(MapFolder {
+            study: study.clone(),
+            out,
+            path,
+        })
+    }
+
+    /// Puts the complete `map.csv` in place.
+    pub fn finish(mut self) -> CliResult<()> {
+        self.out.flush()?;
+        std::fs::rename(self.path.with_extension("csv.part"), &self.path)?;
+        Ok(())
+    }
+}
+
+impl Sink<MapCell> for MapFolder {
+    fn put(&mut self, _: usize, cell: MapCell) -> Result<(), poppet::Error> {
+        let line = row(&self.study, &cell).line();
+        self.out
+            .write_all(line.as_bytes())
+            .map_err(|e| poppet::Error::Output(format!("{}: {e}", self.path.display())))
+    }
 }

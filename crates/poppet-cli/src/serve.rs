@@ -31,15 +31,10 @@ pub fn run(a: &ServeArgs) -> CliResult<()> {
         workers: a.workers,
         time_limit: a.time_limit,
     };
-    let t = a.time_limit;
-    if !(t.is_finite() && t > 0.0 && t <= 3600.0) {
-        return Err(CliError(format!(
-            "--time-limit {t:e} must lie in (0, 3600]"
-        )));
-    }
-    if a.workers == 0 || a.workers > 64 {
-        return Err(CliError(format!("--workers {}: choose 1 to 64", a.workers)));
-    }
+    // The server's own bounds, named by their flags.
+    config
+        .validate()
+        .map_err(|(name, why)| CliError(format!("--{} {why}", name.replace('_', "-"))))?;
     poppet_serve::run(&config, |local| {
         if !a.bind.is_loopback() {
             eprintln!(

@@ -26,7 +26,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "Y1,Y2,Y3", allow_hyphen_values = true)]
     pub y0: Option<String>,
     /// End time.
-    #[arg(long, default_value_t = poppet::sim::options::DEFAULT_T_END, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = poppet::valve::studies::SimulationStudy::DEFAULT_T_END, allow_negative_numbers = true)]
     pub t_end: f64,
     /// Relative tolerance in (0, 1).
     #[arg(long, default_value_t = StepperOptions::default().rtol, allow_negative_numbers = true)]

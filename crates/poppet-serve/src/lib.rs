@@ -47,14 +47,26 @@ impl Default for Config {
 }
 
 impl Config {
-    /// Checks the configuration before anything listens: one line naming the bad setting.
-    pub fn validate(&self) -> Result<(), String> {
+    /// The longest time limit of a request, seconds.
+    pub const MAX_TIME_LIMIT: f64 = 3600.0;
+    /// The most computations at once.
+    pub const MAX_WORKERS: usize = 64;
+
+    /// Checks the configuration before anything listens: the setting that is out of range
+    /// (`time_limit`, `workers`) and why, in one line.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
         let t = self.time_limit;
-        if !(t.is_finite() && t > 0.0 && t <= 3600.0) {
-            return Err(format!("time limit {t:.3e} s must lie in (0, 3600]"));
+        if !(t.is_finite() && t > 0.0 && t <= Self::MAX_TIME_LIMIT) {
+            return Err((
+                "time_limit",
+                format!("{t:e} must lie in (0, {}]", Self::MAX_TIME_LIMIT),
+            ));
         }
-        if self.workers == 0 || self.workers > 64 {
-            return Err(format!("workers {}: choose 1 to 64", self.workers));
+        if self.workers == 0 || self.workers > Self::MAX_WORKERS {
+            return Err((
+                "workers",
+                format!("{}: choose 1 to {}", self.workers, Self::MAX_WORKERS),
+            ));
         }
         Ok(())
     }
@@ -243,7 +255,8 @@ async fn units(
 /// Serves until Ctrl-C: `listening` is told the address once the server listens (before any
 /// request is answered).
 pub fn run(c: &Config, listening: impl FnOnce(SocketAddr)) -> Result<(), String> {
-    c.validate()?;
+    c.validate()
+        .map_err(|(name, why)| format!("{name} {why}"))?;
     let limits = Limits {
         seconds: c.time_limit,
         ..Limits::default()

@@ -72,9 +72,6 @@ pub struct SimOptions {
     pub flights: Method,
 }
 
-/// The end time of a run when none is given (`poppet simulate`, Python's `simulate`).
-pub const DEFAULT_T_END: f64 = 100.0;
-
 fn reuse_by_default() -> bool {
     true
 }

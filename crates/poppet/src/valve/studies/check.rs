@@ -473,7 +473,8 @@ impl CheckStudy {
         let ((up, f_up), (down, f_down)) = (up?, down?);
         failures.extend(f_up);
         failures.extend(f_down);
-        let interrupted = obs.watch().stopped();
+        // A sweep stopped by the observer has fewer points than flows.
+        let interrupted = up.len() < qs.len() || down.len() < qs.len();
         if interrupted {
             failures.push(
                 "interrupted: the check stopped before every flow was run; no verdict is given"
@@ -487,12 +488,14 @@ impl CheckStudy {
         // The Hopf search starts at 10⁻³ (or the range's low end), and always below the top of
         // the range: a range that ends below 10⁻³ is searched from half its top.
         let q_low = q_of(lo).max(1e-3).min(0.5 * q_of(hi));
-        let hopf = match (!interrupted).then(|| HopfScan {
+        let scan = HopfScan {
             q_min: q_low,
             q_max: q_of(hi),
-        }) {
-            None => None,
-            Some(scan) => match scan.compute(&valve) {
+        };
+        let hopf = if interrupted {
+            None
+        } else {
+            match scan.compute(&valve) {
                 Ok(h) => h.first().map(|h| {
                     let q = h.param("q");
                     HopfMargin {
@@ -506,7 +509,7 @@ impl CheckStudy {
                     failures.push(format!("Hopf point: {e}"));
                     None
                 }
-            },
+            }
         };
         let grazing = match &hopf {
             Some(h) => {

@@ -4,8 +4,8 @@
 //! first flow where one attracts, and (optionally) the doubled branch from its first period
 //! doubling. A part that cannot be computed is a failure of the result.
 
+use super::equilibrium::EquilibriumBranchStudy;
 use crate::cont::{Settings, Special};
-use crate::equilibria;
 use crate::model::Parameters;
 use crate::orbits::branch::{continue_orbit, switch_at_period_doubling};
 use crate::orbits::{attracting_orbit, OrbitKind, OrbitPoint, Section};
@@ -243,26 +243,19 @@ impl DiagramStudy {
         }
         // The equilibrium branch.
         obs.progress("equilibrium", done, steps);
-        let settings = Settings {
-            watch: watch.clone(),
-            ..Settings::spanning(q0, q1, 1e-3)
+        let equilibrium = EquilibriumBranchStudy {
+            param: "q".into(),
+            to: q1,
         };
-        match equilibria::branch(&valve.with_param("q", q0)?, "q", q1, None, &settings) {
-            Ok(b) => {
-                for p in &b.points {
-                    let y = [p.x[0], p.x[1], p.x[2]];
-                    let stable = valve
-                        .with_param("q", p.x[3])
-                        .map(|m| equilibria::analyse(&m, &y).stable)
-                        .unwrap_or(false);
-                    d.equilibrium.push(EquilibriumPoint {
-                        q: p.x[3],
-                        y,
-                        stable,
-                        label: p.label,
-                    });
-                }
-            }
+        match equilibrium.compute(&valve.with_param("q", q0)?, obs) {
+            Ok(b) => d
+                .equilibrium
+                .extend(b.points.into_iter().map(|p| EquilibriumPoint {
+                    q: p.value,
+                    y: p.y,
+                    stable: p.stable,
+                    label: p.label,
+                })),
             Err(e) => fail(&mut d, DiagramPart::Equilibrium, e.to_string()),
         }
         // The smooth cycle from the Hopf point, to grazing.

@@ -21,6 +21,9 @@ pub struct SimulationStudy {
 }
 
 impl SimulationStudy {
+    /// The end time of a run when none is given (`poppet simulate`, Python's `simulate`).
+    pub const DEFAULT_T_END: f64 = 100.0;
+
     /// A run to `t_end` from the valve's default start with the default options.
     pub fn new(t_end: f64) -> Self {
         SimulationStudy {
@@ -35,25 +38,19 @@ impl SimulationStudy {
         self.y0.unwrap_or_else(|| valve.default_start())
     }
 
-    /// Checks the options, the end time and the start on `valve`, before any work.
+    /// Checks the options, the end time and the start on `valve`, before any work (for a
+    /// caller that creates output first).
     pub fn validate(&self, valve: &Valve) -> Result<(), Error> {
-        if !(self.t_end.is_finite() && self.t_end > 0.0) {
-            return Err(Error::setting(
-                "t_end",
-                self.t_end,
-                "must be finite and > 0",
-            ));
-        }
         Simulator::new(valve, self.options)?.check_start(0.0, self.start(valve), self.t_end)
     }
 
-    /// Runs on `valve`, every record handed to `records` as it happens.
+    /// Runs on `valve`, every record handed to `records` as it happens (the simulator checks
+    /// the options, the end time and the start first, as [`Self::validate`] does).
     pub fn run_into<O: Records<3>>(
         &self,
         valve: &Valve,
         records: &mut O,
     ) -> Result<RunStats<3>, Error> {
-        self.validate(valve)?;
         Simulator::new(valve, self.options)?.run(0.0, self.start(valve), self.t_end, records)
     }
 }

@@ -8,7 +8,7 @@
 use super::chart::{ChartCurves, ChartCurvesStudy};
 use super::map::{MapCell, MapClasses, MapStudy};
 use crate::study::{Observer, Study};
-use crate::sweep::{Axis, Grid, GridJob, GridOutcome, Sink, WindowSettings};
+use crate::sweep::{Axis, Grid, GridJob, Sink, WindowSettings};
 use crate::valve::model::{MAX_DELTA, MAX_Q};
 use crate::valve::Valve;
 use crate::Error;
@@ -153,17 +153,11 @@ impl ChartStudy {
             classes.set(i, &class, c.coexistence());
             sink.put(i, c)
         };
-        let interrupted_before = curves.as_ref().is_some_and(|c| c.interrupted);
-        let outcome = if interrupted_before {
-            GridOutcome {
-                total: map.grid.len(),
-                resumed: 0,
-                computed: 0,
-                interrupted: true,
-            }
-        } else {
-            map.run(GridJob::all(map.grid.len()), &mut keep, obs)?
-        };
+        // Stopped during the curves: the map is not started.
+        let interrupted = curves.as_ref().is_some_and(|c| c.interrupted)
+            || map
+                .run(GridJob::all(map.grid.len()), &mut keep, obs)?
+                .interrupted;
         Ok(Chart {
             study: self.clone(),
             poppet_version: env!("CARGO_PKG_VERSION"),
@@ -172,7 +166,7 @@ impl ChartStudy {
             map_failed: failed,
             map_first_failure: first_failure,
             curves,
-            interrupted: outcome.interrupted,
+            interrupted,
             curves_wall_s,
             wall_s: clock.elapsed().as_secs_f64(),
         })
