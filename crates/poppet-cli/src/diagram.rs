@@ -65,8 +65,12 @@ pub struct DiagramArgs {
 /// The flags as the library's diagram study, with the valve it runs on (checked whole).
 pub fn plan(a: &DiagramArgs) -> CliResult<(poppet::valve::Valve, DiagramStudy)> {
     let valve = a.valve.valve()?;
-    if a.n < 2 || a.n > 5000 {
-        return Err(CliError(format!("--n {}: choose 2 to 5000", a.n)));
+    if a.n < 2 || a.n > DiagramStudy::MAX_N {
+        return Err(CliError(format!(
+            "--n {}: choose 2 to {}",
+            a.n,
+            DiagramStudy::MAX_N
+        )));
     }
     let study = DiagramStudy {
         impacting_range: a

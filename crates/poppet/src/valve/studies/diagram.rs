@@ -135,6 +135,9 @@ impl DiagramStudy {
     /// Values of q in each sweep unless told otherwise.
     pub const DEFAULT_N: usize = 300;
 
+    /// The most values of q in each sweep.
+    pub const MAX_N: usize = 5000;
+
     /// The diagram over `q_range` with `n` sweep values.
     pub fn new(q_range: (f64, f64), n: usize) -> Self {
         DiagramStudy {
@@ -167,8 +170,12 @@ impl DiagramStudy {
                 ));
             }
         }
-        if self.n < 2 {
-            return Err(Error::setting("n", self.n as f64, "must be at least 2"));
+        if self.n < 2 || self.n > DiagramStudy::MAX_N {
+            return Err(Error::setting(
+                "n",
+                self.n as f64,
+                &format!("choose 2 to {}", DiagramStudy::MAX_N),
+            ));
         }
         if !(self.tol > 0.0 && self.tol < 1e-3) {
             return Err(Error::setting("tol", self.tol, "must lie in (0, 1e-3)"));
