@@ -8,7 +8,7 @@ mod common;
 use poppet::ball::BouncingBall;
 use poppet::model::{ImpactingSystem, VectorField};
 use poppet::sim::chatter::{cubic_sum, sum, Outcome, SeriesMemory};
-use poppet::sim::{ChatterMode, Event, Recorder, Sampling, SimOptions, Simulator};
+use poppet::sim::{ChatterMode, ChatterSamples, Event, Recorder, Sampling, SimOptions, Simulator};
 use poppet::valve::{Valve, ValveParams};
 
 fn valve(q: f64, delta: f64) -> Valve {
@@ -687,12 +687,13 @@ fn a_run_under_a_fading_seat_force_reports_every_impact_of_its_chatter() {
 
 #[test]
 fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulation() {
-    // Sampled on a grid, a valve leaving the seat slowly lands once (at t0, state ya after
-    // the impact) and the map sums the rest of the sequence to its accumulation (tb, yb).
-    // The samples in between lie on the seat at rest with the pressure interpolated on the
+    // Sampled on a grid in the compact form, a valve leaving the seat slowly lands once (at
+    // t0, state ya after the impact) and the map sums the rest of the sequence to its
+    // accumulation (tb, yb). The samples in between lie on the seat at rest with the pressure interpolated on the
     // straight line from ya to yb, whose slope is the mean of y3' = β (q − y1 √y3) over the
     // sequence: positive and at most β q. Every sequence reported has impacts in it. A run
-    // that ends inside the sequence ends its samples with one at its end time, on that line.
+    // that ends inside the sequence ends its samples with one at its end time, its end state
+    // (the flights up to the end time taken one by one).
     // Cases where the map takes over only at a later impact (a sample in the window off the
     // seat), and those with no impact or a sequence that does not accumulate, are counted
     // apart.
@@ -711,6 +712,7 @@ fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulatio
             let first = 2.0 * y[1] / -m.rhs(&y)[1];
             let mut o = SimOptions::at_tolerance(1e-12);
             o.sampling = Sampling::Every(first / 40.0);
+            o.chatter_samples = ChatterSamples::Seat;
             let mut rec = Recorder::default();
             Simulator::new(&m, o)
                 .unwrap()
@@ -771,23 +773,18 @@ fn samples_over_a_summed_sequence_lie_on_the_seat_on_the_line_to_its_accumulatio
             // the end time itself, once, on the line.
             let te = t0 + 0.37 * (tb - t0);
             let mut cut = Recorder::default();
-            Simulator::new(&m, o)
+            let cut_end = Simulator::new(&m, o)
                 .unwrap()
                 .run(0.0, y, te, &mut cut)
-                .unwrap();
+                .unwrap()
+                .y_end;
             let (last, rest) = cut.samples.split_last().unwrap();
             assert!(
                 rest.iter().all(|(t, _)| *t < te),
                 "{y:?}: more than one sample at or after {te}"
             );
-            let line = ya[2] + (te - t0) / (tb - t0) * (yb[2] - ya[2]);
             assert_eq!(last.0, te, "{y:?}");
-            assert_eq!([last.1[0], last.1[1]], [0.0, 0.0], "{y:?}");
-            assert!(
-                (last.1[2] - line).abs() <= 4.0 * f64::EPSILON * line,
-                "{y:?}: y3 {} at the end {te}, on the line {line}",
-                last.1[2]
-            );
+            assert_eq!(last.1, cut_end, "{y:?}: the last sample is the end state");
             let slope = (yb[2] - ya[2]) / (tb - t0);
             assert!(
                 slope > 0.0 && slope <= beta * q * (1.0 + 1e-9),

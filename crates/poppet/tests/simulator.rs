@@ -932,7 +932,7 @@ fn run_statistics_count_what_the_events_record() {
 fn uniform_samples_are_increasing_and_end_at_t_end_once() {
     // Uniform samples lie on the grid t0 + k dt, strictly increasing, and end with one at
     // t_end whether or not the grid lands on it; through summed chatter the pressure stays
-    // continuous (it is interpolated across the sequence, lift and velocity on the seat).
+    // continuous.
     let v = valve(0.1, 20.0);
     for (dt, t_end) in [(0.25, 1.0), (0.3, 1.0), (1e-3, 3.0), (2e-5, 4.0)] {
         let mut o = tol(1e-10);
@@ -956,7 +956,8 @@ fn uniform_samples_are_increasing_and_end_at_t_end_once() {
                 "dt {dt}: sample {k} at {t}"
             );
         }
-        // Inside a summed chatter sequence the samples sit on the seat at rest.
+        // Inside a summed chatter sequence the samples show the bounces (tested against
+        // resolved bounces in tests/chatter_samples.rs): on or above the seat.
         let mut inside = 0;
         for e in &rec.events {
             if let Event::Chatter {
@@ -964,7 +965,7 @@ fn uniform_samples_are_increasing_and_end_at_t_end_once() {
             } = e
             {
                 for (t, y) in rec.samples.iter().filter(|(t, _)| t > t_start && t < te) {
-                    assert_eq!([y[0], y[1]], [0.0, 0.0], "dt {dt}: at {t}");
+                    assert!(y[0] >= 0.0, "dt {dt}: at {t}");
                     inside += 1;
                 }
             }

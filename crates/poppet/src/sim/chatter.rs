@@ -114,6 +114,18 @@ fn flight<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> Option<
     })
 }
 
+/// One flight of the cubic map from the post-impact state `y` (on the seat, moving up): its
+/// time and the state just before the next impact, as the map takes it; `None` where the map
+/// has no flight (no return, or a correction beyond what it trusts).
+pub fn cubic_flight<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    y: &[f64; N],
+) -> Option<(f64, [f64; N])> {
+    flight(m, y)
+        .filter(|fl| fl.correction.abs() <= MAX_CORRECTION && fl.tau.is_finite())
+        .map(|fl| (fl.tau, fl.y_pre))
+}
+
 /// J·f at `y`: the second time derivative of the state along the flow.
 fn second_derivative<M: ImpactingSystem<N>, const N: usize>(m: &M, y: &[f64; N]) -> [f64; N] {
     let f = m.rhs(y);
@@ -424,6 +436,24 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
     memory: &mut SeriesMemory,
     on_impact: &mut ImpactSink<'_, N>,
 ) -> Outcome<N> {
+    sum_until(m, t, y, tol, f64::INFINITY, memory, on_impact)
+}
+
+/// [`sum`] that never goes past `horizon` (a run's end time). A sequence whose accumulation
+/// lies beyond it is taken flight by flight, every impact before the horizon counted: the
+/// outcome is then [`Outcome::Incomplete`] at the last impact before the horizon (or
+/// [`Outcome::NotApplicable`] when the first flight already crosses it), and the caller
+/// integrates the flight that crosses. An accumulation within rounding of the horizon (its
+/// remaining flights below the resolution of time there) is complete at the horizon.
+pub fn sum_until<M: ImpactingSystem<N>, const N: usize>(
+    m: &M,
+    t: f64,
+    y: &[f64; N],
+    tol: f64,
+    horizon: f64,
+    memory: &mut SeriesMemory,
+    on_impact: &mut ImpactSink<'_, N>,
+) -> Outcome<N> {
     let vel = M::VEL;
     let mut state = *y;
     let mut t_now = t;
@@ -445,7 +475,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
                     0.5 * v
                 }
             };
-            let (outcome, admission) = cubic(m, t_now, &state, map_tol);
+            let (outcome, admission) = cubic(m, t_now, &state, map_tol, horizon);
             match admission {
                 Admission::Estimate(e) if e.is_finite() && e > tol => {
                     next_cubic_check = retry_at(tol, e);
@@ -533,7 +563,7 @@ pub fn sum<M: ImpactingSystem<N>, const N: usize>(
         let tail_factor = r_guess / (1.0 - r_guess);
         let allowance = (SERIES_SHARE * tol - error).max(0.0) * SERIES_SPEND;
         match series_flight(m, &state, tail_factor, allowance, memory) {
-            Some((tau, y_pre, e)) if resolved < MAX_IMPACTS => {
+            Some((tau, y_pre, e)) if resolved < MAX_IMPACTS && tau <= (horizon - t_now) => {
                 t_now += tau;
                 error += e;
                 resolved += 1;
@@ -690,7 +720,7 @@ pub fn cubic_sum<M: ImpactingSystem<N>, const N: usize>(
     y: &[f64; N],
     tol: f64,
 ) -> (Outcome<N>, f64) {
-    let (outcome, admission) = cubic(m, t, y, tol);
+    let (outcome, admission) = cubic(m, t, y, tol, f64::INFINITY);
     let estimate = match admission {
         Admission::Estimate(e) => e,
         Admission::Refused | Admission::Correction(_) => f64::INFINITY,
@@ -708,12 +738,14 @@ enum Admission {
     Refused,
 }
 
-/// [`cubic_sum`] with what its first flight predicted.
+/// [`cubic_sum`] with what its first flight predicted, never past `horizon` (see
+/// [`sum_until`]).
 fn cubic<M: ImpactingSystem<N>, const N: usize>(
     m: &M,
     t: f64,
     y: &[f64; N],
     tol: f64,
+    horizon: f64,
 ) -> (Outcome<N>, Admission) {
     let na = (Outcome::NotApplicable, Admission::Refused);
     let Some(first) = flight(m, y) else {
@@ -779,8 +811,10 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
     let mut weights = None;
     loop {
         let v = state[M::VEL];
+        // Time left before the horizon (from the start, so that it keeps its precision).
+        let left = (horizon - t) - elapsed;
         let fl = match flight(m, &state) {
-            Some(fl) if fl.correction.abs() <= MAX_CORRECTION => fl,
+            Some(fl) if fl.correction.abs() <= MAX_CORRECTION && fl.tau <= left => fl,
             _ => {
                 if impacts == 0 {
                     return (Outcome::NotApplicable, Admission::Estimate(estimate));
@@ -825,7 +859,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
                 let at_rest = at_rest_after::<M, N>(&state, |i| dy[i]);
                 // The seat must still hold where the sequence ends (else iterate on: the
                 // flights find where it lets go).
-                if bound <= allowed && m.seat_force(&at_rest) < 0.0 {
+                if bound <= allowed && tail <= left - fl.tau && m.seat_force(&at_rest) < 0.0 {
                     state = at_rest;
                     return (
                         Outcome::Complete {
@@ -851,10 +885,30 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
         // the budget, sum the tail instead of iterating to the end.
         let drift = (fl.jf[M::VEL] * tail / -m.rhs(&state)[M::VEL]).abs();
         let tail_error = tail * (fl.correction.abs() / (1.0 - r * r) + drift);
+        // Past the horizon the flights are taken one by one until one crosses it, unless the
+        // rest is below the resolution of time there.
+        let left = left - fl.tau;
+        let unresolved = horizon.is_finite() && tail <= 4.0 * f64::EPSILON * horizon.abs();
+        if !(tail <= left || unresolved || v_new <= 0.0) {
+            if impacts >= MAX_IMPACTS {
+                return (
+                    Outcome::Incomplete {
+                        t_start: t,
+                        t: t + elapsed,
+                        y: state,
+                        impacts,
+                        error: error.max(carried.bound(0.0)),
+                    },
+                    Admission::Estimate(estimate),
+                );
+            }
+            continue;
+        }
         if tail <= 1e-3 * tol
             || (tail_error.is_finite() && tail_error <= 1e-3 * tol)
             || v_new <= 0.0
             || impacts >= MAX_IMPACTS
+            || unresolved
         {
             // The tail's own error: a hundredth of it when it is negligible anyway, else
             // the bound above.
@@ -876,7 +930,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
             return (
                 Outcome::Complete {
                     t_start: t,
-                    t: t + elapsed + tail,
+                    t: (t + elapsed + tail).min(horizon),
                     y: state,
                     impacts,
                     error: error.max(carried.bound(tail_shift)) + tail_bound,

@@ -1,6 +1,7 @@
 //! Settings of a hybrid run. Every tolerance has a name, a default and a place in the
 //! results' metadata.
 
+use super::sequence::ChatterSamples;
 use crate::flow::{Method, StepperOptions};
 use crate::Error;
 use serde::{Deserialize, Serialize};
@@ -30,6 +31,10 @@ pub enum Sampling {
     Steps,
     /// Uniformly spaced times `t0, t0 + dt, ...` from the dense output.
     Every(f64),
+    /// Every accepted step end and both sides of every event, as [`Sampling::Steps`], and
+    /// `n - 1` points inside each step from its dense output (inside summed chatter, `n`
+    /// points along each flight): smooth curves for figures.
+    Dense(u32),
 }
 
 /// Settings of a hybrid run.
@@ -70,6 +75,10 @@ pub struct SimOptions {
     /// series, DOP853 for the others). Absent from older option files, it reads as `Auto`.
     #[serde(default)]
     pub flights: Method,
+    /// How samples show summed chatter ([`ChatterSamples::DEFAULT`]: the bounces down to a
+    /// billionth of the first). Absent from older option files, it reads as the default.
+    #[serde(default)]
+    pub chatter_samples: ChatterSamples,
 }
 
 fn reuse_by_default() -> bool {
@@ -92,6 +101,7 @@ impl Default for SimOptions {
             settle_tol: None,
             reuse_chatter: true,
             flights: Method::Auto,
+            chatter_samples: ChatterSamples::DEFAULT,
         }
     }
 }
@@ -137,6 +147,24 @@ impl SimOptions {
                     "dt",
                     dt,
                     "sample spacing must be finite and > 0",
+                ));
+            }
+        }
+        if let Sampling::Dense(n) = self.sampling {
+            if !(1..=1000).contains(&n) {
+                return Err(Error::setting(
+                    "points_per_step",
+                    n as f64,
+                    "must lie in 1..=1000",
+                ));
+            }
+        }
+        if let ChatterSamples::Motion { min_lift } = self.chatter_samples {
+            if !(min_lift > 0.0 && min_lift < 1.0) {
+                return Err(Error::setting(
+                    "min_lift",
+                    min_lift,
+                    "lowest bounce sampled must lie in (0, 1)",
                 ));
             }
         }

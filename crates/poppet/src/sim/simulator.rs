@@ -5,10 +5,15 @@ use super::contact;
 use super::events::{Event, Observer};
 use super::options::{ChatterMode, Sampling, SimOptions};
 use super::recurrence::Recurrence;
+use super::sequence::{self, Piece};
 use crate::flow::{Dop853, FlightStepper, FreeFlight, Interpolant};
 use crate::model::{AtStop, Frame, ImpactingSystem};
 use crate::Error;
 use serde::Serialize;
+
+/// Points along each step of a flight inside summed chatter for the step samplings (the
+/// bounce's rise, top and fall at least).
+const FLIGHT_POINTS: u32 = 4;
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -112,6 +117,8 @@ struct Run<'a, 'm, M, O, const N: usize> {
     recurrence: Recurrence<N>,
     /// The chatter memories of the stops beyond the seat (stop `k` at `k - 1`).
     others: Vec<(chatter::SeriesMemory, Recurrence<N>)>,
+    /// Impacts of the chatter sequence being summed, before they are reported.
+    pending: Vec<(f64, [f64; N], [f64; N])>,
     settled: bool,
 }
 
@@ -246,6 +253,7 @@ impl<'m, M> Simulator<'m, M> {
             series: chatter::SeriesMemory::default(),
             recurrence: Recurrence::default(),
             others: Vec::new(),
+            pending: Vec::new(),
             settled: false,
         };
         if let Err(e) = run.go() {
@@ -289,20 +297,56 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
     }
 
     /// Samples in `(.., t_hi]` from a dense output in the coordinates of `frame` (the seat's
-    /// frame for a flight; uniform sampling only).
+    /// frame for a flight): the uniform grid's, or the points inside the step of
+    /// [`Sampling::Dense`] before `t_hi`.
     fn samples_dense<D: Interpolant<[f64; N]>>(&mut self, frame: Frame, dense: &D, t_hi: f64) {
-        if let Sampling::Every(dt) = self.sim.opts.sampling {
-            while self.next_sample <= t_hi {
-                let z = dense.eval(dense.theta(self.next_sample));
-                // The seat's frame is the identity (kept exact for a position of -0).
-                let y = if frame == Frame::SEAT {
-                    z
-                } else {
-                    frame.from(&z, M::POS, M::VEL)
-                };
-                self.obs.sample(self.next_sample, &y);
-                self.advance_sample(dt);
+        match self.sim.opts.sampling {
+            Sampling::Every(_) => self.samples_dense_at(frame, dense, t_hi, 1),
+            Sampling::Dense(n) => self.samples_dense_at(frame, dense, t_hi, n),
+            Sampling::None | Sampling::Steps => {}
+        }
+    }
+
+    /// [`Self::samples_dense`] with `n` points per step for the step samplings.
+    fn samples_dense_at<D: Interpolant<[f64; N]>>(
+        &mut self,
+        frame: Frame,
+        dense: &D,
+        t_hi: f64,
+        n: u32,
+    ) {
+        let at = |th: f64| {
+            let mut z = dense.eval(th);
+            // A flight touches its stop at most (the dense output may dip by its error).
+            if z[M::POS] < 0.0 {
+                z[M::POS] = 0.0;
             }
+            // The seat's frame is the identity (kept exact for a position of -0).
+            if frame == Frame::SEAT {
+                z
+            } else {
+                frame.from(&z, M::POS, M::VEL)
+            }
+        };
+        match self.sim.opts.sampling {
+            Sampling::Every(dt) => {
+                while self.next_sample <= t_hi {
+                    let y = at(dense.theta(self.next_sample));
+                    self.obs.sample(self.next_sample, &y);
+                    self.advance_sample(dt);
+                }
+            }
+            Sampling::Dense(_) | Sampling::Steps => {
+                for j in 1..n {
+                    let th = j as f64 / n as f64;
+                    let t = dense.time(th);
+                    if t >= t_hi {
+                        break;
+                    }
+                    self.obs.sample(t, &at(th));
+                }
+            }
+            Sampling::None => {}
         }
     }
 
@@ -333,7 +377,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
     }
 
     fn sample_point(&mut self, t: f64, y: &[f64; N]) {
-        if self.sim.opts.sampling == Sampling::Steps {
+        if matches!(self.sim.opts.sampling, Sampling::Steps | Sampling::Dense(_)) {
             self.obs.sample(t, y);
         }
     }
@@ -433,8 +477,11 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 other_risk |= touch(frame, departing == Some(k));
             }
             let want_max = opts.maxima && v0 > 0.0 && v1 <= 0.0;
-            let want_samples =
-                matches!(opts.sampling, Sampling::Every(_)) && self.next_sample <= step.t1();
+            let want_samples = match opts.sampling {
+                Sampling::Every(_) => self.next_sample <= step.t1(),
+                Sampling::Dense(n) => n > 1,
+                Sampling::None | Sampling::Steps => false,
+            };
             let mut scan = contact::Scan::default();
             let mut dense = None;
             let mut stop = 0;
@@ -660,35 +707,65 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         };
         // The map sees one stop: it is tried only where the flights stay clear of the others.
         if let Some(tol) = summing.filter(|_| self.chatter_stays_clear(seat, k, &after)) {
-            let mut failure = None;
             let (mut memory, mut recurrence) = self.memories(k);
+            let t_end = self.t_end;
+            // The impacts solved individually, reported once the sequence is known to end
+            // before the end time (a sequence taken from an earlier one, or summed without
+            // regard to it, that goes past the end is summed again up to the end).
+            let mut pending = std::mem::take(&mut self.pending);
+            pending.clear();
             let outcome = {
-                let mut on_impact = |ti: f64, before: &[f64; N], after: &[f64; N]| {
-                    if failure.is_none() {
-                        let (before, after) = (back(before), back(after));
-                        self.t = ti;
-                        self.sample_point(ti, &before);
-                        let e = Event::Impact {
-                            t: ti,
-                            before,
-                            after,
-                        };
-                        if let Err(e) = self.emit(e) {
-                            failure = Some(e);
-                        }
-                        self.sample_point(ti, &after);
-                    }
+                let mut keep = |ti: f64, before: &[f64; N], after: &[f64; N]| {
+                    pending.push((ti, *before, *after));
                 };
                 if opts.reuse_chatter {
-                    recurrence.sum(seat, t, &after, tol, &mut memory, &mut on_impact)
+                    recurrence.sum(seat, t, &after, tol, &mut memory, &mut keep)
                 } else {
-                    chatter::sum(seat, t, &after, tol, &mut memory, &mut on_impact)
+                    chatter::sum_until(seat, t, &after, tol, t_end, &mut memory, &mut keep)
                 }
             };
+            let outcome = match outcome {
+                Outcome::Complete { t: te, .. } | Outcome::Incomplete { t: te, .. }
+                    if te > t_end =>
+                {
+                    pending.clear();
+                    let mut keep = |ti: f64, before: &[f64; N], after: &[f64; N]| {
+                        pending.push((ti, *before, *after));
+                    };
+                    chatter::sum_until(seat, t, &after, tol, t_end, &mut memory, &mut keep)
+                }
+                o => o,
+            };
             self.keep_memories(k, (memory, recurrence));
-            if let Some(e) = failure {
-                return Err(e);
+            // The sequence's flights in time order, each impact solved individually reported
+            // where its flight lands.
+            let pieces = if opts.sampling == Sampling::None {
+                Vec::new()
+            } else {
+                sequence::pieces(seat, t, &after, &pending, &outcome, opts.chatter_samples)
+            };
+            let mut pieces = pieces.iter().peekable();
+            for &(ti, before, after) in &pending {
+                while let Some(p) = pieces.next_if(|p| p.t0() < ti) {
+                    self.sample_piece(seat, frame, p);
+                }
+                let (before, after) = (back(&before), back(&after));
+                self.t = ti;
+                self.sample_point(ti, &before);
+                if let Err(e) = self.emit(Event::Impact {
+                    t: ti,
+                    before,
+                    after,
+                }) {
+                    self.pending = pending;
+                    return Err(e);
+                }
+                self.sample_point(ti, &after);
             }
+            for p in pieces {
+                self.sample_piece(seat, frame, p);
+            }
+            self.pending = pending;
             match outcome {
                 Outcome::NotApplicable => {}
                 Outcome::Complete {
@@ -699,7 +776,6 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     error,
                 } => {
                     let y = back(&y);
-                    self.samples_on_stop(frame, t, &after_y, ta, &y);
                     self.t = ta;
                     self.y = y;
                     self.emit(Event::Chatter {
@@ -721,8 +797,8 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     error,
                 } => {
                     let y = back(&z);
-                    self.samples_on_stop(frame, t, &after_y, tk, &y);
                     self.t = tk;
+                    self.sample_point(tk, &y);
                     self.y = y;
                     if impacts > 0 {
                         self.emit(Event::Chatter {
@@ -806,31 +882,67 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
         1.25 * rise < nearest
     }
 
-    /// Samples over a summed chatter sequence: on the stop of `frame`, other components
-    /// interpolated.
-    fn samples_on_stop(&mut self, frame: Frame, ta: f64, ya: &[f64; N], tb: f64, yb: &[f64; N]) {
-        if let Sampling::Every(dt) = self.sim.opts.sampling {
-            let on_stop = |t: f64| {
-                let s = if tb > ta { (t - ta) / (tb - ta) } else { 1.0 };
-                let mut y = [0.0; N];
-                for i in 0..N {
-                    y[i] = ya[i] + s * (yb[i] - ya[i]);
+    /// Samples over one piece of a summed chatter sequence on the stop of `frame` (see
+    /// [`sequence`]): a flight integrated from the state after its impact, or a stretch on the
+    /// stop with the other components moving linearly. Uniform samples at their grid times;
+    /// step samples at the flight's own step ends (and, for [`Sampling::Dense`], points
+    /// inside them) and at the stretch's ends.
+    fn sample_piece<S: ImpactingSystem<N>>(&mut self, seat: &S, frame: Frame, piece: &Piece<N>) {
+        let opts = self.sim.opts;
+        let (pos, vel) = (M::POS, M::VEL);
+        let back = |z: &[f64; N]| frame.from(z, pos, vel);
+        let uniform = matches!(opts.sampling, Sampling::Every(_));
+        match *piece {
+            Piece::Seat { t0, z0, t1, z1 } => {
+                let at = |t: f64| {
+                    let s = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+                    back(&std::array::from_fn(|i| z0[i] + s * (z1[i] - z0[i])))
+                };
+                if let Sampling::Every(dt) = opts.sampling {
+                    while self.next_sample <= t1 {
+                        let ts = self.next_sample;
+                        self.obs.sample(ts, &at(ts));
+                        self.advance_sample(dt);
+                    }
+                } else {
+                    self.sample_point(t0, &at(t0));
+                    self.sample_point(t1, &at(t1));
                 }
-                y[M::POS] = frame.position(0.0);
-                y[M::VEL] = 0.0;
-                y
-            };
-            // A sequence summed past the end time is sampled up to the end time only, the
-            // last sample at the end time itself.
-            while self.next_sample <= tb.min(self.t_end) {
-                let ts = self.next_sample;
-                self.obs.sample(ts, &on_stop(ts));
-                self.advance_sample(dt);
             }
-            if tb > self.t_end && self.owes_end_sample(dt) {
-                let te = self.t_end;
-                self.obs.sample(te, &on_stop(te));
-                self.next_sample = te + dt;
+            Piece::Flight { t0, z0, t1 } => {
+                if uniform && self.next_sample > t1 {
+                    return;
+                }
+                let f = FreeFlight(seat);
+                let mut st: Dop853<[f64; N]> = Dop853::new(opts.stepper);
+                let (mut tt, mut z, mut fz) = (t0, z0, seat.rhs(&z0));
+                let mut h = st.initial_step(&f, &z, &fz).min(t1 - t0);
+                while tt < t1 {
+                    let Ok(step) = st.advance(&f, tt, &z, &fz, h, t1) else {
+                        break;
+                    };
+                    // Step samples take the points of a dense sampling inside the flight's
+                    // steps: a short flight is one step, and its bounce would not show.
+                    let points = match opts.sampling {
+                        Sampling::Every(_) => u32::from(self.next_sample <= step.t1()),
+                        Sampling::Dense(n) => n.max(FLIGHT_POINTS),
+                        Sampling::Steps => FLIGHT_POINTS,
+                        Sampling::None => 0,
+                    };
+                    if points > 0 {
+                        if let Some(d) = st.dense(&f, &step) {
+                            self.samples_dense_at(frame, &d, step.t1(), points);
+                        }
+                    }
+                    tt = step.t1();
+                    (z, fz, h) = (step.y1, step.f1, step.h_next);
+                    // Landing on the stop: the flight's end is the impact's point.
+                    if tt >= t1 || z[pos] < 0.0 {
+                        z[pos] = 0.0;
+                    }
+                    self.sample_point(tt, &back(&z));
+                }
+                self.stats.nfev += st.nfev;
             }
         }
     }
@@ -901,7 +1013,9 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 break Err(e);
             }
             let rho1 = seat.seat_force(&step.y1);
-            let need_dense = lets_go(rho1) || matches!(opts.sampling, Sampling::Every(_));
+            let need_dense = lets_go(rho1)
+                || matches!(opts.sampling, Sampling::Every(_))
+                || matches!(opts.sampling, Sampling::Dense(n) if n > 1);
             let dense = if need_dense {
                 st.dense(&f, &step)
             } else {
