@@ -139,13 +139,15 @@ def simulate(
     max_steps: int = 10_000_000,
     resolve_chatter: bool = False,
     samples: bool = True,
+    points_per_step: int = 4,
     valve: ValveLike = None,
 ) -> Simulation:
     """Simulates the valve from ``y0`` (default ``(0.1, 0, δ)``) to ``t_end``.
 
     Impacts are located to near machine precision, chatter is summed to its accumulation point
     (``resolve_chatter=True`` resolves every impact instead), sticking and release are exact.
-    ``dt`` gives uniform samples (default: every step and both sides of every event);
+    ``dt`` gives uniform samples (default: every step, with ``points_per_step - 1`` points
+    inside it, and both sides of every event; inside summed chatter the bounces themselves);
     ``samples=False`` keeps only the events. A run that fails part-way (a budget) returns what
     it computed with ``completed`` false and the reason in ``error``.
     """
@@ -159,6 +161,7 @@ def simulate(
         int(max_steps),
         bool(resolve_chatter),
         bool(samples),
+        int(points_per_step),
     )
     s = json.loads(d["summary"])
     ey = d["event_y"]

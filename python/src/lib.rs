@@ -165,7 +165,7 @@ impl Observer<3> for Columns {
 
 /// Simulates the valve (see `poppet.simulate`).
 #[pyfunction]
-#[pyo3(signature = (spec, y0, t_end, rtol, atol, dt, max_steps, resolve_chatter, samples))]
+#[pyo3(signature = (spec, y0, t_end, rtol, atol, dt, max_steps, resolve_chatter, samples, points_per_step))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -178,6 +178,7 @@ fn simulate<'py>(
     max_steps: u64,
     resolve_chatter: bool,
     samples: bool,
+    points_per_step: u32,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (valve, _) = valve_of(spec)?;
     if !(t_end.is_finite() && t_end > 0.0) {
@@ -189,7 +190,8 @@ fn simulate<'py>(
     opts.sampling = match (samples, dt) {
         (false, _) => Sampling::None,
         (true, Some(dt)) => Sampling::Every(dt),
-        (true, None) => Sampling::Steps,
+        (true, None) if points_per_step == 1 => Sampling::Steps,
+        (true, None) => Sampling::Dense(points_per_step),
     };
     if resolve_chatter {
         opts.chatter = ChatterMode::Resolve;
@@ -548,7 +550,8 @@ fn defaults() -> PyResult<String> {
     let th = Thresholds::default();
     to_json(&json!({
         "simulate": {"t_end": poppet::valve::studies::SimulationStudy::DEFAULT_T_END, "rtol": st.rtol,
-                     "atol": st.atol, "max_steps": SimOptions::DEFAULT_MAX_STEPS},
+                     "atol": st.atol, "max_steps": SimOptions::DEFAULT_MAX_STEPS,
+                     "points_per_step": Sampling::DEFAULT_POINTS_PER_STEP},
         "hopf": {"q_min": HopfScan::DEFAULT.q_min, "q_max": HopfScan::DEFAULT.q_max},
         "hopf_curve": {"delta_min": HopfCurveStudy::DEFAULT.delta_min,
                        "delta_max": HopfCurveStudy::DEFAULT.delta_max,

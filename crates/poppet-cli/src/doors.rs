@@ -217,6 +217,16 @@ fn library_defaults() -> Vec<(&'static str, &'static str, String)> {
         ),
         ("basins", "preimages", s(&geo::DEFAULT_ORDER)),
         ("basins", "tol", s(&geo::DEFAULT_TOL)),
+        (
+            "simulate",
+            "points_per_step",
+            s(&poppet::sim::Sampling::DEFAULT_POINTS_PER_STEP),
+        ),
+        (
+            "simulate",
+            "min_lift",
+            s(&poppet::sim::ChatterSamples::DEFAULT_MIN_LIFT),
+        ),
         ("check", "points", s(&check.points)),
         (
             "check",
@@ -236,6 +246,7 @@ const SHELL_KNOBS: &[(&str, &str)] = &[
     ("*", "param"),
     ("*", "direction"),
     ("*", "flights"),
+    ("simulate", "chatter_samples"),
     ("continue", "from"),
     ("continue", "stop_at"),
     ("curve", "direction"),

@@ -9,6 +9,7 @@ use crate::error::{CliError, CliResult};
 use crate::output::{num, push_row, push_row_nums, Decimated, Table};
 use crate::placement;
 use poppet::sim::{Event, EventKind, Observer};
+use poppet_render::Bands;
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
@@ -33,18 +34,24 @@ pub type PlotEvents<const N: usize> = Decimated<(EventKind, f64, [f64; N])>;
 
 /// One row of one of the run's tables, as numbers (40 bytes for a three-dimensional model:
 /// the writer reads every byte the run wrote, from the other core).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 enum Record<const N: usize> {
     Sample(f64, [f64; N]),
     Event(EventKind, f64, [f64; N]),
     Maximum(f64, [f64; N]),
-    Chatter {
-        t_start: f64,
-        t_end: f64,
-        impacts: u64,
-        complete: bool,
-        error: f64,
-    },
+    /// Boxed: a chatter row is rare and larger than the others.
+    Chatter(Box<ChatterRow>),
+}
+
+/// One row of `chatter.csv`.
+#[derive(Debug, Clone, Copy)]
+struct ChatterRow {
+    t_first: f64,
+    t_start: f64,
+    t_end: f64,
+    impacts: u64,
+    complete: bool,
+    error: f64,
 }
 
 /// The CSV tables of a run.
@@ -85,22 +92,27 @@ fn format_batch<const N: usize>(batch: &[Record<N>], which: Written, out: &mut F
                     push_row_nums(maxima, Some("maximum"), *t, y);
                 }
             }
-            Record::Chatter {
-                t_start,
-                t_end,
-                impacts,
-                complete,
-                error,
-            } => push_row(
-                chatter,
-                [
-                    num(*t_start),
-                    num(*t_end),
-                    impacts.to_string(),
-                    complete.to_string(),
-                    num(*error),
-                ],
-            ),
+            Record::Chatter(row) => {
+                let ChatterRow {
+                    t_first,
+                    t_start,
+                    t_end,
+                    impacts,
+                    complete,
+                    error,
+                } = &**row;
+                push_row(
+                    chatter,
+                    [
+                        num(*t_first),
+                        num(*t_start),
+                        num(*t_end),
+                        impacts.to_string(),
+                        complete.to_string(),
+                        num(*error),
+                    ],
+                )
+            }
         }
     }
 }
@@ -296,6 +308,8 @@ pub struct RunWriter<const N: usize> {
     writer: Option<JoinHandle<()>>,
     plot_samples: PlotSamples<N>,
     plot_events: PlotEvents<N>,
+    bands: Bands,
+    last_t: f64,
     keep_plots: bool,
 }
 
@@ -345,6 +359,8 @@ impl<const N: usize> RunWriter<N> {
             writer: Some(writer),
             plot_samples: Decimated::new(max_samples),
             plot_events: Decimated::new(max_events),
+            bands: Bands::default(),
+            last_t: f64::NEG_INFINITY,
             keep_plots,
         })
     }
@@ -383,7 +399,7 @@ impl<const N: usize> RunWriter<N> {
     /// Hands over the last batch, formats alongside the writer what still waits, puts every
     /// table in place (flushed and renamed) and returns the decimated copies, or the first
     /// i/o error.
-    pub fn finish(mut self) -> CliResult<(PlotSamples<N>, PlotEvents<N>)> {
+    pub fn finish(mut self) -> CliResult<(PlotSamples<N>, PlotEvents<N>, Bands)> {
         // The last batch in two halves, formatted side by side (the writer is idle then).
         if self.batch.len() >= BATCH / 4 {
             let second = self.batch.split_off(self.batch.len() / 2);
@@ -423,7 +439,8 @@ impl<const N: usize> RunWriter<N> {
             Some(t) => t.finish()?,
             None => return Err(CliError("the file writer stopped unexpectedly".into())),
         }
-        Ok((self.plot_samples, self.plot_events))
+        self.bands.close(self.last_t);
+        Ok((self.plot_samples, self.plot_events, self.bands))
     }
 
     /// Stops the writer after a failed run, leaving the tables unfinished (`*.part`), so
@@ -447,6 +464,7 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
         match e {
             Event::Maximum { .. } => self.push(Record::Maximum(t, y)),
             Event::Chatter {
+                t_first,
                 t_start,
                 t_end,
                 impacts,
@@ -454,19 +472,22 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
                 error,
                 ..
             } => {
-                self.push(Record::Chatter {
+                self.push(Record::Chatter(Box::new(ChatterRow {
+                    t_first: *t_first,
                     t_start: *t_start,
                     t_end: *t_end,
                     impacts: *impacts,
                     complete: *complete,
                     error: *error,
-                });
+                })));
                 self.push(Record::Event(e.event_kind(), t, y));
             }
             _ => self.push(Record::Event(e.event_kind(), t, y)),
         }
         if self.keep_plots && !matches!(e, Event::Maximum { .. }) {
             self.plot_events.push((e.event_kind(), t, y));
+            self.bands.observe(e);
+            self.last_t = self.last_t.max(t);
         }
     }
 
@@ -476,6 +497,7 @@ impl<const N: usize> Observer<N> for RunWriter<N> {
         }
         if self.keep_plots {
             self.plot_samples.push((t, *y));
+            self.last_t = self.last_t.max(t);
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::valve_args::ValveArgs;
 use clap::Args;
 use poppet::flow::StepperOptions;
 use poppet::model::{Parameters, VectorField};
-use poppet::sim::{ChatterMode, EventKind, RunStats, Sampling, SimOptions, Stop};
+use poppet::sim::{ChatterMode, ChatterSamples, EventKind, RunStats, Sampling, SimOptions, Stop};
 use poppet::valve::studies::SimulationStudy;
 use poppet::valve::Valve;
 use poppet_render as figures;
@@ -34,9 +34,23 @@ pub struct SimulateArgs {
     /// Absolute tolerance in (0, 1).
     #[arg(long, default_value_t = StepperOptions::default().atol, allow_negative_numbers = true)]
     pub atol: f64,
-    /// Sample spacing of trajectory.csv (default: every step and both sides of every event).
+    /// Sample spacing of trajectory.csv and the figures (default: every step and both sides
+    /// of every event, with --points-per-step inside each step).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
+    /// Without --dt: points per step, the step end and this many less one inside it from
+    /// the dense output (1: step ends only), so that curves are smooth at any zoom. Inside
+    /// summed chatter, at least 4 points along each flight.
+    #[arg(long, default_value_t = Sampling::DEFAULT_POINTS_PER_STEP)]
+    pub points_per_step: u32,
+    /// How samples show summed chatter: `motion` (the bounces, down to --min-lift of the
+    /// first) or `seat` (the compact form: the whole sequence drawn on the seat).
+    #[arg(long, value_enum, default_value_t = ChatterForm::Motion)]
+    pub chatter_samples: ChatterForm,
+    /// Lowest bounce of a summed chatter sequence that samples show, relative to its first
+    /// (lower ones are drawn on the seat).
+    #[arg(long, default_value_t = ChatterSamples::DEFAULT_MIN_LIFT, allow_negative_numbers = true)]
+    pub min_lift: f64,
     /// Largest integrator step.
     #[arg(long, allow_negative_numbers = true)]
     pub max_step: Option<f64>,
@@ -81,6 +95,15 @@ pub struct SimulateArgs {
     pub json: bool,
 }
 
+/// How samples show summed chatter (see [`ChatterSamples`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ChatterForm {
+    /// The bounces.
+    Motion,
+    /// The whole sequence on the seat.
+    Seat,
+}
+
 /// The valve and the library's simulation study the flags describe (validated whole, the
 /// start included).
 pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimulationStudy)> {
@@ -109,7 +132,14 @@ pub fn setup(a: &SimulateArgs) -> CliResult<(Valve, SimulationStudy)> {
         sampling: match a.dt {
             _ if a.no_trajectory && a.no_figures && a.valve.valve.is_none() => Sampling::None,
             Some(dt) => Sampling::Every(dt),
-            None => Sampling::Steps,
+            None if a.points_per_step == 1 => Sampling::Steps,
+            None => Sampling::Dense(a.points_per_step),
+        },
+        chatter_samples: match a.chatter_samples {
+            ChatterForm::Motion => ChatterSamples::Motion {
+                min_lift: a.min_lift,
+            },
+            ChatterForm::Seat => ChatterSamples::Seat,
         },
         max_steps: a.max_steps,
         max_events: a.max_events,
@@ -253,7 +283,14 @@ pub fn write_run(
         },
         chatter: Table::create(
             &out.join("chatter.csv"),
-            &["t_start", "t_end", "impacts_summed", "complete", "error"],
+            &[
+                "t_first",
+                "t_start",
+                "t_end",
+                "impacts_summed",
+                "complete",
+                "error",
+            ],
         )?,
     };
     let keep_plots = files.figures || files.series;
@@ -269,14 +306,14 @@ pub fn write_run(
     };
     let written = w.finish();
     let wall = start.elapsed().as_secs_f64();
-    let (samples, events) = written?;
+    let (samples, events, bands) = written?;
     if files.figures {
         let p = valve.p;
         let title = format!(
             "relief valve: q = {}, δ = {}, κ = {}, β = {}, r = {}",
             p.q, p.delta, p.kappa, p.beta, p.r
         );
-        figures::simulation(out, &title, &samples.points, &events.points)?;
+        figures::simulation(out, &title, &samples.points, &events.points, &bands)?;
     }
     Ok(Written {
         stats,

@@ -1748,14 +1748,14 @@ fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
         } else {
             assert_eq!(table(&o.join("maxima.csv")), maxima);
         }
-        // chatter.csv: t_start, t_end, impacts_summed, complete, error.
+        // chatter.csv: t_first, t_start, t_end, impacts_summed, complete, error.
         let text = std::fs::read_to_string(o.join("chatter.csv")).unwrap();
         let rows: Vec<Vec<f64>> = text
             .lines()
             .skip(1)
             .map(|l| {
                 let f: Vec<&str> = l.split(',').collect();
-                [0, 1, 2, 4]
+                [1, 2, 3, 5]
                     .iter()
                     .map(|&i| f[i].parse().unwrap())
                     .collect()
@@ -1773,14 +1773,15 @@ fn simulate_tables_are_the_library_runs_events_bit_for_bit() {
 
 #[test]
 fn simulate_trajectory_is_the_library_runs_samples_bit_for_bit() {
-    // Uniform samples (dt = 0.01 over [0, 300]: 30 001 rows, many batches) and step samples.
+    // Uniform samples (dt = 0.01 over [0, 300]: 30 001 rows, many batches) and step samples
+    // with the default points inside each step.
     use poppet::sim::{Sampling, SimOptions};
     let dir = tempfile::tempdir().unwrap();
     for dt in [Some(0.01), None] {
         let mut opts = SimOptions::at_tolerance(1e-10);
         opts.sampling = match dt {
             Some(dt) => Sampling::Every(dt),
-            None => Sampling::Steps,
+            None => Sampling::Dense(Sampling::DEFAULT_POINTS_PER_STEP),
         };
         let rec = library_run_b(opts, 300.0);
         let o = dir.path().join(format!("{dt:?}"));

@@ -3,6 +3,7 @@
 //! curve styles (also sent to the explorer). It depends on the library alone: the command
 //! line, the report and the explorer call it, and it calls none of them.
 
+pub mod bands;
 pub mod branch;
 pub mod chart;
 pub mod check;
@@ -17,6 +18,7 @@ pub mod palette;
 pub mod simulation;
 pub mod sweep;
 
+pub use bands::Bands;
 pub use branch::branch_diagram;
 pub use chart::chart;
 pub use check::check;

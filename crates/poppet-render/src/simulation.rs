@@ -1,7 +1,7 @@
 //! The time series with events marked, and phase portraits with the seat.
 
 use super::common::*;
-use crate::{RenderError, RenderResult};
+use crate::{Bands, RenderError, RenderResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use poppet::sim::EventKind;
@@ -11,6 +11,7 @@ pub(super) fn time_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     samples: &Samples,
     events: &Events,
+    bands: &Bands,
     comp: usize,
     name: &str,
     caption: Option<&str>,
@@ -55,6 +56,27 @@ pub(super) fn time_panel<DB: DrawingBackend>(
         .map_err(fig_err)?
         .label(name)
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RGBColor(31, 119, 180)));
+    // Sticking and chatter as bands along the foot of the panel, at least two pixels wide
+    // so that they show at any time span.
+    let plot_w = (area.dim_in_pixel().0 as f64 - 94.0).max(1.0);
+    let min_w = 2.0 * (t1 - t0) / plot_w;
+    let foot = (lo, lo + 0.04 * (hi - lo));
+    for (list, color, label) in [
+        (&bands.sticking, RGBColor(150, 150, 150), "sticking"),
+        (&bands.chatter, RGBColor(255, 159, 28), "chatter sequence"),
+    ] {
+        if list.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(list.iter().map(|&(a, b)| {
+                let b = b.max(a + min_w);
+                Rectangle::new([(a, foot.0), (b, foot.1)], color.filled())
+            }))
+            .map_err(fig_err)?
+            .label(label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 16, y + 4)], color.filled()));
+    }
     for kind in kinds {
         let Some((color, label)) = marker(kind) else {
             continue;
@@ -151,11 +173,20 @@ pub(super) fn draw_time<DB: DrawingBackend>(
     title: &str,
     samples: &Samples,
     events: &Events,
+    bands: &Bands,
 ) -> RenderResult<()> {
     root.fill(&WHITE).map_err(fig_err)?;
     let panels = root.split_evenly((2, 1));
-    time_panel(&panels[0], samples, events, 0, "y1 (lift)", Some(title))?;
-    time_panel(&panels[1], samples, events, 2, "y3 (pressure)", None)?;
+    time_panel(
+        &panels[0],
+        samples,
+        events,
+        bands,
+        0,
+        "y1 (lift)",
+        Some(title),
+    )?;
+    time_panel(&panels[1], samples, events, bands, 2, "y3 (pressure)", None)?;
     root.present().map_err(fig_err)
 }
 
@@ -173,8 +204,15 @@ pub(super) fn draw_phase<DB: DrawingBackend>(
     root.present().map_err(fig_err)
 }
 
-/// Writes `timeseries.{png,svg}` and `phase.{png,svg}` into `dir`.
-pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -> RenderResult<()> {
+/// Writes `timeseries.{png,svg}` (with the sticking and chatter `bands`) and
+/// `phase.{png,svg}` into `dir`.
+pub fn simulation(
+    dir: &Path,
+    title: &str,
+    samples: &Samples,
+    events: &Events,
+    bands: &Bands,
+) -> RenderResult<()> {
     register_font();
     if samples.is_empty() {
         return Err(RenderError("figure: no samples to draw".into()));
@@ -183,7 +221,7 @@ pub fn simulation(dir: &Path, title: &str, samples: &Samples, events: &Events) -
         dir,
         "timeseries",
         (1200, 800),
-        draw_time(title, samples, events)
+        draw_time(title, samples, events, bands)
     )?;
     png_and_svg!(
         dir,

@@ -281,10 +281,10 @@ impl Observer<3> for Collect {
             }
             Event::Graze { t, y } => Some(("graze", *t, *t, *y)),
             Event::Chatter {
-                t_start, t_end, y, ..
+                t_first, t_end, y, ..
             } => {
                 self.sample(*t_end, y);
-                Some(("chatter", *t_start, *t_end, *y))
+                Some(("chatter", *t_first, *t_end, *y))
             }
             Event::Stick { t, y, .. } => Some(("stick", *t, *t, *y)),
             Event::Release { t, y } => Some(("release", *t, *t, *y)),

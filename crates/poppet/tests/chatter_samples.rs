@@ -201,3 +201,43 @@ fn step_samples_show_the_bounces_and_the_compact_form_stays_on_the_seat() {
         .count();
     assert!(compact_bounces < bounces, "{compact_bounces} vs {bounces}");
 }
+
+/// The run is the same whatever it samples: events, end state, steps and evaluations alike
+/// (samples only draw it), on the valve through chatter and sticking and on the ball.
+#[test]
+fn what_a_run_samples_does_not_change_the_run() {
+    let v = valve(0.1, 20.0);
+    let ball = BouncingBall::new(9.81, 0.8).unwrap();
+    let samplings = [
+        Sampling::None,
+        Sampling::Steps,
+        Sampling::Dense(4),
+        Sampling::Every(1e-3),
+    ];
+    let mut base = None;
+    let mut ball_base = None;
+    for s in samplings {
+        let mut o = SimOptions::at_tolerance(1e-10);
+        o.sampling = s;
+        let mut rec = Recorder::default();
+        let stats = Simulator::new(&v, o)
+            .unwrap()
+            .run(0.0, [0.1, 0.0, 20.0], 40.0, &mut rec)
+            .unwrap();
+        let got = (rec.events, stats.y_end, stats.steps, stats.nfev);
+        match &base {
+            None => base = Some(got),
+            Some(b) => assert_eq!(&got, b, "{s:?}"),
+        }
+        let mut rec = Recorder::default();
+        let stats = Simulator::new(&ball, o)
+            .unwrap()
+            .run(0.0, [1.0, 0.0], 5.0, &mut rec)
+            .unwrap();
+        let got = (rec.events, stats.y_end, stats.steps, stats.nfev);
+        match &ball_base {
+            None => ball_base = Some(got),
+            Some(b) => assert_eq!(&got, b, "ball {s:?}"),
+        }
+    }
+}

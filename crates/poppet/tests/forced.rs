@@ -482,7 +482,7 @@ fn the_forced_adaptor_gives_the_hand_written_model_and_sets_the_circle_apart() {
         for (za, zb) in a.multipliers.iter().zip(&b.multipliers) {
             assert!((za[0] - zb[0]).hypot(za[1] - zb[1]) < 1e-8, "{za:?} {zb:?}");
         }
-        let (circle, osc) = split_multipliers(&a.multipliers, a.period);
+        let (circle, osc) = split_multipliers(a.section_multipliers(), a.period);
         assert_eq!(osc.len(), 2);
         let e2m = hand.e.powi(2 * a.impacts_per_period as i32) * (-hand.c * a.period).exp();
         let (re, _) = product(&osc);

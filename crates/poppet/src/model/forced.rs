@@ -104,20 +104,38 @@ pub fn start(p: f64, w: f64) -> [f64; 4] {
     [p, w, 1.0, 0.0]
 }
 
-/// Splits the Floquet multipliers `[re, im]` of a periodic orbit of period `period` (the
-/// trivial one first, as [`crate::orbits::PeriodicOrbit`] lists them) into the forcing
-/// circle's exact multiplier `e^{−2T}` and the oscillator's own multipliers (the one nearest
-/// `e^{−2T}` is taken as the circle's).
-pub fn split_multipliers(multipliers: &[[f64; 2]], period: f64) -> (f64, Vec<[f64; 2]>) {
+/// Splits the section map's multipliers `[re, im]` of a periodic orbit of period `period`
+/// into the forcing circle's exact multiplier `e^{−2T}` and the oscillator's own (the one
+/// nearest `e^{−2T}` is taken as the circle's). The multipliers are those of the section map,
+/// the trivial multiplier 1 left out: as a branch point lists them
+/// ([`crate::orbits::BranchPoint::multipliers`]) and as
+/// [`crate::orbits::PeriodicOrbit::section_multipliers`] gives them.
+pub fn split_multipliers(section: &[[f64; 2]], period: f64) -> (f64, Vec<[f64; 2]>) {
     let circle = (-2.0 * period).exp();
-    let rest = multipliers.get(1..).unwrap_or(&[]);
     let dist = |z: &[f64; 2]| (z[0] - circle).hypot(z[1]);
-    let k = (0..rest.len()).min_by(|&a, &b| dist(&rest[a]).total_cmp(&dist(&rest[b])));
-    let osc = rest
+    let k = (0..section.len()).min_by(|&a, &b| dist(&section[a]).total_cmp(&dist(&section[b])));
+    let osc = section
         .iter()
         .enumerate()
         .filter(|(i, _)| Some(*i) != k)
         .map(|(_, z)| *z)
         .collect();
     (circle, osc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_multipliers;
+
+    /// Every multiplier but the circle's is the oscillator's: a real one far from 1 (a ball on
+    /// a vibrating table's -0.1007) is kept, and none is taken for the trivial one.
+    #[test]
+    fn the_circle_is_set_apart_and_every_other_multiplier_kept() {
+        let period: f64 = 2.0;
+        let circle = (-2.0 * period).exp();
+        let section = [[-0.1007, 0.0], [circle * (1.0 + 1e-9), 0.0], [0.3, 0.2]];
+        let (c, osc) = split_multipliers(&section, period);
+        assert_eq!(c, circle);
+        assert_eq!(osc, vec![[-0.1007, 0.0], [0.3, 0.2]]);
+    }
 }

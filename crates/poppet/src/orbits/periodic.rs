@@ -32,6 +32,14 @@ pub struct PeriodicOrbit {
     pub residual: f64,
 }
 
+impl PeriodicOrbit {
+    /// The section map's multipliers: [`Self::multipliers`] without the trivial one (as a
+    /// branch point lists them).
+    pub fn section_multipliers(&self) -> &[[f64; 2]] {
+        self.multipliers.get(1..).unwrap_or(&[])
+    }
+}
+
 /// Indices of the section's free coordinates.
 fn free<M: ImpactingSystem<N>, const N: usize>(section: Section) -> Vec<usize> {
     let fixed = section.fixed::<M, N>();

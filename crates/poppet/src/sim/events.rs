@@ -28,7 +28,11 @@ pub enum Event<const N: usize> {
     },
     /// A chatter sequence summed by the local chatter map.
     Chatter {
-        /// Time of the impact that started the summed sequence.
+        /// Time of the contact from which the sequence was summed (its impacts solved
+        /// individually from the series lie between it and `t_start`): where the sequence
+        /// starts in a figure.
+        t_first: f64,
+        /// Time of the impact from which the cubic map summed.
         t_start: f64,
         /// End of the sequence: the accumulation time (complete chatter) or the time of the
         /// last summed impact (incomplete: the flight after it is integrated).

@@ -106,6 +106,12 @@ impl Default for SimOptions {
     }
 }
 
+impl Sampling {
+    /// Points per step of a [`Sampling::Dense`] trajectory unless told otherwise (the step
+    /// end and three inside it: smooth curves at the zoom of a figure of a few periods).
+    pub const DEFAULT_POINTS_PER_STEP: u32 = 4;
+}
+
 impl SimOptions {
     /// The step budget of a run unless told otherwise: ten million steps, spent in flight and
     /// in sticking alike (a run that keeps every step writes about 80 bytes a step).

@@ -25,8 +25,12 @@ pub enum ChatterSamples {
 }
 
 impl ChatterSamples {
-    /// Bounces sampled down to a billionth of the first unless told otherwise.
-    pub const DEFAULT: ChatterSamples = ChatterSamples::Motion { min_lift: 1e-9 };
+    /// The lowest bounce sampled unless told otherwise: a billionth of the first.
+    pub const DEFAULT_MIN_LIFT: f64 = 1e-9;
+    /// Bounces sampled down to [`Self::DEFAULT_MIN_LIFT`] unless told otherwise.
+    pub const DEFAULT: ChatterSamples = ChatterSamples::Motion {
+        min_lift: Self::DEFAULT_MIN_LIFT,
+    };
 }
 
 impl Default for ChatterSamples {

@@ -46,7 +46,9 @@ pub struct RunStats<const N: usize> {
     pub y_end: [f64; N],
     /// Vector-field evaluations by the integrators (free flight and held phases; a Taylor
     /// step's series counts as one) and after each impact. The chatter map's own few per
-    /// sequence are not counted.
+    /// sequence are not counted, nor those only for samples (the dense outputs of steps that
+    /// needed none, the flights of summed chatter drawn): the count does not depend on the
+    /// sampling.
     pub nfev: u64,
     /// Accepted steps (flights and sticking phases).
     pub steps: u64,
@@ -117,6 +119,8 @@ struct Run<'a, 'm, M, O, const N: usize> {
     recurrence: Recurrence<N>,
     /// The chatter memories of the stops beyond the seat (stop `k` at `k - 1`).
     others: Vec<(chatter::SeriesMemory, Recurrence<N>)>,
+    /// Evaluations spent on dense outputs only for samples (taken off the run's count).
+    drawing_nfev: u64,
     /// Impacts of the chatter sequence being summed, before they are reported.
     pending: Vec<(f64, [f64; N], [f64; N])>,
     settled: bool,
@@ -254,6 +258,7 @@ impl<'m, M> Simulator<'m, M> {
             recurrence: Recurrence::default(),
             others: Vec::new(),
             pending: Vec::new(),
+            drawing_nfev: 0,
             settled: false,
         };
         if let Err(e) = run.go() {
@@ -264,6 +269,7 @@ impl<'m, M> Simulator<'m, M> {
         run.stats.t_end = run.t;
         run.stats.y_end = run.y;
         run.stats.chatters_reused = run.recurrence.reused;
+        run.stats.nfev = run.stats.nfev.saturating_sub(run.drawing_nfev);
         Ok(run.stats)
     }
 }
@@ -486,7 +492,13 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             let mut dense = None;
             let mut stop = 0;
             if risk || other_risk || want_max || want_samples {
-                match st.dense(&f, &step) {
+                let before = st.nfev();
+                let d = st.dense(&f, &step);
+                if !(risk || other_risk || want_max) {
+                    // A dense output only for samples: not the run's work.
+                    self.drawing_nfev += st.nfev() - before;
+                }
+                match d {
                     Some(d) => {
                         if !risk && want_max {
                             scan.maxima = contact::maxima(&d, vel, Frame::SEAT, contact::SAMPLES);
@@ -779,6 +791,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     self.t = ta;
                     self.y = y;
                     self.emit(Event::Chatter {
+                        t_first: t,
                         t_start,
                         t_end: ta,
                         y,
@@ -802,6 +815,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     self.y = y;
                     if impacts > 0 {
                         self.emit(Event::Chatter {
+                            t_first: t,
                             t_start,
                             t_end: tk,
                             y,
@@ -942,7 +956,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                     }
                     self.sample_point(tt, &back(&z));
                 }
-                self.stats.nfev += st.nfev;
+                // (Evaluations that only draw a flight are not the run's: not counted.)
             }
         }
     }
@@ -1017,7 +1031,13 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
                 || matches!(opts.sampling, Sampling::Every(_))
                 || matches!(opts.sampling, Sampling::Dense(n) if n > 1);
             let dense = if need_dense {
-                st.dense(&f, &step)
+                let before = st.nfev;
+                let d = st.dense(&f, &step);
+                if !lets_go(rho1) {
+                    // A dense output only for samples: not the run's work.
+                    self.drawing_nfev += st.nfev - before;
+                }
+                d
             } else {
                 None
             };
