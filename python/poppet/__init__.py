@@ -573,9 +573,12 @@ def check(
 ) -> Dict[str, Any]:
     """The designer's verdict on a physical valve, as ``poppet check`` gives it: the regimes
     over a flow range swept up and down (``ranges``), the Hopf point (``hopf``) and grazing,
-    ``overpressure_percent`` at the rated flow, ``blowdown_percent`` (None for a constant
-    area), peak pressure and impact velocity, and ``verdicts`` (each ``name``, ``threshold``,
-    ``value``, ``pass``); every flow under ``points``. Flows are in l/min, pressures in bar.
+    ``overpressure_mean_percent``, ``overpressure_peak_percent`` and
+    ``overpressure_transient_percent`` at the rated flow, ``blowdown_percent`` (None for a
+    constant area), the highest pressure and impact velocity, ``verdicts`` (each ``name``,
+    ``threshold``, ``value``, ``pass``, ``applies``, ``first_failure_lpm``) and ``overall``;
+    the terms under ``definitions``; every flow under ``points``. Flows are in l/min, pressures
+    in bar.
 
     ``flow_lpm`` is the rated flow (default: the valve file's pump flow), ``flow_range_lpm``
     the range checked (default 0 to 1.2 x rated), ``lift_limit`` a fraction of the full lift

@@ -239,8 +239,9 @@ def test_check_is_the_clis_check(cli, tmp_path):
     valve = str(ROOT / "examples" / "oil-valve-lift.toml")
     mine = poppet.check(valve, points=10)
     cli = run_json(cli, "check", valve, "--points", "10", "--json", "--out", str(tmp_path))
-    for key in ["set_pressure_bar", "rated_flow_lpm", "ranges", "hopf", "overpressure_percent",
-                "blowdown_percent", "verdicts", "pinned_from"]:
+    for key in ["set_pressure_bar", "rated_flow_lpm", "ranges", "hopf",
+                "overpressure_mean_percent", "overpressure_peak_percent", "blowdown_percent",
+                "verdicts", "overall", "definitions", "pinned_from"]:
         assert mine[key] == cli[key], key
     assert any(v["name"] == "stable-at-rated-flow" and v["pass"] for v in mine["verdicts"])
 

@@ -7,11 +7,21 @@ use crate::progress::{bar, BarObserver};
 use crate::valve_args::{load_physical, ValveArgs};
 use clap::Args;
 use poppet::sweep::WindowSettings;
-use poppet::valve::studies::check::{Check, Threshold};
+use poppet::valve::studies::check::{Check, Threshold, DEFINITIONS};
 use poppet::valve::studies::{CheckStudy, Thresholds};
 use poppet::valve::units::{FlowRate, PhysicalValve};
 use poppet_render as figures;
 use std::path::PathBuf;
+
+/// The check's terms for `--help`, from the library's definitions.
+pub fn definitions_help() -> String {
+    let mut s =
+        String::from("Definitions (as on the page and under `definitions` in check.json):\n");
+    for d in &DEFINITIONS {
+        s += &format!("  {}: {}\n", d.term, d.meaning);
+    }
+    s
+}
 
 /// A band as its flag's text, `LO,HI`.
 fn band_text([lo, hi]: [f64; 2]) -> String {
@@ -171,9 +181,29 @@ pub fn run(a: &CheckArgs) -> CliResult<()> {
             figures::check(&a.out, "check-limited", w)?;
         }
     }
+    let uri = |stem: &str| crate::embed::png_uri(&a.out.join(format!("{stem}.png")));
+    let figs = if a.no_figures {
+        [None, None]
+    } else {
+        [
+            Some(uri("check")?),
+            c.what_if
+                .as_ref()
+                .map(|_| uri("check-limited"))
+                .transpose()?,
+        ]
+    };
+    let from = Provenance {
+        file: (
+            a.file.display().to_string(),
+            std::fs::read_to_string(&a.file).unwrap_or_default(),
+        ),
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        date: crate::embed::today(),
+    };
     write_atomic(
         &a.out.join("check.html"),
-        page(&c, !a.no_figures).as_bytes(),
+        page(&c, [figs[0].as_deref(), figs[1].as_deref()], &from).as_bytes(),
     )?;
     if a.json {
         println!("{}", serde_json::to_string(&c)?);
@@ -222,6 +252,7 @@ fn points_csv(path: &std::path::Path, c: &Check) -> CliResult<()> {
             "regime",
             "mean_pressure_bar",
             "peak_pressure_bar",
+            "transient_peak_pressure_bar",
             "impact_velocity_m_s",
             "max_lift_mm",
         ],
@@ -234,6 +265,7 @@ fn points_csv(path: &std::path::Path, c: &Check) -> CliResult<()> {
             p.regime.name().to_string(),
             p.mean_pressure_bar.to_string(),
             p.peak_pressure_bar.to_string(),
+            p.transient_peak_pressure_bar.to_string(),
             p.impact_velocity_m_s.to_string(),
             p.max_lift_mm.to_string(),
         ])?;
@@ -269,7 +301,7 @@ fn text(c: &Check) -> String {
         "{name}: set pressure {:.3} bar, rated flow {:.3} l/min, checked over {:.3} to {:.3} l/min\n",
         c.set_pressure_bar, c.rated_flow_lpm, c.flow_range_lpm.0, c.flow_range_lpm.1
     );
-    for v in &c.verdicts {
+    for v in c.verdicts.iter().chain([&c.overall]) {
         s += &format!("  {:<5} {:<22} {}\n", mark(v.pass), v.name, v.note);
     }
     let t = &c.study.thresholds;
@@ -319,8 +351,13 @@ fn text(c: &Check) -> String {
         );
     }
     s += &format!(
-        "  overpressure {}, blowdown {}, peak pressure {}, peak impact velocity {}\n",
-        opt(c.overpressure_percent, "%"),
+        "  overpressure at the rated flow: mean {}, peak {}, transient {}\n",
+        opt(c.overpressure_mean_percent, "%"),
+        opt(c.overpressure_peak_percent, "%"),
+        opt(c.overpressure_transient_percent, "%"),
+    );
+    s += &format!(
+        "  blowdown {}, highest pressure {}, peak impact velocity {}\n",
         opt(c.blowdown_percent, "%"),
         opt(c.peak_pressure_bar, "bar"),
         opt(c.peak_impact_velocity_m_s, "m/s")
@@ -341,7 +378,7 @@ fn esc(s: &str) -> String {
 fn column(c: &Check, title: &str, figure: Option<&str>) -> String {
     let mut h = format!("<div class=\"col\"><h2>{}</h2>", esc(title));
     h += "<table><tr><th>verdict</th><th>threshold</th><th>value</th><th></th><th>note</th></tr>";
-    for v in &c.verdicts {
+    for v in c.verdicts.iter().chain([&c.overall]) {
         let class = match v.pass {
             Some(true) => "pass",
             Some(false) => "fail",
@@ -382,11 +419,19 @@ fn column(c: &Check, title: &str, figure: Option<&str>) -> String {
         opt(c.pinned_from.map(|g| g.flow_lpm), "l/min"),
     );
     row(
-        "overpressure at rated flow",
-        opt(c.overpressure_percent, "%"),
+        "overpressure (mean) at rated flow",
+        opt(c.overpressure_mean_percent, "%"),
+    );
+    row(
+        "overpressure (peak) at rated flow",
+        opt(c.overpressure_peak_percent, "%"),
+    );
+    row(
+        "overpressure (transient) at rated flow",
+        opt(c.overpressure_transient_percent, "%"),
     );
     row("blowdown", opt(c.blowdown_percent, "%"));
-    row("peak pressure", opt(c.peak_pressure_bar, "bar"));
+    row("highest pressure", opt(c.peak_pressure_bar, "bar"));
     row(
         "peak impact velocity",
         opt(c.peak_impact_velocity_m_s, "m/s"),
@@ -402,23 +447,47 @@ fn column(c: &Check, title: &str, figure: Option<&str>) -> String {
         );
     }
     h += "</table>";
-    if let Some(f) = figure {
-        h += &format!("<img src=\"{f}.png\" alt=\"regimes and pressure against flow\">");
+    if let Some(uri) = figure {
+        h += &format!("<img src=\"{uri}\" alt=\"regimes and pressure against flow\">");
     }
     h + "</div>"
 }
 
-/// The one-page summary.
-fn page(c: &Check, figures: bool) -> String {
+/// What the page was made from: the valve file as given, the command line, version and date.
+pub struct Provenance {
+    /// The valve file's name and text.
+    pub file: (String, String),
+    /// The command line.
+    pub command: String,
+    /// The date (UTC).
+    pub date: String,
+}
+
+/// The one-page summary, self-contained: `figures` are the embedded figures (as built, and
+/// with the lift limited).
+fn page(c: &Check, figures: [Option<&str>; 2], from: &Provenance) -> String {
     let name = esc(c.name.as_deref().unwrap_or("valve"));
-    let mut body = column(c, "as built", figures.then_some("check"));
+    let mut body = column(c, "as built", figures[0]);
     if let Some(w) = &c.what_if {
         let title = format!(
             "lift limited to {:.3} mm",
             w.max_lift_mm.unwrap_or(f64::NAN)
         );
-        body += &column(w, &title, figures.then_some("check-limited"));
+        body += &column(w, &title, figures[1]);
     }
+    body += "</div><h2>Definitions</h2><dl>";
+    for d in &c.definitions {
+        body += &format!("<dt>{}</dt><dd>{}</dd>", esc(d.term), esc(d.meaning));
+    }
+    body += &format!(
+        "</dl><h2>Inputs</h2><p>Command: <code>{}</code><br>poppet {} · {}</p>\
+         <p>Valve file <code>{}</code>:</p><pre>{}</pre><div>",
+        esc(&from.command),
+        c.poppet_version,
+        esc(&from.date),
+        esc(&from.file.0),
+        esc(&from.file.1)
+    );
     format!(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>poppet check: {name}</title>\
          <style>body{{font-family:sans-serif;margin:1.5em}}.cols{{display:flex;gap:2em;flex-wrap:wrap}}\

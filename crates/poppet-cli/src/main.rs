@@ -9,6 +9,7 @@ mod curve;
 mod diagram;
 #[cfg(test)]
 mod doors;
+mod embed;
 mod equilibrium;
 mod error;
 mod flags;
@@ -83,6 +84,7 @@ pub(crate) enum Command {
     Units(units::UnitsArgs),
     /// A designer's verdict on a physical valve: regimes over a flow range (up and down),
     /// stability margins, overpressure, blowdown, pass/fail in bar and l/min.
+    #[command(after_long_help = check::definitions_help())]
     Check(check::CheckArgs),
 }
 

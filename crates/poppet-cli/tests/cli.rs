@@ -1525,9 +1525,13 @@ fn check_prints_the_designers_json_and_writes_its_page() {
         "rated_flow_lpm",
         "ranges",
         "hopf",
-        "overpressure_percent",
+        "overpressure_mean_percent",
+        "overpressure_peak_percent",
+        "overpressure_transient_percent",
         "blowdown_percent",
         "verdicts",
+        "overall",
+        "definitions",
         "what_if",
     ] {
         assert!(v.get(key).is_some(), "no {key} in {v}");

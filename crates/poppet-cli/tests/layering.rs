@@ -75,6 +75,7 @@ fn commands_import_shared_modules_never_each_other() {
         "flags",
         "map_files",
         "output",
+        "embed",
         "physical",
         "progress",
         "valve_args",

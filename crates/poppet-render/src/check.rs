@@ -51,7 +51,13 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Re
     let (y0, y1) = range(
         c.points
             .iter()
-            .flat_map(|p| [p.mean_pressure_bar, p.peak_pressure_bar])
+            .flat_map(|p| {
+                [
+                    p.mean_pressure_bar,
+                    p.peak_pressure_bar,
+                    p.transient_peak_pressure_bar,
+                ]
+            })
             .chain([c.set_pressure_bar, over]),
     );
     // Head room above the data for the key (upper left).
@@ -162,6 +168,17 @@ fn draw_check<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Check) -> Re
             .map_err(fig_err)?
             .label(format!("peak pressure of a vibration, flow {}", dir.name()))
             .legend(move |(x, y)| TriangleMarker::new((x + 8, y), 5, colour));
+        // The transients between flows (judged with the peaks by the overpressure verdict).
+        chart
+            .draw_series(
+                c.points
+                    .iter()
+                    .filter(|p| p.direction == dir && p.transient_peak_pressure_bar.is_finite())
+                    .map(|p| Cross::new((p.flow_lpm, p.transient_peak_pressure_bar), 4, colour)),
+            )
+            .map_err(fig_err)?
+            .label(format!("highest transient pressure, flow {}", dir.name()))
+            .legend(move |(x, y)| Cross::new((x + 8, y), 4, colour));
     }
     chart
         .configure_series_labels()

@@ -110,17 +110,28 @@ fn margins_and_regimes_are_the_librarys_hopf_point_and_sweeps() {
     let rated = valve.with_param("q", at.q).unwrap();
     assert_eq!(at.regime, Regime::StableOpen);
     let exact = 100.0 * rated.equilibrium_lift() / rated.p.delta;
-    let o = c.overpressure_percent.unwrap();
+    let o = c.overpressure_mean_percent.unwrap();
     assert!(
         (o - exact).abs() <= 1e-6 * exact,
         "overpressure {o} vs {exact}"
     );
-    let v_rated = c
+    // At rest the peak is the mean.
+    assert_eq!(c.overpressure_peak_percent, Some(o));
+    // The verdict judges the highest pressure at any flow, settled or transient.
+    let worst = c
+        .points
+        .iter()
+        .filter(|p| p.q > 0.0)
+        .map(|p| p.peak_pressure_bar.max(p.transient_peak_pressure_bar))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let worst = 100.0 * (worst - c.set_pressure_bar) / c.set_pressure_bar;
+    let v_over = c
         .verdicts
         .iter()
         .find(|v| v.name == "overpressure")
         .unwrap();
-    assert_eq!(v_rated.pass, Some(o <= 10.0));
+    assert!((v_over.value.unwrap() - worst).abs() <= 1e-12 * worst.abs());
+    assert_eq!(v_over.pass, Some(worst <= 10.0));
     let stable = c
         .verdicts
         .iter()
@@ -459,5 +470,211 @@ fn the_charts_pinned_border_is_the_closed_form_and_the_map_agrees() {
             }
         }
         assert!(right > 20, "top {top}: {right} cells right of the border");
+    }
+}
+
+fn example(name: &str) -> PhysicalValve {
+    let path = format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+const EXAMPLES: [&str; 6] = [
+    "hand-valve.toml",
+    "hand-valve-lift.toml",
+    "oil-valve.toml",
+    "oil-valve-lift.toml",
+    "water-valve.toml",
+    "water-valve-lift.toml",
+];
+
+/// For every example valve: the overall verdict is the conjunction of its table (failing if
+/// any verdict that applies fails, passing only if all pass), the overpressure verdict judges
+/// the highest pressure at any flow checked, and the first flow of each sweep (run from the
+/// valve's default start) has the peak and mean pressure of an independent simulation over
+/// the same transient and window (every step point's pressure, the mean by the trapezoidal
+/// rule).
+#[test]
+fn verdicts_of_every_example_valve_add_up_and_its_pressures_are_a_simulations() {
+    use poppet::sim::{Recorder, Sampling, Simulator};
+    for name in EXAMPLES {
+        let v = example(name);
+        let study = CheckStudy {
+            points: 12,
+            ..CheckStudy::default()
+        };
+        let c = run(&v, &study);
+        assert!(c.failures.is_empty(), "{name}: {:?}", c.failures);
+        let applying: Vec<_> = c.verdicts.iter().filter(|v| v.applies).collect();
+        let want = if applying.iter().any(|v| v.pass == Some(false)) {
+            Some(false)
+        } else if applying.iter().all(|v| v.pass == Some(true)) {
+            Some(true)
+        } else {
+            None
+        };
+        assert_eq!(c.overall.pass, want, "{name}");
+        assert_eq!(c.definitions.len(), 8);
+        let set = c.set_pressure_bar;
+        let worst = c
+            .points
+            .iter()
+            .filter(|p| p.q > 0.0)
+            .map(|p| p.peak_pressure_bar.max(p.transient_peak_pressure_bar))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let over = c
+            .verdicts
+            .iter()
+            .find(|v| v.name == "overpressure")
+            .unwrap();
+        let worst_percent = 100.0 * (worst - set) / set;
+        assert!((over.value.unwrap() - worst_percent).abs() <= 1e-9 * worst_percent.abs());
+        assert_eq!(over.pass, Some(worst_percent <= 10.0), "{name}");
+        assert_eq!(
+            over.first_failure_lpm.is_some(),
+            over.pass == Some(false),
+            "{name}"
+        );
+        // The first flow above zero of each sweep, independently.
+        let valve = valve_of(&v);
+        let (_, scales) = v.dimensionless().unwrap();
+        let bar = |y3: f64| scales.pressure_of(y3).value() * 1e-5;
+        for dir in [Direction::Up, Direction::Down] {
+            let sweep: Vec<_> = c
+                .points
+                .iter()
+                .filter(|p| p.direction == dir && p.q > 0.0)
+                .collect();
+            let p = if dir == Direction::Up {
+                sweep[0]
+            } else {
+                sweep[sweep.len() - 1]
+            };
+            if p.regime == Regime::StableOpen {
+                continue; // its mean is the equilibrium's (tested above in closed form)
+            }
+            let m = valve.with_param("q", p.q).unwrap();
+            let mut o = SimOptions::at_tolerance(study.tol);
+            o.settle_tol = Some(1e-9);
+            o.sampling = Sampling::None;
+            o.maxima = false;
+            let pre = Simulator::new(&m, o)
+                .unwrap()
+                .run(
+                    0.0,
+                    valve.default_start(),
+                    study.window.transient,
+                    &mut Recorder::default(),
+                )
+                .unwrap();
+            o.sampling = Sampling::Steps;
+            o.maxima = true;
+            let mut rec = Recorder::default();
+            Simulator::new(&m, o)
+                .unwrap()
+                .run(0.0, pre.y_end, study.window.window, &mut rec)
+                .unwrap();
+            let peak = rec
+                .samples
+                .iter()
+                .map(|s| s.1[2])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let (mut area, mut span) = (0.0, 0.0);
+            for w in rec.samples.windows(2) {
+                let dt = w[1].0 - w[0].0;
+                area += 0.5 * (w[0].1[2] + w[1].1[2]) * dt;
+                span += dt;
+            }
+            let mean = area / span;
+            assert!(
+                (p.peak_pressure_bar - bar(peak)).abs() <= 1e-9 * bar(peak),
+                "{name} {dir:?}: peak {} vs {}",
+                p.peak_pressure_bar,
+                bar(peak)
+            );
+            assert!(
+                (p.mean_pressure_bar - bar(mean)).abs() <= 1e-9 * bar(mean),
+                "{name} {dir:?}: mean {} vs {}",
+                p.mean_pressure_bar,
+                bar(mean)
+            );
+        }
+    }
+}
+
+/// Over forty overpressure limits from 0 to 80 %: the verdict passes exactly when the highest
+/// pressure is within the limit, the first failing flow never falls as the limit rises, every
+/// rising flow below its bracket is within the limit and the sweep flow that closes the
+/// bracket is over it.
+#[test]
+fn the_first_failing_flow_brackets_the_limit_on_the_rising_sweep() {
+    let v = example("water-valve-lift.toml");
+    let mut last = f64::NEG_INFINITY;
+    let mut failing = 0;
+    for i in 0..40 {
+        let limit = 80.0 * i as f64 / 39.0;
+        let mut study = CheckStudy {
+            points: 12,
+            ..CheckStudy::default()
+        };
+        study.thresholds.max_overpressure_percent = limit;
+        let c = run(&v, &study);
+        let set = c.set_pressure_bar;
+        let high = |p: &poppet::valve::studies::check::CheckPoint| {
+            let h = p.peak_pressure_bar.max(p.transient_peak_pressure_bar);
+            100.0 * (h - set) / set
+        };
+        let over = c
+            .verdicts
+            .iter()
+            .find(|v| v.name == "overpressure")
+            .unwrap();
+        assert_eq!(
+            over.pass,
+            Some(over.value.unwrap() <= limit),
+            "limit {limit}"
+        );
+        let Some(first) = over.first_failure_lpm else {
+            continue;
+        };
+        failing += 1;
+        let tol = over.first_failure_tol_lpm.unwrap();
+        assert!(first >= last, "limit {limit}: {first} after {last}");
+        last = first;
+        let up: Vec<_> = c
+            .points
+            .iter()
+            .filter(|p| p.direction == Direction::Up && p.q > 0.0)
+            .collect();
+        for p in &up {
+            if p.flow_lpm < first - tol {
+                assert!(high(p) <= limit, "limit {limit}: {} l/min over", p.flow_lpm);
+            }
+        }
+        let closing = up.iter().find(|p| p.flow_lpm >= first - 1e-12).unwrap();
+        assert!(high(closing) > limit || tol == 0.0, "limit {limit}");
+    }
+    assert!(failing >= 10, "{failing}");
+}
+
+/// A valve made to fail: the hand valve with a seat a quarter the size (the set pressure
+/// falls, the overpressure at the same flows rises) fails overall, and the overall verdict
+/// names what fails.
+#[test]
+fn a_valve_made_to_fail_fails_overall_with_its_reasons() {
+    let v = hand_with(|p| p.delta *= 0.25);
+    let c = run(
+        &v,
+        &CheckStudy {
+            points: 12,
+            ..CheckStudy::default()
+        },
+    );
+    assert_eq!(c.overall.pass, Some(false));
+    for f in c
+        .verdicts
+        .iter()
+        .filter(|v| v.applies && v.pass == Some(false))
+    {
+        assert!(c.overall.note.contains(f.name), "{}", c.overall.note);
     }
 }

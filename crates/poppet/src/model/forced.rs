@@ -108,7 +108,7 @@ pub fn start(p: f64, w: f64) -> [f64; 4] {
 /// into the forcing circle's exact multiplier `e^{−2T}` and the oscillator's own (the one
 /// nearest `e^{−2T}` is taken as the circle's). The multipliers are those of the section map,
 /// the trivial multiplier 1 left out: as a branch point lists them
-/// ([`crate::orbits::BranchPoint::multipliers`]) and as
+/// ([`crate::orbits::OrbitPoint::multipliers`]) and as
 /// [`crate::orbits::PeriodicOrbit::section_multipliers`] gives them.
 pub fn split_multipliers(section: &[[f64; 2]], period: f64) -> (f64, Vec<[f64; 2]>) {
     let circle = (-2.0 * period).exp();

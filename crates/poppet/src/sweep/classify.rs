@@ -195,6 +195,10 @@ pub struct Attractor {
     pub mean_last: f64,
     /// Largest value of the last state component in the window (the peak pressure).
     pub max_last: f64,
+    /// Largest value of the last state component over the transient, at its step points
+    /// (for the valve: the highest pressure on the way from the start, in a carried sweep
+    /// the previous value's state); the start's value without a transient.
+    pub max_last_transient: f64,
     /// Impacts resolved in the window (at every stop).
     pub impacts: usize,
     /// Sticking phases in the window.
@@ -207,6 +211,15 @@ pub struct Attractor {
     pub last_impact_state: Option<Vec<f64>>,
     /// The whole state at the window's last maximum of the position.
     pub last_maximum_state: Option<Vec<f64>>,
+}
+
+/// The largest last component of the samples (the transient's peak).
+struct PeakOfLast(f64);
+
+impl<const N: usize> Observer<N> for PeakOfLast {
+    fn sample(&mut self, _t: f64, y: &[f64; N]) {
+        self.0 = self.0.max(y[N - 1]);
+    }
 }
 
 /// Records the window.
@@ -323,16 +336,17 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
     let sim = Simulator::new(model, o)?;
     let mut y = y0;
     let mut settled = false;
+    let mut peak = PeakOfLast(y0[N - 1]);
     if w.transient > 0.0 {
         let quiet = Simulator::new(
             model,
             SimOptions {
-                sampling: crate::sim::Sampling::None,
+                sampling: crate::sim::Sampling::Steps,
                 maxima: false,
                 ..o
             },
         )?;
-        let s = quiet.run(0.0, y0, w.transient, &mut crate::sim::Discard)?;
+        let s = quiet.run(0.0, y0, w.transient, &mut peak)?;
         if let Stop::Failed(e) = s.stop {
             return Err(e);
         }
@@ -453,6 +467,7 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
             y[N - 1]
         },
         max_last: obs.max_last.max(y[N - 1]),
+        max_last_transient: peak.0,
         impacts: impacts.len() + stop_impacts.len(),
         sticks: obs.stick_times.len(),
         samples: obs.samples,

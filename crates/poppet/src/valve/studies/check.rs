@@ -152,8 +152,12 @@ pub struct CheckPoint {
     /// Time-averaged chamber pressure, bar: the equilibrium's where the valve settles open
     /// (NaN, null in JSON, at zero flow and where the run failed).
     pub mean_pressure_bar: f64,
-    /// Largest chamber pressure, bar (NaN likewise).
+    /// Largest chamber pressure of the settled motion, bar (NaN likewise).
     pub peak_pressure_bar: f64,
+    /// Largest chamber pressure of the transient from the previous flow of the sweep, bar
+    /// (NaN at the sweep's first flow, after a failed one and at zero flow: no transient
+    /// between flows).
+    pub transient_peak_pressure_bar: f64,
     /// Largest impact velocity, m/s (0 without impacts).
     pub impact_velocity_m_s: f64,
     /// Largest lift, mm.
@@ -216,11 +220,80 @@ pub struct Verdict {
     pub threshold: Threshold,
     /// The measured value (none where it could not be computed or does not apply).
     pub value: Option<f64>,
-    /// Pass or fail (none where the verdict does not apply).
+    /// Pass or fail (none where it could not be judged or does not apply).
     pub pass: Option<bool>,
+    /// Whether the verdict applies to this valve (blowdown does not to a constant area); one
+    /// that does not is left out of the overall verdict.
+    pub applies: bool,
+    /// The lowest flow at which the verdict fails, l/min, located within
+    /// `first_failure_tol_lpm` (none: it does not fail, or has no flow).
+    pub first_failure_lpm: Option<f64>,
+    /// How closely `first_failure_lpm` is located, l/min (zero: at a flow of the sweep, not
+    /// bisected).
+    pub first_failure_tol_lpm: Option<f64>,
     /// One line a designer reads.
     pub note: String,
 }
+
+/// A term of the check and what it means here: each is printed once (on the page, in
+/// `--help` and under `definitions` in the JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Definition {
+    /// The term.
+    pub term: &'static str,
+    /// Its meaning in this check.
+    pub meaning: &'static str,
+}
+
+/// The check's terms (after API 520 / ASME VIII usage).
+pub const DEFINITIONS: [Definition; 8] = [
+    Definition {
+        term: "set pressure",
+        meaning: "the chamber pressure at which the valve lifts off its seat (the spring's \
+                  preload over the seat area), bar",
+    },
+    Definition {
+        term: "overpressure (mean)",
+        meaning: "the time-averaged chamber pressure of the settled motion above the set \
+                  pressure, % of set pressure",
+    },
+    Definition {
+        term: "overpressure (peak)",
+        meaning: "the highest chamber pressure of the settled motion above the set pressure, \
+                  % of set pressure",
+    },
+    Definition {
+        term: "overpressure (transient)",
+        meaning: "the highest chamber pressure on the way from the previous flow of the sweep to \
+                  the settled motion, above the set pressure, % of set pressure",
+    },
+    Definition {
+        term: "overpressure verdict",
+        meaning: "judged on the conservative quantity: the highest of the peak and transient \
+                  overpressures at every flow checked, in both sweeps; it fails at the lowest \
+                  flow where that exceeds the limit, located on the rising sweep by bisection",
+    },
+    Definition {
+        term: "blowdown",
+        meaning: "set pressure minus the reseat pressure (the mean pressure at the lowest flow \
+                  the falling sweep holds open before the valve first touches its seat), % of \
+                  set pressure",
+    },
+    Definition {
+        term: "chatter",
+        meaning: "any vibration (oscillation, impacts, chatter with sticking, irregular motion) \
+                  at any flow checked fails the no-chatter verdict",
+    },
+    Definition {
+        term: "overall verdict",
+        meaning: "passes only if every verdict that applies passes over the whole flow range \
+                  checked and every part of the check was computed",
+    },
+];
+
+/// Bisections that locate the first failing flow between two flows of the rising sweep
+/// (the bracket shrinks to 1/64 of their spacing).
+pub const FIRST_FAILURE_BISECTIONS: u32 = 6;
 
 /// The check of one valve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -252,18 +325,27 @@ pub struct Check {
     /// From this flow up, the valve can rest pinned on its upper stop (the border of the
     /// pseudo-equilibria).
     pub pinned_from: Option<FlowMark>,
-    /// Mean pressure above the set pressure at the rated flow (rising sweep), %.
-    pub overpressure_percent: Option<f64>,
+    /// The terms of the check and their meanings.
+    pub definitions: Vec<Definition>,
+    /// Overpressure (mean) at the rated flow on the rising sweep, %.
+    pub overpressure_mean_percent: Option<f64>,
+    /// Overpressure (peak) at the rated flow on the rising sweep, %.
+    pub overpressure_peak_percent: Option<f64>,
+    /// Overpressure (transient) at the rated flow on the rising sweep, %.
+    pub overpressure_transient_percent: Option<f64>,
     /// Set pressure minus the reseat pressure on the falling sweep (the mean pressure at the
     /// lowest flow the valve stays open before it first touches its seat), % of set pressure
     /// (none for a valve with constant area, which reseats at its set pressure).
     pub blowdown_percent: Option<f64>,
-    /// Largest pressure of any vibration in the range, bar.
+    /// Highest chamber pressure at any flow checked, settled or transient, bar.
     pub peak_pressure_bar: Option<f64>,
     /// Largest impact velocity in the range, m/s.
     pub peak_impact_velocity_m_s: Option<f64>,
     /// Pass/fail verdicts.
     pub verdicts: Vec<Verdict>,
+    /// The overall verdict: passes only if every verdict that applies passes and every part
+    /// was computed.
+    pub overall: Verdict,
     /// Every flow of both sweeps.
     pub points: Vec<CheckPoint>,
     /// What could not be computed.
@@ -400,7 +482,8 @@ impl CheckStudy {
         // (the next starts afresh). At zero flow the valve is shut by definition: with no
         // inflow an open valve drains the chamber to zero pressure in finite time (the
         // outflow's square root), where the model ends.
-        let sweep = |dir: Direction| -> Result<(Vec<CheckPoint>, Vec<String>), Error> {
+        type Swept = (Vec<CheckPoint>, Vec<String>, Vec<Vec<f64>>);
+        let sweep = |dir: Direction| -> Result<Swept, Error> {
             let order: Vec<f64> = match dir {
                 Direction::Down => qs.iter().rev().copied().collect(),
                 _ => qs.clone(),
@@ -408,29 +491,44 @@ impl CheckStudy {
             let mut y = valve.default_start();
             let mut out = Vec::with_capacity(order.len());
             let mut failed = Vec::new();
+            // Each flow's start (the previous flow's end state), for locating failures.
+            let mut starts = Vec::with_capacity(order.len());
+            // Whether the run starts from the default state (no transient between flows).
+            let mut fresh = true;
             for q in order {
                 // Stopped: the sweep keeps the flows it has (the check is marked interrupted).
                 if obs.watch().stopped() {
                     break;
                 }
                 let v = valve.with_param("q", q)?;
-                let point = |regime, mean: f64, peak: f64, speed: f64, lift: f64| CheckPoint {
-                    flow_lpm: lpm(q),
-                    q,
-                    direction: dir,
-                    regime,
-                    mean_pressure_bar: bar(&sc, mean),
-                    peak_pressure_bar: bar(&sc, peak),
-                    impact_velocity_m_s: sc.velocity_of(speed).value(),
-                    max_lift_mm: sc.lift_of(lift).value() * 1e3,
-                };
+                starts.push(y.to_vec());
+                let point =
+                    |regime, [mean, peak, transient]: [f64; 3], speed: f64, lift: f64| CheckPoint {
+                        flow_lpm: lpm(q),
+                        q,
+                        direction: dir,
+                        regime,
+                        mean_pressure_bar: bar(&sc, mean),
+                        peak_pressure_bar: bar(&sc, peak),
+                        transient_peak_pressure_bar: bar(&sc, transient),
+                        impact_velocity_m_s: sc.velocity_of(speed).value(),
+                        max_lift_mm: sc.lift_of(lift).value() * 1e3,
+                    };
+                let none = [f64::NAN; 3];
                 if q == 0.0 {
-                    out.push(point(Regime::Closed, f64::NAN, f64::NAN, 0.0, 0.0));
+                    out.push(point(Regime::Closed, none, 0.0, 0.0));
                     y = valve.default_start();
+                    fresh = true;
                 } else {
                     match attractor(&v, y, &opts, &self.window) {
                         Ok(a) => {
                             y.copy_from_slice(&a.y_end);
+                            let transient = if fresh {
+                                f64::NAN
+                            } else {
+                                a.max_last_transient
+                            };
+                            fresh = false;
                             let regime = Regime::of(&a);
                             // Settling on a stable equilibrium, the mean pressure is the
                             // equilibrium's (the window may still hold the decay towards it).
@@ -444,8 +542,7 @@ impl CheckStudy {
                             };
                             out.push(point(
                                 regime,
-                                mean,
-                                peak,
+                                [mean, peak, transient],
                                 a.max_impact_velocity,
                                 a.max_position,
                             ));
@@ -456,8 +553,9 @@ impl CheckStudy {
                                 lpm(q),
                                 dir.name()
                             ));
-                            out.push(point(Regime::Failed, f64::NAN, f64::NAN, 0.0, f64::NAN));
+                            out.push(point(Regime::Failed, none, 0.0, f64::NAN));
                             y = valve.default_start();
+                            fresh = true;
                         }
                     }
                 }
@@ -466,11 +564,12 @@ impl CheckStudy {
             }
             if dir == Direction::Down {
                 out.reverse();
+                starts.reverse();
             }
-            Ok((out, failed))
+            Ok((out, failed, starts))
         };
         let (up, down) = rayon::join(|| sweep(Direction::Up), || sweep(Direction::Down));
-        let ((up, f_up), (down, f_down)) = (up?, down?);
+        let ((up, f_up, up_starts), (down, f_down, _)) = (up?, down?);
         failures.extend(f_up);
         failures.extend(f_down);
         // A sweep stopped by the observer has fewer points than flows.
@@ -552,32 +651,86 @@ impl CheckStudy {
         };
         // Pressures.
         let set = bar(&sc, valve.p.delta);
+        let over = |bar: f64| 100.0 * (bar - set) / set;
         let at_rated = up.iter().find(|c| c.q == q_rated).copied();
-        let overpressure = at_rated.map(|c| 100.0 * (c.mean_pressure_bar - set) / set);
+        let at_rated_down = down.iter().find(|c| c.q == q_rated).copied();
+        let finite = |x: f64| x.is_finite().then_some(x);
+        let overpressure_mean = at_rated.and_then(|c| finite(over(c.mean_pressure_bar)));
+        let overpressure_peak = at_rated.and_then(|c| finite(over(c.peak_pressure_bar)));
+        let overpressure_transient =
+            at_rated.and_then(|c| finite(over(c.transient_peak_pressure_bar)));
         let blowdown = valve
             .p
             .shape
             .and(reseat(&down))
             .map(|r| 100.0 * (set - r) / set);
-        let vib: Vec<&CheckPoint> = up
+        let peak_pressure = up
             .iter()
             .chain(&down)
-            .filter(|c| c.regime.vibrates())
-            .collect();
-        let peak_pressure = vib.iter().map(|c| c.peak_pressure_bar).reduce(f64::max);
+            .filter_map(|c| finite(highest(c)))
+            .reduce(f64::max);
         let peak_impact = up
             .iter()
             .chain(&down)
             .map(|c| c.impact_velocity_m_s)
             .filter(|v| *v > 0.0)
             .reduce(f64::max);
+        // The first flow of the rising sweep whose highest pressure is over the limit,
+        // located between it and the flow before by bisection from that flow's end state.
+        let limit = set * (1.0 + self.thresholds.max_overpressure_percent / 100.0);
+        let first_over = match up.iter().position(|c| highest(c) > limit) {
+            Some(0) => Some((up[0].flow_lpm, 0.0)),
+            Some(i) if !interrupted => {
+                let (mut a, mut b) = (up[i - 1].q, up[i].q);
+                let mut start = [0.0; 3];
+                start.copy_from_slice(&up_starts[i]);
+                for _ in 0..FIRST_FAILURE_BISECTIONS {
+                    let mid = 0.5 * (a + b);
+                    let v = valve.with_param("q", mid)?;
+                    match attractor(&v, start, &opts, &self.window) {
+                        Ok(r) => {
+                            let high = bar(&sc, r.max_last.max(r.max_last_transient));
+                            if high > limit {
+                                b = mid;
+                            } else {
+                                a = mid;
+                            }
+                        }
+                        Err(e) => {
+                            failures.push(format!(
+                                "locating the first flow over the overpressure limit at \
+                                 {:.4} l/min: {e}",
+                                lpm(mid)
+                            ));
+                            break;
+                        }
+                    }
+                }
+                Some((lpm(b), lpm(b) - lpm(a)))
+            }
+            // Over the limit on the falling sweep only: its lowest such flow, not bisected.
+            None => down
+                .iter()
+                .find(|c| c.q > 0.0 && highest(c) > limit)
+                .map(|c| (c.flow_lpm, 0.0)),
+            _ => None,
+        };
+        let worst = up
+            .iter()
+            .chain(&down)
+            .filter(|c| c.q > 0.0)
+            .filter_map(|c| finite(highest(c)))
+            .reduce(f64::max)
+            .map(over);
         let mut verdicts = verdicts(
             &self.thresholds,
-            overpressure,
+            worst,
+            first_over,
+            valve.p.shape.is_some(),
             blowdown,
             &up,
             &down,
-            at_rated,
+            [at_rated, at_rated_down],
         );
         if interrupted {
             for v in &mut verdicts {
@@ -585,6 +738,7 @@ impl CheckStudy {
                 v.note = "not judged: the check was interrupted".into();
             }
         }
+        let overall = overall(&verdicts, interrupted, failures.len());
         let mut points = up;
         points.extend(down);
         Ok(Check {
@@ -601,11 +755,15 @@ impl CheckStudy {
             hopf,
             grazing,
             pinned_from,
-            overpressure_percent: overpressure,
+            definitions: DEFINITIONS.to_vec(),
+            overpressure_mean_percent: overpressure_mean,
+            overpressure_peak_percent: overpressure_peak,
+            overpressure_transient_percent: overpressure_transient,
             blowdown_percent: blowdown,
             peak_pressure_bar: peak_pressure,
             peak_impact_velocity_m_s: peak_impact,
             verdicts,
+            overall,
             points,
             failures,
             interrupted,
@@ -678,13 +836,46 @@ fn reseat(down: &[CheckPoint]) -> Option<f64> {
     last_open
 }
 
+/// The highest chamber pressure at a flow: the settled motion's peak or the transient's from
+/// the previous flow, whichever is higher (NaN where neither was computed).
+fn highest(c: &CheckPoint) -> f64 {
+    match (c.peak_pressure_bar, c.transient_peak_pressure_bar) {
+        (p, t) if t.is_nan() => p,
+        (p, t) if p.is_nan() => t,
+        (p, t) => p.max(t),
+    }
+}
+
+/// A verdict that applies, with no failing flow.
+fn verdict(
+    name: &'static str,
+    threshold: Threshold,
+    value: Option<f64>,
+    pass: Option<bool>,
+    note: String,
+) -> Verdict {
+    Verdict {
+        name,
+        threshold,
+        value,
+        pass,
+        applies: true,
+        first_failure_lpm: None,
+        first_failure_tol_lpm: None,
+        note,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn verdicts(
     t: &Thresholds,
-    overpressure: Option<f64>,
+    worst_overpressure: Option<f64>,
+    first_over: Option<(f64, f64)>,
+    shaped: bool,
     blowdown: Option<f64>,
     up: &[CheckPoint],
     down: &[CheckPoint],
-    at_rated: Option<CheckPoint>,
+    at_rated: [Option<CheckPoint>; 2],
 ) -> Vec<Verdict> {
     let max_o = t.max_overpressure_percent;
     let [b0, b1] = t.blowdown_percent;
@@ -695,58 +886,121 @@ fn verdicts(
         .collect();
     let first_vib = vibrating.iter().map(|c| c.flow_lpm).reduce(f64::min);
     let last_vib = vibrating.iter().map(|c| c.flow_lpm).reduce(f64::max);
-    vec![
-        Verdict {
-            name: "overpressure",
-            threshold: Threshold::AtMost(max_o),
-            value: overpressure,
-            pass: overpressure.map(|o| o <= max_o),
-            note: match overpressure {
-                Some(o) => format!(
-                    "mean pressure {:.1} % {} set pressure at the rated flow (at most {max_o} % above)",
-                    o.abs(),
-                    if o < 0.0 { "below" } else { "above" }
-                ),
-                None => "no overpressure: the rated flow was not computed".into(),
-            },
+    let mut overpressure = verdict(
+        "overpressure",
+        Threshold::AtMost(max_o),
+        worst_overpressure,
+        worst_overpressure.map(|o| o <= max_o),
+        match worst_overpressure {
+            Some(o) => format!(
+                "highest pressure (peaks of the settled motion and of the transients between \
+                 flows) {:.1} % {} set pressure over the flows checked (at most {max_o} % above)",
+                o.abs(),
+                if o < 0.0 { "below" } else { "above" }
+            ),
+            None => "no overpressure: no flow was computed".into(),
         },
-        Verdict {
-            name: "blowdown",
-            threshold: Threshold::Within([b0, b1]),
-            value: blowdown,
-            pass: blowdown.map(|b| (b0..=b1).contains(&b)),
-            note: match blowdown {
-                Some(b) => format!("reseats {b:.1} % below set pressure (band {b0} to {b1} %)"),
-                None => "not applicable: with a constant area the valve reseats at its set \
-                         pressure (give seat.lift_dependence)"
-                    .into(),
-            },
+    );
+    if overpressure.pass == Some(false) {
+        if let Some((flow, tol)) = first_over {
+            overpressure.first_failure_lpm = Some(flow);
+            overpressure.first_failure_tol_lpm = Some(tol);
+            overpressure.note +=
+                &format!("; first over the limit at {flow:.4} l/min (± {tol:.2e})");
+        }
+    }
+    let mut blow = verdict(
+        "blowdown",
+        Threshold::Within([b0, b1]),
+        blowdown,
+        blowdown.map(|b| (b0..=b1).contains(&b)),
+        match blowdown {
+            Some(b) => format!("reseats {b:.1} % below set pressure (band {b0} to {b1} %)"),
+            None if shaped => {
+                "not computed: the falling sweep never holds the valve open before it \
+                               touches its seat"
+                    .into()
+            }
+            None => "not applicable: with a constant area the valve reseats at its set \
+                     pressure (give seat.lift_dependence)"
+                .into(),
         },
-        Verdict {
-            name: "no-chatter",
-            threshold: Threshold::Property(None),
-            value: Some(vibrating.len() as f64),
-            pass: Some(vibrating.is_empty()),
-            note: match (first_vib, last_vib) {
-                (Some(a), Some(b)) => format!(
-                    "vibrates (oscillation, impacts or chatter) at {} of the flows checked, \
-                     between {a:.3} and {b:.3} l/min",
-                    vibrating.len()
-                ),
-                _ => "no oscillation, impacts or chatter at any flow checked".into(),
-            },
+    );
+    blow.applies = shaped;
+    let mut chatter = verdict(
+        "no-chatter",
+        Threshold::Property(None),
+        Some(vibrating.len() as f64),
+        Some(vibrating.is_empty()),
+        match (first_vib, last_vib) {
+            (Some(a), Some(b)) => format!(
+                "vibrates (oscillation, impacts or chatter) at {} of the flows checked, \
+                 between {a:.3} and {b:.3} l/min",
+                vibrating.len()
+            ),
+            _ => "no oscillation, impacts or chatter at any flow checked".into(),
         },
-        Verdict {
-            name: "stable-at-rated-flow",
-            threshold: Threshold::Property(None),
-            value: None,
-            pass: at_rated.map(|c| matches!(c.regime, Regime::StableOpen | Regime::Pinned)),
-            note: match at_rated {
-                Some(c) => format!("at the rated flow the valve is {}", c.regime.name()),
-                None => "the rated flow was not computed".into(),
-            },
-        },
-    ]
+    );
+    if let Some(a) = first_vib {
+        chatter.first_failure_lpm = Some(a);
+        chatter.first_failure_tol_lpm = Some(0.0);
+    }
+    let held =
+        |c: &Option<CheckPoint>| c.map(|c| matches!(c.regime, Regime::StableOpen | Regime::Pinned));
+    let stable = match (held(&at_rated[0]), held(&at_rated[1])) {
+        (Some(a), Some(b)) => Some(a && b),
+        _ => None,
+    };
+    let name = |c: &Option<CheckPoint>| c.map_or("not computed", |c| c.regime.name());
+    let rated = verdict(
+        "stable-at-rated-flow",
+        Threshold::Property(None),
+        None,
+        stable,
+        format!(
+            "at the rated flow the valve is {} on the rising sweep and {} on the falling one \
+             (passes only at rest: a stable open equilibrium or pinned on its stop, both ways)",
+            name(&at_rated[0]),
+            name(&at_rated[1])
+        ),
+    );
+    vec![overpressure, blow, chatter, rated]
+}
+
+/// The overall verdict: fails if any verdict that applies fails; passes if every one passes
+/// and every part of the check was computed; else not judged.
+fn overall(verdicts: &[Verdict], interrupted: bool, failures: usize) -> Verdict {
+    let applying: Vec<&Verdict> = verdicts.iter().filter(|v| v.applies).collect();
+    let failed: Vec<&str> = applying
+        .iter()
+        .filter(|v| v.pass == Some(false))
+        .map(|v| v.name)
+        .collect();
+    let unjudged = applying.iter().any(|v| v.pass.is_none());
+    let (pass, note) = if interrupted {
+        (None, "not judged: the check was interrupted".to_string())
+    } else if !failed.is_empty() {
+        (Some(false), format!("fails: {}", failed.join(", ")))
+    } else if unjudged || failures > 0 {
+        (
+            None,
+            format!(
+                "not judged: {} part(s) could not be computed",
+                failures.max(usize::from(unjudged))
+            ),
+        )
+    } else {
+        (
+            Some(true),
+            "every verdict that applies passes over the flows checked".into(),
+        )
+    };
+    let mut v = verdict("overall", Threshold::Property(None), None, pass, note);
+    v.first_failure_lpm = applying
+        .iter()
+        .filter_map(|v| v.first_failure_lpm)
+        .reduce(f64::min);
+    v
 }
 
 impl crate::study::Described for PhysicalValve {
