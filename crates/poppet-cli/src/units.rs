@@ -41,15 +41,24 @@ pub fn check(a: &UnitsArgs) -> CliResult<()> {
     let v = load_physical(&a.file)?;
     let (p, _) = v.dimensionless()?;
     if a.to_physical {
-        ValveParams::new(
-            a.kappa.unwrap_or(p.kappa),
-            a.delta.unwrap_or(p.delta),
-            a.beta.unwrap_or(p.beta),
-            a.q.unwrap_or(p.q),
-            a.r.unwrap_or(p.r),
-        )?;
+        target(a, &p)?;
     }
     Ok(())
+}
+
+/// The file's dimensionless parameters with the flags' changes: the lift stop, its
+/// restitution and the lift shape kept as the file gives them.
+fn target(a: &UnitsArgs, p: &ValveParams) -> CliResult<ValveParams> {
+    let t = ValveParams {
+        kappa: a.kappa.unwrap_or(p.kappa),
+        delta: a.delta.unwrap_or(p.delta),
+        beta: a.beta.unwrap_or(p.beta),
+        q: a.q.unwrap_or(p.q),
+        r: a.r.unwrap_or(p.r),
+        ..*p
+    };
+    t.validate()?;
+    Ok(t)
 }
 
 /// Runs `poppet units`.
@@ -57,13 +66,7 @@ pub fn run(a: &UnitsArgs) -> CliResult<()> {
     let v = load_physical(&a.file)?;
     let (p, sc) = v.dimensionless()?;
     if a.to_physical {
-        let target = ValveParams::new(
-            a.kappa.unwrap_or(p.kappa),
-            a.delta.unwrap_or(p.delta),
-            a.beta.unwrap_or(p.beta),
-            a.q.unwrap_or(p.q),
-            a.r.unwrap_or(p.r),
-        )?;
+        let target = target(a, &p)?;
         let w = v.with_dimensionless(&target)?;
         let text = toml::to_string(&w).map_err(|e| CliError(format!("toml: {e}")))?;
         println!(
@@ -83,7 +86,9 @@ pub fn run(a: &UnitsArgs) -> CliResult<()> {
         ));
     }
     let out = json!({
-        "dimensionless": {"kappa": p.kappa, "delta": p.delta, "beta": p.beta, "q": p.q, "r": p.r},
+        "dimensionless": {"kappa": p.kappa, "delta": p.delta, "beta": p.beta, "q": p.q, "r": p.r,
+                          "lift_max": p.lift_max, "r_stop": p.r_stop,
+                          "shape": p.shape},
         "physical": scales_json(&v, &sc),
     });
     println!("{}", serde_json::to_string_pretty(&out)?);

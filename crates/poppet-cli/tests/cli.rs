@@ -2151,3 +2151,63 @@ fn checks_and_diagrams_leave_no_stale_files_and_tiny_flows_check() {
         }
     }
 }
+
+/// `units --to-physical` and back keeps every dimensionless parameter of every example valve,
+/// the lift stop, its restitution and a lift shape included (one given to the hand valve).
+#[test]
+fn units_to_physical_and_back_keeps_the_stop_and_the_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(&root)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.to_string_lossy().ends_with("valve.toml")
+                || p.to_string_lossy().ends_with("lift.toml")
+        })
+        .collect();
+    files.sort();
+    let shaped = dir.path().join("shaped.toml");
+    let hand = std::fs::read_to_string(root.join("hand-valve-lift.toml")).unwrap();
+    std::fs::write(
+        &shaped,
+        format!("{hand}\n[seat.lift_dependence]\nlift_unit = \"mm\"\narea = [0.5, 0.0]\ndischarge = [-0.1, 0.0]\n"),
+    )
+    .unwrap();
+    files.push(shaped);
+    assert!(files.len() >= 7, "{files:?}");
+    for f in &files {
+        let f = f.to_str().unwrap();
+        let before = json_of(&["units", f]);
+        let text = String::from_utf8(succeeds(&["units", f, "--to-physical"]).stdout).unwrap();
+        let back = dir.path().join("back.toml");
+        std::fs::write(&back, text).unwrap();
+        let after = json_of(&["units", back.to_str().unwrap()]);
+        let (a, b) = (&before["dimensionless"], &after["dimensionless"]);
+        for key in ["kappa", "delta", "beta", "q", "r", "lift_max", "r_stop"] {
+            match (a[key].as_f64(), b[key].as_f64()) {
+                (Some(x), Some(y)) => {
+                    assert!((x - y).abs() <= 1e-12 * x.abs(), "{f}: {key} {x} vs {y}")
+                }
+                _ => assert_eq!(a[key], b[key], "{f}: {key}"),
+            }
+        }
+        for part in ["area", "discharge"] {
+            let (x, y) = (&a["shape"][part], &b["shape"][part]);
+            if x.is_null() {
+                assert!(y.is_null(), "{f}: {part}");
+                continue;
+            }
+            for i in 0..2 {
+                let (x, y) = (x[i].as_f64().unwrap(), y[i].as_f64().unwrap());
+                assert!(
+                    (x - y).abs() <= 1e-12 * x.abs().max(1e-300),
+                    "{f}: {part} {x} vs {y}"
+                );
+            }
+        }
+        if f.ends_with("lift.toml") {
+            assert!(a["lift_max"].as_f64().is_some(), "{f}: no stop read");
+        }
+    }
+}

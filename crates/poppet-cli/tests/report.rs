@@ -352,20 +352,24 @@ fn reproduce_quick_writes_every_figure_and_the_report() {
             "the report does not show {f}"
         );
     }
-    // Each figure once: inlined when small, an image of its file beside the page when large
-    // (so the page stays small).
+    // Each figure once: inlined when small, its PNG embedded when large, so that the page
+    // copied alone shows every figure (no image refers to a file beside it).
     let large = figures
         .iter()
         .filter(|f| std::fs::metadata(out.join(f)).unwrap().len() > 120_000)
         .count();
     assert_eq!(html.matches("<svg").count(), figures.len() - large);
     assert_eq!(html.matches("<img ").count(), large);
-    for f in figures.iter() {
-        if std::fs::metadata(out.join(f)).unwrap().len() > 120_000 {
-            assert!(html.contains(&format!("<img src=\"{f}\"")), "{f} not shown");
-        }
-    }
-    assert!(html.len() < 2_000_000, "the page is {} bytes", html.len());
+    assert_eq!(
+        html.matches("<img src=\"data:image/png;base64,").count(),
+        large
+    );
+    assert_eq!(
+        html.matches("src=\"").count(),
+        html.matches("src=\"data:").count(),
+        "an image refers to a file beside the page"
+    );
+    assert!(html.len() < 8_000_000, "the page is {} bytes", html.len());
     assert!(!html.contains("class=\"fail\""), "a part failed");
     assert!(
         !html.contains("src=\"http") && !html.contains("href=\"http"),

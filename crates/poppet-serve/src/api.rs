@@ -771,6 +771,12 @@ pub struct UnitsResp {
     pub r: f64,
     /// The upper lift stop (0: none).
     pub lift_max: f64,
+    /// Restitution at the upper stop (none: the seat's).
+    pub r_stop: Option<f64>,
+    /// Lift-dependent area coefficients `[a1, a2]` (none: constant area).
+    pub area: Option<[f64; 2]>,
+    /// Lift-dependent discharge coefficients `[c1, c2]` (none: constant).
+    pub discharge: Option<[f64; 2]>,
     /// mm per unit of y1.
     pub lift_mm: f64,
     /// bar per unit of y3 (and of δ).
@@ -803,6 +809,9 @@ pub fn units(req: &UnitsReq) -> ApiResult<UnitsResp> {
         q: p.q,
         r: p.r,
         lift_max: p.lift_max.unwrap_or(0.0),
+        r_stop: p.r_stop,
+        area: p.shape.map(|s| s.area),
+        discharge: p.shape.map(|s| s.discharge),
         lift_mm: sc.lift.value() * 1e3,
         pressure_bar: sc.pressure.value() / 1e5,
         time_ms: sc.time.value() * 1e3,

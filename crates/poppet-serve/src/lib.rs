@@ -508,6 +508,32 @@ mod tests {
         assert_eq!(s, 200, "{v}");
         assert!((v["q"].as_f64().unwrap() - 2.0).abs() < 1e-12);
         assert!((v["lift_mm"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+        assert!(v["r_stop"].is_null() && v["area"].is_null());
+        // A valve with a stop and a lift shape: both come back, as the library reads them.
+        let text = format!(
+            "{}\n[seat.lift_dependence]\nlift_unit = \"mm\"\narea = [0.5, 0.0]\ndischarge = [-0.1, 0.0]\n",
+            std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../examples/hand-valve-lift.toml"
+            ))
+            .unwrap()
+        );
+        let physical: poppet::valve::units::PhysicalValve = toml::from_str(&text).unwrap();
+        let (p, _) = physical.dimensionless().unwrap();
+        let (s, v) = post(app(), "/api/units", json!({ "toml": text })).await;
+        assert_eq!(s, 200, "{v}");
+        assert_eq!(v["r_stop"].as_f64(), p.r_stop);
+        assert_eq!(v["lift_max"].as_f64(), p.lift_max);
+        let shape = p.shape.unwrap();
+        for (key, want) in [("area", shape.area), ("discharge", shape.discharge)] {
+            let got: Vec<f64> = v[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert_eq!(got, want.to_vec(), "{key}");
+        }
         let (s, _, text) = call(app(), "GET", "/api/limits", String::new()).await;
         assert_eq!(s, 200);
         assert!(text.contains("chart_n"));

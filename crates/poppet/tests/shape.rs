@@ -184,3 +184,53 @@ fn the_physical_coefficients_scale_with_the_lift_unit_both_ways() {
         assert!((a - b).abs() < 1e-10, "{a} vs {b}");
     }
 }
+
+/// With an upper stop, a shape is refused exactly when its area or discharge coefficient
+/// reaches zero or below somewhere on the lift range up to the stop (the lowest of 20 001
+/// evenly spaced lifts, over a grid of coefficients and stops; shapes whose lowest value lies
+/// within 1e-6 of zero are left out, where the sampling could miss the vertex).
+#[test]
+fn a_shape_that_turns_non_positive_below_the_stop_is_refused() {
+    let (mut refused, mut accepted) = (0, 0);
+    for top in [0.05, 0.5, 1.0, 3.0] {
+        for i in 0..21 {
+            for j in 0..21 {
+                let c1 = -6.0 + 12.0 * i as f64 / 20.0;
+                let c2 = -6.0 + 12.0 * j as f64 / 20.0;
+                let sampled = (0..=20_000)
+                    .map(|k| {
+                        let x = top * k as f64 / 20_000.0;
+                        1.0 + c1 * x + c2 * x * x
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if sampled.abs() < 1e-6 {
+                    continue;
+                }
+                for (area, discharge) in [([c1, c2], [0.0, 0.0]), ([0.0, 0.0], [c1, c2])] {
+                    let p = ValveParams {
+                        q: 1.0,
+                        delta: 10.0,
+                        lift_max: Some(top),
+                        shape: Some(LiftShape { area, discharge }),
+                        ..ValveParams::default()
+                    };
+                    let got = Valve::new(p);
+                    assert_eq!(
+                        got.is_err(),
+                        sampled <= 0.0,
+                        "top {top}, coefficients {c1}, {c2}: lowest {sampled}"
+                    );
+                    if got.is_err() {
+                        refused += 1;
+                    } else {
+                        accepted += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        refused >= 200 && accepted >= 200,
+        "{refused} refused, {accepted} accepted"
+    );
+}

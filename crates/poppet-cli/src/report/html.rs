@@ -84,8 +84,8 @@ fn inline_svg(dir: &Path, file: &str) -> Option<String> {
     Some(svg)
 }
 
-/// SVG files up to this size are inlined in the page; larger ones are shown as images of the
-/// file beside it.
+/// SVG files up to this size are inlined in the page; larger ones are shown by their PNG,
+/// embedded (the page copied alone shows every figure).
 pub const INLINE_MAX_BYTES: u64 = 120_000;
 
 /// Writes the report as one HTML string.
@@ -146,15 +146,17 @@ fn block(h: &mut String, dir: &Path, b: &Block) {
             );
             let size = std::fs::metadata(dir.join(file)).map(|m| m.len()).ok();
             let picture = match size {
-                // Large figures are images of the file beside the page (the page stays small).
+                // Large figures are their PNG embedded (far smaller than such an SVG), so that
+                // the page copied alone still shows them.
                 Some(n) if n > INLINE_MAX_BYTES => {
                     // Its size from the SVG (so the page does not move as images load).
                     let (w, hgt) = svg_size(dir, file).unwrap_or((1200, 800));
-                    Some(format!(
-                        "<img src=\"{}\" alt=\"{}\" width=\"{w}\" height=\"{hgt}\" loading=\"lazy\">",
-                        esc(file),
-                        esc(caption)
-                    ))
+                    crate::embed::png_uri(&dir.join(&png)).ok().map(|uri| {
+                        format!(
+                            "<img src=\"{uri}\" alt=\"{}\" width=\"{w}\" height=\"{hgt}\">",
+                            esc(caption)
+                        )
+                    })
                 }
                 Some(_) => inline_svg(dir, file),
                 None => None,

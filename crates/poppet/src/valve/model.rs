@@ -153,6 +153,9 @@ impl ValveParams {
         }
         if let Some(shape) = &self.shape {
             shape.validate()?;
+            if let Some(top) = self.lift_max {
+                shape.positive_up_to(top)?;
+            }
         }
         if let Some(r) = self.r_stop {
             finite("r_stop", r)?;

@@ -45,6 +45,41 @@ impl LiftShape {
         Ok(())
     }
 
+    /// Checks that the area and the discharge coefficient stay positive over the lift range
+    /// `[0, top]` (an upper stop): a non-positive area or discharge has no physical meaning
+    /// and sends the pressure off without bound.
+    pub fn positive_up_to(&self, top: f64) -> Result<(), Error> {
+        // The smallest value of 1 + c1 x + c2 x² on [0, top]: at an end or at the vertex.
+        let lowest = |[c1, c2]: [f64; 2]| {
+            let at = |x: f64| 1.0 + x * (c1 + c2 * x);
+            let v = if c2 > 0.0 { -c1 / (2.0 * c2) } else { 0.0 };
+            let low = at(0.0).min(at(top));
+            if v > 0.0 && v < top {
+                low.min(at(v))
+            } else {
+                low
+            }
+        };
+        for (name, what, c) in [
+            ("area1", "seat area", self.area),
+            ("cd1", "discharge coefficient", self.discharge),
+        ] {
+            let low = lowest(c);
+            if !(low > 0.0) {
+                return Err(Error::parameter(
+                    name,
+                    c[0],
+                    &format!(
+                        "the {what} 1 + {} y1 + {} y1² falls to {low:.4e} within the lift range \
+                         [0, {top}]: it must stay positive up to the stop",
+                        c[0], c[1]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// `A(x)` with its first and second derivatives.
     #[inline]
     pub fn area(&self, x: f64) -> [f64; 3] {
