@@ -65,7 +65,7 @@ impl LiftShape {
             ("cd1", "discharge coefficient", self.discharge),
         ] {
             let low = lowest(c);
-            if !(low > 0.0) {
+            if low.is_nan() || low <= 0.0 {
                 return Err(Error::parameter(
                     name,
                     c[0],
