@@ -7,7 +7,7 @@ use crate::progress::{bar, BarObserver};
 use crate::valve_args::{load_physical, ValveArgs};
 use clap::Args;
 use poppet::sweep::WindowSettings;
-use poppet::valve::studies::check::{Check, Threshold, DEFINITIONS};
+use poppet::valve::studies::check::{Check, Threshold, Verdict, DEFINITIONS};
 use poppet::valve::studies::{CheckStudy, Thresholds};
 use poppet::valve::units::{FlowRate, PhysicalValve};
 use poppet_render as figures;
@@ -285,11 +285,14 @@ fn threshold(t: &Threshold) -> String {
     }
 }
 
-fn mark(pass: Option<bool>) -> &'static str {
-    match pass {
-        Some(true) => "PASS",
-        Some(false) => "FAIL",
-        None => "n/a",
+/// PASS, FAIL, `n/a` (the verdict does not apply to this valve) or `—` (it applies but has no
+/// value: not judged).
+fn mark(v: &Verdict) -> &'static str {
+    match (v.pass, v.applies) {
+        (Some(true), _) => "PASS",
+        (Some(false), _) => "FAIL",
+        (None, false) => "n/a",
+        (None, true) => "—",
     }
 }
 
@@ -302,7 +305,7 @@ fn text(c: &Check) -> String {
         c.set_pressure_bar, c.rated_flow_lpm, c.flow_range_lpm.0, c.flow_range_lpm.1
     );
     for v in c.verdicts.iter().chain([&c.overall]) {
-        s += &format!("  {:<5} {:<22} {}\n", mark(v.pass), v.name, v.note);
+        s += &format!("  {:<5} {:<22} {}\n", mark(v), v.name, v.note);
     }
     let t = &c.study.thresholds;
     let d = Thresholds::default();
@@ -389,7 +392,7 @@ fn column(c: &Check, title: &str, figure: Option<&str>) -> String {
             v.name,
             esc(&threshold(&v.threshold)),
             v.value.map_or("—".into(), |x| format!("{x:.3}")),
-            mark(v.pass),
+            mark(v),
             esc(&v.note)
         );
     }

@@ -1305,3 +1305,50 @@ fn an_upper_stop_is_accepted_exactly_within_its_range() {
         assert_eq!(ok, (MIN_LIFT..=MAX_LIFT).contains(&y), "lift_max = {y:e}");
     }
 }
+
+/// Low stops far below the equilibrium lift: the pinned pressure (q / y_max)² lies far above
+/// δ, and the model's bound on states admits it. Over stops from 0.01 to 0.5 and flows from
+/// just above the pinned border q = y_max √(y_max + δ) to 40 times it, a run from the default
+/// start settles pinned at the closed-form pressure.
+#[test]
+fn a_low_stop_pins_the_valve_at_its_closed_form_pressure() {
+    use poppet::sweep::{attractor, Class};
+    let mut checked = 0;
+    for top in [0.01f64, 0.03, 0.05, 0.1, 0.5] {
+        let delta = 10.0;
+        let border = top * (top + delta).sqrt();
+        for i in 0..12 {
+            let q = border * (1.05 + 39.0 * i as f64 / 11.0);
+            let v = Valve::new(ValveParams {
+                q,
+                delta,
+                lift_max: Some(top),
+                ..ValveParams::default()
+            })
+            .unwrap();
+            // Held on the stop the pressure relaxes at the rate β y_max / (2 √p): thirty
+            // of its time constants of transient.
+            let exact = (q / top).powi(2);
+            let relax = 2.0 * exact.sqrt() / (v.p.beta * top);
+            let window = WindowSettings {
+                transient: 30.0 * relax,
+                ..WindowSettings::default()
+            };
+            let a = attractor(
+                &v,
+                v.default_start(),
+                &SimOptions::at_tolerance(1e-10),
+                &window,
+            )
+            .unwrap_or_else(|e| panic!("stop {top}, q {q}: {e}"));
+            assert_eq!(a.class, Class::Pinned, "stop {top}, q {q}");
+            assert!(
+                (a.y_end[2] - exact).abs() <= 1e-6 * exact,
+                "stop {top}, q {q}: {} vs {exact}",
+                a.y_end[2]
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 60);
+}

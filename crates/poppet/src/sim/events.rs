@@ -44,7 +44,10 @@ pub enum Event<const N: usize> {
         impacts: u64,
         /// Whether the impacts accumulated (complete chatter, sticking follows).
         complete: bool,
-        /// Estimated error of `t_end`.
+        /// Estimated error of `t_end` from the summing alone: the series flights, the cubic
+        /// map and its tail, and for a sequence taken from an earlier one its linearisation.
+        /// The integration of the flights before the sequence adds the stepper's global error,
+        /// which this does not include (a run at a tighter tolerance measures it).
         error: f64,
     },
     /// Start of a sticking phase: the system is held on the seat.
@@ -54,7 +57,8 @@ pub enum Event<const N: usize> {
         /// State (position and velocity zero).
         #[serde(with = "arr")]
         y: [f64; N],
-        /// Estimated error of `t` (the chatter tail not resolved, or zero).
+        /// Estimated error of `t` from the summing or the unresolved tail alone (as for
+        /// [`Event::Chatter`]'s: not the integration of the flights before it), or zero.
         error: f64,
     },
     /// End of a sticking phase: the seat force reaches zero and the system lifts off.

@@ -358,11 +358,23 @@ impl VectorField<3> for Valve {
     }
 
     #[inline]
-    /// 100 (1 + δ + q): a hundred times the scale of the valve's own motion (lift and
-    /// pressure are of order δ and q^(2/3)). Past it the pressure equation is so stiff that
+    /// 100 (1 + δ + q + p_pinned): a hundred times the scale of the valve's own motion (lift
+    /// and pressure are of order δ and q^(2/3); pinned on an upper stop the pressure is
+    /// p_pinned = (q / D(y_max))²). Past it the pressure equation is so stiff that
     /// one excursion takes millions of steps.
     fn state_bound(&self) -> f64 {
-        1e2 * (1.0 + self.p.delta + self.p.q)
+        // Pinned on an upper stop the pressure settles at (q / D(y_max))², D the outflow
+        // opening there (y_max for a constant shape): a state the model reaches, however far
+        // above δ it lies for a low stop.
+        let pinned = self.p.lift_max.map_or(0.0, |top| {
+            let open = self.p.shape.map_or(top, |sh| sh.outflow(top)[0]);
+            if open > 0.0 {
+                (self.p.q / open).powi(2)
+            } else {
+                0.0
+            }
+        });
+        1e2 * (1.0 + self.p.delta + self.p.q + pinned)
     }
 
     fn in_domain(&self, y: &[f64; 3]) -> bool {
