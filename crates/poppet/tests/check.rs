@@ -567,6 +567,9 @@ fn verdicts_of_every_example_valve_add_up_and_its_pressures_are_a_simulations() 
                 )
                 .unwrap();
             o.sampling = Sampling::Steps;
+            o.chatter_samples = poppet::sim::ChatterSamples::Motion {
+                min_lift: poppet::sweep::STATISTICS_MIN_LIFT,
+            };
             o.maxima = true;
             let mut rec = Recorder::default();
             Simulator::new(&m, o)

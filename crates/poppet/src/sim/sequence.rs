@@ -71,6 +71,13 @@ impl<const N: usize> Piece<N> {
             Piece::Flight { t0, .. } | Piece::Seat { t0, .. } => t0,
         }
     }
+
+    /// Where the piece ends.
+    pub fn t1(&self) -> f64 {
+        match *self {
+            Piece::Flight { t1, .. } | Piece::Seat { t1, .. } => t1,
+        }
+    }
 }
 
 /// Most flights of a sequence's tail laid out (a bound for lifts close to zero).

@@ -750,7 +750,8 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             };
             self.keep_memories(k, (memory, recurrence));
             // The sequence's flights in time order, each impact solved individually reported
-            // where its flight lands.
+            // where its flight lands (a stretch on the seat that spans impacts, the compact
+            // form's, after them).
             let pieces = if opts.sampling == Sampling::None {
                 Vec::new()
             } else {
@@ -758,7 +759,7 @@ impl<M: ImpactingSystem<N>, O: Observer<N>, const N: usize> Run<'_, '_, M, O, N>
             };
             let mut pieces = pieces.iter().peekable();
             for &(ti, before, after) in &pending {
-                while let Some(p) = pieces.next_if(|p| p.t0() < ti) {
+                while let Some(p) = pieces.next_if(|p| p.t1() <= ti) {
                     self.sample_piece(seat, frame, p);
                 }
                 let (before, after) = (back(&before), back(&after));

@@ -321,6 +321,9 @@ fn find_period(values: &[(f64, f64, f64)], tol: f64, max_k: usize) -> Option<(us
     })
 }
 
+/// The lowest bounce of summed chatter the window's statistics see, relative to the first.
+pub const STATISTICS_MIN_LIFT: f64 = 1e-3;
+
 /// Runs `model` from `y0` through a transient and a window and classifies the motion.
 pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
     model: &M,
@@ -332,6 +335,14 @@ pub fn attractor<M: ImpactingSystem<N>, const N: usize>(
     let mut o = *opts;
     o.maxima = true;
     o.sampling = crate::sim::Sampling::Steps;
+    // The statistics (mean and peak pressure, largest lift) see the bounces of summed chatter
+    // down to a thousandth of the first; every bounce, as a figure draws it, cost the sweeps
+    // of the geometry section a fifth of their time, and moved the mean pressure by 2.5e-15
+    // relative at most (six valves, 100 time units; the compact form, the sequence on the
+    // seat, by 6e-5).
+    o.chatter_samples = crate::sim::ChatterSamples::Motion {
+        min_lift: STATISTICS_MIN_LIFT,
+    };
     o.settle_tol = Some(o.settle_tol.unwrap_or(1e-9));
     let sim = Simulator::new(model, o)?;
     let mut y = y0;

@@ -16,6 +16,7 @@ pub mod sweep1d;
 
 pub use classify::{
     attractor, Attractor, Class, SampleKind, SectionSample, WindowSettings, MAX_SPAN,
+    STATISTICS_MIN_LIFT,
 };
 pub use executor::{run_grid, Collect, GridJob, GridOutcome, Sink};
 pub use grid::{Axis, Grid, Shard};

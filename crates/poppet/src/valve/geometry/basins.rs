@@ -126,6 +126,9 @@ pub fn fate(valve: &Valve, y2: f64, y3: f64, tol: f64) -> Result<Fate, Error> {
     o.maxima = false;
     // Steps of at most 0.01 so the pressure maximum is seen to that resolution.
     o.sampling = crate::sim::Sampling::Steps;
+    // The watch reads the pressure between sequences, not the bounces inside one (drawing
+    // them cost the geometry section a third of its time).
+    o.chatter_samples = crate::sim::ChatterSamples::Seat;
     o.stepper.max_step = 0.01;
     let sim = Simulator::new(valve, o)?;
     let t_star = if p.q > 0.0 {
