@@ -13,6 +13,15 @@ const PERIODS: [(u8, u8, u8); 8] = [
     (53, 151, 143),
 ];
 
+/// Colours of motions bouncing on an upper stop with 1 to 4 impacts per period (cycling
+/// beyond): sand to dark brown, each its own (they shared one).
+const STOP_PERIODS: [(u8, u8, u8); 4] = [
+    (240, 200, 150),
+    (205, 150, 90),
+    (160, 105, 50),
+    (110, 70, 35),
+];
+
 /// The colour of a class name (as [`poppet::sweep::Class::name`] writes it, or `failed`).
 pub fn class_rgb(class: &str) -> (u8, u8, u8) {
     match class {
@@ -26,8 +35,9 @@ pub fn class_rgb(class: &str) -> (u8, u8, u8) {
             if let Some(k) = c.strip_prefix("impacting-periodic-") {
                 let k: usize = k.parse().unwrap_or(1);
                 PERIODS[(k.max(1) - 1) % PERIODS.len()]
-            } else if c.starts_with("impacting-stop-") {
-                (240, 200, 150)
+            } else if let Some(k) = c.strip_prefix("impacting-stop-") {
+                let k: usize = k.parse().unwrap_or(1);
+                STOP_PERIODS[(k.max(1) - 1) % STOP_PERIODS.len()]
             } else {
                 (255, 255, 255)
             }
