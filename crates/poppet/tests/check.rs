@@ -34,6 +34,18 @@ fn valve_of(v: &PhysicalValve) -> Valve {
     Valve::new(v.dimensionless().unwrap().0).unwrap()
 }
 
+/// The highest pressure at any flow above zero, settled or transient, % above set pressure
+/// (computed here from the points, apart from the check's own verdict).
+fn highest_overpressure(c: &Check) -> f64 {
+    let high = c
+        .points
+        .iter()
+        .filter(|p| p.q > 0.0)
+        .map(|p| p.peak_pressure_bar.max(p.transient_peak_pressure_bar))
+        .fold(f64::NEG_INFINITY, f64::max);
+    100.0 * (high - c.set_pressure_bar) / c.set_pressure_bar
+}
+
 fn run(v: &PhysicalValve, study: &CheckStudy) -> Check {
     study.compute(v, &Quiet).unwrap()
 }
@@ -118,13 +130,7 @@ fn margins_and_regimes_are_the_librarys_hopf_point_and_sweeps() {
     // At rest the peak is the mean.
     assert_eq!(c.overpressure_peak_percent, Some(o));
     // The verdict judges the highest pressure at any flow, settled or transient.
-    let worst = c
-        .points
-        .iter()
-        .filter(|p| p.q > 0.0)
-        .map(|p| p.peak_pressure_bar.max(p.transient_peak_pressure_bar))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let worst = 100.0 * (worst - c.set_pressure_bar) / c.set_pressure_bar;
+    let worst = highest_overpressure(&c);
     let v_over = c
         .verdicts
         .iter()
@@ -514,19 +520,13 @@ fn verdicts_of_every_example_valve_add_up_and_its_pressures_are_a_simulations() 
         };
         assert_eq!(c.overall.pass, want, "{name}");
         assert_eq!(c.definitions.len(), 8);
-        let set = c.set_pressure_bar;
-        let worst = c
-            .points
-            .iter()
-            .filter(|p| p.q > 0.0)
-            .map(|p| p.peak_pressure_bar.max(p.transient_peak_pressure_bar))
-            .fold(f64::NEG_INFINITY, f64::max);
+
         let over = c
             .verdicts
             .iter()
             .find(|v| v.name == "overpressure")
             .unwrap();
-        let worst_percent = 100.0 * (worst - set) / set;
+        let worst_percent = highest_overpressure(&c);
         assert!((over.value.unwrap() - worst_percent).abs() <= 1e-9 * worst_percent.abs());
         assert_eq!(over.pass, Some(worst_percent <= 10.0), "{name}");
         assert_eq!(

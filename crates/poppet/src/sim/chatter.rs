@@ -808,6 +808,19 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
     // The last four flights (time and change of the state after the impact law), newest at
     // `impacts % 4`, for the extrapolated tail.
     let mut recent = [(0.0, [0.0; N], 0.0); 4];
+    // The map hands the sequence back after `impacts` flights, `elapsed` after its start.
+    let handed_back = |y: [f64; N], elapsed: f64, impacts: u64, error: f64| {
+        (
+            Outcome::Incomplete {
+                t_start: t,
+                t: t + elapsed,
+                y,
+                impacts,
+                error,
+            },
+            Admission::Estimate(estimate),
+        )
+    };
     let mut weights = None;
     loop {
         let v = state[M::VEL];
@@ -819,16 +832,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
                 if impacts == 0 {
                     return (Outcome::NotApplicable, Admission::Estimate(estimate));
                 }
-                return (
-                    Outcome::Incomplete {
-                        t_start: t,
-                        t: t + elapsed,
-                        y: state,
-                        impacts,
-                        error: error.max(carried.bound(0.0)),
-                    },
-                    Admission::Estimate(estimate),
-                );
+                return handed_back(state, elapsed, impacts, error.max(carried.bound(0.0)));
             }
         };
         elapsed += fl.tau;
@@ -891,16 +895,7 @@ fn cubic<M: ImpactingSystem<N>, const N: usize>(
         let unresolved = horizon.is_finite() && tail <= 4.0 * f64::EPSILON * horizon.abs();
         if !(tail <= left || unresolved || v_new <= 0.0) {
             if impacts >= MAX_IMPACTS {
-                return (
-                    Outcome::Incomplete {
-                        t_start: t,
-                        t: t + elapsed,
-                        y: state,
-                        impacts,
-                        error: error.max(carried.bound(0.0)),
-                    },
-                    Admission::Estimate(estimate),
-                );
+                return handed_back(state, elapsed, impacts, error.max(carried.bound(0.0)));
             }
             continue;
         }
